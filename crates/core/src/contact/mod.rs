@@ -1,0 +1,3 @@
+//! Contact laws (SPEC §1).
+
+pub mod multi_hertz;

@@ -1,0 +1,28 @@
+"""colloidem: CFD-DEM engine for colloidal fouling and backwashing of membranes.
+
+SI units everywhere; °C and mM only through explicitly named keywords
+(``Water(celsius=..., millimolar=...)``).
+"""
+
+from __future__ import annotations
+
+from . import materials
+from ._core import __version__
+from .interactions import DLVO, XDLVO
+from .materials import Material, ZetaModel
+from .medium import Water
+from .profile import Extremum, Profile, hamaker_constant, profile
+
+__all__ = [
+    "DLVO",
+    "XDLVO",
+    "Extremum",
+    "Material",
+    "Profile",
+    "Water",
+    "ZetaModel",
+    "__version__",
+    "hamaker_constant",
+    "materials",
+    "profile",
+]

@@ -1,0 +1,100 @@
+"""The command line and the temperature case script, run as a user runs them."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def run(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, *args], capture_output=True, text=True, cwd=ROOT)
+
+
+def test_cli_profile_table_and_plot(tmp_path: Path) -> None:
+    png = tmp_path / "p.png"
+    r = run(
+        "-m",
+        "colloidem.cli",
+        "profile",
+        "--particle",
+        "aps",
+        "--wall",
+        "pdms",
+        "--salt-mM",
+        "50",
+        "--celsius",
+        "20",
+        "80",
+        "--plot",
+        str(png),
+    )
+    assert r.returncode == 0, r.stderr
+    lines = [ln for ln in r.stdout.splitlines() if ln.strip().startswith(("20", "80"))]
+    assert len(lines) == 2
+    assert png.stat().st_size > 10_000
+
+
+def test_cli_json_and_h5(tmp_path: Path) -> None:
+    r = run(
+        "-m",
+        "colloidem.cli",
+        "profile",
+        "--particle",
+        "cps",
+        "--other",
+        "cps",
+        "--salt-mM",
+        "10",
+        "--celsius",
+        "20",
+        "--json",
+        "--h5",
+        str(tmp_path / "cps.h5"),
+    )
+    assert r.returncode == 0, r.stderr
+    rows = json.loads(r.stdout)
+    assert rows[0]["celsius"] == 20 and rows[0]["salt_mM"] == 10
+    assert (tmp_path / "cps_20C_10mM.h5").exists()
+
+
+def test_cli_bad_input_is_a_clear_error() -> None:
+    r = run(
+        "-m",
+        "colloidem.cli",
+        "profile",
+        "--particle",
+        "teflon",
+        "--wall",
+        "pdms",
+        "--salt-mM",
+        "50",
+    )
+    assert r.returncode == 2
+    assert "unknown material" in r.stderr and "Traceback" not in r.stderr
+
+
+@pytest.fixture(scope="module")
+def temperature_case(tmp_path_factory: pytest.TempPathFactory) -> tuple[str, Path]:
+    out = tmp_path_factory.mktemp("temperature")
+    r = run("cases/temperature_profiles.py", "--quick", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    return r.stdout, out
+
+
+def test_temperature_case_outputs(temperature_case: tuple[str, Path]) -> None:
+    stdout, out = temperature_case
+    assert (out / "profiles.png").stat().st_size > 20_000
+    summary = json.loads((out / "summary.json").read_text())
+    assert set(summary) == {"APS-PDMS 50 mM", "CPS-PA 10 mM"}
+    for system in summary.values():
+        assert set(system) == {"20", "80"}
+        for pair in system.values():
+            assert set(pair) == {"pp", "pw"}
+            assert "barrier_kT" in pair["pw"]
+    assert "barrier kT" in stdout

@@ -1,0 +1,81 @@
+"""Bad input → ValueError naming the parameter, its unit and the valid range."""
+
+from __future__ import annotations
+
+import pytest
+
+import colloidem as cd
+
+
+def test_negative_or_zero_radius(water20: cd.Water) -> None:
+    for r in (-1e-6, 0.0):
+        with pytest.raises(ValueError, match=r"radius.*m.*> 0 m"):
+            cd.profile("aps", "pdms", water20, radius=r)
+
+
+def test_second_radius_checked(water20: cd.Water) -> None:
+    with pytest.raises(ValueError, match=r"radius.*> 0 m"):
+        cd.profile("aps", "aps", water20, radius=1e-6, geometry="sphere-sphere", other_radius=-2e-6)
+
+
+@pytest.mark.parametrize("kw", [{"salt_molar": 0.0}, {"salt_molar": -0.1}, {"millimolar": 0.0}])
+def test_salt_must_be_positive(kw: dict[str, float]) -> None:
+    with pytest.raises(ValueError, match=r"salt.*mol/m\^3.*> 0"):
+        cd.Water(celsius=20, **kw)
+
+
+def test_salt_required() -> None:
+    with pytest.raises(ValueError, match=r"salt_molar \(mol/L\) is required"):
+        cd.Water(celsius=20)
+
+
+@pytest.mark.parametrize("c", [-5.0, 100.5, 150.0])
+def test_temperature_outside_water_correlations(c: float) -> None:
+    with pytest.raises(ValueError, match=r"celsius.*°C.*0 to 100 °C"):
+        cd.Water(celsius=c, salt_molar=0.1)
+
+
+def test_kelvin_outside_range() -> None:
+    with pytest.raises(ValueError, match=r"temperature.*K.*273.15 to 373.15 K"):
+        cd.Water(kelvin=400.0, salt_molar=0.1)
+
+
+@pytest.mark.parametrize("nu", [0.5, 0.6, -1.0, -2.0])
+def test_poisson_ratio_range(nu: float) -> None:
+    with pytest.raises(ValueError, match=r"poisson.*strictly between -1 and 0.5"):
+        cd.materials.get("aps").with_(poisson=nu)
+
+
+@pytest.mark.parametrize("e", [0.0, -0.2, 1.01])
+def test_restitution_range(e: float) -> None:
+    with pytest.raises(ValueError, match=r"restitution.*> 0 and <= 1"):
+        cd.materials.get("aps").with_(restitution=e)
+
+
+def test_unknown_material_name() -> None:
+    with pytest.raises(ValueError, match=r"unknown material \"teflon\".*aps, cps, pdms, pa"):
+        cd.materials.get("teflon")
+
+
+def test_water_is_not_a_solid() -> None:
+    with pytest.raises(ValueError, match="water is the medium"):
+        cd.materials.get("water")
+
+
+def test_unknown_property_and_family(water20: cd.Water) -> None:
+    with pytest.raises(ValueError, match="unknown material property 'stiffness'"):
+        cd.materials.get("aps").with_(stiffness=1.0)
+    with pytest.raises(ValueError, match="unknown interaction family 'magnetic'"):
+        cd.profile("aps", "pdms", water20, radius=1e-6, families=("vdw", "magnetic"))
+
+
+def test_non_finite_values_rejected() -> None:
+    with pytest.raises(ValueError, match=r"aps.young.*Pa.*finite"):
+        cd.materials.get("aps").with_(young=float("nan"))
+    with pytest.raises(ValueError, match=r"zeta.*finite"):
+        cd.materials.get("aps").with_(zeta=float("inf"))
+
+
+def test_incomplete_user_material() -> None:
+    with pytest.raises(ValueError, match="missing"):
+        cd.Material("silica", zeta=-0.03, young=7e10)

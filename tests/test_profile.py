@@ -1,0 +1,137 @@
+"""The profile inspector against hand-written formulas (SPEC §2) and its derived values."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import colloidem as cd
+
+E = 1.602176634e-19
+K_B = 1.380649e-23
+EPS0 = 8.8541878128e-12
+A_PS = 2.1e-6
+
+
+def ohshima(psi: float, kappa: float, a: float, t: float) -> float:
+    tt = math.tanh(E * psi / (4 * K_B * t))
+    return 8 * tt / (1 + math.sqrt(1 - (2 * kappa * a + 1) / (kappa * a + 1) ** 2 * tt**2))
+
+
+def test_dlvo_sphere_plate_matches_formula() -> None:
+    # study-2 style inputs: ζ_PS = −37 mV, ζ_PDMS = −23 mV, A = 0.6e-20 J, 100 mM, 20 °C
+    w = cd.Water(celsius=20, salt_molar=0.1)
+    ps = cd.materials.get("aps").with_(zeta=-37e-3)
+    pdms = cd.materials.get("pdms").with_(zeta=-23e-3)
+    p = cd.profile(ps, pdms, w, radius=A_PS, hamaker=0.6e-20, families=("vdw", "edl"))
+    kappa = 1 / w.debye_length
+    t = w.temperature
+    pre = 4 * math.pi * EPS0 * w.permittivity * A_PS * (K_B * t / E) ** 2
+    ys, yp = ohshima(-37e-3, kappa, A_PS, t), 4 * math.tanh(E * -23e-3 / (4 * K_B * t))
+    d = p.distance
+    expected = -0.6e-20 * A_PS / (6 * d) + pre * ys * yp * np.exp(-kappa * d)
+    np.testing.assert_allclose(p.energy, expected, rtol=1e-10)
+    assert set(p.components) == {"vdw", "edl"}
+    assert p.hamaker == 0.6e-20
+
+
+def test_acid_base_sphere_sphere_matches_formula() -> None:
+    w = cd.Water(celsius=20, salt_molar=0.05)
+    aps = cd.materials.get("aps")
+    p = cd.profile(aps, aps, w, radius=A_PS, geometry="sphere-sphere", families=("ab",))
+    # ΔG_AB(131) from van Oss with γ_PS = (0.57, 5.27), γ_water(20 °C) = (25.2956, 25.7535) mJ/m²
+    gp, gm = 0.57e-3, 5.27e-3
+    wp, wm = w.surface_tension[1], w.surface_tension[2]
+    dg = 2 * (
+        math.sqrt(wp) * (2 * math.sqrt(gm) - math.sqrt(wm))
+        + math.sqrt(wm) * (2 * math.sqrt(gp) - math.sqrt(wp))
+        - 2 * math.sqrt(gp * gm)
+    )
+    assert p.parameters["delta_g_ab"] == pytest.approx(dg, rel=1e-12)
+    lam, d0 = 0.6e-9, 0.158e-9
+    expected = math.pi * A_PS * lam * dg * np.exp((d0 - p.distance) / lam)
+    np.testing.assert_allclose(p.energy, expected, rtol=1e-10)
+
+
+def test_components_sum_and_force_is_minus_gradient() -> None:
+    w = cd.Water(celsius=20, salt_molar=0.05)
+    p = cd.profile("aps", "pdms", w, radius=A_PS, points=20000)
+    total_w = sum(c[0] for c in p.components.values())
+    total_f = sum(c[1] for c in p.components.values())
+    np.testing.assert_allclose(p.energy, total_w, rtol=1e-12, atol=1e-30)
+    np.testing.assert_allclose(p.force, total_f, rtol=1e-12, atol=1e-30)
+    # central differences on the log grid; relative to the force scale
+    f_num = -np.gradient(p.energy, p.distance)
+    scale = np.abs(p.force).max()
+    assert np.abs(f_num[1:-1] - p.force[1:-1]).max() < 1e-3 * scale
+
+
+def test_barrier_and_secondary_minimum_are_the_extrema() -> None:
+    w = cd.Water(celsius=20, salt_molar=0.1)
+    ps = cd.materials.get("aps").with_(zeta=-37e-3)
+    pdms = cd.materials.get("pdms").with_(zeta=-23e-3)
+    p = cd.profile(ps, pdms, w, radius=A_PS, hamaker=0.6e-20, families=("vdw", "edl"))
+    kt = p.thermal_energy
+    i = int(np.argmax(p.energy))
+    assert 0 < i < len(p.distance) - 1
+    assert p.barrier_kT == pytest.approx(p.energy[i] / kt, rel=1e-3)
+    assert p.barrier_distance == pytest.approx(p.distance[i], rel=5e-3)
+    j = i + int(np.argmin(p.energy[i:]))
+    assert p.secondary_minimum_kT == pytest.approx(p.energy[j] / kt, rel=1e-3)
+    assert p.secondary_minimum_kT < 0 < p.barrier_kT
+    assert p.primary_minimum_kT == pytest.approx(p.energy[0] / kt, rel=1e-9)
+    # bond strength: largest attraction, and the Stokes speed that would supply it
+    assert p.max_attractive_force == pytest.approx(-p.force.min(), rel=1e-12)
+    assert p.stokes_velocity == pytest.approx(
+        p.max_attractive_force / (6 * math.pi * w.viscosity * A_PS), rel=1e-12
+    )
+
+
+def test_clamped_below_closest_approach() -> None:
+    w = cd.Water(celsius=20, salt_molar=0.1)
+    a = cd.profile("aps", "pdms", w, radius=A_PS, closest_approach=0.4e-9)
+    b = cd.profile("aps", "pdms", w, radius=A_PS, closest_approach=0.158e-9)
+    assert a.distance[0] == pytest.approx(0.4e-9)
+    # the smaller closest approach gives a deeper primary minimum (SPEC §9.1)
+    assert b.primary_minimum_kT < a.primary_minimum_kT
+
+
+def test_scale_factors_per_pair_kind() -> None:
+    w = cd.Water(celsius=20, salt_molar=0.1)
+    full = cd.profile("aps", "pdms", w, radius=A_PS)
+    tenth = cd.profile(
+        "aps", "pdms", w, radius=A_PS, interactions=cd.XDLVO(scale_pw=0.1, scale_pp=0.5)
+    )
+    np.testing.assert_allclose(tenth.energy, 0.1 * full.energy, rtol=1e-12)
+    pp = cd.profile(
+        "aps",
+        "aps",
+        w,
+        radius=A_PS,
+        geometry="sphere-sphere",
+        interactions=cd.XDLVO(scale_pw=0.1, scale_pp=0.5),
+    )
+    pp1 = cd.profile("aps", "aps", w, radius=A_PS, geometry="sphere-sphere")
+    np.testing.assert_allclose(pp.energy, 0.5 * pp1.energy, rtol=1e-12)
+    only_ab = cd.profile(
+        "aps", "pdms", w, radius=A_PS, interactions=cd.XDLVO(family_scale={"ab": (1.0, 0.0)})
+    )
+    np.testing.assert_allclose(only_ab.components["ab"][0], 0.0, atol=0.0)
+
+
+def test_sphere_sphere_symmetric_in_order() -> None:
+    w = cd.Water(celsius=20, salt_molar=0.05)
+    a = cd.profile("aps", "cps", w, radius=1e-6, geometry="sphere-sphere", other_radius=2e-6)
+    b = cd.profile("cps", "aps", w, radius=2e-6, geometry="sphere-sphere", other_radius=1e-6)
+    np.testing.assert_allclose(a.energy, b.energy, rtol=1e-12)
+
+
+def test_full_hamaker_form_is_selectable() -> None:
+    w = cd.Water(celsius=20, salt_molar=0.1)
+    der = cd.profile("aps", "pdms", w, radius=A_PS, families=("vdw",))
+    full = cd.profile("aps", "pdms", w, radius=A_PS, families=("vdw",), hamaker_form="full")
+    # D ≪ a: the two agree; at D = 100 nm = a/21 they differ by several percent
+    assert full.energy[0] == pytest.approx(der.energy[0], rel=1e-3)
+    assert abs(full.energy[-1] / der.energy[-1] - 1) > 1e-2
