@@ -79,7 +79,7 @@ def main() -> None:
         for col, kind in enumerate(("pp", "pw")):
             ax = axes[row][col]
             for t, pair in by_t.items():
-                pair[kind].plot(ax, label=f"{t} °C")
+                pair[kind].plot(ax, label=f"{t} °C", components=False)
             ax.set_title(f"{name}, {'particle–particle' if kind == 'pp' else 'particle–wall'}")
             w = [pair[kind].energy / pair[kind].thermal_energy for pair in by_t.values()]
             hi = max(float(x.max()) for x in w)
