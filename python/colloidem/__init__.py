@@ -6,15 +6,23 @@ SI units everywhere; °C and mM only through explicitly named keywords
 
 from __future__ import annotations
 
-from . import materials
+from . import flows, materials, walls
 from ._core import __version__
 from .interactions import DLVO, XDLVO
 from .materials import Material, ZetaModel
 from .medium import Water
 from .profile import Extremum, Profile, hamaker_constant, profile
+from .simulation import Domain, Lubrication, Output, Simulation, Species
 
 __all__ = [
     "DLVO",
+    "Domain",
+    "Lubrication",
+    "Output",
+    "Simulation",
+    "Species",
+    "flows",
+    "walls",
     "XDLVO",
     "Extremum",
     "Material",

@@ -4,11 +4,14 @@
 
 use std::path::PathBuf;
 
-use colloidem_core::Error;
+use colloidem_core::io::run::{RunWriter, SeriesRow, read_checkpoint};
 use colloidem_core::materials::{self, Material};
 use colloidem_core::profile::{Extremum, Profile, ProfileRequest, profile as compute_profile};
 use colloidem_core::properties::{WaterConfig, lifshitz_hamaker};
-use numpy::IntoPyArray;
+use colloidem_core::simulation::{InsertionTarget, Simulation, SimulationConfig};
+use colloidem_core::{Error, Vec3};
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2};
 use pyo3::exceptions::{PyOSError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -134,8 +137,225 @@ fn save_profile(py: Python<'_>, request: &str, path: PathBuf) -> PyResult<()> {
         .map_err(py_err)
 }
 
+/// Reads an STL file into a wall shape (JSON).
+#[pyfunction]
+fn load_stl(path: PathBuf, scale: f64, require_closed: bool) -> PyResult<String> {
+    to_json(&colloidem_core::walls::load_stl(&path, scale, require_closed).map_err(py_err)?)
+}
+
+fn vec3s(a: &PyReadonlyArray2<'_, f64>, what: &str) -> PyResult<Vec<Vec3>> {
+    let view = a.as_array();
+    if view.ncols() != 3 {
+        return Err(PyValueError::new_err(format!(
+            "{what} must have shape (N, 3), got {:?}",
+            view.shape()
+        )));
+    }
+    Ok(view
+        .rows()
+        .into_iter()
+        .map(|r| Vec3::new(r[0], r[1], r[2]))
+        .collect())
+}
+
+fn array3<'py>(py: Python<'py>, v: &[Vec3]) -> Bound<'py, PyArray2<f64>> {
+    let mut a = Array2::zeros((v.len(), 3));
+    for (i, x) in v.iter().enumerate() {
+        for k in 0..3 {
+            a[[i, k]] = x[k];
+        }
+    }
+    a.into_pyarray(py)
+}
+
+/// Steps between checks for Ctrl-C while the GIL is released.
+const SIGNAL_CHECK_STEPS: u64 = 200;
+
+/// A DEM simulation (see `colloidem.Simulation` for the Python face).
+#[pyclass(name = "Simulation", module = "colloidem._core")]
+struct PySimulation {
+    sim: Simulation,
+    config_json: String,
+    writer: Option<RunWriter>,
+}
+
+#[pymethods]
+impl PySimulation {
+    #[new]
+    fn new(config: &str) -> PyResult<Self> {
+        let cfg: SimulationConfig = parse("simulation configuration", config)?;
+        let config_json = to_json(&cfg)?;
+        Ok(Self {
+            sim: Simulation::new(cfg).map_err(py_err)?,
+            config_json,
+            writer: None,
+        })
+    }
+
+    #[staticmethod]
+    fn from_checkpoint(path: PathBuf) -> PyResult<Self> {
+        let (config_json, state) = read_checkpoint(&path).map_err(py_err)?;
+        let cfg: SimulationConfig = parse("stored configuration", &config_json)?;
+        Ok(Self {
+            sim: Simulation::from_checkpoint(cfg, state).map_err(py_err)?,
+            config_json,
+            writer: None,
+        })
+    }
+
+    fn config_json(&self) -> String {
+        self.config_json.clone()
+    }
+
+    #[pyo3(signature = (species, positions, velocities=None))]
+    fn add_particles(
+        &mut self,
+        species: usize,
+        positions: PyReadonlyArray2<'_, f64>,
+        velocities: Option<PyReadonlyArray2<'_, f64>>,
+    ) -> PyResult<Vec<u64>> {
+        let x = vec3s(&positions, "positions")?;
+        let v = velocities.map(|v| vec3s(&v, "velocities")).transpose()?;
+        self.sim
+            .add_particles(species, &x, v.as_deref())
+            .map_err(py_err)
+    }
+
+    fn insert_random(
+        &mut self,
+        species: usize,
+        lo: [f64; 3],
+        hi: [f64; 3],
+        volume_fraction: f64,
+        count: i64,
+        max_attempts: u64,
+    ) -> PyResult<Vec<u64>> {
+        let target = if count >= 0 {
+            InsertionTarget::Count(count as usize)
+        } else {
+            InsertionTarget::VolumeFraction(volume_fraction)
+        };
+        self.sim
+            .insert_random(
+                species,
+                Vec3::from(lo),
+                Vec3::from(hi),
+                target,
+                max_attempts,
+            )
+            .map_err(py_err)
+    }
+
+    fn delete_in(&mut self, lo: [f64; 3], hi: [f64; 3]) -> usize {
+        self.sim.delete_in(Vec3::from(lo), Vec3::from(hi))
+    }
+
+    fn suggest_timestep(&self, speed: f64) -> PyResult<String> {
+        to_json(&self.sim.suggest_timestep(speed).map_err(py_err)?)
+    }
+
+    /// Advances `n` steps with the GIL released, checking for Ctrl-C every few hundred.
+    fn run_steps(&mut self, py: Python<'_>, n: u64) -> PyResult<()> {
+        let mut left = n;
+        while left > 0 {
+            let k = left.min(SIGNAL_CHECK_STEPS);
+            let sim = &mut self.sim;
+            py.detach(|| sim.step(k)).map_err(py_err)?;
+            py.check_signals()?;
+            left -= k;
+        }
+        Ok(())
+    }
+
+    fn step(&mut self, py: Python<'_>, n: u64) -> PyResult<()> {
+        self.run_steps(py, n)
+    }
+
+    fn open_output(&mut self, path: PathBuf) -> PyResult<()> {
+        self.writer = Some(RunWriter::create(&path, &self.config_json).map_err(py_err)?);
+        Ok(())
+    }
+
+    fn write_frame(&mut self) -> PyResult<()> {
+        let w = self
+            .writer
+            .as_mut()
+            .ok_or_else(|| PyValueError::new_err("no output is open"))?;
+        let p = self.sim.particles();
+        let contacts = self.sim.contact_counts();
+        w.write_frame(self.sim.time(), self.sim.steps(), p, &contacts)
+            .map_err(py_err)?;
+        w.append_series(&SeriesRow {
+            time: self.sim.time(),
+            step: self.sim.steps(),
+            n_particles: p.len(),
+            n_contacts: contacts.iter().map(|&c| c as u64).sum(),
+            kinetic_energy: p.kinetic_energy(),
+            max_speed: p.v.iter().map(|v| v.norm()).fold(0.0, f64::max),
+        })
+        .map_err(py_err)
+    }
+
+    fn write_checkpoint(&mut self) -> PyResult<()> {
+        let w = self
+            .writer
+            .as_mut()
+            .ok_or_else(|| PyValueError::new_err("no output is open"))?;
+        w.write_checkpoint(&self.sim.checkpoint()).map_err(py_err)
+    }
+
+    fn close_output(&mut self) {
+        self.writer = None;
+    }
+
+    #[getter]
+    fn time(&self) -> f64 {
+        self.sim.time()
+    }
+
+    #[getter]
+    fn steps(&self) -> u64 {
+        self.sim.steps()
+    }
+
+    #[getter]
+    fn n_particles(&self) -> usize {
+        self.sim.particles().len()
+    }
+
+    fn positions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        array3(py, &self.sim.particles().x)
+    }
+
+    fn velocities<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        array3(py, &self.sim.particles().v)
+    }
+
+    fn angular_velocities<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        array3(py, &self.sim.particles().w)
+    }
+
+    fn forces<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        array3(py, &self.sim.particles().f)
+    }
+
+    fn ids<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u64>> {
+        self.sim.particles().id.clone().into_pyarray(py)
+    }
+
+    fn radii<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.sim.particles().radius.clone().into_pyarray(py)
+    }
+
+    fn coordination<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u32>> {
+        self.sim.contact_counts().into_pyarray(py)
+    }
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PySimulation>()?;
+    m.add_function(wrap_pyfunction!(load_stl, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_function(wrap_pyfunction!(material, m)?)?;
     m.add_function(wrap_pyfunction!(material_names, m)?)?;

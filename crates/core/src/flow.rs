@@ -1,0 +1,207 @@
+//! Prescribed (one-way) fluid fields and the fluid-coupling trait through which a fluid
+//! solver exchanges momentum with the particles (DESIGN "Data flow"). The prescribed
+//! fields apply Stokes drag F = 6πη a_h (u − v) and torque T = 8πη a_h³ (½ ∇×u − ω)
+//! (SPEC §5, Stokes law) with a_h the hydrodynamic radius.
+
+use std::f64::consts::PI;
+
+use serde::{Deserialize, Serialize};
+
+use crate::Vec3;
+use crate::error::{Check, Error, Result};
+
+/// What a fluid needs to know about the particles, and where it writes its forces.
+pub struct CouplingView<'a> {
+    /// Centres, m.
+    pub x: &'a [Vec3],
+    /// Velocities, m/s.
+    pub v: &'a [Vec3],
+    /// Angular velocities, rad/s.
+    pub w: &'a [Vec3],
+    /// Hydrodynamic radii, m.
+    pub hydrodynamic_radius: &'a [f64],
+    /// Viscosity of the medium, Pa s.
+    pub viscosity: f64,
+}
+
+/// A fluid that exchanges momentum with the particles. `crates/fluid` implements it for
+/// the finite-volume solver; [`Flow`] implements it for prescribed fields.
+pub trait FluidCoupling: Send + Sync {
+    /// Adds the hydrodynamic force (N) and torque (N m) on every particle.
+    fn add_forces(&self, view: &CouplingView<'_>, force: &mut [Vec3], torque: &mut [Vec3]);
+}
+
+/// A prescribed fluid velocity field.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum Flow {
+    /// Fluid at rest (particles still feel Stokes drag against their own motion).
+    Quiescent,
+    /// Uniform velocity, m/s.
+    Uniform {
+        /// Velocity, m/s.
+        velocity: Vec3,
+    },
+    /// Plane Poiseuille flow between plates at `lo` and `hi` along `normal_axis`, flowing
+    /// along `flow_axis` with mean velocity `mean`: u = 6 ū s (1 − s), s = (y − lo)/(hi − lo).
+    PlanePoiseuille {
+        /// Axis of the flow (0, 1, 2).
+        flow_axis: usize,
+        /// Axis normal to the plates.
+        normal_axis: usize,
+        /// Lower plate position, m.
+        lo: f64,
+        /// Upper plate position, m.
+        hi: f64,
+        /// Mean velocity, m/s.
+        mean: f64,
+    },
+}
+
+impl Flow {
+    /// Checks the field's parameters.
+    pub fn validated(self) -> Result<Self> {
+        match &self {
+            Flow::Quiescent => {}
+            Flow::Uniform { velocity } => {
+                for k in 0..3 {
+                    Check::new("flow.velocity", "m/s", velocity[k]).finite()?;
+                }
+            }
+            Flow::PlanePoiseuille {
+                flow_axis,
+                normal_axis,
+                lo,
+                hi,
+                mean,
+            } => {
+                if *flow_axis > 2 || *normal_axis > 2 || flow_axis == normal_axis {
+                    return Err(Error::Invalid {
+                        parameter: "flow axes".into(),
+                        reason: "flow_axis and normal_axis must be different axes 0, 1 or 2".into(),
+                    });
+                }
+                Check::new("flow.lo", "m", *lo).finite()?;
+                Check::new("flow.hi - flow.lo", "m", hi - lo).positive()?;
+                Check::new("flow.mean", "m/s", *mean).finite()?;
+            }
+        }
+        Ok(self)
+    }
+
+    /// Fluid velocity at `x`, m/s.
+    pub fn velocity(&self, x: &Vec3) -> Vec3 {
+        match self {
+            Flow::Quiescent => Vec3::zeros(),
+            Flow::Uniform { velocity } => *velocity,
+            Flow::PlanePoiseuille {
+                flow_axis,
+                normal_axis,
+                lo,
+                hi,
+                mean,
+            } => {
+                let s = ((x[*normal_axis] - lo) / (hi - lo)).clamp(0.0, 1.0);
+                let mut u = Vec3::zeros();
+                u[*flow_axis] = 6.0 * mean * s * (1.0 - s);
+                u
+            }
+        }
+    }
+
+    /// Vorticity ∇×u at `x`, 1/s.
+    pub fn vorticity(&self, x: &Vec3) -> Vec3 {
+        match self {
+            Flow::Quiescent | Flow::Uniform { .. } => Vec3::zeros(),
+            Flow::PlanePoiseuille {
+                flow_axis,
+                normal_axis,
+                lo,
+                hi,
+                mean,
+            } => {
+                let h = hi - lo;
+                let s = ((x[*normal_axis] - lo) / h).clamp(0.0, 1.0);
+                let dudy = 6.0 * mean * (1.0 - 2.0 * s) / h;
+                // ∇×u for u = u_f(y) e_f: (e_y × e_f) du/dy, with e_y the normal axis
+                let mut ey = Vec3::zeros();
+                ey[*normal_axis] = 1.0;
+                let mut ef = Vec3::zeros();
+                ef[*flow_axis] = 1.0;
+                ey.cross(&ef) * dudy
+            }
+        }
+    }
+}
+
+impl FluidCoupling for Flow {
+    fn add_forces(&self, view: &CouplingView<'_>, force: &mut [Vec3], torque: &mut [Vec3]) {
+        let eta = view.viscosity;
+        for i in 0..view.x.len() {
+            let a = view.hydrodynamic_radius[i];
+            force[i] += 6.0 * PI * eta * a * (self.velocity(&view.x[i]) - view.v[i]);
+            torque[i] +=
+                8.0 * PI * eta * a.powi(3) * (0.5 * self.vorticity(&view.x[i]) - view.w[i]);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn poiseuille_profile_mean_and_vorticity() {
+        let f = Flow::PlanePoiseuille {
+            flow_axis: 0,
+            normal_axis: 2,
+            lo: 0.0,
+            hi: 2.0,
+            mean: 1.0,
+        }
+        .validated()
+        .unwrap();
+        // centre: 1.5 × mean; walls: 0
+        assert!((f.velocity(&Vec3::new(0.0, 0.0, 1.0)).x - 1.5).abs() < 1e-15);
+        assert_eq!(f.velocity(&Vec3::new(0.0, 0.0, 0.0)).x, 0.0);
+        // mean over the gap by Simpson's rule (exact for a parabola)
+        let u = |z: f64| f.velocity(&Vec3::new(0.0, 0.0, z)).x;
+        let mean = (u(0.0) + 4.0 * u(1.0) + u(2.0)) / 6.0;
+        assert!((mean - 1.0).abs() < 1e-15);
+        // ω_y = ∂u_x/∂z = 6ū/h at the lower wall = 3 1/s; ∇×(u_x(z) e_x) = (0, ∂u_x/∂z, 0)
+        let w = f.vorticity(&Vec3::new(0.0, 0.0, 0.0));
+        assert!((w - Vec3::new(0.0, 3.0, 0.0)).norm() < 1e-14, "{w}");
+    }
+
+    #[test]
+    fn stokes_drag_of_a_particle_at_rest_in_uniform_flow() {
+        let f = Flow::Uniform {
+            velocity: Vec3::new(1e-3, 0.0, 0.0),
+        };
+        let (x, v, w, a) = ([Vec3::zeros()], [Vec3::zeros()], [Vec3::zeros()], [1e-6]);
+        let view = CouplingView {
+            x: &x,
+            v: &v,
+            w: &w,
+            hydrodynamic_radius: &a,
+            viscosity: 1e-3,
+        };
+        let (mut force, mut torque) = ([Vec3::zeros()], [Vec3::zeros()]);
+        f.add_forces(&view, &mut force, &mut torque);
+        // 6π · 1e-3 · 1e-6 · 1e-3 = 1.884956e-11 N
+        assert!((force[0].x - 1.884_955_6e-11).abs() < 1e-18);
+        assert_eq!(torque[0], Vec3::zeros());
+    }
+
+    #[test]
+    fn bad_axes_refused() {
+        let f = Flow::PlanePoiseuille {
+            flow_axis: 1,
+            normal_axis: 1,
+            lo: 0.0,
+            hi: 1.0,
+            mean: 1.0,
+        };
+        assert!(f.validated().is_err());
+    }
+}

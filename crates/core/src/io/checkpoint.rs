@@ -1,0 +1,19 @@
+//! The restartable state of a simulation.
+
+use crate::forces::History;
+use crate::particles::ParticleSet;
+
+/// The complete restartable state (tangential histories included).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Checkpoint {
+    /// Time, s.
+    pub time: f64,
+    /// Steps done.
+    pub steps: u64,
+    /// Particles (forces and torques of the last step included: velocity Verlet needs them).
+    pub particles: ParticleSet,
+    /// Per-particle contact histories.
+    pub histories: Vec<Vec<History>>,
+    /// Random generator state (JSON of its serde form).
+    pub rng: String,
+}

@@ -1,0 +1,337 @@
+//! The HDF5 file of a DEM run (DESIGN "HDF5 layout"): root attributes and `/config`,
+//! appended `/series/*`, one group per frame under `/frames/NNNNNN/particles`, and the
+//! latest `/checkpoint`. Every call flushes before it returns, so a killed run leaves a
+//! readable file holding every frame written so far. An XDMF sidecar (`<file>.xdmf`) is
+//! rewritten with each frame so ParaView shows the particles over time.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use hdf5::types::VarLenUnicode;
+use hdf5::{Dataset, Extent, File, Group};
+
+use super::Checkpoint;
+use crate::Vec3;
+use crate::error::{Error, Result};
+use crate::forces::History;
+use crate::particles::ParticleSet;
+
+fn err(path: &Path) -> impl Fn(hdf5::Error) -> Error + '_ {
+    move |e| Error::Io {
+        path: path.display().to_string(),
+        reason: e.to_string(),
+    }
+}
+
+/// Names of the appended series, in file order, with their units.
+pub const SERIES: [(&str, &str); 6] = [
+    ("time", "s"),
+    ("step", "1"),
+    ("n_particles", "1"),
+    ("n_contacts", "1"),
+    ("kinetic_energy", "J"),
+    ("max_speed", "m/s"),
+];
+
+/// One row of `/series`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SeriesRow {
+    /// Time, s.
+    pub time: f64,
+    /// Step.
+    pub step: u64,
+    /// Particle count.
+    pub n_particles: usize,
+    /// Contacts (overlapping pairs and wall contacts, each counted once per particle side).
+    pub n_contacts: u64,
+    /// Kinetic energy, J.
+    pub kinetic_energy: f64,
+    /// Largest particle speed, m/s.
+    pub max_speed: f64,
+}
+
+/// Writer of one run file.
+pub struct RunWriter {
+    path: PathBuf,
+    file: File,
+    series: Vec<Dataset>,
+    frames: Vec<(f64, usize, String)>,
+}
+
+fn flat(v: &[Vec3]) -> ndarray::Array2<f64> {
+    let mut a = ndarray::Array2::zeros((v.len(), 3));
+    for (i, x) in v.iter().enumerate() {
+        for k in 0..3 {
+            a[[i, k]] = x[k];
+        }
+    }
+    a
+}
+
+fn unflat(a: &ndarray::Array2<f64>) -> Vec<Vec3> {
+    a.rows()
+        .into_iter()
+        .map(|r| Vec3::new(r[0], r[1], r[2]))
+        .collect()
+}
+
+fn write_vec3(g: &Group, name: &str, v: &[Vec3], unit: &str) -> hdf5::Result<()> {
+    let ds = g.new_dataset_builder().with_data(&flat(v)).create(name)?;
+    unit_attr(&ds, unit)
+}
+
+fn unit_attr(ds: &Dataset, unit: &str) -> hdf5::Result<()> {
+    let u: VarLenUnicode = unit.parse().unwrap_or_default();
+    ds.new_attr::<VarLenUnicode>()
+        .create("unit")?
+        .write_scalar(&u)
+}
+
+impl RunWriter {
+    /// Creates (truncates) the file and writes the configuration.
+    pub fn create(path: &Path, config_json: &str) -> Result<Self> {
+        let file = super::hdf5::create(path, config_json)?;
+        let series = (|| -> hdf5::Result<Vec<Dataset>> {
+            let g = file.create_group("series")?;
+            SERIES
+                .iter()
+                .map(|(name, unit)| {
+                    let ds = g
+                        .new_dataset::<f64>()
+                        .chunk(256)
+                        .shape(Extent::resizable(0))
+                        .create(*name)?;
+                    unit_attr(&ds, unit)?;
+                    Ok(ds)
+                })
+                .collect()
+        })()
+        .map_err(err(path))?;
+        file.create_group("frames").map_err(err(path))?;
+        file.flush().map_err(err(path))?;
+        Ok(Self {
+            path: path.to_path_buf(),
+            file,
+            series,
+            frames: Vec::new(),
+        })
+    }
+
+    /// The file's path.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Appends one row to every series.
+    pub fn append_series(&mut self, row: &SeriesRow) -> Result<()> {
+        let values = [
+            row.time,
+            row.step as f64,
+            row.n_particles as f64,
+            row.n_contacts as f64,
+            row.kinetic_energy,
+            row.max_speed,
+        ];
+        (|| -> hdf5::Result<()> {
+            for (ds, v) in self.series.iter().zip(values) {
+                let n = ds.shape()[0];
+                ds.resize(n + 1)?;
+                ds.write_slice(&[v], n..n + 1)?;
+            }
+            self.file.flush()
+        })()
+        .map_err(err(&self.path))
+    }
+
+    /// Writes a frame of the particle state; `contacts` per particle.
+    pub fn write_frame(
+        &mut self,
+        time: f64,
+        step: u64,
+        p: &ParticleSet,
+        contacts: &[u32],
+    ) -> Result<()> {
+        let name = format!("{:06}", self.frames.len());
+        (|| -> hdf5::Result<()> {
+            let g = self.file.group("frames")?.create_group(&name)?;
+            g.new_attr::<f64>().create("time")?.write_scalar(&time)?;
+            g.new_attr::<u64>().create("step")?.write_scalar(&step)?;
+            let q = g.create_group("particles")?;
+            q.new_dataset_builder().with_data(&p.id).create("id")?;
+            write_vec3(&q, "position", &p.x, "m")?;
+            write_vec3(&q, "velocity", &p.v, "m/s")?;
+            write_vec3(&q, "omega", &p.w, "rad/s")?;
+            let r = q
+                .new_dataset_builder()
+                .with_data(&p.radius)
+                .create("radius")?;
+            unit_attr(&r, "m")?;
+            q.new_dataset_builder()
+                .with_data(&p.species)
+                .create("species")?;
+            q.new_dataset_builder()
+                .with_data(contacts)
+                .create("coordination")?;
+            self.file.flush()
+        })()
+        .map_err(err(&self.path))?;
+        self.frames.push((time, p.len(), name));
+        self.write_xdmf()
+    }
+
+    fn write_xdmf(&self) -> Result<()> {
+        let h5 = self
+            .path
+            .file_name()
+            .map(|f| f.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let mut s = String::from(
+            "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n<Domain>\n<Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n",
+        );
+        for (time, n, name) in &self.frames {
+            let base = format!("{h5}:/frames/{name}/particles");
+            let _ = write!(
+                s,
+                "<Grid Name=\"{name}\" GridType=\"Uniform\">\n<Time Value=\"{time:e}\"/>\n\
+                 <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"{n}\"/>\n\
+                 <Geometry GeometryType=\"XYZ\"><DataItem Dimensions=\"{n} 3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">{base}/position</DataItem></Geometry>\n\
+                 <Attribute Name=\"radius\" AttributeType=\"Scalar\" Center=\"Node\"><DataItem Dimensions=\"{n}\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">{base}/radius</DataItem></Attribute>\n\
+                 <Attribute Name=\"velocity\" AttributeType=\"Vector\" Center=\"Node\"><DataItem Dimensions=\"{n} 3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">{base}/velocity</DataItem></Attribute>\n\
+                 <Attribute Name=\"coordination\" AttributeType=\"Scalar\" Center=\"Node\"><DataItem Dimensions=\"{n}\" NumberType=\"UInt\" Precision=\"4\" Format=\"HDF\">{base}/coordination</DataItem></Attribute>\n\
+                 </Grid>\n"
+            );
+        }
+        s.push_str("</Grid>\n</Domain>\n</Xdmf>\n");
+        let xdmf = self.path.with_extension("xdmf");
+        std::fs::write(&xdmf, s).map_err(|e| Error::Io {
+            path: xdmf.display().to_string(),
+            reason: e.to_string(),
+        })
+    }
+
+    /// Replaces `/checkpoint` with `state`.
+    pub fn write_checkpoint(&mut self, state: &Checkpoint) -> Result<()> {
+        (|| -> hdf5::Result<()> {
+            if self.file.link_exists("checkpoint") {
+                self.file.unlink("checkpoint")?;
+            }
+            let g = self.file.create_group("checkpoint")?;
+            g.new_attr::<f64>()
+                .create("time")?
+                .write_scalar(&state.time)?;
+            g.new_attr::<u64>()
+                .create("steps")?
+                .write_scalar(&state.steps)?;
+            let p = &state.particles;
+            g.new_attr::<u64>()
+                .create("next_id")?
+                .write_scalar(&p.next_id)?;
+            let rng: VarLenUnicode = state.rng.parse().unwrap_or_default();
+            g.new_attr::<VarLenUnicode>()
+                .create("rng")?
+                .write_scalar(&rng)?;
+            g.new_dataset_builder().with_data(&p.id).create("id")?;
+            g.new_dataset_builder()
+                .with_data(&p.species)
+                .create("species")?;
+            for (name, v) in [
+                ("x", &p.x),
+                ("v", &p.v),
+                ("w", &p.w),
+                ("f", &p.f),
+                ("t", &p.t),
+            ] {
+                g.new_dataset_builder().with_data(&flat(v)).create(name)?;
+            }
+            for (name, v) in [
+                ("radius", &p.radius),
+                ("mass", &p.mass),
+                ("inertia", &p.inertia),
+            ] {
+                g.new_dataset_builder()
+                    .with_data(v.as_slice())
+                    .create(name)?;
+            }
+            let mut offsets = Vec::with_capacity(state.histories.len() + 1);
+            offsets.push(0u64);
+            let (mut keys, mut xi) = (Vec::new(), Vec::new());
+            for h in &state.histories {
+                keys.extend(h.iter().map(|c| c.key));
+                xi.extend(h.iter().map(|c| c.xi));
+                offsets.push(keys.len() as u64);
+            }
+            g.new_dataset_builder()
+                .with_data(&offsets)
+                .create("history_offsets")?;
+            g.new_dataset_builder()
+                .with_data(&keys)
+                .create("history_keys")?;
+            g.new_dataset_builder()
+                .with_data(&flat(&xi))
+                .create("history_xi")?;
+            self.file.flush()
+        })()
+        .map_err(err(&self.path))
+    }
+}
+
+/// Reads `/config` and `/checkpoint` of a run file.
+pub fn read_checkpoint(path: &Path) -> Result<(String, Checkpoint)> {
+    let e = err(path);
+    let file = File::open(path).map_err(&e)?;
+    if !file.link_exists("checkpoint") {
+        return Err(Error::Invalid {
+            parameter: "checkpoint".into(),
+            reason: format!(
+                "{} holds no /checkpoint (write one with checkpoint_every or at the end of a run)",
+                path.display()
+            ),
+        });
+    }
+    (|| -> hdf5::Result<(String, Checkpoint)> {
+        let config: VarLenUnicode = file.dataset("config")?.read_scalar()?;
+        let g = file.group("checkpoint")?;
+        let vec3 = |name: &str| -> hdf5::Result<Vec<Vec3>> {
+            Ok(unflat(&g.dataset(name)?.read_2d::<f64>()?))
+        };
+        let particles = ParticleSet {
+            id: g.dataset("id")?.read_raw()?,
+            species: g.dataset("species")?.read_raw()?,
+            x: vec3("x")?,
+            v: vec3("v")?,
+            w: vec3("w")?,
+            f: vec3("f")?,
+            t: vec3("t")?,
+            radius: g.dataset("radius")?.read_raw()?,
+            mass: g.dataset("mass")?.read_raw()?,
+            inertia: g.dataset("inertia")?.read_raw()?,
+            next_id: g.attr("next_id")?.read_scalar()?,
+        };
+        let offsets: Vec<u64> = g.dataset("history_offsets")?.read_raw()?;
+        let keys: Vec<u64> = g.dataset("history_keys")?.read_raw()?;
+        let xi = vec3("history_xi")?;
+        let histories = offsets
+            .windows(2)
+            .map(|w| {
+                (w[0] as usize..w[1] as usize)
+                    .map(|k| History {
+                        key: keys[k],
+                        xi: xi[k],
+                    })
+                    .collect()
+            })
+            .collect();
+        let rng: VarLenUnicode = g.attr("rng")?.read_scalar()?;
+        Ok((
+            config.as_str().to_string(),
+            Checkpoint {
+                time: g.attr("time")?.read_scalar()?,
+                steps: g.attr("steps")?.read_scalar()?,
+                particles,
+                histories,
+                rng: rng.as_str().to_string(),
+            },
+        ))
+    })()
+    .map_err(e)
+}

@@ -1,0 +1,881 @@
+//! The DEM simulation: particles, walls, colloid and contact models, a prescribed or
+//! coupled fluid, and the step loop (DESIGN "Data flow").
+
+use serde::{Deserialize, Serialize};
+
+use crate::Vec3;
+use crate::colloid::PairGeometry;
+use crate::colloid::lubrication::Lubrication;
+use crate::colloid::table::ForceTable;
+use crate::contact::hertz::HertzPair;
+use crate::contact::multi_hertz::MultiHertz;
+use crate::domain::Domain;
+use crate::error::{Check, Error, Result};
+use crate::flow::{CouplingView, Flow, FluidCoupling};
+use crate::forces::{self, ForceContext, History, PairModel, ParticleOutput};
+use crate::integrate;
+use crate::interactions::InteractionSpec;
+use crate::materials::Material;
+use crate::neighbor::NeighborList;
+use crate::particles::ParticleSet;
+use crate::properties::{Water, WaterConfig};
+use crate::species::{Body, Species};
+use crate::timestep::{Damper, Spring, TimestepReport, rayleigh_time};
+use crate::walls::{Wall, WallContact, WallShape};
+use rand::{RngExt, SeedableRng};
+use rand_pcg::Pcg64;
+
+/// Nodes of each colloid force table (cubic Hermite; error ≈ 1e-10 of max |F|, see
+/// `colloid::table`).
+pub const TABLE_NODES: usize = 1024;
+/// Relative force level defining the colloid cut-off distance (SPEC §2).
+pub const TABLE_CUTOFF: f64 = 1e-6;
+/// Overlap (fraction of the radius) beyond which a run is stopped as blown up.
+pub const BLOW_UP_OVERLAP: f64 = 0.5;
+/// Allowed initial overlap, as a fraction of the smaller radius.
+pub const OVERLAP_TOLERANCE: f64 = 0.01;
+
+/// Squeeze-film lubrication settings (SPEC §2.6).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LubricationSpec {
+    /// Gap below which the force is held constant, m.
+    pub min_gap: f64,
+    /// Gap beyond which it is off, m (default a/2 of the smallest particle).
+    pub range: Option<f64>,
+}
+
+/// A wall with its material.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WallSpec {
+    /// Name (for outputs).
+    pub name: String,
+    /// Geometry.
+    pub shape: WallShape,
+    /// Material (contact and colloid laws).
+    pub material: Material,
+}
+
+/// The whole configuration of a DEM run, stored verbatim in outputs.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationConfig {
+    /// The medium.
+    pub medium: WaterConfig,
+    /// Species.
+    pub species: Vec<Species>,
+    /// Walls.
+    #[serde(default)]
+    pub walls: Vec<WallSpec>,
+    /// Box.
+    pub domain: Domain,
+    /// Colloid forces (None: contact only).
+    #[serde(default)]
+    pub interactions: Option<InteractionSpec>,
+    /// Lubrication (None: off).
+    #[serde(default)]
+    pub lubrication: Option<LubricationSpec>,
+    /// Prescribed flow (None: no fluid forces at all).
+    #[serde(default)]
+    pub flow: Option<Flow>,
+    /// Gravity, m/s² (buoyancy included).
+    #[serde(default)]
+    pub gravity: Vec3,
+    /// Time step, s.
+    pub dt: f64,
+    /// Random seed (insertion).
+    #[serde(default)]
+    pub seed: u64,
+    /// Verlet skin, m (default 10 % of the smallest radius).
+    #[serde(default)]
+    pub skin: Option<f64>,
+    /// Run even when `dt` exceeds the stable bound of [`Simulation::suggest_timestep`].
+    #[serde(default)]
+    pub allow_unstable_dt: bool,
+}
+
+/// Impact speed at which the Hertz collision-time bound is checked before a run, m/s
+/// (colloids at membranes move at mm/s–cm/s).
+pub const CHECK_SPEED: f64 = 0.01;
+
+/// How many particles an insertion places.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum InsertionTarget {
+    /// Exactly this many.
+    Count(usize),
+    /// Enough to fill this volume fraction of the region.
+    VolumeFraction(f64),
+}
+
+/// A running simulation.
+pub struct Simulation {
+    config: SimulationConfig,
+    water: Water,
+    particles: ParticleSet,
+    neighbors: NeighborList,
+    pair_models: Vec<PairModel>,
+    wall_models: Vec<PairModel>,
+    walls: Vec<Wall>,
+    hydrodynamic_factor: Vec<f64>,
+    histories: Vec<Vec<History>>,
+    outputs: Vec<ParticleOutput>,
+    hydro_radius: Vec<f64>,
+    range: f64,
+    time: f64,
+    steps: u64,
+    forces_valid: bool,
+    rng: Pcg64,
+}
+
+fn pair_model(
+    spec: &SimulationConfig,
+    water: &Water,
+    a: &Species,
+    b: Option<&Species>,
+    wall: Option<&Material>,
+) -> Result<PairModel> {
+    let (ra, ma) = (a.radius(), a.mass());
+    let (geometry, hertz, other) = match (b, wall) {
+        (Some(b), _) => (
+            PairGeometry::sphere_sphere(ra, b.radius())?,
+            HertzPair::new(
+                &a.material.mechanical,
+                ra,
+                ma,
+                &b.material.mechanical,
+                b.radius(),
+                b.mass(),
+            )?,
+            &b.material,
+        ),
+        (None, Some(w)) => (
+            PairGeometry::sphere_plate(ra)?,
+            HertzPair::new(
+                &a.material.mechanical,
+                ra,
+                ma,
+                &w.mechanical,
+                f64::INFINITY,
+                f64::INFINITY,
+            )?,
+            w,
+        ),
+        (None, None) => unreachable!("a pair model has a partner"),
+    };
+    let colloid = match &spec.interactions {
+        Some(i) => {
+            let law = i.pair_law(&a.material, other, water, geometry)?;
+            Some(ForceTable::with_cutoff(
+                &law.law,
+                i.closest_approach,
+                TABLE_CUTOFF,
+                TABLE_NODES,
+            )?)
+        }
+        None => None,
+    };
+    let lubrication = match &spec.lubrication {
+        Some(l) => {
+            let rmin = spec
+                .species
+                .iter()
+                .map(Species::radius)
+                .fold(f64::INFINITY, f64::min);
+            let range = l.range.unwrap_or(0.5 * rmin);
+            Some(Lubrication::new(
+                water.viscosity,
+                geometry,
+                l.min_gap,
+                range,
+            )?)
+        }
+        None => None,
+    };
+    let multi_hertz = match (&a.body, b.map(|b| &b.body), wall) {
+        (Body::Hard { .. }, None | Some(Body::Hard { .. }), _) => None,
+        (Body::Microgel(g), Some(Body::Microgel(h)), _) if g == h => Some(MultiHertz::pair(g)),
+        (Body::Microgel(g), None, Some(w)) => Some(MultiHertz::wall(
+            g,
+            w.mechanical.young,
+            w.mechanical.poisson,
+        )?),
+        _ => {
+            return Err(Error::Invalid {
+                parameter: "species".into(),
+                reason: format!(
+                    "contacts between {:?} and {:?} are not modelled: SPEC §1.4 defines \
+                     microgel–microgel (identical gels) and microgel–wall contacts only",
+                    a.name,
+                    b.map_or("a wall", |b| b.name.as_str())
+                ),
+            });
+        }
+    };
+    Ok(PairModel {
+        hertz,
+        multi_hertz,
+        colloid,
+        lubrication,
+    })
+}
+
+/// Stiffness (N/m) that bounds an explicit step for a colloid law: the largest
+/// restoring stiffness −dF/dD at its stable equilibria (F changing from repulsive to
+/// attractive with growing D — the secondary minima), where a particle can oscillate.
+/// Elsewhere the force is bounded (held constant below the closest approach), so a
+/// particle crossing the steep van der Waals zone at contact cannot go unstable there;
+/// the adhesive contact itself is bounded by the Hertz collision time. Sampled on 2000
+/// log-spaced separations from the closest approach to the cut-off.
+fn table_stiffness(t: &ForceTable) -> f64 {
+    let (lo, hi) = (t.d_min(), t.cutoff());
+    let n = 2000;
+    let ratio = (hi / lo).ln() / n as f64;
+    let d = |k: usize| lo * (ratio * k as f64).exp();
+    (0..n)
+        .filter(|&k| t.force(d(k)) > 0.0 && t.force(d(k + 1)) <= 0.0)
+        .map(|k| (t.force(d(k)) - t.force(d(k + 1))) / (d(k + 1) - d(k)))
+        .fold(0.0, f64::max)
+}
+
+/// A cell hash of sphere centres for non-overlapping random insertion.
+struct InsertionGrid {
+    cell: f64,
+    cells: std::collections::HashMap<[i64; 3], Vec<(Vec3, f64)>>,
+}
+
+impl InsertionGrid {
+    fn key(&self, x: &Vec3, domain: &Domain) -> [i64; 3] {
+        let mut k = [0; 3];
+        for a in 0..3 {
+            k[a] = ((x[a] - domain.lo[a]) / self.cell).floor() as i64;
+        }
+        k
+    }
+
+    fn insert(&mut self, x: Vec3, r: f64, domain: &Domain) {
+        let k = self.key(&x, domain);
+        self.cells.entry(k).or_default().push((x, r));
+    }
+
+    fn free(&self, x: &Vec3, r: f64, domain: &Domain) -> bool {
+        let l = domain.lengths();
+        let n: Vec<i64> = (0..3)
+            .map(|a| ((l[a] / self.cell).floor() as i64).max(1))
+            .collect();
+        let k = self.key(x, domain);
+        let mut seen = Vec::with_capacity(27);
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    let mut c = [k[0] + dx, k[1] + dy, k[2] + dz];
+                    for a in 0..3 {
+                        if domain.periodic[a] {
+                            c[a] = c[a].rem_euclid(n[a]);
+                        }
+                    }
+                    if seen.contains(&c) {
+                        continue;
+                    }
+                    seen.push(c);
+                    if let Some(list) = self.cells.get(&c)
+                        && list
+                            .iter()
+                            .any(|(y, b)| domain.minimum_image(y - x).norm() < r + b)
+                    {
+                        return false;
+                    }
+                }
+            }
+        }
+        true
+    }
+}
+
+impl Simulation {
+    /// Validates the configuration and builds every model.
+    pub fn new(config: SimulationConfig) -> Result<Self> {
+        if config.species.is_empty() {
+            return Err(Error::Invalid {
+                parameter: "species".into(),
+                reason: "at least one species is needed".into(),
+            });
+        }
+        if config.species.len() > u16::MAX as usize {
+            return Err(Error::Invalid {
+                parameter: "species".into(),
+                reason: "too many species".into(),
+            });
+        }
+        let species: Vec<Species> = config
+            .species
+            .iter()
+            .cloned()
+            .map(Species::validated)
+            .collect::<Result<_>>()?;
+        let config = SimulationConfig { species, ..config };
+        Check::new("dt", "s", config.dt).positive()?;
+        for k in 0..3 {
+            Check::new("gravity", "m/s^2", config.gravity[k]).finite()?;
+        }
+        let domain = Domain::new(config.domain.lo, config.domain.hi, config.domain.periodic)?;
+        let config = SimulationConfig {
+            domain,
+            flow: config.flow.clone().map(Flow::validated).transpose()?,
+            ..config
+        };
+        let water = config.medium.resolve()?;
+        let interactions = config
+            .interactions
+            .clone()
+            .map(InteractionSpec::validated)
+            .transpose()?;
+        let config = SimulationConfig {
+            interactions,
+            ..config
+        };
+        let walls = config
+            .walls
+            .iter()
+            .map(|w| {
+                w.material.clone().validated()?;
+                Wall::new(w.name.clone(), w.shape.clone())
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let ns = config.species.len();
+        let mut pair_models = Vec::with_capacity(ns * ns);
+        for a in 0..ns {
+            for b in 0..ns {
+                let (lo, hi) = (a.min(b), a.max(b));
+                pair_models.push(pair_model(
+                    &config,
+                    &water,
+                    &config.species[lo],
+                    Some(&config.species[hi]),
+                    None,
+                )?);
+            }
+        }
+        let mut wall_models = Vec::with_capacity(ns * walls.len());
+        for s in &config.species {
+            for w in &config.walls {
+                wall_models.push(pair_model(&config, &water, s, None, Some(&w.material))?);
+            }
+        }
+        let rmin = config
+            .species
+            .iter()
+            .map(Species::radius)
+            .fold(f64::INFINITY, f64::min);
+        let skin = Check::new("skin", "m", config.skin.unwrap_or(0.1 * rmin)).positive()?;
+        let range = pair_models.iter().map(PairModel::range).fold(0.0, f64::max);
+        let hydrodynamic_factor = config
+            .species
+            .iter()
+            .map(|s| s.hydrodynamic_factor)
+            .collect();
+        let rng = Pcg64::seed_from_u64(config.seed);
+        let sim = Self {
+            neighbors: NeighborList::new(skin)?,
+            config,
+            water,
+            particles: ParticleSet::default(),
+            pair_models,
+            wall_models,
+            walls,
+            hydrodynamic_factor,
+            histories: Vec::new(),
+            outputs: Vec::new(),
+            hydro_radius: Vec::new(),
+            range,
+            time: 0.0,
+            steps: 0,
+            forces_valid: false,
+            rng,
+        };
+        let report = sim.suggest_timestep(CHECK_SPEED)?;
+        if sim.config.dt > report.stable && !sim.config.allow_unstable_dt {
+            return Err(Error::OutOfRange {
+                parameter: "dt".into(),
+                unit: "s",
+                value: sim.config.dt,
+                valid: format!(
+                    "<= {:e} s, the {:?} bound (suggested {:e} s; set allow_unstable_dt to force)",
+                    report.stable, report.limited_by, report.suggested
+                ),
+            });
+        }
+        Ok(sim)
+    }
+
+    /// Time-step bounds of this system (SPEC §1.5) for impacts at `speed` (m/s).
+    pub fn suggest_timestep(&self, speed: f64) -> Result<TimestepReport> {
+        let speed = Check::new("speed", "m/s", speed).positive()?;
+        let rayleigh = self
+            .config
+            .species
+            .iter()
+            .map(|s| {
+                let m = &s.material.mechanical;
+                rayleigh_time(s.radius(), m.density, m.young, m.poisson)
+            })
+            .fold(f64::INFINITY, f64::min);
+        let models = || self.pair_models.iter().chain(self.wall_models.iter());
+        let hertz = models()
+            .map(|m| m.hertz.collision_time(speed))
+            .fold(f64::INFINITY, f64::min);
+        let lubrication = models()
+            .filter_map(|m| {
+                m.lubrication.as_ref().map(|l| Damper {
+                    m_eff: m.hertz.m_eff,
+                    coefficient: l.coefficient(l.min_gap()),
+                })
+            })
+            .min_by(|a, b| (a.m_eff / a.coefficient).total_cmp(&(b.m_eff / b.coefficient)));
+        let colloid = models()
+            .filter_map(|m| {
+                m.colloid.as_ref().map(|t| Spring {
+                    m_eff: m.hertz.m_eff,
+                    stiffness: table_stiffness(t),
+                })
+            })
+            .min_by(|a, b| (a.m_eff / a.stiffness).total_cmp(&(b.m_eff / b.stiffness)));
+        TimestepReport::new(rayleigh, hertz, lubrication, true, colloid)
+    }
+
+    /// Adds particles of species `species` (index) at `positions` with `velocities`
+    /// (zero if None). Refuses positions outside the box, non-finite values and overlaps
+    /// beyond [`OVERLAP_TOLERANCE`] of the smaller radius; returns the new ids.
+    pub fn add_particles(
+        &mut self,
+        species: usize,
+        positions: &[Vec3],
+        velocities: Option<&[Vec3]>,
+    ) -> Result<Vec<u64>> {
+        let s = self
+            .config
+            .species
+            .get(species)
+            .ok_or_else(|| Error::Invalid {
+                parameter: "species".into(),
+                reason: format!(
+                    "index {species} but only {} species are defined",
+                    self.config.species.len()
+                ),
+            })?;
+        if let Some(v) = velocities
+            && v.len() != positions.len()
+        {
+            return Err(Error::Invalid {
+                parameter: "velocities".into(),
+                reason: format!("{} velocities for {} positions", v.len(), positions.len()),
+            });
+        }
+        let (a, m, inertia) = (s.radius(), s.mass(), s.inertia());
+        let domain = self.config.domain;
+        for (k, x) in positions.iter().enumerate() {
+            if !(x.iter().all(|c| c.is_finite())) {
+                return Err(Error::Invalid {
+                    parameter: "positions".into(),
+                    reason: format!("particle {k}: non-finite position"),
+                });
+            }
+            if !domain.contains(x) {
+                return Err(Error::Invalid {
+                    parameter: "positions".into(),
+                    reason: format!(
+                        "particle {k} at ({:e}, {:e}, {:e}) m is outside the domain",
+                        x.x, x.y, x.z
+                    ),
+                });
+            }
+            if let Some(v) = velocities
+                && !v[k].iter().all(|c| c.is_finite())
+            {
+                return Err(Error::Invalid {
+                    parameter: "velocities".into(),
+                    reason: format!("particle {k}: non-finite velocity"),
+                });
+            }
+        }
+        // overlap check against existing and new particles (O(N·M), insertion is rare)
+        let existing: Vec<(Vec3, f64)> = self
+            .particles
+            .x
+            .iter()
+            .cloned()
+            .zip(self.particles.radius.iter().cloned())
+            .collect();
+        for (k, x) in positions.iter().enumerate() {
+            let others = existing
+                .iter()
+                .cloned()
+                .chain(positions[..k].iter().map(|y| (*y, a)));
+            for (y, b) in others {
+                let gap = domain.minimum_image(y - x).norm() - a - b;
+                if gap < -OVERLAP_TOLERANCE * a.min(b) {
+                    return Err(Error::Invalid {
+                        parameter: "positions".into(),
+                        reason: format!(
+                            "particle {k} overlaps another by {:e} m (tolerance {:e} m)",
+                            -gap,
+                            OVERLAP_TOLERANCE * a.min(b)
+                        ),
+                    });
+                }
+            }
+        }
+        let mut ids = Vec::with_capacity(positions.len());
+        for (k, x) in positions.iter().enumerate() {
+            let v = velocities.map_or(Vec3::zeros(), |v| v[k]);
+            ids.push(
+                self.particles
+                    .push(species as u16, *x, v, Vec3::zeros(), a, m, inertia),
+            );
+            self.histories.push(Vec::new());
+            self.outputs.push(ParticleOutput::default());
+            self.hydro_radius
+                .push(a * self.hydrodynamic_factor[species]);
+        }
+        self.forces_valid = false;
+        Ok(ids)
+    }
+
+    /// Inserts particles of `species` at random non-overlapping positions inside the box
+    /// [lo, hi] (clear of walls and of every particle, periodic images included): `count`
+    /// of them, or as many as reach `volume_fraction` of the box. Uses the run's seeded
+    /// generator (part of the checkpoint). Fails after `max_attempts` rejected draws.
+    pub fn insert_random(
+        &mut self,
+        species: usize,
+        lo: Vec3,
+        hi: Vec3,
+        target: InsertionTarget,
+        max_attempts: u64,
+    ) -> Result<Vec<u64>> {
+        let s = self
+            .config
+            .species
+            .get(species)
+            .ok_or_else(|| Error::Invalid {
+                parameter: "species".into(),
+                reason: format!(
+                    "index {species} but only {} species are defined",
+                    self.config.species.len()
+                ),
+            })?;
+        let a = s.radius();
+        let region = Domain::new(lo, hi, [false; 3])?;
+        let volume: f64 = (0..3).map(|k| region.lengths()[k]).product();
+        let count = match target {
+            InsertionTarget::Count(n) => n,
+            InsertionTarget::VolumeFraction(phi) => {
+                let phi = Check::new("volume_fraction", "1", phi).open_closed(0.0, 0.6)?;
+                (phi * volume / (4.0 / 3.0 * std::f64::consts::PI * a.powi(3))).round() as usize
+            }
+        };
+        for k in 0..3 {
+            if hi[k] - lo[k] < 2.0 * a {
+                return Err(Error::Invalid {
+                    parameter: "insertion region".into(),
+                    reason: format!(
+                        "axis {k} is {:e} m wide, narrower than a particle ({:e} m)",
+                        hi[k] - lo[k],
+                        2.0 * a
+                    ),
+                });
+            }
+        }
+        let domain = self.config.domain;
+        let rmax = self.particles.radius.iter().cloned().fold(a, f64::max);
+        let mut grid = InsertionGrid {
+            cell: 2.0 * rmax,
+            cells: Default::default(),
+        };
+        for i in 0..self.particles.len() {
+            grid.insert(self.particles.x[i], self.particles.radius[i], &domain);
+        }
+        let mut new = Vec::with_capacity(count);
+        let mut attempts = 0;
+        let mut scratch: Vec<WallContact> = Vec::new();
+        while new.len() < count {
+            attempts += 1;
+            if attempts > max_attempts {
+                return Err(Error::Invalid {
+                    parameter: "insertion".into(),
+                    reason: format!(
+                        "placed {} of {count} particles in {max_attempts} attempts: region too full",
+                        new.len()
+                    ),
+                });
+            }
+            let mut x = Vec3::zeros();
+            for k in 0..3 {
+                x[k] = lo[k] + a + (hi[k] - lo[k] - 2.0 * a) * self.rng.random::<f64>();
+            }
+            if !domain.contains(&x) || !grid.free(&x, a, &domain) {
+                continue;
+            }
+            let clear_of_walls = self.walls.iter().all(|w| {
+                w.contacts(&x, a, &mut scratch);
+                scratch.iter().all(|c| c.distance >= a)
+            });
+            if clear_of_walls {
+                grid.insert(x, a, &domain);
+                new.push(x);
+            }
+        }
+        self.add_particles(species, &new, None)
+    }
+
+    /// Deletes the particles whose centre lies in the box [lo, hi] (an outlet region);
+    /// returns how many.
+    pub fn delete_in(&mut self, lo: Vec3, hi: Vec3) -> usize {
+        let region = Domain {
+            lo,
+            hi,
+            periodic: [false; 3],
+        };
+        let keep: Vec<bool> = self
+            .particles
+            .x
+            .iter()
+            .map(|x| !region.contains(x))
+            .collect();
+        let removed = keep.iter().filter(|k| !**k).count();
+        if removed > 0 {
+            self.retain(&keep);
+        }
+        removed
+    }
+
+    fn retain(&mut self, keep: &[bool]) {
+        self.particles.retain(keep);
+        let mut k = 0;
+        self.histories.retain(|_| {
+            k += 1;
+            keep[k - 1]
+        });
+        let mut k = 0;
+        self.hydro_radius.retain(|_| {
+            k += 1;
+            keep[k - 1]
+        });
+        self.outputs.truncate(self.particles.len());
+        self.forces_valid = false;
+    }
+
+    /// The complete restartable state.
+    pub fn checkpoint(&self) -> crate::io::Checkpoint {
+        crate::io::Checkpoint {
+            time: self.time,
+            steps: self.steps,
+            particles: self.particles.clone(),
+            histories: self.histories.clone(),
+            rng: serde_json::to_string(&self.rng).unwrap_or_default(),
+        }
+    }
+
+    /// Rebuilds a simulation from its configuration and a checkpoint; continues to the
+    /// same trajectory as the uninterrupted run.
+    pub fn from_checkpoint(config: SimulationConfig, state: crate::io::Checkpoint) -> Result<Self> {
+        let mut sim = Self::new(config)?;
+        let n = state.particles.len();
+        if state.histories.len() != n {
+            return Err(Error::Invalid {
+                parameter: "checkpoint".into(),
+                reason: format!("{} histories for {n} particles", state.histories.len()),
+            });
+        }
+        sim.rng = serde_json::from_str(&state.rng).map_err(|e| Error::Invalid {
+            parameter: "checkpoint.rng".into(),
+            reason: e.to_string(),
+        })?;
+        sim.hydro_radius = (0..n)
+            .map(|i| {
+                state.particles.radius[i]
+                    * sim.hydrodynamic_factor[state.particles.species[i] as usize]
+            })
+            .collect();
+        sim.particles = state.particles;
+        sim.histories = state.histories;
+        sim.outputs = vec![ParticleOutput::default(); n];
+        sim.time = state.time;
+        sim.steps = state.steps;
+        sim.forces_valid = true;
+        Ok(sim)
+    }
+
+    /// Sets the angular velocities of all particles (rad/s), e.g. to launch rolling.
+    pub fn set_angular_velocities(&mut self, w: &[Vec3]) -> Result<()> {
+        if w.len() != self.particles.len() || !w.iter().all(|x| x.iter().all(|c| c.is_finite())) {
+            return Err(Error::Invalid {
+                parameter: "angular_velocities".into(),
+                reason: format!(
+                    "need {} finite vectors (rad/s), got {}",
+                    self.particles.len(),
+                    w.len()
+                ),
+            });
+        }
+        self.particles.w.copy_from_slice(w);
+        self.forces_valid = false;
+        Ok(())
+    }
+
+    fn compute_forces(&mut self) {
+        if self
+            .neighbors
+            .needs_rebuild(&self.config.domain, &self.particles.x)
+        {
+            // build cannot fail here: positions are checked finite after every step
+            let _ = self.neighbors.build(
+                &self.config.domain,
+                &self.particles.x,
+                &self.particles.radius,
+                self.range,
+            );
+        }
+        let ctx = ForceContext {
+            domain: &self.config.domain,
+            neighbors: &self.neighbors,
+            pair_models: &self.pair_models,
+            wall_models: &self.wall_models,
+            walls: &self.walls,
+            n_species: self.config.species.len(),
+            dt: self.config.dt,
+            previous: &self.histories,
+        };
+        forces::compute(&mut self.particles, &ctx, &mut self.outputs);
+        let p = &mut self.particles;
+        let g = self.config.gravity;
+        if g != Vec3::zeros() {
+            let rho_f = self.water.density;
+            for i in 0..p.len() {
+                let volume = 4.0 / 3.0 * std::f64::consts::PI * p.radius[i].powi(3);
+                p.f[i] += (p.mass[i] - rho_f * volume) * g;
+            }
+        }
+        if let Some(flow) = &self.config.flow {
+            let view = CouplingView {
+                x: &p.x,
+                v: &p.v,
+                w: &p.w,
+                hydrodynamic_radius: &self.hydro_radius,
+                viscosity: self.water.viscosity,
+            };
+            flow.add_forces(&view, &mut p.f, &mut p.t);
+        }
+    }
+
+    /// Advances `n` steps. Stops at the first non-finite value with the step, particle id
+    /// and cause.
+    pub fn step(&mut self, n: u64) -> Result<()> {
+        let dt = self.config.dt;
+        if !self.forces_valid {
+            self.compute_forces();
+            self.std_swap_histories();
+            self.forces_valid = true;
+        }
+        for _ in 0..n {
+            integrate::half_kick(&mut self.particles, dt);
+            integrate::lubricate(&mut self.particles, &self.outputs, 0.5 * dt);
+            integrate::drift(&mut self.particles, dt);
+            for x in &mut self.particles.x {
+                self.config.domain.wrap(x);
+            }
+            self.compute_forces();
+            integrate::half_kick(&mut self.particles, dt);
+            integrate::lubricate(&mut self.particles, &self.outputs, 0.5 * dt);
+            self.std_swap_histories();
+            self.steps += 1;
+            self.time += dt;
+            self.check_finite()?;
+        }
+        Ok(())
+    }
+
+    fn std_swap_histories(&mut self) {
+        for (h, o) in self.histories.iter_mut().zip(self.outputs.iter_mut()) {
+            std::mem::swap(h, &mut o.history);
+        }
+    }
+
+    fn check_finite(&self) -> Result<()> {
+        let p = &self.particles;
+        for i in 0..p.len() {
+            let overlap = self.outputs[i].max_overlap_ratio;
+            let cause = if !p.x[i].iter().all(|c| c.is_finite()) {
+                "a non-finite position".to_string()
+            } else if !p.v[i].iter().all(|c| c.is_finite()) {
+                "a non-finite velocity".to_string()
+            } else if !p.w[i].iter().all(|c| c.is_finite()) {
+                "a non-finite angular velocity".to_string()
+            } else if overlap > BLOW_UP_OVERLAP {
+                format!("an overlap of {:.0} % of its radius", 100.0 * overlap)
+            } else {
+                continue;
+            };
+            return Err(Error::Invalid {
+                parameter: "simulation".into(),
+                reason: format!(
+                    "blew up at step {} (t = {:e} s): particle id {} has {cause} (force {:?} N); reduce dt",
+                    self.steps,
+                    self.time,
+                    p.id[i],
+                    p.f[i].as_slice()
+                ),
+            });
+        }
+        Ok(())
+    }
+
+    /// Runs until `time` (s).
+    pub fn run_until(&mut self, time: f64) -> Result<()> {
+        let remaining = ((time - self.time) / self.config.dt).round();
+        if remaining > 0.0 {
+            self.step(remaining as u64)?;
+        }
+        Ok(())
+    }
+
+    /// Simulated time, s.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Steps done.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// The particles.
+    pub fn particles(&self) -> &ParticleSet {
+        &self.particles
+    }
+
+    /// The resolved medium.
+    pub fn water(&self) -> &Water {
+        &self.water
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &SimulationConfig {
+        &self.config
+    }
+
+    /// Contacts (overlaps) of each particle at the last force evaluation.
+    pub fn contact_counts(&self) -> Vec<u32> {
+        self.outputs.iter().map(|o| o.contacts).collect()
+    }
+
+    /// The pair model between species `a` and `b`.
+    pub fn pair_model(&self, a: usize, b: usize) -> &PairModel {
+        &self.pair_models[a.min(b) * self.config.species.len() + a.max(b)]
+    }
+
+    /// The model between species `s` and wall `w`.
+    pub fn wall_model(&self, s: usize, w: usize) -> &PairModel {
+        &self.wall_models[s * self.walls.len() + w]
+    }
+}

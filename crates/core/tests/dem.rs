@@ -1,0 +1,489 @@
+//! Engine-level checks of the DEM (issue "DEM engine"): binary collisions through the
+//! full step loop, implicit lubrication against the squeeze-film solution, determinism
+//! across thread counts.
+
+use colloidem_core::Vec3;
+use colloidem_core::domain::Domain;
+use colloidem_core::materials;
+use colloidem_core::properties::WaterConfig;
+use colloidem_core::simulation::{LubricationSpec, Simulation, SimulationConfig, WallSpec};
+use colloidem_core::species::Species;
+use colloidem_core::units::kelvin;
+use colloidem_core::walls::WallShape;
+
+const A: f64 = 2.1e-6;
+
+fn config(restitution: f64, walls: Vec<WallSpec>, dt: f64) -> SimulationConfig {
+    let mut ps = materials::get("aps").unwrap();
+    ps.mechanical.restitution = restitution;
+    ps.mechanical.friction = 0.0;
+    ps.mechanical.rolling_friction = 0.0;
+    SimulationConfig {
+        medium: WaterConfig::new(kelvin(20.0), 100.0),
+        species: vec![Species::hard("ps", 2.0 * A, ps).unwrap()],
+        walls,
+        domain: Domain::new(
+            Vec3::new(-20e-6, -20e-6, 0.0),
+            Vec3::new(20e-6, 20e-6, 40e-6),
+            [false; 3],
+        )
+        .unwrap(),
+        interactions: None,
+        lubrication: None,
+        flow: None,
+        gravity: Vec3::zeros(),
+        dt,
+        seed: 1,
+        skin: None,
+        allow_unstable_dt: false,
+    }
+}
+
+fn plane(restitution: f64) -> WallSpec {
+    let mut wall = materials::get("pdms").unwrap();
+    wall.mechanical.restitution = restitution;
+    wall.mechanical.friction = 0.0;
+    wall.mechanical.rolling_friction = 0.0;
+    WallSpec {
+        name: "bottom".into(),
+        shape: WallShape::Plane {
+            point: Vec3::zeros(),
+            normal: Vec3::new(0.0, 0.0, 1.0),
+        },
+        material: wall,
+    }
+}
+
+/// Head-on collision of two equal spheres at relative speed `speed`; returns the
+/// achieved restitution.
+fn pair_restitution(e: f64, speed: f64) -> f64 {
+    let probe = Simulation::new(config(e, vec![], 1e-12)).unwrap();
+    let tc = probe.pair_model(0, 0).hertz.collision_time(speed);
+    let mut sim = Simulation::new(config(e, vec![], tc / 200.0)).unwrap();
+    let z = 20e-6;
+    let gap = 0.2 * A;
+    sim.add_particles(
+        0,
+        &[
+            Vec3::new(-(A + gap / 2.0), 0.0, z),
+            Vec3::new(A + gap / 2.0, 0.0, z),
+        ],
+        Some(&[
+            Vec3::new(speed / 2.0, 0.0, 0.0),
+            Vec3::new(-speed / 2.0, 0.0, 0.0),
+        ]),
+    )
+    .unwrap();
+    sim.run_until(gap / speed + 3.0 * tc).unwrap();
+    let p = sim.particles();
+    let (i0, i1) = if p.id[0] == 0 { (0, 1) } else { (1, 0) };
+    (p.v[i1].x - p.v[i0].x) / speed
+}
+
+#[test]
+fn pair_collision_restitution_within_one_percent() {
+    for e in [0.6, 0.95] {
+        for v in [0.01, 0.1] {
+            let achieved = pair_restitution(e, v);
+            assert!(
+                (achieved / e - 1.0).abs() < 0.01,
+                "e = {e}, v = {v}: achieved {achieved}"
+            );
+        }
+    }
+}
+
+#[test]
+fn wall_collision_restitution_within_one_percent() {
+    for e in [0.6, 0.95] {
+        let speed = 0.05;
+        let probe = Simulation::new(config(e, vec![plane(e)], 1e-12)).unwrap();
+        let tc = probe.wall_model(0, 0).hertz.collision_time(speed);
+        let mut sim = Simulation::new(config(e, vec![plane(e)], tc / 200.0)).unwrap();
+        let z0 = A * 1.1;
+        sim.add_particles(
+            0,
+            &[Vec3::new(0.0, 0.0, z0)],
+            Some(&[Vec3::new(0.0, 0.0, -speed)]),
+        )
+        .unwrap();
+        sim.run_until((z0 - A) / speed + 3.0 * tc).unwrap();
+        let achieved = sim.particles().v[0].z / speed;
+        assert!(
+            (achieved / e - 1.0).abs() < 0.01,
+            "e = {e}: achieved {achieved}"
+        );
+    }
+}
+
+#[test]
+fn momentum_conserved_in_pair_collision() {
+    let mut sim = Simulation::new(config(0.6, vec![], 2e-11)).unwrap();
+    sim.add_particles(
+        0,
+        &[
+            Vec3::new(-A * 1.05, 0.0, 20e-6),
+            Vec3::new(A * 1.05, 1e-7, 20e-6),
+        ],
+        Some(&[Vec3::new(0.03, 0.0, 0.0), Vec3::new(-0.01, 0.0, 0.0)]),
+    )
+    .unwrap();
+    let p0 = sim.particles().momentum();
+    sim.step(2000).unwrap();
+    let p1 = sim.particles().momentum();
+    assert!((p1 - p0).norm() <= 1e-12 * p0.norm(), "{p0} → {p1}");
+}
+
+/// A sphere pushed toward a wall by a constant force F through a viscous film closes
+/// the gap as D(t) = D0 exp(−F t / (6π η a²)) (quasi-steady Reynolds lubrication,
+/// SPEC §2.6); the implicit damper must follow it at a step ≥ 20× the explicit bound.
+#[test]
+fn implicit_lubrication_follows_squeeze_film_solution() {
+    let d0 = 200e-9;
+    let mut cfg = config(0.6, vec![plane(0.6)], 1.0);
+    cfg.species[0].material.mechanical.density = 2000.0;
+    cfg.lubrication = Some(LubricationSpec {
+        min_gap: 1e-12,
+        range: Some(1e-6),
+    });
+    // body force through gravity on the buoyant mass: F = (ρ_p − ρ_f) V g
+    let g = 9.81e4;
+    cfg.gravity = Vec3::new(0.0, 0.0, -g);
+    let eta = cfg.medium.resolve().unwrap().viscosity;
+    let rho_f = cfg.medium.resolve().unwrap().density;
+    let volume = 4.0 / 3.0 * std::f64::consts::PI * A.powi(3);
+    let (m, force) = (2000.0 * volume, (2000.0 - rho_f) * volume * g);
+    let c = |d: f64| 6.0 * std::f64::consts::PI * eta * A * A / d;
+    // explicit stability needs dt < m/c at the smallest gap reached (≈ D0/20 after 3 e-folds)
+    let explicit_bound = m / c(d0 / 20.0);
+    cfg.dt = 20.0 * explicit_bound;
+    // the step is above the contact bounds of this soft-free test, but no contact occurs
+    cfg.allow_unstable_dt = true;
+    let mut sim = Simulation::new(cfg).unwrap();
+    sim.add_particles(0, &[Vec3::new(0.0, 0.0, A + d0)], None)
+        .unwrap();
+    let tau = 6.0 * std::f64::consts::PI * eta * A * A / force; // e-folding time per unit ln D
+    for k in 1..=3 {
+        sim.run_until(k as f64 * tau).unwrap();
+        let gap = sim.particles().x[0].z - A;
+        let expected = d0 * (-sim.time() / tau).exp();
+        assert!(
+            (gap / expected - 1.0).abs() < 0.02,
+            "t = {:e}: gap {gap:e}, expected {expected:e}",
+            sim.time()
+        );
+    }
+}
+
+#[test]
+fn identical_state_for_one_and_two_threads() {
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut cfg = config(0.6, vec![plane(0.6)], 2e-10);
+            cfg.domain = Domain::new(
+                Vec3::zeros(),
+                Vec3::new(120e-6, 120e-6, 60e-6),
+                [true, true, false],
+            )
+            .unwrap();
+            cfg.gravity = Vec3::new(0.0, 0.0, -9.81e4);
+            let mut sim = Simulation::new(cfg).unwrap();
+            let mut x = Vec::new();
+            let s = 2.0 * A * 1.15;
+            for i in 0..24 {
+                for j in 0..24 {
+                    for k in 0..5 {
+                        let jitter = ((i * 31 + j * 17 + k * 7) % 13) as f64 * 1e-8;
+                        x.push(Vec3::new(
+                            (i as f64 + 0.5) * s * 0.999 + jitter,
+                            (j as f64 + 0.5) * s * 0.999,
+                            A * 1.05 + k as f64 * s,
+                        ));
+                    }
+                }
+            }
+            let v: Vec<Vec3> = (0..x.len())
+                .map(|i| {
+                    Vec3::new(
+                        ((i % 7) as f64 - 3.0) * 1e-3,
+                        ((i % 5) as f64 - 2.0) * 1e-3,
+                        -1e-3,
+                    )
+                })
+                .collect();
+            sim.add_particles(0, &x, Some(&v)).unwrap();
+            sim.step(300).unwrap();
+            let p = sim.particles();
+            let mut state: Vec<(u64, [u64; 3])> = (0..p.len())
+                .map(|i| {
+                    (
+                        p.id[i],
+                        [p.x[i].x.to_bits(), p.x[i].y.to_bits(), p.x[i].z.to_bits()],
+                    )
+                })
+                .collect();
+            state.sort();
+            state
+        })
+    };
+    let one = run(1);
+    assert!(one.len() > colloidem_core::forces::PARALLEL_THRESHOLD);
+    assert_eq!(one, run(2));
+}
+
+fn soft_config(density: f64, friction: f64, rolling: f64) -> SimulationConfig {
+    // the study's reduced modulus (3.6 MPa) allows a step of tens of ns
+    let mut cfg = config(0.6, vec![plane(0.6)], 1.0);
+    let m = &mut cfg.species[0].material.mechanical;
+    m.young = 3.6e6;
+    m.density = density;
+    m.friction = friction;
+    m.rolling_friction = rolling;
+    let w = &mut cfg.walls[0].material.mechanical;
+    w.friction = friction;
+    w.rolling_friction = rolling;
+    cfg.domain = Domain::new(
+        Vec3::new(-1e-3, -20e-6, 0.0),
+        Vec3::new(1e-3, 20e-6, 40e-6),
+        [true, true, false],
+    )
+    .unwrap();
+    cfg
+}
+
+fn with_suggested_dt(mut cfg: SimulationConfig) -> SimulationConfig {
+    cfg.allow_unstable_dt = true;
+    let dt = Simulation::new(cfg.clone())
+        .unwrap()
+        .suggest_timestep(0.01)
+        .unwrap()
+        .suggested;
+    cfg.dt = dt;
+    cfg.allow_unstable_dt = false;
+    cfg
+}
+
+/// Acceleration along x from three samples of x(t) at equal spacing τ: (x2 − 2x1 + x0)/τ².
+fn acceleration_along_x(sim: &mut Simulation, tau: f64) -> f64 {
+    let mut x = [0.0; 3];
+    for s in &mut x {
+        *s = sim.particles().x[0].x;
+        let t = sim.time() + tau;
+        sim.run_until(t).unwrap();
+    }
+    (x[2] - 2.0 * x[1] + x[0]) / (tau * tau)
+}
+
+/// A sphere on an incline (gravity tilted by θ, rolling locked by a large μ_r) sticks
+/// for tan θ < μ and slides with a = g' (sin θ − μ cos θ) above, g' the buoyant gravity.
+#[test]
+fn incline_sticks_below_friction_angle_and_slides_above() {
+    let (mu, g0, rho) = (0.5, 9.81e4, 2000.0);
+    for tan_theta in [0.4, 0.7] {
+        let theta: f64 = f64::atan(tan_theta);
+        let mut cfg = soft_config(rho, mu, 10.0);
+        cfg.gravity = Vec3::new(g0 * theta.sin(), 0.0, -g0 * theta.cos());
+        let cfg = with_suggested_dt(cfg);
+        let g_buoyant = g0 * (1.0 - cfg.medium.resolve().unwrap().density / rho);
+        let mut sim = Simulation::new(cfg).unwrap();
+        sim.add_particles(0, &[Vec3::new(0.0, 0.0, A)], None)
+            .unwrap();
+        sim.run_until(2e-4).unwrap(); // settle into the contact
+        let a = acceleration_along_x(&mut sim, 1e-4);
+        let expected = if tan_theta < mu {
+            0.0
+        } else {
+            g_buoyant * (theta.sin() - mu * theta.cos())
+        };
+        // sticking: |a| below 0.1 % of the driving g' sin θ; sliding: within 2 %
+        // (the tangential damper and the finite contact stiffness perturb the rate)
+        if expected == 0.0 {
+            assert!(
+                a.abs() < 1e-3 * g_buoyant * theta.sin(),
+                "tan θ = {tan_theta}: a = {a}"
+            );
+        } else {
+            assert!(
+                (a / expected - 1.0).abs() < 0.02,
+                "tan θ = {tan_theta}: a = {a}, expected {expected}"
+            );
+        }
+    }
+}
+
+/// A sphere rolling without slip on a plane decelerates at (5/7) μ_r g' (SPEC §1.3:
+/// torque μ_r F_n R*, R* = a at a wall).
+#[test]
+fn rolling_friction_decelerates_at_predicted_rate() {
+    let (mu_r, g0, rho) = (0.05, 9.81e4, 2000.0);
+    let mut cfg = soft_config(rho, 0.5, mu_r);
+    cfg.gravity = Vec3::new(0.0, 0.0, -g0);
+    let cfg = with_suggested_dt(cfg);
+    let g_buoyant = g0 * (1.0 - cfg.medium.resolve().unwrap().density / rho);
+    let mut sim = Simulation::new(cfg).unwrap();
+    sim.add_particles(0, &[Vec3::new(0.0, 0.0, A)], None)
+        .unwrap();
+    sim.run_until(2e-4).unwrap();
+    // launch it rolling: v = 0.5 m/s, ω = v/a about +y (it stops after v/|a| ≈ 0.3 ms,
+    // well after the 50 µs window below)
+    let v0 = 0.5;
+    let mut cfg2 = sim.config().clone();
+    cfg2.seed = 2;
+    let x0 = sim.particles().x[0];
+    let mut rolling = Simulation::new(cfg2).unwrap();
+    rolling
+        .add_particles(0, &[x0], Some(&[Vec3::new(v0, 0.0, 0.0)]))
+        .unwrap();
+    rolling
+        .set_angular_velocities(&[Vec3::new(0.0, v0 / A, 0.0)])
+        .unwrap();
+    rolling.run_until(1e-5).unwrap();
+    let a = acceleration_along_x(&mut rolling, 2e-5);
+    let expected = -5.0 / 7.0 * mu_r * g_buoyant;
+    assert!(
+        (a / expected - 1.0).abs() < 0.03,
+        "a = {a}, expected {expected}"
+    );
+}
+
+/// Two particles bonded in the primary minimum press into each other until the Hertz
+/// force balances the (constant, clamped) adhesion F0:
+/// δ = (3 |F0| / (4 Y* √R*))^{2/3}.
+#[test]
+fn adhered_pair_rests_at_hertz_adhesion_balance() {
+    let mut cfg = config(0.6, vec![], 1e-10);
+    cfg.interactions = Some(colloidem_core::interactions::InteractionSpec {
+        hamaker_pp: Some(1.4e-20),
+        ..Default::default()
+    });
+    cfg.flow = Some(colloidem_core::flow::Flow::Quiescent);
+    cfg.domain = Domain::new(
+        Vec3::new(-20e-6, -20e-6, -20e-6),
+        Vec3::new(20e-6, 20e-6, 20e-6),
+        [false; 3],
+    )
+    .unwrap();
+    let cfg = with_suggested_dt(cfg);
+    let mut sim = Simulation::new(cfg).unwrap();
+    sim.add_particles(0, &[Vec3::new(-A, 0.0, 0.0), Vec3::new(A, 0.0, 0.0)], None)
+        .unwrap();
+    let model = sim.pair_model(0, 0);
+    let f0 = model.colloid.as_ref().unwrap().force(-1e-9);
+    assert!(f0 < 0.0, "the PS pair must be adhesive at contact: {f0}");
+    let h = model.hertz;
+    let expected = (3.0 * f0.abs() / (4.0 * h.y_eff * h.r_eff.sqrt())).powf(2.0 / 3.0);
+    sim.run_until(2e-6).unwrap();
+    let p = sim.particles();
+    let overlap = 2.0 * A - (p.x[1] - p.x[0]).norm();
+    assert!(
+        (overlap / expected - 1.0).abs() < 0.01,
+        "overlap {overlap:e}, expected {expected:e}"
+    );
+}
+
+/// A particle released just outside a secondary minimum near a wall (DLVO, no gravity,
+/// Stokes drag of quiescent water) settles at the minimum's separation.
+#[test]
+fn particle_settles_in_secondary_minimum() {
+    use colloidem_core::colloid::Family;
+    use colloidem_core::profile::{ProfileRequest, profile};
+    let mut cfg = config(0.6, vec![plane(0.6)], 1e-10);
+    cfg.species[0].material.zeta = colloidem_core::properties::ZetaModel::Fixed(-37e-3);
+    cfg.walls[0].material.zeta = colloidem_core::properties::ZetaModel::Fixed(-23e-3);
+    let spec = colloidem_core::interactions::InteractionSpec {
+        families: vec![Family::Vdw, Family::Edl],
+        hamaker_pw: Some(0.6e-20),
+        ..Default::default()
+    };
+    cfg.interactions = Some(spec.clone());
+    cfg.flow = Some(colloidem_core::flow::Flow::Quiescent);
+    let request = ProfileRequest {
+        particle: cfg.species[0].material.clone(),
+        radius: A,
+        other: cfg.walls[0].material.clone(),
+        other_radius: None,
+        medium: cfg.medium.clone(),
+        interactions: spec,
+        d_max: 100e-9,
+        points: 20000,
+    };
+    let sec = profile(&request)
+        .unwrap()
+        .secondary_minimum
+        .expect("a secondary minimum");
+    let cfg = with_suggested_dt(cfg);
+    let mut sim = Simulation::new(cfg).unwrap();
+    sim.add_particles(0, &[Vec3::new(0.0, 0.0, A + 1.5 * sec.distance)], None)
+        .unwrap();
+    sim.run_until(3e-4).unwrap();
+    let gap = sim.particles().x[0].z - A;
+    assert!(
+        (gap / sec.distance - 1.0).abs() < 0.01,
+        "gap {gap:e}, minimum at {:e}",
+        sec.distance
+    );
+}
+
+/// A reference microgel (SPEC §1.4) resting on a wall under a body force settles where
+/// the multi-Hertz wall law balances its buoyant weight; a pair pressed together by
+/// opposite forces settles where the pair law balances them.
+#[test]
+fn microgels_rest_where_multi_hertz_balances_the_load() {
+    use colloidem_core::contact::multi_hertz::{Microgel, MultiHertz};
+    let gel = Microgel::reference();
+    let mut mat = materials::get("aps").unwrap();
+    mat.mechanical.restitution = 0.6;
+    mat.mechanical.density = 1100.0;
+    let mut cfg = config(0.6, vec![plane(0.6)], 1.0);
+    cfg.species = vec![Species::microgel("gel", gel, mat).unwrap()];
+    let g = 9.81e5;
+    cfg.gravity = Vec3::new(0.0, 0.0, -g);
+    cfg.flow = Some(colloidem_core::flow::Flow::Quiescent);
+    let cfg = with_suggested_dt(cfg);
+    let rho_f = cfg.medium.resolve().unwrap().density;
+    let a = gel.shell_diameter / 2.0;
+    let load = (1100.0 - rho_f) * 4.0 / 3.0 * std::f64::consts::PI * a.powi(3) * g;
+    let law = MultiHertz::wall(
+        &gel,
+        cfg.walls[0].material.mechanical.young,
+        cfg.walls[0].material.mechanical.poisson,
+    )
+    .unwrap();
+    // bisection for F(r) = load on r in (core radius, shell radius)
+    let (mut lo, mut hi) = (gel.core_diameter / 2.0 * 0.9, a);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if law.force(mid) > load {
+            lo = mid
+        } else {
+            hi = mid
+        }
+    }
+    let mut sim = Simulation::new(cfg).unwrap();
+    sim.add_particles(0, &[Vec3::new(0.0, 0.0, a)], None)
+        .unwrap();
+    sim.run_until(2e-3).unwrap();
+    let z = sim.particles().x[0].z;
+    assert!((a - z) > 0.0, "the gel must press into the wall");
+    assert!(
+        ((a - z) / (a - lo) - 1.0).abs() < 0.01,
+        "indentation {:e}, expected {:e}",
+        a - z,
+        a - lo
+    );
+}
+
+#[test]
+fn microgel_and_hard_sphere_contact_is_refused() {
+    use colloidem_core::contact::multi_hertz::Microgel;
+    let mut cfg = config(0.6, vec![], 1e-10);
+    let mat = materials::get("aps").unwrap();
+    cfg.species
+        .push(Species::microgel("gel", Microgel::reference(), mat).unwrap());
+    let e = Simulation::new(cfg).err().expect("refused").to_string();
+    assert!(e.contains("not modelled"), "{e}");
+}

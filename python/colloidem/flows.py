@@ -1,0 +1,60 @@
+"""Prescribed fluid fields for one-way coupling (the particles feel Stokes drag and
+torque from them; the fluid does not feel the particles). SI units."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+from ._validate import finite
+
+
+class Flow:
+    """Base of the prescribed fields."""
+
+    def to_config(self) -> Any:
+        raise NotImplementedError
+
+
+class Quiescent(Flow):
+    """Fluid at rest: particles feel Stokes drag against their own motion."""
+
+    def to_config(self) -> Any:
+        return "Quiescent"
+
+
+class Uniform(Flow):
+    """Uniform velocity (m/s)."""
+
+    def __init__(self, velocity: Sequence[float]) -> None:
+        self.velocity = [finite(f"velocity[{k}]", v, "m/s") for k, v in enumerate(velocity)]
+        if len(self.velocity) != 3:
+            raise ValueError("velocity must have 3 components (m/s)")
+
+    def to_config(self) -> Any:
+        return {"Uniform": {"velocity": self.velocity}}
+
+
+class Poiseuille(Flow):
+    """Plane Poiseuille flow along ``axis`` between plates at ``lo`` and ``hi`` (m) on
+    ``normal_axis``, mean velocity ``mean`` (m/s): u = 6 ū s (1 − s)."""
+
+    def __init__(
+        self, mean: float, lo: float, hi: float, axis: int = 0, normal_axis: int = 2
+    ) -> None:
+        self.mean = finite("mean", mean, "m/s")
+        self.lo = finite("lo", lo, "m")
+        self.hi = finite("hi", hi, "m")
+        self.axis = axis
+        self.normal_axis = normal_axis
+
+    def to_config(self) -> Any:
+        return {
+            "PlanePoiseuille": {
+                "flow_axis": self.axis,
+                "normal_axis": self.normal_axis,
+                "lo": self.lo,
+                "hi": self.hi,
+                "mean": self.mean,
+            }
+        }

@@ -1,0 +1,188 @@
+"""The DEM engine from Python: construction, stepping, output, restart, errors, Ctrl-C."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import textwrap
+import threading
+import time
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+
+import colloidem as cd
+
+A = 2.1e-6
+
+
+def make(dt: float = 2e-10, n_side: int = 4, **kw: object) -> cd.Simulation:
+    ps = cd.materials.get("aps").with_(
+        young=3.6e9,
+        poisson=0.45,
+        restitution=0.6,
+        friction=0.5,
+        rolling_friction=0.01,
+        density=1000,
+    )
+    sim = cd.Simulation(
+        medium=cd.Water(celsius=20, salt_molar=0.1),
+        species=[cd.Species("ps", diameter=2 * A, material=ps)],
+        walls=[
+            cd.walls.Plane(point=(0, 0, 0), normal=(0, 0, 1), material=cd.materials.get("pdms"))
+        ],
+        domain=cd.Domain(lo=(0, 0, 0), hi=(40e-6, 40e-6, 40e-6), periodic=(True, True, False)),
+        gravity=(0, 0, -9.81e4),
+        dt=dt,
+        seed=1,
+        **kw,  # type: ignore[arg-type]
+    )
+    g = (np.arange(n_side) + 0.5) * (40e-6 / n_side)
+    x = np.array([(a, b, A * 1.2 + 5e-6 * k) for a in g for b in g for k in range(2)])
+    sim.add_particles("ps", positions=x, velocities=np.zeros_like(x))
+    return sim
+
+
+def test_state_arrays_and_stepping() -> None:
+    sim = make()
+    assert len(sim) == 32
+    assert sim.positions.shape == (32, 3) and sim.velocities.shape == (32, 3)
+    assert sim.angular_velocities.shape == (32, 3)
+    assert sim.ids.dtype == np.uint64 and list(sim.ids) == list(range(32))
+    z0 = sim.positions[:, 2].copy()
+    sim.step(1000)
+    assert sim.steps == 1000 and sim.time == pytest.approx(2e-7)
+    # falling under gravity (buoyant): every particle moved down
+    assert (sim.positions[:, 2] < z0).all()
+
+
+def test_suggest_timestep_reports_bounds() -> None:
+    sim = make()
+    b = sim.suggest_timestep(speed=0.01)
+    for key in ("rayleigh", "hertz_collision", "stable", "suggested", "limited_by"):
+        assert key in b
+    assert b["suggested"] < b["stable"] <= b["rayleigh"]
+    # Rayleigh time of a 4.2 µm PS sphere: π a √(ρ/G) / (0.1631 ν + 0.8766), G = Y/(2(1+ν))
+    g = 3.6e9 / (2 * 1.45)
+    t_r = np.pi * A * np.sqrt(1000 / g) / (0.1631 * 0.45 + 0.8766)
+    assert b["rayleigh"] == pytest.approx(t_r, rel=1e-9)
+
+
+def test_unstable_step_is_refused_unless_forced() -> None:
+    with pytest.raises(ValueError, match=r"dt = .* s is out of range.*allow_unstable_dt"):
+        make(dt=1e-7)
+    make(dt=1e-7, allow_unstable_dt=True)
+
+
+def test_bad_particles_are_refused() -> None:
+    sim = make()
+    with pytest.raises(ValueError, match="overlaps"):
+        sim.add_particles("ps", positions=[[1e-6, 1e-6, 30e-6], [1.5e-6, 1e-6, 30e-6]])
+    with pytest.raises(ValueError, match="outside the domain"):
+        sim.add_particles("ps", positions=[[1e-6, 1e-6, 50e-6]])
+    with pytest.raises(ValueError, match="non-finite"):
+        sim.add_particles("ps", positions=[[np.nan, 1e-6, 30e-6]])
+    with pytest.raises(ValueError, match="unknown species"):
+        sim.add_particles("pdms", positions=[[1e-6, 1e-6, 30e-6]])
+    with pytest.raises(ValueError, match="at least one species"):
+        cd.Simulation(
+            medium=cd.Water(celsius=20, salt_molar=0.1),
+            species=[],
+            domain=cd.Domain((0, 0, 0), (1, 1, 1)),
+            dt=1e-9,
+        )
+
+
+def test_output_file_layout(tmp_path: Path) -> None:
+    sim = make()
+    path = tmp_path / "run.h5"
+    sim.run(until=1e-7, output=cd.Output(path, every=2.5e-8), progress=False)
+    with h5py.File(path, "r") as f:
+        assert f.attrs["units"] == "SI"
+        assert "medium" in f["config"][()].decode()
+        frames = sorted(f["frames"])
+        assert len(frames) == 5  # t = 0, 25, 50, 75, 100 ns
+        last = f["frames"][frames[-1]]
+        assert last.attrs["time"] == pytest.approx(1e-7)
+        np.testing.assert_array_equal(last["particles/position"][:], sim.positions)
+        assert last["particles/radius"].attrs["unit"] == "m"
+        assert len(f["series/time"]) == 5
+        assert "checkpoint" in f
+    assert (tmp_path / "run.xdmf").read_text().count('GridType="Uniform"') == 5
+
+
+def test_restart_continues_the_same_trajectory(tmp_path: Path) -> None:
+    straight = make()
+    straight.step(3000)
+    first = make()
+    first.run(until=1000 * 2e-10, output=cd.Output(tmp_path / "a.h5", every=1e-7), progress=False)
+    resumed = cd.Simulation.from_checkpoint(tmp_path / "a.h5")
+    assert resumed.steps == 1000
+    resumed.step(2000)
+    np.testing.assert_array_equal(resumed.positions, straight.positions)
+    np.testing.assert_array_equal(resumed.velocities, straight.velocities)
+
+
+def test_blow_up_stops_with_diagnostic_and_keeps_frames(tmp_path: Path) -> None:
+    sim = make(dt=2e-10)
+    # two particles 0.1 µm apart closing at 8 km/s: after one step of 0.2 ns they
+    # overlap by 1.5 µm, 70 % of a radius, which no elastic contact reaches
+    sim.add_particles(
+        "ps",
+        positions=[[3e-6, 3e-6, 30e-6], [7.3e-6, 3e-6, 30e-6]],
+        velocities=[[4e3, 0, 0], [-4e3, 0, 0]],
+    )
+    path = tmp_path / "boom.h5"
+    with pytest.raises(ValueError, match=r"blew up at step \d+ .*particle id \d+"):
+        sim.run(until=1e-6, output=cd.Output(path, every=1e-9), progress=False)
+    with h5py.File(path, "r") as f:
+        assert len(f["frames"]) >= 1
+
+
+def test_gil_released_during_step() -> None:
+    sim = make()
+    ticks = 0
+    stop = threading.Event()
+
+    def count() -> None:
+        nonlocal ticks
+        while not stop.is_set():
+            ticks += 1
+            time.sleep(0)
+
+    t = threading.Thread(target=count)
+    t.start()
+    before = ticks
+    sim.step(20000)
+    during = ticks - before
+    stop.set()
+    t.join()
+    assert during > 100
+
+
+def test_ctrl_c_leaves_a_complete_file(tmp_path: Path) -> None:
+    path = tmp_path / "int.h5"
+    script = textwrap.dedent(f"""
+        import sys
+        sys.path.insert(0, {str(Path(__file__).parent)!r})
+        from test_simulation import make
+        import colloidem as cd
+        sim = make()
+        print("started", flush=True)
+        sim.run(until=1.0, output=cd.Output({str(path)!r}, every=2e-8), progress=False)
+    """)
+    proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
+    assert proc.stdout is not None
+    assert proc.stdout.readline().strip() == "started"
+    time.sleep(2.0)
+    proc.send_signal(signal.SIGINT)
+    proc.wait(timeout=60)
+    assert proc.returncode != 0
+    with h5py.File(path, "r") as f:
+        assert len(f["frames"]) >= 2
+        assert "checkpoint" in f
+    resumed = cd.Simulation.from_checkpoint(path)
+    assert resumed.steps > 0
