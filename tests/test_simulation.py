@@ -20,6 +20,8 @@ A = 2.1e-6
 
 
 def make(dt: float = 2e-10, n_side: int = 4, **kw: object) -> cd.Simulation:
+    """n_side² × 2 PS particles 10 µm apart over a PDMS floor, falling under 1e4 g."""
+    side = n_side * 10e-6
     ps = cd.materials.get("aps").with_(
         young=3.6e9,
         poisson=0.45,
@@ -34,13 +36,13 @@ def make(dt: float = 2e-10, n_side: int = 4, **kw: object) -> cd.Simulation:
         walls=[
             cd.walls.Plane(point=(0, 0, 0), normal=(0, 0, 1), material=cd.materials.get("pdms"))
         ],
-        domain=cd.Domain(lo=(0, 0, 0), hi=(40e-6, 40e-6, 40e-6), periodic=(True, True, False)),
+        domain=cd.Domain(lo=(0, 0, 0), hi=(side, side, 40e-6), periodic=(True, True, False)),
         gravity=(0, 0, -9.81e4),
         dt=dt,
         seed=1,
         **kw,  # type: ignore[arg-type]
     )
-    g = (np.arange(n_side) + 0.5) * (40e-6 / n_side)
+    g = (np.arange(n_side) + 0.5) * 10e-6
     x = np.array([(a, b, A * 1.2 + 5e-6 * k) for a in g for b in g for k in range(2)])
     sim.add_particles("ps", positions=x, velocities=np.zeros_like(x))
     return sim
@@ -186,3 +188,105 @@ def test_ctrl_c_leaves_a_complete_file(tmp_path: Path) -> None:
         assert "checkpoint" in f
     resumed = cd.Simulation.from_checkpoint(path)
     assert resumed.steps > 0
+
+
+RUN_SCRIPT = """
+import sys
+sys.path.insert(0, {tests!r})
+from test_simulation import make
+import colloidem as cd
+sim = make(n_side=33)  # 2178 particles: above the parallel threshold
+sim.run(until=400 * 2e-10, output=cd.Output({path!r}, every=1e-7), progress=False)
+"""
+
+
+def test_identical_hdf5_state_for_one_and_two_threads(tmp_path: Path) -> None:
+    import os
+
+    out = {}
+    for threads in (1, 2):
+        path = tmp_path / f"t{threads}.h5"
+        env = dict(os.environ, RAYON_NUM_THREADS=str(threads))
+        subprocess.run(
+            [
+                sys.executable,
+                "-c",
+                RUN_SCRIPT.format(tests=str(Path(__file__).parent), path=str(path)),
+            ],
+            check=True,
+            env=env,
+        )
+        with h5py.File(path, "r") as f:
+            last = f["frames"][sorted(f["frames"])[-1]]["particles"]
+            out[threads] = {k: last[k][:] for k in ("id", "position", "velocity", "omega")}
+    for k in out[1]:
+        np.testing.assert_array_equal(out[1][k], out[2][k])
+
+
+def test_killed_run_leaves_a_readable_file(tmp_path: Path) -> None:
+    path = tmp_path / "killed.h5"
+    script = textwrap.dedent(f"""
+        import sys
+        sys.path.insert(0, {str(Path(__file__).parent)!r})
+        from test_simulation import make
+        import colloidem as cd
+        sim = make()
+        print("started", flush=True)
+        sim.run(until=1.0, output=cd.Output({str(path)!r}, every=1e-8), progress=False)
+    """)
+    proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
+    assert proc.stdout is not None
+    assert proc.stdout.readline().strip() == "started"
+    time.sleep(2.0)
+    proc.kill()
+    proc.wait(timeout=30)
+    with h5py.File(path, "r") as f:
+        n = len(f["frames"])
+        assert n >= 2
+        # every frame but possibly the one being written when killed is complete
+        for name in sorted(f["frames"])[:-1]:
+            assert f["frames"][name]["particles/position"].shape[1] == 3
+        assert len(f["series/time"]) >= n - 1
+
+
+def test_insertion_deletion_and_grid_flow() -> None:
+    sim = make(
+        flow=cd.flows.Grid(
+            lo=(0, 0, 0),
+            spacing=(40e-6, 40e-6, 40e-6),
+            velocity=np.tile([1e-3, 0.0, 0.0], (2, 2, 2, 1)),
+        )
+    )
+    n0 = len(sim)
+    ids = sim.insert_random("ps", lo=(0, 0, 20e-6), hi=(40e-6, 40e-6, 40e-6), count=20)
+    assert len(ids) == 20 and len(sim) == n0 + 20
+    x = sim.positions
+    gaps = [np.linalg.norm(x[i] - x[j]) - 2 * A for i in range(len(x)) for j in range(i)]
+    assert min(gaps) > -1e-12
+    # the uniform grid flow drags particles along +x (Stokes, quiescent → 1 mm/s)
+    sim.step(2000)
+    assert sim.velocities[:, 0].mean() > 0
+    removed = sim.delete_in(lo=(0, 0, 20e-6), hi=(40e-6, 40e-6, 40e-6))
+    assert removed > 0 and len(sim) == n0 + 20 - removed
+    with pytest.raises(ValueError, match="region too full"):
+        sim.insert_random("ps", lo=(0, 0, 0), hi=(10e-6, 10e-6, 10e-6), count=50, max_attempts=2000)
+
+
+def test_microgel_species_runs() -> None:
+    gel = cd.Species(
+        "gel", material=cd.materials.get("aps").with_(restitution=0.6), microgel=cd.Microgel()
+    )
+    sim = cd.Simulation(
+        medium=cd.Water(celsius=20, salt_molar=0.1),
+        species=[gel],
+        walls=[cd.walls.Plane((0, 0, 0), (0, 0, 1), cd.materials.get("pdms"))],
+        domain=cd.Domain((0, 0, 0), (40e-6, 40e-6, 40e-6), (True, True, False)),
+        gravity=(0, 0, -9.81e4),
+        dt=1e-9,
+        allow_unstable_dt=True,
+    )
+    dt = sim.suggest_timestep()["suggested"]
+    assert dt > 1e-9  # soft shells allow a larger step than hard PS
+    sim.add_particles("gel", positions=[[20e-6, 20e-6, 2.6e-6]])
+    sim.step(100)
+    assert np.isfinite(sim.positions).all()

@@ -12,12 +12,13 @@ from .interactions import DLVO, XDLVO
 from .materials import Material, ZetaModel
 from .medium import Water
 from .profile import Extremum, Profile, hamaker_constant, profile
-from .simulation import Domain, Lubrication, Output, Simulation, Species
+from .simulation import Domain, Lubrication, Microgel, Output, Simulation, Species
 
 __all__ = [
     "DLVO",
     "Domain",
     "Lubrication",
+    "Microgel",
     "Output",
     "Simulation",
     "Species",

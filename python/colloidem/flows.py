@@ -58,3 +58,33 @@ class Poiseuille(Flow):
                 "mean": self.mean,
             }
         }
+
+
+class Grid(Flow):
+    """A velocity field on a regular grid of nodes, interpolated trilinearly: ``velocity``
+    of shape (nx, ny, nz, 3) in m/s, node (0, 0, 0) at ``lo`` (m), ``spacing`` (m) per
+    axis. Sample a Python function on the grid to prescribe any field."""
+
+    def __init__(self, lo: Sequence[float], spacing: Sequence[float], velocity: Any) -> None:
+        import numpy as np
+
+        v = np.asarray(velocity, dtype=float)
+        if v.ndim != 4 or v.shape[3] != 3 or min(v.shape[:3]) < 2:
+            raise ValueError(
+                "velocity must have shape (nx, ny, nz, 3) with at least 2 nodes per axis"
+            )
+        if not np.isfinite(v).all():
+            raise ValueError("velocity (m/s) must be finite")
+        self.lo = [finite(f"lo[{k}]", x, "m") for k, x in enumerate(lo)]
+        self.spacing = [finite(f"spacing[{k}]", x, "m") for k, x in enumerate(spacing)]
+        self.velocity = v
+
+    def to_config(self) -> Any:
+        return {
+            "Grid": {
+                "lo": self.lo,
+                "spacing": self.spacing,
+                "dims": list(self.velocity.shape[:3]),
+                "velocity": self.velocity.reshape(-1, 3).tolist(),
+            }
+        }

@@ -26,18 +26,57 @@ from .medium import Water
 from .walls import Wall
 
 
-class Species:
-    """A kind of particle: a hard sphere of ``diameter`` (m) made of ``material``."""
+@dataclass(frozen=True)
+class Microgel:
+    """A core–shell microgel (SPEC §1.4): diameters (m), moduli (Pa), Poisson ratio.
+    Defaults: the study's reference gel (5 µm shell, 4.15 µm core, 100 kPa / 1000 kPa)."""
 
-    def __init__(self, name: str, diameter: float, material: Material) -> None:
+    shell_diameter: float = 5e-6
+    core_diameter: float = 4.15e-6
+    shell_young: float = 100e3
+    core_young: float = 1000e3
+    poisson: float = 0.3
+
+    def to_config(self) -> dict[str, float]:
+        units = {
+            "shell_diameter": "m",
+            "core_diameter": "m",
+            "shell_young": "Pa",
+            "core_young": "Pa",
+            "poisson": "1",
+        }
+        return {k: finite(k, getattr(self, k), u) for k, u in units.items()}
+
+
+class Species:
+    """A kind of particle made of ``material``: a hard sphere of ``diameter`` (m), or a
+    soft ``microgel`` (multi-Hertz contact; its shell diameter is the diameter)."""
+
+    def __init__(
+        self,
+        name: str,
+        diameter: float | None = None,
+        material: Material | None = None,
+        *,
+        microgel: Microgel | None = None,
+    ) -> None:
         if not name:
             raise ValueError("species name must not be empty")
+        if material is None:
+            raise ValueError(f"species {name!r} needs a material")
+        if microgel is not None:
+            diameter = microgel.shell_diameter if diameter is None else diameter
+            if diameter != microgel.shell_diameter:
+                raise ValueError("a microgel's diameter is its shell_diameter (m)")
+        if diameter is None:
+            raise ValueError(f"species {name!r} needs a diameter (m)")
         d = finite("diameter", diameter, "m")
         if d <= 0:
             raise ValueError(f"diameter = {diameter} m is out of range: valid is > 0 m")
         self.name = name
         self.diameter = d
         self.material = material
+        self.microgel = microgel
 
     @property
     def radius(self) -> float:
@@ -45,11 +84,17 @@ class Species:
         return self.diameter / 2
 
     def to_config(self) -> dict[str, Any]:
+        if self.microgel is None:
+            body: dict[str, Any] = {"hard": {"radius": self.radius}}
+            factor = 1.0
+        else:
+            body = {"microgel": self.microgel.to_config()}
+            factor = 0.975  # hydrodynamic radius of a microgel (SPEC §1.4)
         return {
             "name": self.name,
-            "body": {"hard": {"radius": self.radius}},
+            "body": body,
             "material": self.material.to_config(),
-            "hydrodynamic_factor": 1.0,
+            "hydrodynamic_factor": factor,
         }
 
 

@@ -56,6 +56,19 @@ pub enum Flow {
         /// Mean velocity, m/s.
         mean: f64,
     },
+    /// A velocity field sampled on a regular grid of nodes (e.g. from another solver or a
+    /// user function), interpolated trilinearly; positions outside are clamped to the grid.
+    Grid {
+        /// Position of node (0, 0, 0), m.
+        lo: Vec3,
+        /// Node spacing per axis, m.
+        spacing: Vec3,
+        /// Nodes per axis (≥ 2 each).
+        dims: [usize; 3],
+        /// Velocities, m/s, node (i, j, k) at index (i·ny + j)·nz + k (C order of a numpy
+        /// array of shape (nx, ny, nz, 3)).
+        velocity: Vec<Vec3>,
+    },
 }
 
 impl Flow {
@@ -85,6 +98,38 @@ impl Flow {
                 Check::new("flow.hi - flow.lo", "m", hi - lo).positive()?;
                 Check::new("flow.mean", "m/s", *mean).finite()?;
             }
+            Flow::Grid {
+                lo,
+                spacing,
+                dims,
+                velocity,
+            } => {
+                for k in 0..3 {
+                    Check::new("flow.lo", "m", lo[k]).finite()?;
+                    Check::new("flow.spacing", "m", spacing[k]).positive()?;
+                    if dims[k] < 2 {
+                        return Err(Error::Invalid {
+                            parameter: "flow.dims".into(),
+                            reason: format!(
+                                "axis {k} has {} nodes; at least 2 are needed",
+                                dims[k]
+                            ),
+                        });
+                    }
+                }
+                if velocity.len() != dims.iter().product::<usize>() {
+                    return Err(Error::Invalid {
+                        parameter: "flow.velocity".into(),
+                        reason: format!("{} vectors for {:?} nodes", velocity.len(), dims),
+                    });
+                }
+                if !velocity.iter().all(|v| v.iter().all(|c| c.is_finite())) {
+                    return Err(Error::Invalid {
+                        parameter: "flow.velocity".into(),
+                        reason: "non-finite value (m/s)".into(),
+                    });
+                }
+            }
         }
         Ok(self)
     }
@@ -106,13 +151,47 @@ impl Flow {
                 u[*flow_axis] = 6.0 * mean * s * (1.0 - s);
                 u
             }
+            Flow::Grid {
+                lo,
+                spacing,
+                dims,
+                velocity,
+            } => {
+                let mut base = [0usize; 3];
+                let mut frac = [0.0; 3];
+                for k in 0..3 {
+                    let u = ((x[k] - lo[k]) / spacing[k]).clamp(0.0, (dims[k] - 1) as f64);
+                    base[k] = (u.floor() as usize).min(dims[k] - 2);
+                    frac[k] = u - base[k] as f64;
+                }
+                let at = |i: usize, j: usize, k: usize| velocity[(i * dims[1] + j) * dims[2] + k];
+                let mut u = Vec3::zeros();
+                for (di, wi) in [(0, 1.0 - frac[0]), (1, frac[0])] {
+                    for (dj, wj) in [(0, 1.0 - frac[1]), (1, frac[1])] {
+                        for (dk, wk) in [(0, 1.0 - frac[2]), (1, frac[2])] {
+                            u += at(base[0] + di, base[1] + dj, base[2] + dk) * (wi * wj * wk);
+                        }
+                    }
+                }
+                u
+            }
         }
     }
 
-    /// Vorticity ∇×u at `x`, 1/s.
+    /// Vorticity ∇×u at `x`, 1/s (grids: central differences of the interpolant over
+    /// half a node spacing).
     pub fn vorticity(&self, x: &Vec3) -> Vec3 {
         match self {
             Flow::Quiescent | Flow::Uniform { .. } => Vec3::zeros(),
+            Flow::Grid { spacing, .. } => {
+                let mut d = [Vec3::zeros(); 3]; // d[k] = ∂u/∂x_k
+                for k in 0..3 {
+                    let mut h = Vec3::zeros();
+                    h[k] = 0.25 * spacing[k];
+                    d[k] = (self.velocity(&(x + h)) - self.velocity(&(x - h))) / (2.0 * h[k]);
+                }
+                Vec3::new(d[1].z - d[2].y, d[2].x - d[0].z, d[0].y - d[1].x)
+            }
             Flow::PlanePoiseuille {
                 flow_axis,
                 normal_axis,
@@ -191,6 +270,51 @@ mod tests {
         // 6π · 1e-3 · 1e-6 · 1e-3 = 1.884956e-11 N
         assert!((force[0].x - 1.884_955_6e-11).abs() < 1e-18);
         assert_eq!(torque[0], Vec3::zeros());
+    }
+
+    #[test]
+    fn grid_interpolates_linear_fields_exactly() {
+        // u = (a + b·y, 0, 0) sampled on nodes is reproduced exactly inside the grid and its
+        // vorticity is (0, 0, −b)
+        let (nx, ny, nz) = (3, 4, 2);
+        let h = 1e-6;
+        let mut v = Vec::new();
+        for _i in 0..nx {
+            for j in 0..ny {
+                for _k in 0..nz {
+                    v.push(Vec3::new(1e-3 + 50.0 * (j as f64 * h), 0.0, 0.0));
+                }
+            }
+        }
+        let f = Flow::Grid {
+            lo: Vec3::zeros(),
+            spacing: Vec3::new(h, h, h),
+            dims: [nx, ny, nz],
+            velocity: v,
+        }
+        .validated()
+        .unwrap();
+        let x = Vec3::new(1.3 * h, 2.7 * h, 0.4 * h);
+        assert!((f.velocity(&x).x - (1e-3 + 50.0 * 2.7 * h)).abs() < 1e-15);
+        assert!((f.vorticity(&x) - Vec3::new(0.0, 0.0, -50.0)).norm() < 1e-6);
+        // outside: clamped to the last node
+        assert!((f.velocity(&Vec3::new(0.0, 10.0 * h, 0.0)).x - (1e-3 + 150.0 * h)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn grid_of_wrong_size_is_refused() {
+        let f = Flow::Grid {
+            lo: Vec3::zeros(),
+            spacing: Vec3::new(1.0, 1.0, 1.0),
+            dims: [2, 2, 2],
+            velocity: vec![Vec3::zeros(); 7],
+        };
+        assert!(
+            f.validated()
+                .unwrap_err()
+                .to_string()
+                .contains("flow.velocity")
+        );
     }
 
     #[test]

@@ -30,6 +30,11 @@ use rand_pcg::Pcg64;
 pub const TABLE_NODES: usize = 1024;
 /// Relative force level defining the colloid cut-off distance (SPEC §2).
 pub const TABLE_CUTOFF: f64 = 1e-6;
+/// Particles are reordered along a Morton curve every this many steps (on a fixed step
+/// schedule, so a restarted run reorders at the same steps as the uninterrupted one).
+pub const SORT_EVERY: u64 = 1000;
+/// Below this many particles the reordering is not worth its cost.
+pub const SORT_MIN_PARTICLES: usize = 4096;
 /// Overlap (fraction of the radius) beyond which a run is stopped as blown up.
 pub const BLOW_UP_OVERLAP: f64 = 0.5;
 /// Allowed initial overlap, as a fraction of the smaller radius.
@@ -369,6 +374,25 @@ impl Simulation {
             .fold(f64::INFINITY, f64::min);
         let skin = Check::new("skin", "m", config.skin.unwrap_or(0.1 * rmin)).positive()?;
         let range = pair_models.iter().map(PairModel::range).fold(0.0, f64::max);
+        let rmax = config
+            .species
+            .iter()
+            .map(Species::radius)
+            .fold(0.0, f64::max);
+        let reach = 2.0 * rmax + range;
+        for k in 0..3 {
+            let l = config.domain.lengths()[k];
+            if config.domain.periodic[k] && l < 2.0 * reach {
+                return Err(Error::Invalid {
+                    parameter: "domain".into(),
+                    reason: format!(
+                        "periodic axis {k} is {l:e} m long, shorter than twice the interaction reach \
+                         2·(2 a_max + range) = {:e} m: the minimum image would be ambiguous",
+                        2.0 * reach
+                    ),
+                });
+            }
+        }
         let hydrodynamic_factor = config
             .species
             .iter()
@@ -723,18 +747,17 @@ impl Simulation {
         Ok(())
     }
 
-    fn compute_forces(&mut self) {
+    fn compute_forces(&mut self) -> Result<()> {
         if self
             .neighbors
             .needs_rebuild(&self.config.domain, &self.particles.x)
         {
-            // build cannot fail here: positions are checked finite after every step
-            let _ = self.neighbors.build(
+            self.neighbors.build(
                 &self.config.domain,
                 &self.particles.x,
                 &self.particles.radius,
                 self.range,
-            );
+            )?;
         }
         let ctx = ForceContext {
             domain: &self.config.domain,
@@ -766,6 +789,7 @@ impl Simulation {
             };
             flow.add_forces(&view, &mut p.f, &mut p.t);
         }
+        Ok(())
     }
 
     /// Advances `n` steps. Stops at the first non-finite value with the step, particle id
@@ -773,7 +797,7 @@ impl Simulation {
     pub fn step(&mut self, n: u64) -> Result<()> {
         let dt = self.config.dt;
         if !self.forces_valid {
-            self.compute_forces();
+            self.compute_forces()?;
             self.std_swap_histories();
             self.forces_valid = true;
         }
@@ -784,7 +808,10 @@ impl Simulation {
             for x in &mut self.particles.x {
                 self.config.domain.wrap(x);
             }
-            self.compute_forces();
+            if self.steps % SORT_EVERY == 0 && self.particles.len() >= SORT_MIN_PARTICLES {
+                self.sort_for_locality()?;
+            }
+            self.compute_forces()?;
             integrate::half_kick(&mut self.particles, dt);
             integrate::lubricate(&mut self.particles, &self.outputs, 0.5 * dt);
             self.std_swap_histories();
@@ -793,6 +820,30 @@ impl Simulation {
             self.check_finite()?;
         }
         Ok(())
+    }
+
+    /// Reorders every per-particle array along a Morton curve of the neighbour cells and
+    /// rebuilds the neighbour lists (DESIGN "Performance plan").
+    fn sort_for_locality(&mut self) -> Result<()> {
+        let rmax = self.particles.radius.iter().cloned().fold(0.0, f64::max);
+        let cell = 2.0 * rmax + self.range + self.neighbors.skin();
+        let order = crate::neighbor::morton_order(&self.config.domain, &self.particles.x, cell);
+        self.particles.permute(&order);
+        let permute = |v: &mut Vec<Vec<History>>| {
+            let mut old = std::mem::take(v);
+            v.extend(order.iter().map(|&k| std::mem::take(&mut old[k as usize])));
+        };
+        permute(&mut self.histories);
+        self.hydro_radius = order
+            .iter()
+            .map(|&k| self.hydro_radius[k as usize])
+            .collect();
+        self.neighbors.build(
+            &self.config.domain,
+            &self.particles.x,
+            &self.particles.radius,
+            self.range,
+        )
     }
 
     fn std_swap_histories(&mut self) {

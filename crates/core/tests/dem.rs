@@ -487,3 +487,164 @@ fn microgel_and_hard_sphere_contact_is_refused() {
     let e = Simulation::new(cfg).err().expect("refused").to_string();
     assert!(e.contains("not modelled"), "{e}");
 }
+
+/// Contact duration (steps with an overlap × dt) and kinetic energy of a head-on pair
+/// collision through the engine, LIGGGHTS's case (../shared/peers/liggghts/collision:
+/// d = 4.2 µm PS, Y = 3.6 GPa, ν = 0.45, dt = 1e-10 s).
+fn collision_through_engine(e: f64, speed: f64) -> (f64, f64) {
+    let dt = 1e-10;
+    let mut cfg = config(e, vec![], dt);
+    cfg.allow_unstable_dt = false;
+    let mut sim = Simulation::new(cfg).unwrap();
+    let gap = speed * 2e-7;
+    sim.add_particles(
+        0,
+        &[
+            Vec3::new(-(A + gap / 2.0), 0.0, 20e-6),
+            Vec3::new(A + gap / 2.0, 0.0, 20e-6),
+        ],
+        Some(&[
+            Vec3::new(speed / 2.0, 0.0, 0.0),
+            Vec3::new(-speed / 2.0, 0.0, 0.0),
+        ]),
+    )
+    .unwrap();
+    let e0 = sim.particles().kinetic_energy();
+    let mut in_contact = 0u64;
+    for _ in 0..4000 {
+        sim.step(1).unwrap();
+        if sim.contact_counts()[0] > 0 {
+            in_contact += 1;
+        }
+    }
+    (
+        in_contact as f64 * dt,
+        sim.particles().kinetic_energy() / e0,
+    )
+}
+
+#[test]
+fn elastic_contact_duration_and_energy_through_engine() {
+    for speed in [0.01, 0.1] {
+        let probe = Simulation::new(config(1.0, vec![], 1e-10)).unwrap();
+        let tc = probe.pair_model(0, 0).hertz.collision_time(speed);
+        let (duration, energy_ratio) = collision_through_engine(1.0, speed);
+        // duration counted in whole steps: resolution dt = 1e-10 s ≈ 0.2 % of t_c
+        assert!(
+            (duration / tc - 1.0).abs() < 0.01,
+            "v = {speed}: {duration:e} vs t_c {tc:e}"
+        );
+        // elastic: kinetic energy after the collision within 0.1 %
+        assert!(
+            (energy_ratio - 1.0).abs() < 1e-3,
+            "v = {speed}: energy ratio {energy_ratio}"
+        );
+    }
+}
+
+#[test]
+fn damped_contact_durations_match_liggghts() {
+    // LIGGGHTS 3.8.0, results_collision.md (same particles, dt, gap): durations in s
+    for (speed, e, liggghts) in [
+        (0.01, 0.6, 7.1425e-8),
+        (0.01, 0.95, 6.7501e-8),
+        (0.1, 0.6, 4.5057e-8),
+        (0.1, 0.95, 4.2589e-8),
+    ] {
+        let (duration, _) = collision_through_engine(e, speed);
+        assert!(
+            (duration / liggghts - 1.0).abs() < 0.02,
+            "v = {speed}, e = {e}: {duration:e} vs LIGGGHTS {liggghts:e}"
+        );
+    }
+}
+
+/// A falling bed large enough to be reordered for locality (≥ SORT_MIN_PARTICLES) run
+/// across a reordering step: a run restarted from an in-memory checkpoint before the
+/// reordering ends bit-identical to the uninterrupted one, for 1 and 2 threads.
+#[test]
+fn restart_and_threads_identical_across_reordering() {
+    use colloidem_core::simulation::{SORT_EVERY, SORT_MIN_PARTICLES};
+    let build = || {
+        let mut cfg = config(0.6, vec![plane(0.6)], 2e-10);
+        cfg.domain = Domain::new(
+            Vec3::zeros(),
+            Vec3::new(160e-6, 160e-6, 80e-6),
+            [true, true, false],
+        )
+        .unwrap();
+        cfg.gravity = Vec3::new(0.0, 0.0, -9.81e5);
+        let mut sim = Simulation::new(cfg.clone()).unwrap();
+        let s = 2.0 * A * 1.1;
+        let mut x = Vec::new();
+        for i in 0..32 {
+            for j in 0..32 {
+                for k in 0..5 {
+                    // reversed order so that the Morton sort really permutes
+                    x.push(Vec3::new(
+                        (31 - i) as f64 * s * 1.05 + A,
+                        (31 - j) as f64 * s * 1.05 + A,
+                        A * 1.05 + k as f64 * s,
+                    ));
+                }
+            }
+        }
+        let v: Vec<Vec3> = (0..x.len())
+            .map(|i| {
+                Vec3::new(
+                    ((i % 7) as f64 - 3.0) * 1e-2,
+                    ((i % 5) as f64 - 2.0) * 1e-2,
+                    -1e-2,
+                )
+            })
+            .collect();
+        sim.add_particles(0, &x, Some(&v)).unwrap();
+        (cfg, sim)
+    };
+    let snapshot = |sim: &Simulation| {
+        let p = sim.particles();
+        let mut s: Vec<(u64, [u64; 6])> = (0..p.len())
+            .map(|i| {
+                (
+                    p.id[i],
+                    [
+                        p.x[i].x.to_bits(),
+                        p.x[i].y.to_bits(),
+                        p.x[i].z.to_bits(),
+                        p.v[i].x.to_bits(),
+                        p.w[i].y.to_bits(),
+                        p.f[i].z.to_bits(),
+                    ],
+                )
+            })
+            .collect();
+        s.sort();
+        s
+    };
+    let total = SORT_EVERY + 200;
+    let pool = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+    };
+    let straight = pool(1).install(|| {
+        let (_, mut sim) = build();
+        assert!(sim.particles().len() >= SORT_MIN_PARTICLES);
+        sim.step(total).unwrap();
+        snapshot(&sim)
+    });
+    let resumed = pool(2).install(|| {
+        let (cfg, mut sim) = build();
+        sim.step(SORT_EVERY - 300).unwrap();
+        let ckpt = sim.checkpoint();
+        let mut again = Simulation::from_checkpoint(cfg.clone(), ckpt).unwrap();
+        again.step(total - (SORT_EVERY - 300)).unwrap();
+        snapshot(&again)
+    });
+    assert_eq!(straight.len(), resumed.len());
+    assert!(
+        straight == resumed,
+        "restarted 2-thread run differs from the uninterrupted 1-thread run"
+    );
+}
