@@ -243,42 +243,55 @@ fn table_stiffness(t: &ForceTable) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// A cell hash of sphere centres for non-overlapping random insertion.
+/// A cell hash of sphere centres for non-overlapping random insertion: cells at least
+/// one largest diameter wide, indices wrapped on periodic axes.
 struct InsertionGrid {
-    cell: f64,
+    domain: Domain,
+    n: [i64; 3],
+    width: Vec3,
     cells: std::collections::HashMap<[i64; 3], Vec<(Vec3, f64)>>,
 }
 
 impl InsertionGrid {
-    fn key(&self, x: &Vec3, domain: &Domain) -> [i64; 3] {
-        let mut k = [0; 3];
-        for a in 0..3 {
-            k[a] = ((x[a] - domain.lo[a]) / self.cell).floor() as i64;
+    fn new(domain: Domain, cell: f64) -> Self {
+        let l = domain.lengths();
+        let n = [0, 1, 2].map(|a| ((l[a] / cell).floor() as i64).max(1));
+        let width = Vec3::new(l[0] / n[0] as f64, l[1] / n[1] as f64, l[2] / n[2] as f64);
+        Self {
+            domain,
+            n,
+            width,
+            cells: Default::default(),
         }
-        k
     }
 
-    fn insert(&mut self, x: Vec3, r: f64, domain: &Domain) {
-        let k = self.key(&x, domain);
+    fn wrap(&self, mut c: [i64; 3]) -> [i64; 3] {
+        for a in 0..3 {
+            c[a] = if self.domain.periodic[a] {
+                c[a].rem_euclid(self.n[a])
+            } else {
+                c[a].clamp(0, self.n[a] - 1)
+            };
+        }
+        c
+    }
+
+    fn key(&self, x: &Vec3) -> [i64; 3] {
+        self.wrap([0, 1, 2].map(|a| ((x[a] - self.domain.lo[a]) / self.width[a]).floor() as i64))
+    }
+
+    fn insert(&mut self, x: Vec3, r: f64) {
+        let k = self.key(&x);
         self.cells.entry(k).or_default().push((x, r));
     }
 
-    fn free(&self, x: &Vec3, r: f64, domain: &Domain) -> bool {
-        let l = domain.lengths();
-        let n: Vec<i64> = (0..3)
-            .map(|a| ((l[a] / self.cell).floor() as i64).max(1))
-            .collect();
-        let k = self.key(x, domain);
+    fn free(&self, x: &Vec3, r: f64) -> bool {
+        let k = self.key(x);
         let mut seen = Vec::with_capacity(27);
         for dx in -1..=1 {
             for dy in -1..=1 {
                 for dz in -1..=1 {
-                    let mut c = [k[0] + dx, k[1] + dy, k[2] + dz];
-                    for a in 0..3 {
-                        if domain.periodic[a] {
-                            c[a] = c[a].rem_euclid(n[a]);
-                        }
-                    }
+                    let c = self.wrap([k[0] + dx, k[1] + dy, k[2] + dz]);
                     if seen.contains(&c) {
                         continue;
                     }
@@ -286,7 +299,7 @@ impl InsertionGrid {
                     if let Some(list) = self.cells.get(&c)
                         && list
                             .iter()
-                            .any(|(y, b)| domain.minimum_image(y - x).norm() < r + b)
+                            .any(|(y, b)| self.domain.minimum_image(y - x).norm() < r + b)
                     {
                         return false;
                     }
@@ -612,12 +625,9 @@ impl Simulation {
         }
         let domain = self.config.domain;
         let rmax = self.particles.radius.iter().cloned().fold(a, f64::max);
-        let mut grid = InsertionGrid {
-            cell: 2.0 * rmax,
-            cells: Default::default(),
-        };
+        let mut grid = InsertionGrid::new(domain, 2.0 * rmax);
         for i in 0..self.particles.len() {
-            grid.insert(self.particles.x[i], self.particles.radius[i], &domain);
+            grid.insert(self.particles.x[i], self.particles.radius[i]);
         }
         let mut new = Vec::with_capacity(count);
         let mut attempts = 0;
@@ -637,7 +647,7 @@ impl Simulation {
             for k in 0..3 {
                 x[k] = lo[k] + a + (hi[k] - lo[k] - 2.0 * a) * self.rng.random::<f64>();
             }
-            if !domain.contains(&x) || !grid.free(&x, a, &domain) {
+            if !domain.contains(&x) || !grid.free(&x, a) {
                 continue;
             }
             let clear_of_walls = self.walls.iter().all(|w| {
@@ -645,7 +655,7 @@ impl Simulation {
                 scratch.iter().all(|c| c.distance >= a)
             });
             if clear_of_walls {
-                grid.insert(x, a, &domain);
+                grid.insert(x, a);
                 new.push(x);
             }
         }

@@ -648,3 +648,43 @@ fn restart_and_threads_identical_across_reordering() {
         "restarted 2-thread run differs from the uninterrupted 1-thread run"
     );
 }
+
+/// Random insertion fills a periodic box to 30 % without any overlap, periodic images
+/// included, reproducibly for a seed.
+#[test]
+fn random_insertion_in_periodic_box() {
+    use colloidem_core::simulation::InsertionTarget;
+    let mut cfg = config(0.6, vec![], 1e-10);
+    cfg.domain = Domain::new(
+        Vec3::zeros(),
+        Vec3::new(50e-6, 50e-6, 50e-6),
+        [true, true, true],
+    )
+    .unwrap();
+    let place = |cfg: SimulationConfig| {
+        let mut sim = Simulation::new(cfg).unwrap();
+        let l = Vec3::new(50e-6, 50e-6, 50e-6);
+        sim.insert_random(
+            0,
+            Vec3::zeros(),
+            l,
+            InsertionTarget::VolumeFraction(0.3),
+            10_000_000,
+        )
+        .unwrap();
+        sim.particles().x.clone()
+    };
+    let x = place(cfg.clone());
+    let phi = x.len() as f64 * 4.0 / 3.0 * std::f64::consts::PI * A.powi(3) / (50e-6f64).powi(3);
+    assert!((phi - 0.3).abs() < 0.001, "φ = {phi}");
+    let d = cfg.domain;
+    for i in 0..x.len() {
+        for j in 0..i {
+            assert!(
+                d.minimum_image(x[j] - x[i]).norm() >= 2.0 * A,
+                "{i} and {j} overlap"
+            );
+        }
+    }
+    assert_eq!(x, place(cfg));
+}
