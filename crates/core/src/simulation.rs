@@ -265,15 +265,14 @@ impl InsertionGrid {
         }
     }
 
-    fn wrap(&self, mut c: [i64; 3]) -> [i64; 3] {
-        for a in 0..3 {
-            c[a] = if self.domain.periodic[a] {
+    fn wrap(&self, c: [i64; 3]) -> [i64; 3] {
+        [0, 1, 2].map(|a| {
+            if self.domain.periodic[a] {
                 c[a].rem_euclid(self.n[a])
             } else {
                 c[a].clamp(0, self.n[a] - 1)
-            };
-        }
-        c
+            }
+        })
     }
 
     fn key(&self, x: &Vec3) -> [i64; 3] {
