@@ -26,9 +26,20 @@ pub struct CouplingView<'a> {
 
 /// A fluid that exchanges momentum with the particles. `crates/fluid` implements it for
 /// the finite-volume solver; [`Flow`] implements it for prescribed fields.
+///
+/// The simulation calls [`exchange`](Self::exchange) every [`interval`](Self::interval)
+/// DEM steps (the fluid sees the particles and advances to the current time) and
+/// [`add_forces`](Self::add_forces) at every DEM step (the particles see the fluid,
+/// with the fluid field held between exchanges).
 pub trait FluidCoupling: Send + Sync {
+    /// Exchanges with the particles and advances the fluid to `time` (s).
+    fn exchange(&mut self, view: &CouplingView<'_>, time: f64) -> Result<()>;
     /// Adds the hydrodynamic force (N) and torque (N m) on every particle.
     fn add_forces(&self, view: &CouplingView<'_>, force: &mut [Vec3], torque: &mut [Vec3]);
+    /// DEM steps between exchanges.
+    fn interval(&self) -> u64 {
+        1
+    }
 }
 
 /// A prescribed fluid velocity field.
@@ -214,6 +225,11 @@ impl Flow {
 }
 
 impl FluidCoupling for Flow {
+    /// A prescribed field does not respond to the particles.
+    fn exchange(&mut self, _view: &CouplingView<'_>, _time: f64) -> Result<()> {
+        Ok(())
+    }
+
     fn add_forces(&self, view: &CouplingView<'_>, force: &mut [Vec3], torque: &mut [Vec3]) {
         let eta = view.viscosity;
         for i in 0..view.x.len() {
@@ -267,6 +283,7 @@ mod tests {
         };
         let (mut force, mut torque) = ([Vec3::zeros()], [Vec3::zeros()]);
         f.add_forces(&view, &mut force, &mut torque);
+        assert_eq!(f.interval(), 1);
         // 6π · 1e-3 · 1e-6 · 1e-3 = 1.884956e-11 N
         assert!((force[0].x - 1.884_955_6e-11).abs() < 1e-18);
         assert_eq!(torque[0], Vec3::zeros());

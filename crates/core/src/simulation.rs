@@ -131,6 +131,7 @@ pub struct Simulation {
     steps: u64,
     forces_valid: bool,
     rng: Pcg64,
+    fluid: Option<Box<dyn FluidCoupling>>,
 }
 
 fn pair_model(
@@ -411,7 +412,7 @@ impl Simulation {
             .map(|s| s.hydrodynamic_factor)
             .collect();
         let rng = Pcg64::seed_from_u64(config.seed);
-        let sim = Self {
+        let mut sim = Self {
             neighbors: NeighborList::new(skin)?,
             config,
             water,
@@ -428,7 +429,13 @@ impl Simulation {
             steps: 0,
             forces_valid: false,
             rng,
+            fluid: None,
         };
+        sim.fluid = sim
+            .config
+            .flow
+            .clone()
+            .map(|f| Box::new(f) as Box<dyn FluidCoupling>);
         let report = sim.suggest_timestep(CHECK_SPEED)?;
         if sim.config.dt > report.stable && !sim.config.allow_unstable_dt {
             return Err(Error::OutOfRange {
@@ -739,6 +746,13 @@ impl Simulation {
         Ok(sim)
     }
 
+    /// Couples a fluid (e.g. the finite-volume solver of `colloidem-fluid`), replacing the
+    /// prescribed flow of the configuration.
+    pub fn set_fluid(&mut self, fluid: Box<dyn FluidCoupling>) {
+        self.fluid = Some(fluid);
+        self.forces_valid = false;
+    }
+
     /// Sets the angular velocities of all particles (rad/s), e.g. to launch rolling.
     pub fn set_angular_velocities(&mut self, w: &[Vec3]) -> Result<()> {
         if w.len() != self.particles.len() || !w.iter().all(|x| x.iter().all(|c| c.is_finite())) {
@@ -788,7 +802,7 @@ impl Simulation {
                 p.f[i] += (p.mass[i] - rho_f * volume) * g;
             }
         }
-        if let Some(flow) = &self.config.flow {
+        if let Some(fluid) = self.fluid.as_mut() {
             let view = CouplingView {
                 x: &p.x,
                 v: &p.v,
@@ -796,7 +810,10 @@ impl Simulation {
                 hydrodynamic_radius: &self.hydro_radius,
                 viscosity: self.water.viscosity,
             };
-            flow.add_forces(&view, &mut p.f, &mut p.t);
+            if self.steps % fluid.interval().max(1) == 0 {
+                fluid.exchange(&view, self.time)?;
+            }
+            fluid.add_forces(&view, &mut p.f, &mut p.t);
         }
         Ok(())
     }
