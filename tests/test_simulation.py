@@ -165,8 +165,8 @@ def test_gil_released_during_step() -> None:
     assert during > 100
 
 
-def test_ctrl_c_leaves_a_complete_file(tmp_path: Path) -> None:
-    path = tmp_path / "int.h5"
+def start_long_run(path: Path, every: float) -> subprocess.Popen[str]:
+    """A run writing frames to `path` in a subprocess, 2 s into its loop."""
     script = textwrap.dedent(f"""
         import sys
         sys.path.insert(0, {str(Path(__file__).parent)!r})
@@ -174,12 +174,18 @@ def test_ctrl_c_leaves_a_complete_file(tmp_path: Path) -> None:
         import colloidem as cd
         sim = make()
         print("started", flush=True)
-        sim.run(until=1.0, output=cd.Output({str(path)!r}, every=2e-8), progress=False)
+        sim.run(until=1.0, output=cd.Output({str(path)!r}, every={every!r}), progress=False)
     """)
     proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
     assert proc.stdout is not None
     assert proc.stdout.readline().strip() == "started"
     time.sleep(2.0)
+    return proc
+
+
+def test_ctrl_c_leaves_a_complete_file(tmp_path: Path) -> None:
+    path = tmp_path / "int.h5"
+    proc = start_long_run(path, every=2e-8)
     proc.send_signal(signal.SIGINT)
     proc.wait(timeout=60)
     assert proc.returncode != 0
@@ -225,19 +231,7 @@ def test_identical_hdf5_state_for_one_and_two_threads(tmp_path: Path) -> None:
 
 def test_killed_run_leaves_a_readable_file(tmp_path: Path) -> None:
     path = tmp_path / "killed.h5"
-    script = textwrap.dedent(f"""
-        import sys
-        sys.path.insert(0, {str(Path(__file__).parent)!r})
-        from test_simulation import make
-        import colloidem as cd
-        sim = make()
-        print("started", flush=True)
-        sim.run(until=1.0, output=cd.Output({str(path)!r}, every=1e-8), progress=False)
-    """)
-    proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
-    assert proc.stdout is not None
-    assert proc.stdout.readline().strip() == "started"
-    time.sleep(2.0)
+    proc = start_long_run(path, every=1e-8)
     proc.kill()
     proc.wait(timeout=30)
     with h5py.File(path, "r") as f:

@@ -486,6 +486,20 @@ impl Simulation {
         TimestepReport::new(rayleigh, hertz, lubrication, true, colloid)
     }
 
+    /// The species of index `index`.
+    pub fn species(&self, index: usize) -> Result<&Species> {
+        self.config
+            .species
+            .get(index)
+            .ok_or_else(|| Error::Invalid {
+                parameter: "species".into(),
+                reason: format!(
+                    "index {index} but only {} species are defined",
+                    self.config.species.len()
+                ),
+            })
+    }
+
     /// Adds particles of species `species` (index) at `positions` with `velocities`
     /// (zero if None). Refuses positions outside the box, non-finite values and overlaps
     /// beyond [`OVERLAP_TOLERANCE`] of the smaller radius; returns the new ids.
@@ -495,17 +509,7 @@ impl Simulation {
         positions: &[Vec3],
         velocities: Option<&[Vec3]>,
     ) -> Result<Vec<u64>> {
-        let s = self
-            .config
-            .species
-            .get(species)
-            .ok_or_else(|| Error::Invalid {
-                parameter: "species".into(),
-                reason: format!(
-                    "index {species} but only {} species are defined",
-                    self.config.species.len()
-                ),
-            })?;
+        let s = self.species(species)?;
         if let Some(v) = velocities
             && v.len() != positions.len()
         {
@@ -596,17 +600,7 @@ impl Simulation {
         target: InsertionTarget,
         max_attempts: u64,
     ) -> Result<Vec<u64>> {
-        let s = self
-            .config
-            .species
-            .get(species)
-            .ok_or_else(|| Error::Invalid {
-                parameter: "species".into(),
-                reason: format!(
-                    "index {species} but only {} species are defined",
-                    self.config.species.len()
-                ),
-            })?;
+        let s = self.species(species)?;
         let a = s.radius();
         let region = Domain::new(lo, hi, [false; 3])?;
         let volume: f64 = (0..3).map(|k| region.lengths()[k]).product();
