@@ -6,8 +6,9 @@ SI units everywhere; °C and mM only through explicitly named keywords
 
 from __future__ import annotations
 
-from . import flows, materials, walls
+from . import bc, flows, materials, walls
 from ._core import __version__
+from .fluid import Coupling, Fluid, FluidGrid, PorousZone
 from .interactions import DLVO, XDLVO
 from .materials import Material, ZetaModel
 from .medium import Water
@@ -16,6 +17,11 @@ from .simulation import Domain, Lubrication, Microgel, Output, Simulation, Speci
 
 __all__ = [
     "DLVO",
+    "Coupling",
+    "Fluid",
+    "FluidGrid",
+    "PorousZone",
+    "bc",
     "Domain",
     "Lubrication",
     "Microgel",

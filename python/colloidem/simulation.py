@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 from . import _core
 from ._validate import finite
 from .flows import Flow
+from .fluid import Coupling, Fluid
 from .interactions import XDLVO
 from .materials import Material
 from .medium import Water
@@ -161,6 +162,8 @@ class Simulation:
         seed: int = 0,
         skin: float | None = None,
         allow_unstable_dt: bool = False,
+        fluid: Fluid | None = None,
+        coupling: Coupling | None = None,
     ) -> None:
         if not species:
             raise ValueError("species: at least one species is needed")
@@ -183,6 +186,16 @@ class Simulation:
             "allow_unstable_dt": bool(allow_unstable_dt),
         }
         self._sim = _core.Simulation(json.dumps(self.config))
+        if fluid is not None:
+            if flow is not None:
+                raise ValueError("give either a prescribed flow or a fluid, not both")
+            coupling = coupling or Coupling()
+            self.config["fluid"] = {
+                "fluid": fluid.config,
+                "walls": fluid.walls_config,
+                "coupling": coupling.to_config(),
+            }
+            self._sim.attach_fluid(fluid._fluid, json.dumps(self.config["fluid"]["coupling"]))
 
     @classmethod
     def from_checkpoint(cls, path: str | os.PathLike[str]) -> Simulation:

@@ -225,6 +225,21 @@ fn rss(field: &str) -> u64 {
         .map_or(0, |kb| kb * 1024)
 }
 
+/// User + system CPU time of this process (all threads) so far, s (from /proc/self/stat,
+/// clock ticks of 10 ms).
+fn cpu_time() -> f64 {
+    let s = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    // fields after the ")" that ends the command name: state is field 3, utime 14, stime 15
+    let rest = s.rsplit_once(')').map_or("", |(_, r)| r);
+    let f: Vec<f64> = rest
+        .split_whitespace()
+        .skip(11)
+        .take(2)
+        .filter_map(|v| v.parse().ok())
+        .collect();
+    f.iter().sum::<f64>() / 100.0
+}
+
 /// Resets the peak RSS (`VmHWM`) to the current RSS (Linux ≥ 4.0).
 fn reset_peak_rss() {
     let _ = std::fs::write("/proc/self/clear_refs", "5");
@@ -344,12 +359,14 @@ fn main() {
     });
     let setup_s = t_setup.elapsed().as_secs_f64();
 
+    let cpu0 = cpu_time();
     let t = Instant::now();
     sim.step(args.steps).unwrap_or_else(|e| {
         eprintln!("error: {e}");
         std::process::exit(1)
     });
     let wall_s = t.elapsed().as_secs_f64();
+    let cpu_s = cpu_time() - cpu0;
 
     let counts = sim.contact_counts();
     let total: u64 = counts.iter().map(|&c| c as u64).sum();
@@ -382,6 +399,11 @@ fn main() {
         1e9 / psps
     );
     println!(
+        "  loop CPU time {cpu_s:.2} s (all threads): {:.3e} particle-steps per CPU second; {:.2} cores busy on average",
+        n as f64 * args.steps as f64 / cpu_s,
+        cpu_s / wall_s
+    );
+    println!(
         "  contacts/particle {:.3} pair-only ({:.3} with the wall); kinetic energy {ke:.3e} J; stable dt bound {:.3e} s ({:?})",
         (total - on_wall.min(total)) as f64 / n as f64,
         total as f64 / n as f64,
@@ -396,7 +418,7 @@ fn main() {
     );
     println!(
         "RESULT tag={} n={n} steps={} threads={threads} colloid={} lubrication={} wall_s={wall_s:.4} psps={psps:.4e} steps_per_s={:.2} \
-         contacts_pair={:.4} contacts_all={:.4} peak_rss_mb={:.2} engine_mb={:.2} engine_b_per_particle={:.1} setup_s={setup_s:.3}",
+         contacts_pair={:.4} contacts_all={:.4} peak_rss_mb={:.2} engine_mb={:.2} engine_b_per_particle={:.1} setup_s={setup_s:.3} cpu_s={cpu_s:.2}",
         if args.tag.is_empty() { "-" } else { &args.tag },
         args.steps,
         args.colloid as u8,

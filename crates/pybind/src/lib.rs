@@ -2,6 +2,8 @@
 //! the boundary as JSON (the same text that is stored in every output file's `/config`),
 //! results come back as numpy arrays; no physics lives here.
 
+mod fluid;
+
 use std::path::PathBuf;
 
 use colloidem_core::io::run::{RunWriter, SeriesRow, read_checkpoint};
@@ -250,6 +252,24 @@ impl PySimulation {
         self.sim.delete_in(Vec3::from(lo), Vec3::from(hi))
     }
 
+    /// Couples `fluid` (moved into the simulation) with the coupling settings (JSON).
+    fn attach_fluid(&mut self, fluid: &mut fluid::PyFluid, coupling: &str) -> PyResult<()> {
+        let cfg: colloidem_fluid::coupling::CouplingConfig = parse("coupling", coupling)?;
+        let solver = fluid.solver.take().ok_or_else(|| {
+            PyValueError::new_err("this fluid is already attached to a simulation")
+        })?;
+        let density = self.sim.water().density;
+        let coupled = colloidem_fluid::coupling::CoupledFluid::new(
+            solver,
+            cfg,
+            self.sim.config().dt,
+            density,
+        )
+        .map_err(py_err)?;
+        self.sim.set_fluid(Box::new(coupled));
+        Ok(())
+    }
+
     fn suggest_timestep(&self, speed: f64) -> PyResult<String> {
         to_json(&self.sim.suggest_timestep(speed).map_err(py_err)?)
     }
@@ -355,6 +375,7 @@ impl PySimulation {
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PySimulation>()?;
+    m.add_class::<fluid::PyFluid>()?;
     m.add_function(wrap_pyfunction!(load_stl, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_function(wrap_pyfunction!(material, m)?)?;

@@ -1,0 +1,1303 @@
+//! The finite-volume solver of the volume-averaged incompressible Navier–Stokes
+//! equations (SPEC §5) on the structured grid of [`crate::grid`].
+//!
+//! # Equations (SPEC §5)
+//! With ε the fluid volume fraction, u the **interstitial** fluid velocity (εu is the
+//! superficial velocity), p the pressure, ν = η/ρ_f:
+//!
+//! ```text
+//! ∂(εu)/∂t + ∇·(ε u u) = −ε ∇p/ρ_f + ν ∇²u − K_pf (u − ⟨u_p⟩)/ρ_f − β u + ε f/ρ_f
+//! ∂ε/∂t + ∇·(ε u) = 0
+//! ```
+//! - K_pf (kg m⁻³ s⁻¹) is the particles' momentum-exchange coefficient per cell and
+//!   ⟨u_p⟩ their mean velocity (SPEC §5 R_pf = K_pf (u_f − ⟨u_p⟩)); the K_pf u part is
+//!   implicit, the K_pf ⟨u_p⟩ part explicit ("semi-implicit").
+//! - β = ν/k is the Darcy sink S_m = −(ν/k) u of porous zones, k = thickness/R
+//!   (SPEC §5 "Porous membrane zone"); a cell partly inside a zone gets β in proportion
+//!   to the shared volume, so ∫β dx = ν R across the zone exactly.
+//! - The viscous term is SPEC §5's ∇·τ, τ = ν(∇u + ∇uᵀ), in its Laplacian form ν∇²u:
+//!   the ∇(∇·u) part vanishes where ε is uniform and is dropped (standard textbook form,
+//!   as SPEC §5 leaves it open); it is applied to the interstitial velocity.
+//! - f is an optional body force (N/m³), entering like −∇p (driving gradient of a
+//!   periodic channel, ρ_f g).
+//!
+//! # Discretisation
+//! - Staggered (MAC) grid: p, ε, K_pf, ⟨u_p⟩, β at cell centres; u_a on the faces normal
+//!   to a. Face values of ε, K_pf, β are the means of the two adjacent cells. Mass is
+//!   conserved in the discrete form Σ_faces A ε_f u_f + V (ε^{n+1} − ε^n)/Δt = 0 per cell.
+//! - Viscous term: second-order central differences. No-slip walls at half a cell from
+//!   a tangential velocity use the quadratic closure u_ghost = −2u₀ + u₁/3 (second order at
+//!   the wall, exact for plane Poiseuille), split into an implicit diagonal and a deferred
+//!   explicit coupling so every matrix stays symmetric positive definite;
+//!   `SolverSettings::second_order_walls = false` gives OpenFOAM's half-cell linear
+//!   closure. A face next to the edge of a solid block sees the block's zero normal
+//!   velocity at distance h.
+//! - Convection ∇·(εuu): conservative central scheme on the staggered control volumes,
+//!   mass fluxes averaged from the main-grid fluxes A ε u, explicit (old time level,
+//!   Re ≤ 0.1 in the studies).
+//! - Boundaries: a velocity inlet fixes ε u·n on its open faces (uniform) and zero
+//!   tangential velocity; pressure inlets/outlets fix p on the face (half a cell from
+//!   the first pressure node) with zero normal gradient of the velocity; other bounded
+//!   faces are no-slip walls; solid cells (centre inside a [`Wall`]) are no-slip
+//!   obstacles.
+//!
+//! # Transient step: rotational incremental projection, implicit Euler
+//! 1. Predictor, one SPD solve per component (implicit viscous, drag and Darcy terms;
+//!    the boundary pressures of the previous step):
+//!    `(ε^{n+1}/Δt + K/ρ + β − ν∇²) u* = ε^n u^n/Δt − ∇·(εuu)^n − ε^{n+1}∇p^n/ρ + K⟨u_p⟩/ρ + εf/ρ`.
+//! 2. Pressure correction: u^{n+1} = u* − c ∇φ with c = ε/(ρ α), α = ε/Δt + K/ρ + β
+//!    (the drag and Darcy terms are in the correction, so a stiff membrane is projected
+//!    consistently); continuity gives the Poisson equation
+//!    `∇·(ε c ∇φ) = ∇·(ε u*) + (ε^{n+1} − ε^n)/Δt`, with φ = p_b^{n+1} − p_b^n on the
+//!    pressure boundaries (a scheduled TMP enters through the projection).
+//! 3. Rotational pressure update (Timmermans et al. 1996; Guermond & Shen 2004):
+//!    `p^{n+1} = p^n + φ − ρν (∇·(εu*) + ∂ε/∂t)/ε²`, which removes the viscous splitting
+//!    error of the standard form (exactly in periodic flow), so that even ν Δt/h² ≫ 1
+//!    converges to the steady state in a few tens of steps (`SolverSettings::rotational`).
+//!    The fixed point of the scheme is the steady discrete problem in both forms.
+//! 4. Boundary schedules are evaluated at the new time `time + dt`.
+//!
+//! # Steady solve: Schur-complement CG (Uzawa–CG) with Picard iterations
+//! Each outer iteration solves the coupled linear problem `Ã u + Ĝ p = f̃`, `D̃ u = 0`
+//! exactly (to tolerance) by conjugate gradients on the pressure Schur complement
+//! `S = ρ Ĝᵀ Ã⁻¹ Ĝ` (SPD), with the Cahouet–Chabard preconditioner
+//! `S⁻¹ ≈ ρν/(ε²V) + (∇·ε c∇)⁻¹` (Stokes part plus the drag/Darcy-weighted Laplacian),
+//! every Ã⁻¹ an inner multigrid-PCG solve. Convection and the deferred wall coupling
+//! are lagged (Picard) with a pseudo-time term ε/Δτ, Δτ = 10⁴ L²/ν, until the velocity
+//! changes by less than `tol` (about a factor 10 per outer iteration). The lagged
+//! convection limits the steady solve to small Reynolds numbers (Re ≲ 1, the studies
+//! run at ≤ 0.1); a diverging outer iteration is reported as an error, and such steady
+//! states are reached by transient steps instead.
+//!
+//! # Linear algebra (DESIGN "Performance plan")
+//! Conjugate gradients preconditioned by a geometric multigrid V-cycle (aggregation
+//! 2×2×2, re-discretisation-scaled Galerkin coarse operators, red–black Gauss–Seidel,
+//! dense Cholesky on the coarsest level), for the pressure and for each momentum
+//! component (or the diagonal when the viscous number νΔt/h² is below 0.5). All kernels
+//! are rayon-parallel over slabs of grid planes; every reduction is summed in fixed
+//! blocks, so results are bitwise identical for any thread count. Solves are
+//! warm-started (momentum from u^n, the pressure increment from the previous one);
+//! operators and their hierarchies are rebuilt only when Δt, ε or K_pf change; a step
+//! allocates nothing.
+//!
+//! # For the coupling
+//! - Pass ε, K_pf = Σ_i β_i / V_cell (kg m⁻³ s⁻¹) and ⟨u_p⟩ per cell (C order) to
+//!   [`FluidSolver::set_particle_fields`] before each step; the fluid then feels
+//!   −K_pf (u − ⟨u_p⟩) and the particles must get +β_i (u − u_p) each, so that the
+//!   exchange balances when u is taken from the same cell field.
+//! - [`FluidSolver::cell_velocity`] is the **interstitial** velocity u (what the drag
+//!   laws of `crate::drag` take); the superficial velocity is ε u.
+//! - [`FluidSolver::pressure_gradient`] is ∇p (Pa/m) for the particles' −V_p ∇p.
+//! - The change of ε between steps enters continuity as ∂ε/∂t; call
+//!   [`FluidSolver::reset_voidage_history`] after inserting or deleting particles.
+
+// Axis loops `for a in 0..3` index several per-axis arrays at once; iterators would
+// obscure them.
+#![allow(clippy::needless_range_loop)]
+
+mod cg;
+mod config;
+mod layout;
+mod momentum;
+mod multigrid;
+mod par;
+mod pressure;
+mod steady;
+mod stencil;
+
+use colloidem_core::Vec3;
+use colloidem_core::error::{Check, Error, Result};
+use colloidem_core::walls::Wall;
+use rayon::prelude::*;
+
+pub use config::{
+    Boundary, Face, FluidConfig, PorousZone, Schedule, SolverSettings, StepReport, uniform_grid,
+};
+
+use crate::grid::Grid;
+use cg::{CgWork, Floating, Precond, pcg};
+use layout::{FaceBc, Layout, components};
+use momentum::{RhsInputs, ViscousParts, add_couplings, assemble_rhs, build_viscous};
+use multigrid::Multigrid;
+use par::for_chunks;
+
+/// A velocity-inlet face of the staggered grid.
+#[derive(Clone, Copy, Debug)]
+struct InletFace {
+    axis: usize,
+    face: usize,
+    cell: usize,
+    bc: usize,
+    /// +1 on a lower domain face, −1 on an upper one.
+    sign: f64,
+}
+
+/// An unknown face on a domain face with a pressure condition.
+#[derive(Clone, Copy, Debug)]
+struct PressureFace {
+    axis: usize,
+    face: usize,
+    cell: usize,
+    bc: usize,
+    /// +1 if the outward normal points along +axis.
+    outward: f64,
+}
+
+/// One velocity component's system and scratch.
+struct Momentum {
+    mg: Multigrid,
+    cg: CgWork,
+    parts: ViscousParts,
+    eps_f: Vec<f64>,
+    eps_old_f: Vec<f64>,
+    kup_f: Vec<f64>,
+    coef: Vec<f64>,
+    rhs: Vec<f64>,
+    unew: Vec<f64>,
+    y: Vec<f64>,
+}
+
+/// The pressure system and cell scratch.
+struct PressureSys {
+    mg: Multigrid,
+    cg: CgWork,
+    floating: Floating,
+    rhs: Vec<f64>,
+    pnew: Vec<f64>,
+    r: Vec<f64>,
+    z: Vec<f64>,
+    d: Vec<f64>,
+    sd: Vec<f64>,
+    tmp: Vec<f64>,
+}
+
+/// What the face coefficients were last built for.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum CoefKey {
+    Transient(u64),
+    Steady(u64),
+}
+
+/// The finite-volume VANS solver. See the module documentation for the equations and
+/// numerics.
+pub struct FluidSolver {
+    config: FluidConfig,
+    lay: Layout,
+    nu: f64,
+    rho: f64,
+    solid: Vec<bool>,
+    eps: Vec<f64>,
+    eps_old: Vec<f64>,
+    kpf: Vec<f64>,
+    kup: [Vec<f64>; 3],
+    darcy: Vec<f64>,
+    unknown: [Vec<bool>; 3],
+    inlets: Vec<InletFace>,
+    pfaces: Vec<PressureFace>,
+    u: [Vec<f64>; 3],
+    p: Vec<f64>,
+    phi: Vec<f64>,
+    ucell: Vec<Vec3>,
+    mom: [Momentum; 3],
+    pres: PressureSys,
+    flux: [Vec<f64>; 3],
+    pbc: [f64; 6],
+    /// Boundary pressures of the last committed step (the predictor's; the increment
+    /// to the new values is the Dirichlet value of φ).
+    pbc_old: [f64; 6],
+    flow_axis: usize,
+    time: f64,
+    steps: usize,
+    coef_key: Option<CoefKey>,
+    fields_dirty: bool,
+}
+
+const AXES: [&str; 3] = ["x", "y", "z"];
+
+impl FluidSolver {
+    /// Builds the solver: validates the configuration, marks solid cells (cell centre
+    /// inside any of `walls`), classifies the faces and assembles the constant parts of
+    /// the operators. Faces that are neither inlet, outlet nor periodic are no-slip walls.
+    ///
+    /// Errors (each naming the parameter, unit and valid range, or the location): a grid
+    /// axis with no cells (the cell larger than the domain), non-positive viscosity or
+    /// density, a schedule with non-increasing times, a condition on a periodic face or
+    /// two on one face, inlets without a pressure outlet, an inlet face entirely covered
+    /// by solid cells, or solid cells that cut every path from an inlet to an outlet
+    /// (reported with the blocked cross-section and the walls that close it), a porous
+    /// zone outside the domain.
+    pub fn new(config: FluidConfig, walls: &[Wall]) -> Result<Self> {
+        config.validate()?;
+        let g = &config.grid;
+        let hv = g.spacing();
+        let lay = Layout::new(
+            g.cells,
+            [hv.x, hv.y, hv.z],
+            g.lo,
+            g.periodic,
+            &config.boundaries,
+        );
+        let nu = config.viscosity / config.density;
+        let rho = config.density;
+        let ncell = lay.ncell;
+
+        // solid cells
+        let mut solid = vec![false; ncell];
+        {
+            let lay = &lay;
+            solid
+                .par_iter_mut()
+                .enumerate()
+                .with_min_len(1024)
+                .for_each(|(c, s)| {
+                    let x = lay.centre(lay.cell_coords(c));
+                    *s = walls.iter().any(|w| w.contains(&x));
+                });
+        }
+
+        // faces
+        let mut unknown: [Vec<bool>; 3] = [0, 1, 2].map(|a| vec![false; lay.nface(a)]);
+        let mut inlets = Vec::new();
+        let mut pfaces = Vec::new();
+        for (a, unk) in unknown.iter_mut().enumerate() {
+            for (f, uf) in unk.iter_mut().enumerate() {
+                let q = lay.face_coords(a, f);
+                match lay.face_cells(a, q) {
+                    (Some(l), Some(h)) => *uf = !solid[l] && !solid[h],
+                    (lo, hi) => {
+                        let upper = hi.is_none();
+                        let cell = lo.or(hi).expect("a face has at least one cell");
+                        let face = Face::new(a, upper);
+                        if let FaceBc::Bc(i) = lay.bc[face.index()] {
+                            if solid[cell] {
+                                continue;
+                            }
+                            if config.boundaries[i].is_pressure() {
+                                *uf = true;
+                                let outward = if upper { 1.0 } else { -1.0 };
+                                pfaces.push(PressureFace {
+                                    axis: a,
+                                    face: f,
+                                    cell,
+                                    bc: i,
+                                    outward,
+                                });
+                            } else {
+                                inlets.push(InletFace {
+                                    axis: a,
+                                    face: f,
+                                    cell,
+                                    bc: i,
+                                    sign: face.inward(),
+                                });
+                            }
+                        }
+                    }
+                }
+            }
+        }
+
+        // connectivity: blocked inlets and floating pressure regions
+        let (label, ncomp) = components(&lay, &solid, &unknown);
+        let mut comp_pressure = vec![false; ncomp];
+        let mut comp_outlet = vec![false; ncomp];
+        for pf in &pfaces {
+            let l = label[pf.cell] as usize;
+            comp_pressure[l] = true;
+            if matches!(config.boundaries[pf.bc], Boundary::PressureOutlet { .. }) {
+                comp_outlet[l] = true;
+            }
+        }
+        for (i, b) in config.boundaries.iter().enumerate() {
+            if !b.is_inlet() {
+                continue;
+            }
+            let cells: Vec<usize> = inlets
+                .iter()
+                .filter(|x| x.bc == i)
+                .map(|x| x.cell)
+                .chain(pfaces.iter().filter(|x| x.bc == i).map(|x| x.cell))
+                .collect();
+            let face = b.face();
+            if cells.is_empty() {
+                let names = walls_in_layer(
+                    &lay,
+                    walls,
+                    face.axis(),
+                    if face.upper() {
+                        lay.n[face.axis()] - 1
+                    } else {
+                        0
+                    },
+                );
+                return Err(Error::Invalid {
+                    parameter: format!("boundaries[{i}] ({} on {face})", b.kind()),
+                    reason: format!(
+                        "the inlet is completely blocked: every cell on face {face} (the layer {} ∈ [{:e}, {:e}] m) is \
+                         solid{}",
+                        AXES[face.axis()],
+                        layer_lo(
+                            &lay,
+                            face.axis(),
+                            if face.upper() {
+                                lay.n[face.axis()] - 1
+                            } else {
+                                0
+                            }
+                        ),
+                        layer_lo(
+                            &lay,
+                            face.axis(),
+                            if face.upper() { lay.n[face.axis()] } else { 1 }
+                        ),
+                        names
+                    ),
+                });
+            }
+            for &c in &cells {
+                let l = label[c] as usize;
+                if comp_outlet[l] {
+                    continue;
+                }
+                let a = face.axis();
+                let layers = (0..ncell)
+                    .filter(|&x| label[x] as usize == l)
+                    .map(|x| lay.cell_coords(x)[a]);
+                let (reach, blocked) = if face.upper() {
+                    let m = layers.min().unwrap_or(0);
+                    (m, m.checked_sub(1))
+                } else {
+                    let m = layers.max().unwrap_or(0);
+                    (m, if m + 1 < lay.n[a] { Some(m + 1) } else { None })
+                };
+                let reason = match blocked {
+                    Some(bl) => format!(
+                        "the inlet is blocked: the fluid connected to it ends at layer {}={reach} and the \
+                         cross-section {} ∈ [{:e}, {:e}] m is closed by solid cells{}; no outlet can be reached",
+                        ["i", "j", "k"][a],
+                        AXES[a],
+                        layer_lo(&lay, a, bl),
+                        layer_lo(&lay, a, bl + 1),
+                        walls_in_layer(&lay, walls, a, bl)
+                    ),
+                    None => "the fluid connected to the inlet reaches no pressure outlet (the outlet faces are \
+                             covered by solid cells or lie in another, disconnected region)"
+                        .to_string(),
+                };
+                return Err(Error::Invalid {
+                    parameter: format!("boundaries[{i}] ({} on {face})", b.kind()),
+                    reason,
+                });
+            }
+        }
+        let mut flabel = vec![u32::MAX; ncell];
+        let mut fmap = vec![u32::MAX; ncomp];
+        let mut nfloat = 0u32;
+        for c in 0..ncell {
+            if solid[c] {
+                continue;
+            }
+            let l = label[c] as usize;
+            if !comp_pressure[l] {
+                if fmap[l] == u32::MAX {
+                    fmap[l] = nfloat;
+                    nfloat += 1;
+                }
+                flabel[c] = fmap[l];
+            }
+        }
+
+        // flow axis and porous zones
+        let flow_axis = config
+            .boundaries
+            .iter()
+            .find(|b| matches!(b, Boundary::PressureOutlet { .. }))
+            .or(config.boundaries.first())
+            .map(|b| b.face().axis())
+            .or_else(|| {
+                let f = config.body_force;
+                (f.norm() > 0.0).then(|| f.iamax())
+            });
+        let mut darcy = vec![0.0; ncell];
+        for (zi, z) in config.porous.iter().enumerate() {
+            let clipped = [0, 1, 2].map(|a| z.hi[a].min(g.hi[a]) - z.lo[a].max(g.lo[a]));
+            let ax = flow_axis.unwrap_or_else(|| {
+                (0..3)
+                    .min_by(|&x, &y| clipped[x].total_cmp(&clipped[y]))
+                    .unwrap_or(0)
+            });
+            let ext = g.hi[ax] - g.lo[ax];
+            if z.lo[ax] < g.lo[ax] - 1e-9 * ext || z.hi[ax] > g.hi[ax] + 1e-9 * ext {
+                return Err(Error::Invalid {
+                    parameter: format!("porous[{zi}]"),
+                    reason: format!(
+                        "the zone [{:e}, {:e}] m along the flow axis {} must lie inside the domain [{:e}, {:e}] m",
+                        z.lo[ax], z.hi[ax], AXES[ax], g.lo[ax], g.hi[ax]
+                    ),
+                });
+            }
+            let beta = nu * z.resistance / (z.hi[ax] - z.lo[ax]);
+            let mut shared = 0.0;
+            for (c, d) in darcy.iter_mut().enumerate() {
+                let cc = lay.cell_coords(c);
+                let mut frac = 1.0;
+                for a in 0..3 {
+                    let clo = g.lo[a] + cc[a] as f64 * lay.h[a];
+                    let o = (z.hi[a].min(clo + lay.h[a]) - z.lo[a].max(clo)).max(0.0);
+                    frac *= o / lay.h[a];
+                }
+                if frac > 0.0 && !solid[c] {
+                    *d += frac * beta;
+                    shared += frac;
+                }
+            }
+            if shared == 0.0 {
+                return Err(Error::Invalid {
+                    parameter: format!("porous[{zi}]"),
+                    reason: "the zone shares no volume with the fluid cells of the domain".into(),
+                });
+            }
+        }
+
+        // momentum systems
+        let sweeps = config.settings.smoothing_sweeps;
+        let second = config.settings.second_order_walls;
+        let mom = [0, 1, 2].map(|a| {
+            let nf = lay.nface(a);
+            let mut is_inlet = vec![false; nf];
+            for x in inlets.iter().filter(|x| x.axis == a) {
+                is_inlet[x.face] = true;
+            }
+            let mut mg = Multigrid::new(lay.fd[a], lay.periodic, sweeps);
+            let parts = build_viscous(
+                &lay,
+                a,
+                &unknown[a],
+                &solid,
+                &is_inlet,
+                nu,
+                second,
+                mg.fine_mut(),
+            );
+            Momentum {
+                mg,
+                cg: CgWork::new(nf),
+                parts,
+                eps_f: vec![1.0; nf],
+                eps_old_f: vec![1.0; nf],
+                kup_f: vec![0.0; nf],
+                coef: vec![0.0; nf],
+                rhs: vec![0.0; nf],
+                unew: vec![0.0; nf],
+                y: vec![0.0; nf],
+            }
+        });
+        let pres = PressureSys {
+            mg: Multigrid::new(lay.n, lay.periodic, sweeps),
+            cg: CgWork::new(ncell),
+            floating: Floating::new(flabel, nfloat as usize),
+            rhs: vec![0.0; ncell],
+            pnew: vec![0.0; ncell],
+            r: vec![0.0; ncell],
+            z: vec![0.0; ncell],
+            d: vec![0.0; ncell],
+            sd: vec![0.0; ncell],
+            tmp: vec![0.0; ncell],
+        };
+        let flux = [0, 1, 2].map(|a| vec![0.0; lay.nface(a)]);
+        let u = [0, 1, 2].map(|a| vec![0.0; lay.nface(a)]);
+        let mut s = Self {
+            lay,
+            nu,
+            rho,
+            solid,
+            eps: vec![1.0; ncell],
+            eps_old: vec![1.0; ncell],
+            kpf: vec![0.0; ncell],
+            kup: [vec![0.0; ncell], vec![0.0; ncell], vec![0.0; ncell]],
+            darcy,
+            unknown,
+            inlets,
+            pfaces,
+            u,
+            p: vec![0.0; ncell],
+            phi: vec![0.0; ncell],
+            ucell: vec![Vec3::zeros(); ncell],
+            mom,
+            pres,
+            flux,
+            pbc: [0.0; 6],
+            pbc_old: [0.0; 6],
+            flow_axis: flow_axis.unwrap_or(0),
+            time: 0.0,
+            steps: 0,
+            coef_key: None,
+            fields_dirty: true,
+            config,
+        };
+        s.update_boundary_values(0.0);
+        s.pbc_old = s.pbc;
+        Ok(s)
+    }
+
+    /// Sets the particle fields of every cell (C order, like the grid): the void fraction
+    /// ε (0 < ε ≤ 1; 1 = clear fluid), the momentum-exchange coefficient K_pf ≥ 0
+    /// (kg m⁻³ s⁻¹, Σ_i β_i / V_cell of the drag law) and the mean particle velocity
+    /// ⟨u_p⟩ (m/s). The fluid then feels −K_pf (u_f − ⟨u_p⟩) per unit volume, with
+    /// K_pf u_f implicit. Values in solid cells are ignored. The voidage change since the
+    /// last step enters the next step's continuity equation as ∂ε/∂t; before the first
+    /// step (and after [`FluidSolver::reset_voidage_history`]) there is no change.
+    pub fn set_particle_fields(
+        &mut self,
+        voidage: &[f64],
+        exchange: &[f64],
+        particle_velocity: &[Vec3],
+    ) -> Result<()> {
+        let n = self.lay.ncell;
+        for (name, len) in [
+            ("voidage", voidage.len()),
+            ("exchange", exchange.len()),
+            ("particle_velocity", particle_velocity.len()),
+        ] {
+            if len != n {
+                return Err(Error::Invalid {
+                    parameter: name.into(),
+                    reason: format!(
+                        "{len} values given, the grid has {n} cells (one value per cell, C order)"
+                    ),
+                });
+            }
+        }
+        // cheap tests first; a failing value gets its named, formatted error
+        for c in 0..n {
+            if self.solid[c] {
+                continue;
+            }
+            let v = particle_velocity[c];
+            if !(voidage[c] > 0.0 && voidage[c] <= 1.0) {
+                Check::new(&format!("voidage[{c}]"), "1", voidage[c]).open_closed(0.0, 1.0)?;
+            }
+            if !(exchange[c].is_finite() && exchange[c] >= 0.0) {
+                Check::new(&format!("exchange[{c}]"), "kg/(m^3 s)", exchange[c]).non_negative()?;
+            }
+            if !(v.x.is_finite() && v.y.is_finite() && v.z.is_finite()) {
+                for a in 0..3 {
+                    Check::new(&format!("particle_velocity[{c}].{}", AXES[a]), "m/s", v[a])
+                        .finite()?;
+                }
+            }
+        }
+        for c in 0..n {
+            let fluid = !self.solid[c];
+            self.eps[c] = if fluid { voidage[c] } else { 1.0 };
+            self.kpf[c] = if fluid { exchange[c] } else { 0.0 };
+            for a in 0..3 {
+                self.kup[a][c] = if fluid {
+                    exchange[c] * particle_velocity[c][a]
+                } else {
+                    0.0
+                };
+            }
+        }
+        if self.steps == 0 {
+            self.eps_old.copy_from_slice(&self.eps);
+        }
+        // (ε_old face values are rebuilt with the coefficients)
+        self.fields_dirty = true;
+        Ok(())
+    }
+
+    /// Forgets the voidage of the last step, so the next step sees no ∂ε/∂t (e.g. after
+    /// inserting or deleting particles, whose voidage jump is not a flow).
+    pub fn reset_voidage_history(&mut self) {
+        self.eps_old.copy_from_slice(&self.eps);
+        self.fields_dirty = true;
+    }
+
+    /// One transient step from `time` to `time + dt` (s): incremental projection with
+    /// implicit Euler (module docs); boundary schedules are evaluated at `time + dt`.
+    /// On error (a non-finite residual, a solve that does not converge) the state is
+    /// left as it was before the step.
+    pub fn step(&mut self, dt: f64, time: f64) -> Result<StepReport> {
+        Check::new("dt", "s", dt).positive()?;
+        Check::new("time", "s", time).finite()?;
+        let pbc_before = self.pbc;
+        let out = self.transient_step(dt, time);
+        if out.is_err() {
+            self.pbc = pbc_before;
+            self.phi.fill(0.0);
+        }
+        out
+    }
+
+    /// The body of [`FluidSolver::step`]; commits the new state only on success.
+    fn transient_step(&mut self, dt: f64, time: f64) -> Result<StepReport> {
+        let t_new = time + dt;
+        let inv_dt = 1.0 / dt;
+        self.update_boundary_values(t_new);
+        self.ensure_coefficients(CoefKey::Transient(dt.to_bits()), inv_dt);
+        let settings = self.config.settings.clone();
+        let lay = &self.lay;
+        let mut report = StepReport {
+            outer_iterations: 1,
+            ..Default::default()
+        };
+
+        // old-level fluxes (for convection)
+        for a in 0..3 {
+            face_fluxes(
+                lay,
+                a,
+                &self.u[a],
+                &self.mom[a].eps_old_f,
+                &mut self.flux[a],
+            );
+        }
+        let hmin = lay.h.iter().cloned().fold(f64::INFINITY, f64::min);
+        // diagonal preconditioning suffices while the viscous number ν Δt/h² is small
+        let precond = if self.nu * dt / (hmin * hmin) < 0.5 {
+            Precond::Jacobi
+        } else {
+            Precond::Multigrid
+        };
+        let body = self.config.body_force;
+        for a in 0..3 {
+            let m = &mut self.mom[a];
+            par::copy(&self.u[a], &mut m.unew);
+            for x in self.inlets.iter().filter(|x| x.axis == a) {
+                m.unew[x.face] = inlet_value(&self.config.boundaries, x, &self.eps, t_new);
+            }
+            let inp = RhsInputs {
+                lay,
+                a,
+                unknown: &self.unknown[a],
+                u: &self.u[a],
+                flux: [&self.flux[0], &self.flux[1], &self.flux[2]],
+                eps_f: &m.eps_f,
+                eps_old_f: &m.eps_old_f,
+                kup_f: &m.kup_f,
+                p: &self.p,
+                pbc: self.pbc_old,
+                inv_dt,
+                rho: self.rho,
+                body: body[a],
+                convection: settings.convection,
+            };
+            assemble_rhs(&inp, &mut m.rhs);
+            add_couplings(&m.parts, &m.unew, &self.u[a], &mut m.rhs);
+            let out = pcg(
+                &mut m.mg,
+                &m.rhs,
+                &mut m.unew,
+                &mut m.cg,
+                settings.momentum_tolerance,
+                0.0,
+                settings.max_linear_iterations,
+                precond,
+                None,
+                &|| format!("momentum ({}) at t = {t_new:e} s", AXES[a]),
+            )?;
+            report.momentum_iterations += out.iterations;
+        }
+
+        // pressure correction
+        for a in 0..3 {
+            face_fluxes(
+                lay,
+                a,
+                &self.mom[a].unew,
+                &self.mom[a].eps_f,
+                &mut self.flux[a],
+            );
+        }
+        let flux = [&self.flux[0][..], &self.flux[1][..], &self.flux[2][..]];
+        let pr = &mut self.pres;
+        pressure::divergence(lay, flux, &mut pr.rhs);
+        pressure::throughflow(lay, flux, &mut pr.tmp);
+        let scale = par::norm(&pr.tmp);
+        let vol = lay.volume();
+        {
+            let (eps, eps_old, diag) = (&self.eps, &self.eps_old, &pr.mg.fine().diag);
+            let ch = par::elem_chunk(pr.rhs.len());
+            for_chunks(&mut pr.rhs, ch, |s, out| {
+                for (o, v) in out.iter_mut().enumerate() {
+                    let c = s + o;
+                    *v = if diag[c] > 0.0 {
+                        -(*v + vol * (eps[c] - eps_old[c]) * inv_dt)
+                    } else {
+                        0.0
+                    };
+                }
+            });
+        }
+        par::copy(&pr.rhs, &mut pr.tmp);
+        // boundary-pressure increments: Dirichlet values of φ on the pressure faces
+        let mut phi_bc = [0.0; 6];
+        for (f, v) in phi_bc.iter_mut().enumerate() {
+            *v = self.pbc[f] - self.pbc_old[f];
+        }
+        if phi_bc.iter().any(|&v| v != 0.0) {
+            for pf in &self.pfaces {
+                let m = &self.mom[pf.axis];
+                let w =
+                    lay.area(pf.axis) * m.eps_f[pf.face] * m.coef[pf.face] / (0.5 * lay.h[pf.axis]);
+                pr.rhs[pf.cell] += w * phi_bc[Face::new(pf.axis, pf.outward > 0.0).index()];
+            }
+        }
+        if !pr.floating.is_empty() {
+            pr.floating.project(&mut pr.rhs);
+        }
+        let floating = if pr.floating.is_empty() {
+            None
+        } else {
+            Some(&mut pr.floating)
+        };
+        let out = pcg(
+            &mut pr.mg,
+            &pr.rhs,
+            &mut self.phi,
+            &mut pr.cg,
+            settings.pressure_tolerance,
+            1e-14 * scale,
+            settings.max_linear_iterations,
+            Precond::Multigrid,
+            floating,
+            &|| format!("pressure at t = {t_new:e} s"),
+        );
+        let out = match out {
+            Ok(o) => o,
+            Err(e) => {
+                self.phi.fill(0.0);
+                return Err(e);
+            }
+        };
+        report.pressure_iterations = out.iterations;
+        report.residual = out.relative;
+        for a in 0..3 {
+            let m = &mut self.mom[a];
+            pressure::correct(
+                lay,
+                a,
+                &self.unknown[a],
+                &m.coef,
+                &self.phi,
+                &phi_bc,
+                &mut m.unew,
+            );
+        }
+        {
+            // rotational form: p^{n+1} = p^n + φ − ρν (∇·(εu*) + ∂ε/∂t)/ε², the divergence
+            // being −rhs/V (rhs of the Poisson equation before any boundary term)
+            let (p, phi, diag, b, eps) =
+                (&self.p, &self.phi, &pr.mg.fine().diag, &pr.tmp, &self.eps);
+            let rot = if settings.rotational {
+                self.rho * self.nu / vol
+            } else {
+                0.0
+            };
+            let ch = par::elem_chunk(pr.pnew.len());
+            for_chunks(&mut pr.pnew, ch, |s, out| {
+                for (o, v) in out.iter_mut().enumerate() {
+                    let c = s + o;
+                    *v = if diag[c] > 0.0 {
+                        p[c] + phi[c] + rot * b[c] / (eps[c] * eps[c])
+                    } else {
+                        p[c]
+                    };
+                }
+            });
+        }
+        let (max_div, rel_div) = self.divergence_of_new(inv_dt);
+        if !(max_div.is_finite() && self.pres.pnew.iter().all(|v| v.is_finite())) {
+            self.phi.fill(0.0);
+            return Err(cg::non_finite(
+                &format!("fluid step at t = {t_new:e} s"),
+                max_div,
+            ));
+        }
+        report.max_divergence = max_div;
+        report.relative_divergence = rel_div;
+
+        // commit
+        for a in 0..3 {
+            std::mem::swap(&mut self.u[a], &mut self.mom[a].unew);
+        }
+        std::mem::swap(&mut self.p, &mut self.pres.pnew);
+        if self.eps_old != self.eps {
+            self.eps_old.copy_from_slice(&self.eps);
+            for m in self.mom.iter_mut() {
+                m.eps_old_f.copy_from_slice(&m.eps_f);
+            }
+        }
+        self.pbc_old = self.pbc;
+        self.time = t_new;
+        self.steps += 1;
+        self.update_cell_velocity();
+        Ok(report)
+    }
+
+    /// Solves for the steady state (Schur-complement CG per outer iteration, Picard on
+    /// convection and the deferred wall coupling; module docs) at the current boundary
+    /// values (the schedules at the time of the last step, 0 before any), ignoring
+    /// ∂ε/∂t. Stops when the velocity changes by less than `tol` (relative to its
+    /// maximum) over an outer iteration; more than `max_iterations` outer iterations is
+    /// an error (the state then holds the last iterate).
+    pub fn solve_steady(&mut self, tol: f64, max_iterations: usize) -> Result<StepReport> {
+        Check::new("tol", "1", tol).between_open(0.0, 1.0)?;
+        Check::new("max_iterations", "1", max_iterations as f64).within(1.0, 1e9)?;
+        self.steady(tol, max_iterations)
+    }
+
+    /// Cell-centred interstitial velocity u (m/s): the mean of each component's two face
+    /// values (0 in solid cells). The superficial velocity is ε u.
+    pub fn cell_velocity(&self) -> &[Vec3] {
+        &self.ucell
+    }
+
+    /// Cell-centred pressure, Pa (0 in solid cells; defined up to a constant, fixed to
+    /// zero mean, in regions without a pressure condition).
+    pub fn pressure(&self) -> &[f64] {
+        &self.p
+    }
+
+    /// Cell-centred pressure gradient ∇p, Pa/m: the mean of the face gradients on each
+    /// axis (one-sided next to walls and solid cells; 0 in solid cells). For the
+    /// particles' pressure-gradient force −V_p ∇p.
+    pub fn pressure_gradient(&self) -> Vec<Vec3> {
+        let mut out = vec![Vec3::zeros(); self.lay.ncell];
+        self.pressure_gradient_into(&mut out);
+        out
+    }
+
+    /// [`FluidSolver::pressure_gradient`] into a caller's buffer (no allocation).
+    pub fn pressure_gradient_into(&self, out: &mut [Vec3]) {
+        let lay = &self.lay;
+        let ch = 4096;
+        for_chunks(out, ch, |s, o| {
+            for (off, g) in o.iter_mut().enumerate() {
+                let c = s + off;
+                *g = Vec3::zeros();
+                if self.solid[c] {
+                    continue;
+                }
+                let cc = lay.cell_coords(c);
+                for a in 0..3 {
+                    let (fl, fh) = lay.cell_faces(a, cc);
+                    let gl =
+                        pressure::face_gradient(lay, a, fl, &self.unknown[a], &self.p, &self.pbc);
+                    let gh =
+                        pressure::face_gradient(lay, a, fh, &self.unknown[a], &self.p, &self.pbc);
+                    g[a] = match (gl, gh) {
+                        (Some(x), Some(y)) => 0.5 * (x + y),
+                        (Some(x), None) | (None, Some(x)) => x,
+                        (None, None) => 0.0,
+                    };
+                }
+            }
+        });
+    }
+
+    /// Void fraction per cell.
+    pub fn voidage(&self) -> &[f64] {
+        &self.eps
+    }
+
+    /// Solid cells (cell centre inside a wall).
+    pub fn solid(&self) -> &[bool] {
+        &self.solid
+    }
+
+    /// Mean pressure over the open faces of the inlets minus that of the outlets, Pa. On a
+    /// velocity inlet the face pressure is extrapolated linearly from the first two cells.
+    /// Without inlets and outlets (a periodic channel driven by the body force), the
+    /// equivalent drop f·L along the flow axis.
+    pub fn pressure_drop(&self) -> f64 {
+        let b = &self.config.boundaries;
+        let has_in = b.iter().any(|x| x.is_inlet());
+        let has_out = b.iter().any(|x| !x.is_inlet());
+        if has_in && has_out {
+            let (mut pin, mut nin, mut pout, mut nout) = (0.0, 0usize, 0.0, 0usize);
+            for pf in &self.pfaces {
+                let v = self.pbc[Face::new(pf.axis, pf.outward > 0.0).index()];
+                if b[pf.bc].is_inlet() {
+                    pin += v;
+                    nin += 1;
+                } else {
+                    pout += v;
+                    nout += 1;
+                }
+            }
+            for x in &self.inlets {
+                pin += self.extrapolated_face_pressure(x.axis, x.cell, x.sign);
+                nin += 1;
+            }
+            if nin == 0 || nout == 0 {
+                return 0.0;
+            }
+            pin / nin as f64 - pout / nout as f64
+        } else {
+            let a = self.flow_axis;
+            self.config.body_force[a] * (self.config.grid.hi[a] - self.config.grid.lo[a])
+        }
+    }
+
+    /// Flow rate through the outlet faces divided by their total area (m/s): the mean
+    /// superficial velocity leaving the domain. Without an outlet, the flow rate through
+    /// the lower domain face normal to the flow axis (a periodic plane) over its area.
+    pub fn superficial_velocity(&self) -> f64 {
+        let lay = &self.lay;
+        let g = &self.config.grid;
+        let ext = g.hi - g.lo;
+        let outlets: Vec<Face> = self
+            .config
+            .boundaries
+            .iter()
+            .filter(|b| matches!(b, Boundary::PressureOutlet { .. }))
+            .map(|b| b.face())
+            .collect();
+        if !outlets.is_empty() {
+            let mut q = 0.0;
+            for pf in &self.pfaces {
+                if matches!(
+                    self.config.boundaries[pf.bc],
+                    Boundary::PressureOutlet { .. }
+                ) {
+                    q += pf.outward
+                        * lay.area(pf.axis)
+                        * self.eps[pf.cell]
+                        * self.u[pf.axis][pf.face];
+                }
+            }
+            let area: f64 = outlets
+                .iter()
+                .map(|f| ext[(f.axis() + 1) % 3] * ext[(f.axis() + 2) % 3])
+                .sum();
+            q / area
+        } else {
+            let a = self.flow_axis;
+            let d = lay.fd[a];
+            let mut q = 0.0;
+            for j in 0..d[(a + 1) % 3] {
+                for k in 0..d[(a + 2) % 3] {
+                    let mut qq = [0; 3];
+                    qq[(a + 1) % 3] = j;
+                    qq[(a + 2) % 3] = k;
+                    let f = lay.face(a, qq);
+                    let (lo, hi) = lay.face_cells(a, qq);
+                    let e = match (lo, hi) {
+                        (Some(l), Some(h)) => 0.5 * (self.eps[l] + self.eps[h]),
+                        (Some(c), None) | (None, Some(c)) => self.eps[c],
+                        _ => 1.0,
+                    };
+                    q += lay.area(a) * e * self.u[a][f];
+                }
+            }
+            q / (ext[(a + 1) % 3] * ext[(a + 2) % 3])
+        }
+    }
+
+    /// The grid.
+    pub fn grid(&self) -> &Grid {
+        &self.config.grid
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &FluidConfig {
+        &self.config
+    }
+
+    /// Time of the current state, s (the end of the last step).
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Staggered velocity component `axis` on its faces (m/s, interstitial): a box of
+    /// `face_dims(axis)` faces in C order, face q_a being the lower face of cell q_a.
+    pub fn face_velocity(&self, axis: usize) -> &[f64] {
+        &self.u[axis]
+    }
+
+    /// Dimensions of the face box of component `axis`: the grid's cells with one more
+    /// along `axis` when it is bounded.
+    pub fn face_dims(&self, axis: usize) -> [usize; 3] {
+        self.lay.fd[axis]
+    }
+
+    /// Sets the state (staggered velocities, pressure), e.g. from a checkpoint. Fixed faces
+    /// (walls, solid cells, inlets) are overwritten by their boundary values on the next step.
+    pub fn set_state(&mut self, face_velocity: [&[f64]; 3], pressure: &[f64]) -> Result<()> {
+        for a in 0..3 {
+            if face_velocity[a].len() != self.lay.nface(a) {
+                return Err(Error::Invalid {
+                    parameter: format!("face_velocity[{a}]"),
+                    reason: format!(
+                        "{} values given, {} faces expected",
+                        face_velocity[a].len(),
+                        self.lay.nface(a)
+                    ),
+                });
+            }
+        }
+        if pressure.len() != self.lay.ncell {
+            return Err(Error::Invalid {
+                parameter: "pressure".into(),
+                reason: format!(
+                    "{} values given, {} cells expected",
+                    pressure.len(),
+                    self.lay.ncell
+                ),
+            });
+        }
+        for a in 0..3 {
+            for (f, (d, s)) in self.u[a].iter_mut().zip(face_velocity[a]).enumerate() {
+                *d = if self.unknown[a][f] { *s } else { 0.0 };
+            }
+        }
+        self.p.copy_from_slice(pressure);
+        self.update_cell_velocity();
+        Ok(())
+    }
+
+    // ----- internals -----
+
+    /// Pressures of the pressure conditions at time `t`.
+    fn update_boundary_values(&mut self, t: f64) {
+        for f in Face::ALL {
+            if let FaceBc::Bc(i) = self.lay.bc[f.index()] {
+                self.pbc[f.index()] = self.config.boundaries[i].pressure_at(t);
+            }
+        }
+    }
+
+    /// Rebuilds the face coefficients and operators if Δt (or the mode) or the particle
+    /// fields changed.
+    fn ensure_coefficients(&mut self, key: CoefKey, inv_dt: f64) {
+        if self.coef_key == Some(key) && !self.fields_dirty {
+            return;
+        }
+        let lay = &self.lay;
+        for a in 0..3 {
+            let m = &mut self.mom[a];
+            let d = lay.fd[a];
+            let area = lay.area(a);
+            let (eps, kpf, kup, darcy, unknown, rho) = (
+                &self.eps,
+                &self.kpf,
+                &self.kup[a],
+                &self.darcy,
+                &self.unknown[a],
+                self.rho,
+            );
+            let op = m.mg.fine_mut();
+            let face_vals = |q: [usize; 3]| {
+                let (lo, hi) = lay.face_cells(a, q);
+                let avg = |v: &[f64]| match (lo, hi) {
+                    (Some(l), Some(h)) => 0.5 * (v[l] + v[h]),
+                    (Some(c), None) | (None, Some(c)) => v[c],
+                    _ => 0.0,
+                };
+                let e = match (lo, hi) {
+                    (Some(l), Some(h)) => 0.5 * (eps[l] + eps[h]),
+                    (Some(c), None) | (None, Some(c)) => eps[c],
+                    _ => 1.0,
+                };
+                let alpha = e * inv_dt + avg(kpf) / rho + avg(darcy);
+                (e, alpha, lay.cv_length(a, q[a]) * area)
+            };
+            par::for_box(d, &mut m.eps_f, |q, _, v| *v = face_vals(q).0);
+            {
+                let eps_old = &self.eps_old;
+                par::for_box(d, &mut m.eps_old_f, |q, _, v| {
+                    *v = match lay.face_cells(a, q) {
+                        (Some(l), Some(h)) => 0.5 * (eps_old[l] + eps_old[h]),
+                        (Some(c), None) | (None, Some(c)) => eps_old[c],
+                        _ => 1.0,
+                    };
+                });
+            }
+            par::for_box(d, &mut m.kup_f, |q, _, v| {
+                *v = match lay.face_cells(a, q) {
+                    (Some(l), Some(h)) => 0.5 * (kup[l] + kup[h]) / rho,
+                    (Some(c), None) | (None, Some(c)) => kup[c] / rho,
+                    _ => 0.0,
+                };
+            });
+            par::for_box(d, &mut m.coef, |q, _, v| {
+                let (e, alpha, _) = face_vals(q);
+                *v = if alpha > 0.0 { e / (rho * alpha) } else { 0.0 };
+            });
+            par::for_box(d, &mut op.extra, |q, f, v| {
+                *v = if unknown[f] {
+                    let (_, alpha, vol) = face_vals(q);
+                    vol * alpha
+                } else {
+                    0.0
+                };
+            });
+            m.mg.rebuild();
+        }
+        let unknown = [
+            &self.unknown[0][..],
+            &self.unknown[1][..],
+            &self.unknown[2][..],
+        ];
+        let eps_f = [
+            &self.mom[0].eps_f[..],
+            &self.mom[1].eps_f[..],
+            &self.mom[2].eps_f[..],
+        ];
+        let coef = [
+            &self.mom[0].coef[..],
+            &self.mom[1].coef[..],
+            &self.mom[2].coef[..],
+        ];
+        pressure::assemble_poisson(lay, unknown, eps_f, coef, self.pres.mg.fine_mut());
+        self.pres.mg.rebuild();
+        self.coef_key = Some(key);
+        self.fields_dirty = false;
+    }
+
+    /// max |∇·(εu) + ∂ε/∂t| of the velocities in `mom[a].unew` (1/s), and relative to
+    /// the largest cell throughflow.
+    fn divergence_of_new(&mut self, inv_dt: f64) -> (f64, f64) {
+        let lay = &self.lay;
+        for a in 0..3 {
+            face_fluxes(
+                lay,
+                a,
+                &self.mom[a].unew,
+                &self.mom[a].eps_f,
+                &mut self.flux[a],
+            );
+        }
+        self.divergence_from_fluxes(inv_dt)
+    }
+
+    /// As [`Self::divergence_of_new`] from the fluxes in `self.flux`.
+    fn divergence_from_fluxes(&mut self, inv_dt: f64) -> (f64, f64) {
+        let lay = &self.lay;
+        let flux = [&self.flux[0][..], &self.flux[1][..], &self.flux[2][..]];
+        let pr = &mut self.pres;
+        pressure::divergence(lay, flux, &mut pr.r);
+        pressure::throughflow(lay, flux, &mut pr.tmp);
+        let vol = lay.volume();
+        let (eps, eps_old, solid, r, tmp) = (&self.eps, &self.eps_old, &self.solid, &pr.r, &pr.tmp);
+        let n = r.len();
+        let max_div = par::max_blocks(n, |s, e| {
+            (s..e)
+                .filter(|&c| !solid[c])
+                .map(|c| (r[c] / vol + (eps[c] - eps_old[c]) * inv_dt).abs())
+                .fold(0.0, f64::max)
+        });
+        let max_flow = par::max_blocks(n, |s, e| (s..e).map(|c| tmp[c] / vol).fold(0.0, f64::max));
+        (
+            max_div,
+            if max_flow > 0.0 {
+                max_div / max_flow
+            } else {
+                0.0
+            },
+        )
+    }
+
+    /// Cell-centred velocities from the face values.
+    fn update_cell_velocity(&mut self) {
+        let lay = &self.lay;
+        let (u, solid) = (&self.u, &self.solid);
+        for_chunks(&mut self.ucell, 4096, |s, o| {
+            for (off, v) in o.iter_mut().enumerate() {
+                let c = s + off;
+                if solid[c] {
+                    *v = Vec3::zeros();
+                    continue;
+                }
+                let cc = lay.cell_coords(c);
+                for a in 0..3 {
+                    let (fl, fh) = lay.cell_faces(a, cc);
+                    v[a] = 0.5 * (u[a][fl] + u[a][fh]);
+                }
+            }
+        });
+    }
+
+    /// Pressure on a velocity-inlet face, extrapolated from the first two cells inward.
+    fn extrapolated_face_pressure(&self, axis: usize, cell: usize, sign: f64) -> f64 {
+        let lay = &self.lay;
+        let mut cc = lay.cell_coords(cell);
+        let p0 = self.p[cell];
+        let next = if sign > 0.0 {
+            (cc[axis] + 1 < lay.n[axis]).then(|| cc[axis] + 1)
+        } else {
+            cc[axis].checked_sub(1)
+        };
+        match next {
+            Some(n) => {
+                cc[axis] = n;
+                let c1 = lay.cell(cc);
+                if self.solid[c1] {
+                    p0
+                } else {
+                    p0 + 0.5 * (p0 - self.p[c1])
+                }
+            }
+            None => p0,
+        }
+    }
+}
+
+/// Face value of a velocity inlet at time t: ε u·n = the schedule's velocity, inward.
+fn inlet_value(boundaries: &[Boundary], x: &InletFace, eps: &[f64], t: f64) -> f64 {
+    match &boundaries[x.bc] {
+        Boundary::VelocityInlet { velocity, .. } => x.sign * velocity.value(t) / eps[x.cell],
+        _ => 0.0,
+    }
+}
+
+/// flux ← A_a ε_f u on the faces of axis a.
+fn face_fluxes(lay: &Layout, a: usize, u: &[f64], eps_f: &[f64], flux: &mut [f64]) {
+    let area = lay.area(a);
+    let ch = par::elem_chunk(flux.len());
+    for_chunks(flux, ch, |s, o| {
+        let len = o.len();
+        for (v, (e, x)) in o
+            .iter_mut()
+            .zip(eps_f[s..s + len].iter().zip(&u[s..s + len]))
+        {
+            *v = area * e * x;
+        }
+    });
+}
+
+/// Lower coordinate of layer `layer` along axis a.
+fn layer_lo(lay: &Layout, a: usize, layer: usize) -> f64 {
+    lay.lo[a] + layer as f64 * lay.h[a]
+}
+
+/// " (walls 'a', 'b')" naming the walls that hold cell centres of layer `layer` along a.
+fn walls_in_layer(lay: &Layout, walls: &[Wall], a: usize, layer: usize) -> String {
+    let mut names: Vec<&str> = Vec::new();
+    for c in 0..lay.ncell {
+        let cc = lay.cell_coords(c);
+        if cc[a] != layer {
+            continue;
+        }
+        let x = lay.centre(cc);
+        for w in walls {
+            if !names.contains(&w.name.as_str()) && w.contains(&x) {
+                names.push(&w.name);
+            }
+        }
+    }
+    if names.is_empty() {
+        String::new()
+    } else {
+        format!(
+            " (inside wall(s) {})",
+            names
+                .iter()
+                .map(|n| format!("'{n}'"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    }
+}

@@ -1,0 +1,157 @@
+"""The finite-volume fluid (SPEC §5): grid, boundary conditions, porous zones, and the
+coupling settings of a CFD-DEM run. SI units."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from . import _core
+from ._validate import finite
+from .bc import PressureInlet, PressureOutlet, VelocityInlet
+from .medium import Water
+from .walls import Wall
+
+DRAG_LAWS = ("stokes", "schiller_naumann", "gidaspow", "gidaspow_blended", "di_felice", "beetstra")
+
+
+@dataclass(frozen=True)
+class FluidGrid:
+    """A uniform Cartesian grid from ``lo`` to ``hi`` (m) with ``cells`` per axis."""
+
+    lo: Sequence[float]
+    hi: Sequence[float]
+    cells: Sequence[int]
+    periodic: Sequence[bool] = (False, False, False)
+
+    def to_config(self) -> dict[str, Any]:
+        return {
+            "lo": [finite("grid.lo", x, "m") for x in self.lo],
+            "hi": [finite("grid.hi", x, "m") for x in self.hi],
+            "cells": [int(n) for n in self.cells],
+            "periodic": [bool(p) for p in self.periodic],
+        }
+
+
+@dataclass(frozen=True)
+class PorousZone:
+    """A Darcy zone (e.g. the membrane) over the box [lo, hi] (m) with total hydraulic
+    resistance ``resistance`` (1/m) across its thickness: Δp = η R u_s."""
+
+    lo: Sequence[float]
+    hi: Sequence[float]
+    resistance: float
+
+    def to_config(self) -> dict[str, Any]:
+        return {
+            "lo": [finite("porous.lo", x, "m") for x in self.lo],
+            "hi": [finite("porous.hi", x, "m") for x in self.hi],
+            "resistance": finite("resistance", self.resistance, "1/m"),
+        }
+
+
+@dataclass(frozen=True)
+class Coupling:
+    """CFD-DEM coupling: a fluid step every ``every`` DEM steps, the ``drag`` law, the
+    ``voidage`` method ("divided" or "centre"), the cells' ``min_voidage`` and an optional
+    conservative ``smoothing_length`` (m)."""
+
+    every: int = 100
+    drag: str = "gidaspow"
+    voidage: str = "divided"
+    min_voidage: float = 0.1
+    smoothing_length: float | None = None
+    markers: int = 29
+
+    def to_config(self) -> dict[str, Any]:
+        if self.drag not in DRAG_LAWS:
+            raise ValueError(f"drag = {self.drag!r}: valid are {', '.join(DRAG_LAWS)}")
+        if self.voidage not in ("divided", "centre"):
+            raise ValueError(f"voidage = {self.voidage!r}: valid are 'divided', 'centre'")
+        method: Any = (
+            "centre" if self.voidage == "centre" else {"divided": {"markers": int(self.markers)}}
+        )
+        return {
+            "every": int(self.every),
+            "drag": self.drag,
+            "voidage": method,
+            "min_voidage": finite("min_voidage", self.min_voidage, "1"),
+            "smoothing_length": None
+            if self.smoothing_length is None
+            else finite("smoothing_length", self.smoothing_length, "m"),
+        }
+
+
+class Fluid:
+    """The fluid solver on ``grid`` for ``medium`` with walls (solid cells), an inlet, an
+    outlet and porous zones. Use it alone (``solve_steady``, ``step``) or pass it to
+    :class:`colloidem.Simulation` with a :class:`Coupling`."""
+
+    def __init__(
+        self,
+        grid: FluidGrid,
+        medium: Water,
+        *,
+        walls: Sequence[Wall] = (),
+        inlet: VelocityInlet | PressureInlet | None = None,
+        outlet: PressureOutlet | None = None,
+        porous: Sequence[PorousZone] = (),
+        body_force: Sequence[float] = (0.0, 0.0, 0.0),
+    ) -> None:
+        boundaries = [b.to_config() for b in (inlet, outlet) if b is not None]
+        self.grid = grid
+        self.config: dict[str, Any] = {
+            "grid": grid.to_config(),
+            "viscosity": medium.viscosity,
+            "density": medium.density,
+            "boundaries": boundaries,
+            "porous": [z.to_config() for z in porous],
+            "body_force": [finite("body_force", f, "N/m^3") for f in body_force],
+        }
+        self.walls_config = [w.to_config() for w in walls]
+        self._fluid = _core.Fluid(json.dumps(self.config), json.dumps(self.walls_config))
+
+    def solve_steady(self, tol: float = 1e-8, max_iterations: int = 10_000) -> dict[str, Any]:
+        """Iterates to the steady state; returns the solver's report."""
+        report: dict[str, Any] = json.loads(
+            self._fluid.solve_steady(float(tol), int(max_iterations))
+        )
+        return report
+
+    def step(self, dt: float, time: float = 0.0) -> dict[str, Any]:
+        """One transient step of ``dt`` (s) at ``time`` (s, for the schedules)."""
+        report: dict[str, Any] = json.loads(self._fluid.step(finite("dt", dt, "s"), float(time)))
+        return report
+
+    @property
+    def velocity(self) -> NDArray[np.float64]:
+        """Cell-centred interstitial velocity (nx, ny, nz, 3), m/s."""
+        return self._fluid.velocity()
+
+    @property
+    def pressure(self) -> NDArray[np.float64]:
+        """Cell-centred pressure (nx, ny, nz), Pa."""
+        return self._fluid.pressure()
+
+    @property
+    def voidage(self) -> NDArray[np.float64]:
+        """Void fraction (nx, ny, nz)."""
+        return self._fluid.voidage()
+
+    @property
+    def solid(self) -> NDArray[np.bool_]:
+        """Solid (wall) cells (nx, ny, nz)."""
+        return self._fluid.solid()
+
+    def pressure_drop(self) -> float:
+        """Mean inlet-face minus mean outlet-face pressure, Pa."""
+        return float(self._fluid.pressure_drop())
+
+    def superficial_velocity(self) -> float:
+        """Flow rate through the outlet face over its area, m/s."""
+        return float(self._fluid.superficial_velocity())
