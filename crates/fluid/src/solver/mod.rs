@@ -78,7 +78,12 @@
 //! blocks, so results are bitwise identical for any thread count. Solves are
 //! warm-started (momentum from u^n, the pressure increment from the previous one);
 //! operators and their hierarchies are rebuilt only when Δt, ε or K_pf change; a step
-//! allocates nothing.
+//! allocates nothing (tested with a counting allocator). A step or steady solve runs
+//! inside the current rayon pool (`rayon::scope`), so a caller outside the pool pays
+//! one hand-off per step rather than one per kernel; grids below 16 384 elements run
+//! their loops on one thread. Measured on the OpenFOAM icoFoam duct (tests/throughput.rs,
+//! 2-core Xeon VM): 1.2e6 cell-updates/s at 131k cells and 7.7e5 at 1M on one thread,
+//! against icoFoam's 3.4e5 and 1.2e5.
 //!
 //! # For the coupling
 //! - Pass ε, K_pf = Σ_i β_i / V_cell (kg m⁻³ s⁻¹) and ⟨u_p⟩ per cell (C order) to
@@ -622,7 +627,9 @@ impl FluidSolver {
         Check::new("dt", "s", dt).positive()?;
         Check::new("time", "s", time).finite()?;
         let pbc_before = self.pbc;
-        let out = self.transient_step(dt, time);
+        // run on a worker of the current rayon pool, so that the kernels of the step do
+        // not each pay a hand-off from a foreign thread
+        let out = rayon::scope(|_| self.transient_step(dt, time));
         if out.is_err() {
             self.pbc = pbc_before;
             self.phi.fill(0.0);
@@ -845,7 +852,7 @@ impl FluidSolver {
     pub fn solve_steady(&mut self, tol: f64, max_iterations: usize) -> Result<StepReport> {
         Check::new("tol", "1", tol).between_open(0.0, 1.0)?;
         Check::new("max_iterations", "1", max_iterations as f64).within(1.0, 1e9)?;
-        self.steady(tol, max_iterations)
+        rayon::scope(|_| self.steady(tol, max_iterations))
     }
 
     /// Cell-centred interstitial velocity u (m/s): the mean of each component's two face
@@ -1089,50 +1096,36 @@ impl FluidSolver {
                 self.rho,
             );
             let op = m.mg.fine_mut();
-            let face_vals = |q: [usize; 3]| {
+            let eps_old = &self.eps_old;
+            let out = [
+                &mut m.eps_f,
+                &mut m.eps_old_f,
+                &mut m.kup_f,
+                &mut m.coef,
+                &mut op.extra,
+            ]
+            .map(|v| par::SharedMut(v.as_mut_ptr()));
+            let nf = lay.nface(a);
+            par::for_box_index(d, |q, f| {
                 let (lo, hi) = lay.face_cells(a, q);
-                let avg = |v: &[f64]| match (lo, hi) {
+                let avg = |v: &[f64], none: f64| match (lo, hi) {
                     (Some(l), Some(h)) => 0.5 * (v[l] + v[h]),
                     (Some(c), None) | (None, Some(c)) => v[c],
-                    _ => 0.0,
+                    _ => none,
                 };
-                let e = match (lo, hi) {
-                    (Some(l), Some(h)) => 0.5 * (eps[l] + eps[h]),
-                    (Some(c), None) | (None, Some(c)) => eps[c],
-                    _ => 1.0,
-                };
-                let alpha = e * inv_dt + avg(kpf) / rho + avg(darcy);
-                (e, alpha, lay.cv_length(a, q[a]) * area)
-            };
-            par::for_box(d, &mut m.eps_f, |q, _, v| *v = face_vals(q).0);
-            {
-                let eps_old = &self.eps_old;
-                par::for_box(d, &mut m.eps_old_f, |q, _, v| {
-                    *v = match lay.face_cells(a, q) {
-                        (Some(l), Some(h)) => 0.5 * (eps_old[l] + eps_old[h]),
-                        (Some(c), None) | (None, Some(c)) => eps_old[c],
-                        _ => 1.0,
-                    };
-                });
-            }
-            par::for_box(d, &mut m.kup_f, |q, _, v| {
-                *v = match lay.face_cells(a, q) {
-                    (Some(l), Some(h)) => 0.5 * (kup[l] + kup[h]) / rho,
-                    (Some(c), None) | (None, Some(c)) => kup[c] / rho,
-                    _ => 0.0,
-                };
-            });
-            par::for_box(d, &mut m.coef, |q, _, v| {
-                let (e, alpha, _) = face_vals(q);
-                *v = if alpha > 0.0 { e / (rho * alpha) } else { 0.0 };
-            });
-            par::for_box(d, &mut op.extra, |q, f, v| {
-                *v = if unknown[f] {
-                    let (_, alpha, vol) = face_vals(q);
-                    vol * alpha
-                } else {
-                    0.0
-                };
+                let e = avg(eps, 1.0);
+                let alpha = e * inv_dt + avg(kpf, 0.0) / rho + avg(darcy, 0.0);
+                let vol = lay.cv_length(a, q[a]) * area;
+                assert!(f < nf);
+                // SAFETY: every array has nf elements and each index is written by one
+                // iteration only.
+                unsafe {
+                    out[0].write(f, e);
+                    out[1].write(f, avg(eps_old, 1.0));
+                    out[2].write(f, avg(kup, 0.0) / rho);
+                    out[3].write(f, if alpha > 0.0 { e / (rho * alpha) } else { 0.0 });
+                    out[4].write(f, if unknown[f] { vol * alpha } else { 0.0 });
+                }
             });
             m.mg.rebuild();
         }

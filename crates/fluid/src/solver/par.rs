@@ -203,10 +203,55 @@ where
     });
 }
 
+/// Runs `f(coords, index)` over every element of a C-ordered box of `dims`, in slabs of
+/// planes of the first axis (parallel when large); for loops that write several arrays
+/// at the element's own index.
+pub(crate) fn for_box_index<F>(dims: [usize; 3], f: F)
+where
+    F: Fn([usize; 3], usize) + Sync,
+{
+    let plane = dims[1] * dims[2];
+    let n = dims[0] * plane;
+    if plane == 0 {
+        return;
+    }
+    let ppt = (8192 / plane).max(1);
+    let slab = |s: usize| {
+        for i in s * ppt..((s + 1) * ppt).min(dims[0]) {
+            let mut idx = i * plane;
+            for j in 0..dims[1] {
+                for k in 0..dims[2] {
+                    f([i, j, k], idx);
+                    idx += 1;
+                }
+            }
+        }
+    };
+    let slabs = dims[0].div_ceil(ppt);
+    if n < PAR_MIN || slabs == 1 {
+        (0..slabs).for_each(slab);
+    } else {
+        (0..slabs).into_par_iter().for_each(slab);
+    }
+}
+
 /// A raw pointer that may be shared between threads, for in-place sweeps whose threads
 /// write disjoint elements and read only elements nobody writes in the same sweep.
 #[derive(Clone, Copy)]
 pub(crate) struct SharedMut(pub(crate) *mut f64);
+
+impl SharedMut {
+    /// Writes `v` at `i`.
+    ///
+    /// # Safety
+    /// `i` is in bounds of the array the pointer came from, and no other thread reads or
+    /// writes element `i` concurrently.
+    #[inline(always)]
+    pub(crate) unsafe fn write(self, i: usize, v: f64) {
+        // SAFETY: guaranteed by the caller.
+        unsafe { *self.0.add(i) = v }
+    }
+}
 
 // SAFETY: used only by sweeps that write disjoint sets of elements and read elements
 // that no thread writes during the same sweep (see `Stencil::rb_sweep`).

@@ -229,32 +229,23 @@ impl Stencil {
         let [n0, n1, n2] = self.dims;
         let plane = self.plane();
         let per = self.periodic;
-        let chunk = plane * self.planes_per_task();
         let (link, extra, bcd) = (&self.link, &self.extra, &self.bcd);
-        for_chunks(&mut self.diag, chunk, |start, d| {
-            for (o, dv) in d.iter_mut().enumerate() {
-                let c = start + o;
-                let k = c % n2;
-                let j = (c / n2) % n1;
-                let i = c / plane;
-                let mut s = extra[c] + bcd[c];
-                for (a, (pos, n, stride)) in [(i, n0, plane), (j, n1, n2), (k, n2, 1)]
-                    .into_iter()
-                    .enumerate()
-                {
-                    if Self::up(pos, n, per[a]).is_some() {
-                        s += link[a][c];
-                    }
-                    if let Some(q) = Self::down(pos, n, per[a]) {
-                        let cm = c - pos * stride + q * stride;
-                        s += link[a][cm];
-                    }
+        super::par::for_box(self.dims, &mut self.diag, |q, c, dv| {
+            let mut s = extra[c] + bcd[c];
+            for (a, (n, stride)) in [(n0, plane), (n1, n2), (n2, 1)].into_iter().enumerate() {
+                let pos = q[a];
+                if Self::up(pos, n, per[a]).is_some() {
+                    s += link[a][c];
                 }
-                *dv = s;
+                if let Some(d) = Self::down(pos, n, per[a]) {
+                    s += link[a][c - pos * stride + d * stride];
+                }
             }
+            *dv = s;
         });
         let diag = &self.diag;
-        for_chunks(&mut self.inv_diag, chunk, |start, d| {
+        let ch = super::par::elem_chunk(diag.len());
+        for_chunks(&mut self.inv_diag, ch, |start, d| {
             for (o, v) in d.iter_mut().enumerate() {
                 let x = diag[start + o];
                 *v = if x > 0.0 { 1.0 / x } else { 0.0 };
