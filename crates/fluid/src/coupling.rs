@@ -189,7 +189,7 @@ impl FluidCoupling for CoupledFluid {
             .set_particle_fields(&self.eps, &self.exchange, &self.particle_velocity)?;
         self.solver
             .step(self.config.every as f64 * self.dt_dem, time)?;
-        self.grad_p = self.solver.pressure_gradient();
+        self.solver.pressure_gradient_into(&mut self.grad_p);
         let u = self.solver.cell_velocity();
         self.last_exchange = (0..grid.len())
             .map(|c| (u[c] - self.particle_velocity[c]) * (self.exchange[c] * v_cell))

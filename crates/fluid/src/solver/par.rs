@@ -17,23 +17,33 @@ fn block_len(n: usize) -> usize {
     n.div_ceil(MAX_BLOCKS).max(2048)
 }
 
-/// Σ over blocks of `f(start, end)`, each block summed by `f` sequentially.
-pub(crate) fn sum_blocks<F>(n: usize, f: F) -> f64
+/// `f(start, end)` of every fixed block of `0..n`, in block order (the common part of
+/// [`sum_blocks`] and [`max_blocks`]); returns the partials and how many blocks there are.
+fn block_partials<F>(n: usize, f: F) -> ([f64; MAX_BLOCKS], usize)
 where
     F: Fn(usize, usize) -> f64 + Sync,
 {
+    let mut part = [0.0f64; MAX_BLOCKS];
     if n == 0 {
-        return 0.0;
+        return (part, 0);
     }
     let bl = block_len(n);
     let blocks = n.div_ceil(bl);
-    let mut part = [0.0f64; MAX_BLOCKS];
     let run = |(b, p): (usize, &mut f64)| *p = f(b * bl, ((b + 1) * bl).min(n));
     if n < PAR_MIN {
         part[..blocks].iter_mut().enumerate().for_each(run);
     } else {
         part[..blocks].par_iter_mut().enumerate().for_each(run);
     }
+    (part, blocks)
+}
+
+/// Σ over blocks of `f(start, end)`, each block summed by `f` sequentially.
+pub(crate) fn sum_blocks<F>(n: usize, f: F) -> f64
+where
+    F: Fn(usize, usize) -> f64 + Sync,
+{
+    let (part, blocks) = block_partials(n, f);
     part[..blocks].iter().sum()
 }
 
@@ -42,18 +52,7 @@ pub(crate) fn max_blocks<F>(n: usize, f: F) -> f64
 where
     F: Fn(usize, usize) -> f64 + Sync,
 {
-    if n == 0 {
-        return 0.0;
-    }
-    let bl = block_len(n);
-    let blocks = n.div_ceil(bl);
-    let mut part = [0.0f64; MAX_BLOCKS];
-    let run = |(b, p): (usize, &mut f64)| *p = f(b * bl, ((b + 1) * bl).min(n));
-    if n < PAR_MIN {
-        part[..blocks].iter_mut().enumerate().for_each(run);
-    } else {
-        part[..blocks].par_iter_mut().enumerate().for_each(run);
-    }
+    let (part, blocks) = block_partials(n, f);
     part[..blocks]
         .iter()
         .fold(0.0f64, |m, &v| if v > m || v.is_nan() { v } else { m })
