@@ -6,17 +6,28 @@ SI units everywhere; °C and mM only through explicitly named keywords
 
 from __future__ import annotations
 
-from . import bc, flows, materials, walls
+from . import bc, flows, geometry, materials, plots, walls
 from ._core import __version__
 from .fluid import Coupling, Fluid, FluidGrid, PorousZone
 from .interactions import DLVO, XDLVO
 from .materials import Material, ZetaModel
 from .medium import Water
+from .preflight import preflight
 from .profile import Extremum, Profile, hamaker_constant, profile
+from .protocols import Backwash, Filtration, PressureSteps
+from .results import Run, open
 from .simulation import Domain, Lubrication, Microgel, Output, Simulation, Species
 
 __all__ = [
     "DLVO",
+    "Backwash",
+    "Filtration",
+    "PressureSteps",
+    "Run",
+    "geometry",
+    "open",
+    "plots",
+    "preflight",
     "Coupling",
     "Fluid",
     "FluidGrid",

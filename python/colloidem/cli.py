@@ -1,4 +1,6 @@
-"""Command line: ``colloidem profile ...`` (more subcommands come with the simulation)."""
+"""Command line: ``colloidem profile ...`` (potential profiles), ``colloidem run CASE.py``
+(a study case), ``colloidem info FILE.h5`` (what a run file holds) and ``colloidem plot
+FILE.h5 WHAT`` (its figures)."""
 
 from __future__ import annotations
 
@@ -6,6 +8,8 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
+
+import numpy as np
 
 from . import __version__
 from .interactions import DLVO, XDLVO
@@ -105,15 +109,104 @@ def _run_profile(args: argparse.Namespace) -> int:
     return 0
 
 
+PLOTS = ("series", "pressure", "snapshot", "geometry", "events", "coordination")
+
+
+def _run_parsers(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    p = sub.add_parser("run", help="run a case script (cases/*.py)")
+    p.add_argument("case", help="path of the case script")
+    p.add_argument("--quick", action="store_true", help="the case's small, fast size")
+    p.add_argument("--out", help="output folder (default out/<case name>)")
+    p.add_argument(
+        "--set", action="append", default=[], metavar="NAME=VALUE", help="a case parameter"
+    )
+    p = sub.add_parser("info", help="summarise a run file: config, duration, series, events")
+    p.add_argument("file")
+    p = sub.add_parser("plot", help="figures of a run file")
+    p.add_argument("file")
+    p.add_argument("what", choices=PLOTS)
+    p.add_argument("--out", help="image file (default FILE_<what>.png)")
+    p.add_argument("--frame", type=int, default=-1, help="frame for snapshot/coordination")
+    p.add_argument("--color-by", default="attached", choices=("attached", "cluster", "speed"))
+
+
+def _run_case(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from .sweep import parse_assignments, run_case
+
+    case = Path(args.case)
+    out = Path(args.out) if args.out else Path("out") / case.stem
+    summary = run_case(case, out, quick=args.quick, params=parse_assignments(case, args.set))
+    print(json.dumps(summary, indent=2, default=str))
+    return 0
+
+
+def _info(args: argparse.Namespace) -> int:
+    from .results import open as open_run
+
+    print(open_run(args.file).info())
+    return 0
+
+
+def _plot(args: argparse.Namespace) -> int:
+    from . import plots
+    from .geometry import geometry_from_config
+    from .results import open as open_run
+
+    run = open_run(args.file)
+    out = args.out or f"{args.file.rsplit('.', 1)[0]}_{args.what}.png"
+    if args.what in ("series", "pressure"):
+        cols = (
+            ("pressure_drop", "superficial_velocity")
+            if args.what == "pressure"
+            else tuple(c for c in (run.protocol or run.series) if c != "time")
+        )
+        plots.series(run, cols, path=out)
+    elif args.what in ("snapshot", "geometry"):
+        if "geometry" not in run.run:
+            raise ValueError(f"{args.file} has no geometry in /run: nothing to draw it in")
+        geom = geometry_from_config(run.run, run.config["walls"])
+        if args.what == "geometry":
+            geom.plot(out)
+        else:
+            fr = run.frame(args.frame)
+            plots.snapshot(
+                geom,
+                fr["position"],
+                fr["radius"],
+                color_by=args.color_by,
+                velocities=fr.get("velocity"),
+                path=out,
+                title=f"{geom.name}, t = {fr['time']:.4g} s",
+            )
+    elif args.what == "events":
+        plots.event_counts(run.events(), path=out)
+    elif args.what == "coordination":
+        fr = run.frame(args.frame)
+        c = np.asarray(fr["coordination"], dtype=int)
+        hist = np.bincount(c) / max(len(c), 1)
+        plots.coordination({f"t = {fr['time']:.4g} s": list(hist)}, path=out)
+    print(out)
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="colloidem", description=__doc__)
     parser.add_argument("--version", action="version", version=f"colloidem {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     _profile_parser(sub)
+    _run_parsers(sub)
     args = parser.parse_args(argv)
     try:
         if args.command == "profile":
             return _run_profile(args)
+        if args.command == "run":
+            return _run_case(args)
+        if args.command == "info":
+            return _info(args)
+        if args.command == "plot":
+            return _plot(args)
     except ValueError as e:
         print(f"colloidem: error: {e}", file=sys.stderr)
         return 2

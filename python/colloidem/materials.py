@@ -109,6 +109,11 @@ class Material:
         self._data = _validated(_apply(data, fields))
 
     @classmethod
+    def from_config(cls, data: dict[str, Any]) -> Material:
+        """The material a stored configuration (:meth:`to_config`) describes."""
+        return cls._from_config(copy.deepcopy(data))
+
+    @classmethod
     def _from_config(cls, data: dict[str, Any]) -> Material:
         m = cls.__new__(cls)
         m._data = _validated(data)

@@ -103,6 +103,15 @@ class Water:
         self._overrides = {k: v for k, v in overrides.items() if v is not None}
         self._props: dict[str, Any] = json.loads(_core.water(json.dumps(config)))
 
+    @classmethod
+    def from_config(cls, config: dict[str, Any]) -> Water:
+        """The water a stored configuration (:meth:`to_config`) describes."""
+        args = {k: v for k, v in config.items() if k not in ("temperature", "salt")}
+        if isinstance(args.get("surface_tension"), dict):
+            st = args["surface_tension"]
+            args["surface_tension"] = (st["lw"], st["plus"], st["minus"])
+        return cls(kelvin=config["temperature"], salt=config["salt"], **args)
+
     def with_(self, **changes: Any) -> Water:
         """A copy with some inputs changed (celsius=, salt_molar=, or any override)."""
         args: dict[str, Any] = {"kelvin": self._config["temperature"], "salt": self._config["salt"]}

@@ -12,7 +12,7 @@ import sys
 import time as _time
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -25,6 +25,10 @@ from .interactions import XDLVO
 from .materials import Material
 from .medium import Water
 from .walls import Wall
+
+if TYPE_CHECKING:
+    from .geometry import Geometry
+    from .protocols import Protocol
 
 
 @dataclass(frozen=True)
@@ -152,8 +156,10 @@ class Simulation:
         *,
         medium: Water,
         species: Sequence[Species],
-        domain: Domain,
-        walls: Sequence[Wall] = (),
+        domain: Domain | None = None,
+        walls: Sequence[Wall] | None = None,
+        geometry: Geometry | None = None,
+        fluid_cell: float | None = None,
         interactions: XDLVO | None = None,
         lubrication: Lubrication | None = None,
         flow: Flow | None = None,
@@ -171,6 +177,26 @@ class Simulation:
         if len(set(names)) != len(names):
             raise ValueError(f"species names must be unique, got {names}")
         self._species = {s.name: k for k, s in enumerate(species)}
+        if geometry is not None:
+            for s in species:
+                geometry.check_particle(s.diameter)
+            domain = geometry.domain if domain is None else domain
+            walls = geometry.walls if walls is None else walls
+        if domain is None:
+            raise ValueError("domain: give a Domain or a geometry")
+        walls = () if walls is None else walls
+        #: The medium (its viscosity and density also drive an attached fluid).
+        self.medium = medium
+        #: The pore structure (None when walls and domain were given directly).
+        self.geometry = geometry
+        #: Fluid cell size (m) protocols use for the fluid they attach (None: no fluid).
+        self.fluid_cell = None if fluid_cell is None else finite("fluid_cell", fluid_cell, "m")
+        #: Coupling settings protocols use for the fluid they attach.
+        self.coupling = coupling or Coupling()
+        #: What an output stores under ``/run`` besides ``/config``: geometry, protocols.
+        self.run_info: dict[str, Any] = {}
+        if geometry is not None:
+            self.run_info["geometry"] = geometry.to_config()
         self.config: dict[str, Any] = {
             "medium": medium.to_config(),
             "species": [s.to_config() for s in species],
@@ -189,21 +215,49 @@ class Simulation:
         if fluid is not None:
             if flow is not None:
                 raise ValueError("give either a prescribed flow or a fluid, not both")
-            coupling = coupling or Coupling()
-            self.config["fluid"] = {
-                "fluid": fluid.config,
-                "walls": fluid.walls_config,
-                "coupling": coupling.to_config(),
-            }
-            self._sim.attach_fluid(fluid._fluid, json.dumps(self.config["fluid"]["coupling"]))
+            self.attach_fluid(fluid, self.coupling)
+
+    def attach_fluid(self, fluid: Fluid, coupling: Coupling | None = None) -> None:
+        """Couples ``fluid`` (two-way, replacing any fluid or prescribed flow before)."""
+        coupling = coupling or self.coupling
+        self.config["fluid"] = {
+            "fluid": fluid.config,
+            "walls": fluid.walls_config,
+            "coupling": coupling.to_config(),
+        }
+        self.run_info["fluid"] = self.config["fluid"]["fluid"]
+        self.run_info["coupling"] = self.config["fluid"]["coupling"]
+        self._sim.attach_fluid(fluid._fluid, json.dumps(self.config["fluid"]["coupling"]))
 
     @classmethod
-    def from_checkpoint(cls, path: str | os.PathLike[str]) -> Simulation:
-        """Continues a run from the ``/checkpoint`` of an output file."""
+    def from_checkpoint(
+        cls,
+        path: str | os.PathLike[str],
+        *,
+        fluid_cell: float | None = None,
+        coupling: Coupling | None = None,
+    ) -> Simulation:
+        """Continues a run from the ``/checkpoint`` of an output file (its geometry too,
+        if the run had one). ``fluid_cell`` and ``coupling`` set up the fluid a following
+        protocol attaches (e.g. a backwash from a saved clog)."""
+        import h5py
+
+        from .geometry import geometry_from_config
+
         obj = cls.__new__(cls)
         obj._sim = _core.Simulation.from_checkpoint(os.fspath(path))
         obj.config = json.loads(obj._sim.config_json())
         obj._species = {s["name"]: k for k, s in enumerate(obj.config["species"])}
+        obj.medium = Water.from_config(obj.config["medium"])
+        with h5py.File(path, "r") as f:
+            run = json.loads(f["run"][()]) if "run" in f else {}
+        obj.run_info = {"restarted_from": os.fspath(path)}
+        obj.geometry = None
+        if "geometry" in run:
+            obj.geometry = geometry_from_config(run, obj.config["walls"])
+            obj.run_info["geometry"] = run["geometry"]
+        obj.fluid_cell = None if fluid_cell is None else finite("fluid_cell", fluid_cell, "m")
+        obj.coupling = coupling or Coupling()
         return obj
 
     def _species_index(self, species: str | int) -> int:
@@ -261,6 +315,16 @@ class Simulation:
         """Deletes the particles whose centre is inside [lo, hi] (m); returns how many."""
         return int(self._sim.delete_in([float(x) for x in lo], [float(x) for x in hi]))
 
+    def delete_ids(self, ids: Any) -> int:
+        """Deletes the particles with these ids; returns how many were removed."""
+        return int(self._sim.delete_ids([int(i) for i in np.asarray(ids).ravel()]))
+
+    def fluid_observables(self) -> dict[str, float] | None:
+        """``pressure_drop`` (Pa), ``superficial_velocity`` (m/s) and ``mean_voidage`` of
+        the coupled fluid (None without one)."""
+        raw = self._sim.fluid_observables()
+        return None if raw is None else dict(json.loads(raw))
+
     def suggest_timestep(self, speed: float = 0.01) -> dict[str, Any]:
         """The time-step bounds (s) for impact ``speed`` (m/s): Rayleigh, Hertz collision,
         explicit lubrication, colloid stiffness, the stable bound and a suggestion."""
@@ -273,65 +337,47 @@ class Simulation:
         """Advances ``n`` steps (GIL released)."""
         self._sim.step(int(n))
 
-    def run(self, until: float, output: Output | None = None, progress: bool | None = None) -> None:
-        """Runs to simulated time ``until`` (s), writing ``output``. A progress line shows
-        on a terminal (``progress=None``: when stderr is a terminal). Ctrl-C stops at once
-        and leaves the file complete: the frames so far plus a checkpoint."""
-        until = finite("until", until, "s")
-        show = sys.stderr.isatty() if progress is None else progress
-        writer = None
-        if output is not None:
-            every = finite("every", output.every, "s")
-            if every <= 0:
-                raise ValueError(f"every = {every} s is out of range: valid is > 0 s")
-            self._sim.open_output(os.fspath(output.path))
-            writer = output
-            self._sim.write_frame()
-        last_frame = self.steps
-        start_t, start_wall = self.time, _time.monotonic()
-        next_frame = self.time + output.every if output else float("inf")
-        next_ckpt = (
-            self.time + output.checkpoint_every
-            if output and output.checkpoint_every
-            else float("inf")
-        )
-        completed = False
+    def run(
+        self,
+        until: float | Protocol,
+        output: Output | None = None,
+        progress: bool | None = None,
+        *,
+        force: bool = False,
+    ) -> None:
+        """Runs to simulated time ``until`` (s), or through a protocol
+        (:class:`colloidem.Filtration`, :class:`colloidem.Backwash`,
+        :class:`colloidem.PressureSteps`, or several chained with ``+``), writing
+        ``output``. A protocol is checked first (:func:`colloidem.preflight`; ``force=True``
+        runs it despite a refused check). A progress line shows on a terminal
+        (``progress=None``: when stderr is a terminal). Ctrl-C stops at once and leaves the
+        file complete: the frames so far plus a checkpoint."""
+        from .protocols import Protocol
+
+        session = _Session(self, output, progress)
+        if isinstance(until, Protocol):
+            from .preflight import preflight
+
+            preflight(self, until, force=force)
+            stages = until.stages()
+        else:
+            end = finite("until", until, "s")
+            stages = []
+        session.open()
         try:
-            while self.time < until - 0.5 * self.dt:
-                target = min(until, next_frame, next_ckpt)
-                steps = max(1, round((target - self.time) / self.dt))
-                self._sim.run_steps(steps)
-                if writer is not None and self.time >= next_frame - 0.5 * self.dt:
-                    self._sim.write_frame()
-                    last_frame = self.steps
-                    next_frame += writer.every
-                if writer is not None and self.time >= next_ckpt - 0.5 * self.dt:
-                    self._sim.write_checkpoint()
-                    next_ckpt += writer.checkpoint_every or float("inf")
-                if show:
-                    done = (self.time - start_t) / max(until - start_t, 1e-300)
-                    rate = (self.time - start_t) / max(_time.monotonic() - start_wall, 1e-9)
-                    bar = "#" * int(30 * done)
-                    print(
-                        f"\r[{bar:<30}] {100 * done:5.1f}%  t = {self.time:.4g} s  "
-                        f"({rate:.3g} s/s)",
-                        end="",
-                        file=sys.stderr,
-                        flush=True,
-                    )
-            completed = True
+            if not stages:
+                session.advance(end)
+            for stage in stages:
+                stage.begin(self)
+                self.run_info.setdefault("protocols", []).append(stage.describe())
+                session.write_run_info()
+                session.advance(self.time + stage.duration, stage)
+            session.completed = True
         except KeyboardInterrupt:
-            completed = True  # the state is sound: keep it as the checkpoint
+            session.completed = True  # the state is sound: keep it as the checkpoint
             raise
         finally:
-            if show:
-                print(file=sys.stderr)
-            if writer is not None:
-                if completed:  # a blown-up state is not checkpointed; its frames stay
-                    if self.steps != last_frame:
-                        self._sim.write_frame()
-                    self._sim.write_checkpoint()
-                self._sim.close_output()
+            session.close()
 
     @property
     def time(self) -> float:
@@ -385,3 +431,88 @@ class Simulation:
 
     def __len__(self) -> int:
         return int(self._sim.n_particles)
+
+
+class _Session:
+    """One call of :meth:`Simulation.run`: the output file, frame and checkpoint cadence,
+    the protocol's interval hook and the progress line."""
+
+    def __init__(self, sim: Simulation, output: Output | None, progress: bool | None) -> None:
+        self.sim = sim
+        self.output = output
+        self.show = sys.stderr.isatty() if progress is None else progress
+        self.completed = False
+        self.last_frame = -1
+        self.next_frame = float("inf")
+        self.next_ckpt = float("inf")
+
+    def open(self) -> None:
+        out = self.output
+        if out is None:
+            return
+        every = finite("every", out.every, "s")
+        if every <= 0:
+            raise ValueError(f"every = {every} s is out of range: valid is > 0 s")
+        self.sim._sim.open_output(os.fspath(out.path), json.dumps(self.sim.run_info))
+        self.sim._sim.write_frame()
+        self.last_frame = self.sim.steps
+        self.next_frame = self.sim.time + every
+        if out.checkpoint_every:
+            self.next_ckpt = self.sim.time + finite("checkpoint_every", out.checkpoint_every, "s")
+
+    def write_run_info(self) -> None:
+        if self.output is not None:
+            self.sim._sim.append_row(
+                "protocol_stages",
+                ["start"],
+                ["s"],
+                [self.sim.time],
+                run=json.dumps(self.sim.run_info),
+            )
+
+    def record(self, group: str, row: dict[str, tuple[float, str]]) -> None:
+        """Appends a table row ``{column: (value, unit)}`` to the output, if any."""
+        if self.output is not None:
+            names = list(row)
+            self.sim._sim.append_row(
+                group, names, [row[n][1] for n in names], [float(row[n][0]) for n in names]
+            )
+
+    def advance(self, until: float, hook: Any = None) -> None:
+        sim, out = self.sim, self.output
+        start_t, start_wall = sim.time, _time.monotonic()
+        next_hook = sim.time + hook.every if hook is not None else float("inf")
+        while sim.time < until - 0.5 * sim.dt:
+            target = min(until, self.next_frame, self.next_ckpt, next_hook)
+            sim._sim.run_steps(max(1, round((target - sim.time) / sim.dt)))
+            if hook is not None and sim.time >= next_hook - 0.5 * sim.dt:
+                hook.on_interval(sim, self)
+                next_hook += hook.every
+            if out is not None and sim.time >= self.next_frame - 0.5 * sim.dt:
+                sim._sim.write_frame()
+                self.last_frame = sim.steps
+                self.next_frame += out.every
+            if out is not None and sim.time >= self.next_ckpt - 0.5 * sim.dt:
+                sim._sim.write_checkpoint()
+                self.next_ckpt += out.checkpoint_every or float("inf")
+            if self.show:
+                done = (sim.time - start_t) / max(until - start_t, 1e-300)
+                rate = (sim.time - start_t) / max(_time.monotonic() - start_wall, 1e-9)
+                bar = "#" * int(30 * done)
+                print(
+                    f"\r[{bar:<30}] {100 * done:5.1f}%  t = {sim.time:.4g} s  ({rate:.3g} s/s)",
+                    end="",
+                    file=sys.stderr,
+                    flush=True,
+                )
+        if self.show:
+            print(file=sys.stderr)
+
+    def close(self) -> None:
+        if self.output is None:
+            return
+        if self.completed:  # a blown-up state is not checkpointed; its frames stay
+            if self.sim.steps != self.last_frame:
+                self.sim._sim.write_frame()
+            self.sim._sim.write_checkpoint()
+        self.sim._sim.close_output()

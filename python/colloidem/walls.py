@@ -23,11 +23,16 @@ class Wall:
 
     kind = ""
 
-    def __init__(self, material: Material, name: str | None = None) -> None:
+    def __init__(
+        self, material: Material, name: str | None = None, contact_only: bool = False
+    ) -> None:
         if not isinstance(material, Material):
             raise ValueError(f"a wall needs a colloidem Material, got {type(material).__name__}")
         self.material = material
         self.name = name or self.kind.lower()
+        #: No colloid forces with this wall (contact and lubrication only), e.g. the top
+        #: and bottom faces of a microchannel chip (SPEC §6.1).
+        self.contact_only = bool(contact_only)
 
     def shape_config(self) -> dict[str, Any]:
         raise NotImplementedError
@@ -38,6 +43,7 @@ class Wall:
             "name": self.name,
             "shape": self.shape_config(),
             "material": self.material.to_config(),
+            "contact_only": self.contact_only,
         }
 
 
@@ -52,8 +58,9 @@ class Plane(Wall):
         normal: Sequence[float],
         material: Material,
         name: str | None = None,
+        contact_only: bool = False,
     ) -> None:
-        super().__init__(material, name)
+        super().__init__(material, name, contact_only)
         self.point = _vec("point", point, "m")
         self.normal = _vec("normal", normal, "1")
 
@@ -67,9 +74,14 @@ class Box(Wall):
     kind = "SolidBox"
 
     def __init__(
-        self, lo: Sequence[float], hi: Sequence[float], material: Material, name: str | None = None
+        self,
+        lo: Sequence[float],
+        hi: Sequence[float],
+        material: Material,
+        name: str | None = None,
+        contact_only: bool = False,
     ) -> None:
-        super().__init__(material, name)
+        super().__init__(material, name, contact_only)
         self.lo = _vec("lo", lo, "m")
         self.hi = _vec("hi", hi, "m")
 
@@ -93,8 +105,9 @@ class Pillar(Wall):
         material: Material,
         axis: int = 2,
         name: str | None = None,
+        contact_only: bool = False,
     ) -> None:
-        super().__init__(material, name)
+        super().__init__(material, name, contact_only)
         if axis not in (0, 1, 2):
             raise ValueError(f"axis = {axis!r}: valid are 0, 1, 2")
         hw = [half_width, half_width] if isinstance(half_width, (int, float)) else half_width
@@ -130,8 +143,9 @@ class Cylinder(Wall):
         height: float,
         material: Material,
         name: str | None = None,
+        contact_only: bool = False,
     ) -> None:
-        super().__init__(material, name)
+        super().__init__(material, name, contact_only)
         self.base = _vec("base", base, "m")
         self.axis = _vec("axis", axis, "1")
         self.radius = finite("radius", radius, "m")
@@ -161,8 +175,9 @@ class Mesh(Wall):
         material: Material,
         closed: bool = False,
         name: str | None = None,
+        contact_only: bool = False,
     ) -> None:
-        super().__init__(material, name)
+        super().__init__(material, name, contact_only)
         v = np.asarray(vertices, dtype=float)
         t = np.asarray(triangles, dtype=np.int64)
         if v.ndim != 2 or v.shape[1] != 3 or t.ndim != 2 or t.shape[1] != 3:

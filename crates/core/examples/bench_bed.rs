@@ -307,6 +307,7 @@ fn main() {
                 normal: Vec3::new(0.0, 0.0, 1.0),
             },
             material: wall,
+            contact_only: false,
         }],
         domain,
         interactions: args.colloid.then(|| InteractionSpec {

@@ -30,6 +30,7 @@ fn main() -> colloidem_core::Result<()> {
             normal: Vec3::new(0.0, 0.0, nz),
         },
         material: pdms.clone(),
+        contact_only: false,
     };
     let mut config = SimulationConfig {
         medium: WaterConfig::new(kelvin(20.0), 100.0),

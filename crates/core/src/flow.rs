@@ -40,6 +40,21 @@ pub trait FluidCoupling: Send + Sync {
     fn interval(&self) -> u64 {
         1
     }
+    /// Integral state of a solved fluid (None for a prescribed field).
+    fn observables(&self) -> Option<FluidObservables> {
+        None
+    }
+}
+
+/// Integral quantities of a solved fluid that protocols and series read (SPEC §8).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FluidObservables {
+    /// Mean inlet-face minus mean outlet-face pressure, Pa.
+    pub pressure_drop: f64,
+    /// Flow rate through the outlet face over its area, m/s.
+    pub superficial_velocity: f64,
+    /// Mean void fraction over the fluid (non-solid) cells.
+    pub mean_voidage: f64,
 }
 
 /// A prescribed fluid velocity field.

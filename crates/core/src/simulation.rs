@@ -60,6 +60,10 @@ pub struct WallSpec {
     pub shape: WallShape,
     /// Material (contact and colloid laws).
     pub material: Material,
+    /// Contact only: no colloid forces between particles and this wall (e.g. the top and
+    /// bottom faces of the microchannel study, SPEC §6.1). Lubrication still acts.
+    #[serde(default)]
+    pub contact_only: bool,
 }
 
 /// The whole configuration of a DEM run, stored verbatim in outputs.
@@ -377,7 +381,11 @@ impl Simulation {
         let mut wall_models = Vec::with_capacity(ns * walls.len());
         for s in &config.species {
             for w in &config.walls {
-                wall_models.push(pair_model(&config, &water, s, None, Some(&w.material))?);
+                let mut model = pair_model(&config, &water, s, None, Some(&w.material))?;
+                if w.contact_only {
+                    model.colloid = None;
+                }
+                wall_models.push(model);
             }
         }
         let rmin = config
@@ -681,6 +689,28 @@ impl Simulation {
             self.retain(&keep);
         }
         removed
+    }
+
+    /// Deletes the particles with the given ids (unknown ids are ignored); returns how many
+    /// were removed (e.g. the non-attached ones before a backwash, SPEC §7).
+    pub fn delete_ids(&mut self, ids: &[u64]) -> usize {
+        let gone: std::collections::HashSet<u64> = ids.iter().copied().collect();
+        let keep: Vec<bool> = self
+            .particles
+            .id
+            .iter()
+            .map(|id| !gone.contains(id))
+            .collect();
+        let removed = keep.iter().filter(|k| !**k).count();
+        if removed > 0 {
+            self.retain(&keep);
+        }
+        removed
+    }
+
+    /// Integral state of the coupled fluid (None without one or for a prescribed flow).
+    pub fn fluid_observables(&self) -> Option<crate::flow::FluidObservables> {
+        self.fluid.as_ref().and_then(|f| f.observables())
     }
 
     fn retain(&mut self, keep: &[bool]) {

@@ -51,6 +51,7 @@ fn plane(restitution: f64) -> WallSpec {
             normal: Vec3::new(0.0, 0.0, 1.0),
         },
         material: wall,
+        contact_only: false,
     }
 }
 
@@ -687,4 +688,31 @@ fn random_insertion_in_periodic_box() {
         }
     }
     assert_eq!(x, place(cfg));
+}
+
+#[test]
+fn contact_only_wall_has_no_colloid_law_and_delete_ids_removes_exactly_those() {
+    use colloidem_core::interactions::InteractionSpec;
+    let mut top = plane(0.6);
+    top.name = "top".into();
+    top.shape = WallShape::Plane {
+        point: Vec3::new(0.0, 0.0, 40e-6),
+        normal: Vec3::new(0.0, 0.0, -1.0),
+    };
+    top.contact_only = true;
+    let mut cfg = config(0.6, vec![plane(0.6), top], 1e-10);
+    cfg.interactions = Some(InteractionSpec {
+        hamaker_pp: Some(1.4e-20),
+        hamaker_pw: Some(0.6e-20),
+        ..Default::default()
+    });
+    let mut sim = Simulation::new(cfg).unwrap();
+    assert!(sim.wall_model(0, 0).colloid.is_some());
+    assert!(sim.wall_model(0, 1).colloid.is_none());
+    let x: Vec<Vec3> = (0..4)
+        .map(|k| Vec3::new(-15e-6 + 10e-6 * k as f64, 0.0, 20e-6))
+        .collect();
+    let ids = sim.add_particles(0, &x, None).unwrap();
+    assert_eq!(sim.delete_ids(&[ids[1], ids[3], 999]), 2);
+    assert_eq!(sim.particles().id, vec![ids[0], ids[2]]);
 }

@@ -23,7 +23,7 @@ use std::f64::consts::PI;
 
 use colloidem_core::Vec3;
 use colloidem_core::error::{Check, Result};
-use colloidem_core::flow::{CouplingView, FluidCoupling};
+use colloidem_core::flow::{CouplingView, FluidCoupling, FluidObservables};
 use serde::{Deserialize, Serialize};
 
 use crate::drag::{DragLaw, drag, pressure_gradient_force};
@@ -211,5 +211,21 @@ impl FluidCoupling for CoupledFluid {
 
     fn interval(&self) -> u64 {
         self.config.every
+    }
+
+    fn observables(&self) -> Option<FluidObservables> {
+        let solid = self.solver.solid();
+        let (sum, n) = self
+            .solver
+            .voidage()
+            .iter()
+            .zip(solid)
+            .filter(|(_, s)| !**s)
+            .fold((0.0, 0usize), |(a, n), (e, _)| (a + e, n + 1));
+        Some(FluidObservables {
+            pressure_drop: self.solver.pressure_drop(),
+            superficial_velocity: self.solver.superficial_velocity(),
+            mean_voidage: if n > 0 { sum / n as f64 } else { 1.0 },
+        })
     }
 }

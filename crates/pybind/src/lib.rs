@@ -291,9 +291,62 @@ impl PySimulation {
         self.run_steps(py, n)
     }
 
-    fn open_output(&mut self, path: PathBuf) -> PyResult<()> {
-        self.writer = Some(RunWriter::create(&path, &self.config_json).map_err(py_err)?);
+    /// Creates the run file; `run` (JSON: geometry, protocol, case) goes to `/run`.
+    #[pyo3(signature = (path, run=None))]
+    fn open_output(&mut self, path: PathBuf, run: Option<&str>) -> PyResult<()> {
+        let mut writer = RunWriter::create(&path, &self.config_json).map_err(py_err)?;
+        if let Some(run) = run {
+            writer.write_text("run", run).map_err(py_err)?;
+        }
+        self.writer = Some(writer);
         Ok(())
+    }
+
+    /// Appends a row `{column: value}` with `units` `{column: unit}` to the table
+    /// `group` of the open output (e.g. `/protocol`); rewrites `/run` if `run` is given.
+    #[pyo3(signature = (group, names, units, values, run=None))]
+    fn append_row(
+        &mut self,
+        group: &str,
+        names: Vec<String>,
+        units: Vec<String>,
+        values: Vec<f64>,
+        run: Option<&str>,
+    ) -> PyResult<()> {
+        let w = self
+            .writer
+            .as_mut()
+            .ok_or_else(|| PyValueError::new_err("no output is open"))?;
+        if names.len() != values.len() || units.len() != values.len() {
+            return Err(PyValueError::new_err(
+                "names, units and values differ in length",
+            ));
+        }
+        let cols: Vec<(&str, &str, f64)> = names
+            .iter()
+            .zip(&units)
+            .zip(&values)
+            .map(|((n, u), v)| (n.as_str(), u.as_str(), *v))
+            .collect();
+        w.append_row(group, &cols).map_err(py_err)?;
+        if let Some(run) = run {
+            w.write_text("run", run).map_err(py_err)?;
+        }
+        Ok(())
+    }
+
+    /// Deletes the particles with these ids; returns how many were removed.
+    fn delete_ids(&mut self, ids: Vec<u64>) -> usize {
+        self.sim.delete_ids(&ids)
+    }
+
+    /// Pressure drop (Pa), superficial velocity (m/s) and mean voidage of the coupled
+    /// fluid as JSON, or None without one.
+    fn fluid_observables(&self) -> PyResult<Option<String>> {
+        self.sim
+            .fluid_observables()
+            .map(|o| to_json(&o))
+            .transpose()
     }
 
     fn write_frame(&mut self) -> PyResult<()> {

@@ -273,6 +273,53 @@ impl RunWriter {
         })()
         .map_err(err(&self.path))
     }
+
+    /// Appends one row to the table group `group` (created on first use): one resizable
+    /// dataset per column `(name, unit, value)`; the columns must be the same every time.
+    pub fn append_row(&mut self, group: &str, columns: &[(&str, &str, f64)]) -> Result<()> {
+        (|| -> hdf5::Result<()> {
+            let g = if self.file.link_exists(group) {
+                self.file.group(group)?
+            } else {
+                self.file.create_group(group)?
+            };
+            for (name, unit, value) in columns {
+                let ds = if g.link_exists(name) {
+                    g.dataset(name)?
+                } else {
+                    let ds = g
+                        .new_dataset::<f64>()
+                        .chunk(256)
+                        .shape(Extent::resizable(0))
+                        .create(*name)?;
+                    unit_attr(&ds, unit)?;
+                    ds
+                };
+                let n = ds.shape()[0];
+                ds.resize(n + 1)?;
+                ds.write_slice(&[*value], n..n + 1)?;
+            }
+            self.file.flush()
+        })()
+        .map_err(err(&self.path))
+    }
+
+    /// Writes (or replaces) a root text dataset `name`, e.g. `/run`: the JSON description
+    /// of the geometry, protocol and case around the simulation's own `/config`.
+    pub fn write_text(&mut self, name: &str, text: &str) -> Result<()> {
+        (|| -> hdf5::Result<()> {
+            if self.file.link_exists(name) {
+                self.file.unlink(name)?;
+            }
+            let value: VarLenUnicode = text.parse().unwrap_or_default();
+            self.file
+                .new_dataset::<VarLenUnicode>()
+                .create(name)?
+                .write_scalar(&value)?;
+            self.file.flush()
+        })()
+        .map_err(err(&self.path))
+    }
 }
 
 /// Reads `/config` and `/checkpoint` of a run file.

@@ -1,0 +1,326 @@
+"""Figures (matplotlib, Agg when no display): the geometry with particles (top and side
+views), snapshots coloured by attached / cluster / speed, and the analysis quantities of
+SPEC §8 — pressure drop and superficial velocity against time, backwash efficiency against
+velocity, coordination distribution, slab profiles, event counts."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from .geometry import Geometry
+    from .results import Run
+
+
+def _plt() -> Any:
+    import matplotlib
+
+    if not os.environ.get("DISPLAY") and matplotlib.get_backend().lower() != "agg":
+        matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig: Figure, path: str | None) -> Figure:
+    if path is not None:
+        fig.savefig(path, dpi=130)
+    return fig
+
+
+def _wall_patches(ax: Axes, geom: Geometry, view: str) -> None:
+    """Draws the walls projected on the view's plane ("top": x–y, "side": x–z)."""
+    from matplotlib.patches import Polygon, Rectangle
+    from matplotlib.ticker import FuncFormatter
+
+    a, b = (0, 1) if view == "top" else (0, 2)
+    lo, hi = geom.domain.lo, geom.domain.hi
+    for w in geom.walls:
+        shape = w.shape_config()
+        kind, s = next(iter(shape.items()))
+        if kind == "SolidBox":
+            ax.add_patch(
+                Rectangle(
+                    (s["lo"][a], s["lo"][b]),
+                    s["hi"][a] - s["lo"][a],
+                    s["hi"][b] - s["lo"][b],
+                    color="0.55",
+                    alpha=0.9 if view == "top" else 0.35,
+                )
+            )
+        elif kind == "Pillar":
+            axis = s["axis"]
+            others = [k for k in range(3) if k != axis]
+            box_lo, box_hi = [0.0] * 3, [0.0] * 3
+            box_lo[axis], box_hi[axis] = s["from"], s["to"]
+            for k, c, h in zip(others, s["centre"], s["half_width"], strict=True):
+                box_lo[k], box_hi[k] = c - h, c + h
+            ax.add_patch(
+                Rectangle(
+                    (box_lo[a], box_lo[b]),
+                    box_hi[a] - box_lo[a],
+                    box_hi[b] - box_lo[b],
+                    color="0.55",
+                    alpha=0.9 if view == "top" else 0.35,
+                )
+            )
+        elif kind == "Plane":
+            n = np.asarray(s["normal"], dtype=float)
+            p = np.asarray(s["point"], dtype=float)
+            if abs(n[a]) > 0.99:
+                ax.axvline(p[a], color="0.3", lw=2)
+            elif abs(n[b]) > 0.99:
+                ax.axhline(p[b], color="0.3", lw=2)
+        elif kind == "Cylinder":
+            from matplotlib.patches import Circle
+
+            base = s["base"]
+            ax.add_patch(Circle((base[a], base[b]), s["radius"], color="0.55"))
+        elif kind == "Mesh":
+            v = np.asarray(s["vertices"], dtype=float)
+            for tri in s["triangles"]:
+                ax.add_patch(Polygon(v[tri][:, [a, b]], closed=True, color="0.55", alpha=0.15))
+    for z in geom.porous:
+        ax.add_patch(
+            Rectangle(
+                (z.lo[a], z.lo[b]),
+                z.hi[a] - z.lo[a],
+                z.hi[b] - z.lo[b],
+                fill=False,
+                hatch="//",
+                color="tab:brown",
+                label="membrane",
+            )
+        )
+    for region, color, label in (
+        (geom.feed_region, "tab:green", "feed"),
+        (geom.outlet_region, "tab:red", "outlet"),
+    ):
+        if region is None:
+            continue
+        r_lo, r_hi = region
+        ax.add_patch(
+            Rectangle(
+                (r_lo[a], r_lo[b]),
+                r_hi[a] - r_lo[a],
+                r_hi[b] - r_lo[b],
+                fill=False,
+                ls="--",
+                color=color,
+                label=label,
+            )
+        )
+    ax.set_xlim(lo[a], hi[a])
+    ax.set_ylim(lo[b], hi[b])
+    ax.set_aspect("equal")
+    microns = FuncFormatter(lambda v, _: f"{v * 1e6:g}")
+    ax.xaxis.set_major_formatter(microns)
+    ax.yaxis.set_major_formatter(microns)
+    ax.set_xlabel(f"{'xyz'[a]} (µm)")
+    ax.set_ylabel(f"{'xyz'[b]} (µm)")
+
+
+def _particles(
+    ax: Axes, positions: Any, radii: Any, colors: Any, view: str, cmap: str = "viridis"
+) -> Any:
+    from matplotlib.collections import EllipseCollection
+
+    a, b = (0, 1) if view == "top" else (0, 2)
+    x = np.asarray(positions, dtype=float).reshape(-1, 3)
+    r = np.asarray(radii, dtype=float).reshape(-1)
+    if len(x) == 0:
+        return None
+    d = 2 * r
+    coll = EllipseCollection(
+        d, d, np.zeros_like(d), units="xy", offsets=x[:, [a, b]], offset_transform=ax.transData
+    )
+    if colors is None:
+        coll.set_facecolor("tab:blue")
+    elif np.asarray(colors).dtype.kind in "fiub" and np.ndim(colors) == 1:
+        coll.set_array(np.asarray(colors, dtype=float))
+        coll.set_cmap(cmap)
+    else:
+        coll.set_facecolor(colors)
+    coll.set_edgecolor("k")
+    coll.set_linewidth(0.2)
+    ax.add_collection(coll)
+    return coll
+
+
+def draw_geometry(
+    geom: Geometry,
+    *,
+    path: str | None = None,
+    positions: Any = None,
+    radii: Any = None,
+    colors: Any = None,
+    title: str | None = None,
+    cmap: str = "viridis",
+    colorbar: str | None = None,
+) -> Figure:
+    """Top and side views of ``geom`` with optional particles."""
+    plt = _plt()
+    lo, hi = geom.domain.lo, geom.domain.hi
+    lx, ly, lz = (hi[k] - lo[k] for k in range(3))
+    fig, (top, side) = plt.subplots(
+        2, 1, figsize=(8, 2 + 6 * (ly + lz) / max(lx, 1e-300)), squeeze=True
+    )
+    fig.set_figheight(max(4.0, min(10.0, fig.get_figheight())))
+    for ax, view in ((top, "top"), (side, "side")):
+        _wall_patches(ax, geom, view)
+        if positions is not None:
+            coll = _particles(ax, positions, radii, colors, view, cmap)
+            if coll is not None and colorbar and coll.get_array() is not None:
+                fig.colorbar(coll, ax=ax, label=colorbar)
+        ax.set_title(f"{view} view")
+    top.legend(loc="upper right", fontsize=7)
+    fig.suptitle(title or geom.name)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def snapshot(
+    geom: Geometry,
+    positions: Any,
+    radii: Any,
+    *,
+    color_by: str = "attached",
+    graph: Any = None,
+    velocities: Any = None,
+    path: str | None = None,
+    title: str | None = None,
+) -> Figure:
+    """Particles in the geometry coloured by ``"attached"`` (attached red, free blue),
+    ``"cluster"`` (label) or ``"speed"`` (m/s; needs ``velocities``). ``graph`` is a
+    :func:`colloidem.analysis.contacts` result (computed if needed)."""
+    if color_by not in ("attached", "cluster", "speed"):
+        raise ValueError(f"color_by = {color_by!r}: valid are 'attached', 'cluster', 'speed'")
+    colors: Any
+    label = None
+    if color_by == "speed":
+        if velocities is None:
+            raise ValueError("color_by='speed' needs velocities (N, 3) in m/s")
+        colors = np.linalg.norm(np.asarray(velocities, dtype=float), axis=1)
+        label = "speed (m/s)"
+    else:
+        if graph is None:
+            from . import analysis
+
+            graph = analysis.contacts(positions, radii, domain=geom.domain, walls=geom.walls)
+        if color_by == "attached":
+            colors = np.where(np.asarray(graph.attached, dtype=bool), "tab:red", "tab:blue")
+        else:
+            lab = np.asarray(graph.clusters)
+            _, colors = np.unique(lab, return_inverse=True)
+            colors = (colors % 20).astype(float)
+    return draw_geometry(
+        geom,
+        path=path,
+        positions=positions,
+        radii=radii,
+        colors=colors,
+        title=title,
+        cmap="tab20" if color_by == "cluster" else "viridis",
+        colorbar=label,
+    )
+
+
+def series(
+    run: Run,
+    columns: Sequence[str] = ("pressure_drop", "superficial_velocity"),
+    path: str | None = None,
+) -> Figure:
+    """Columns of the protocol table (or of ``/series``) against time, one panel each."""
+    plt = _plt()
+    table = run.protocol if run.protocol else run.series
+    cols = [c for c in columns if c in table]
+    if not cols:
+        raise ValueError(f"none of {list(columns)} in {run.path}: present are {sorted(table)}")
+    fig, axes = plt.subplots(len(cols), 1, figsize=(6, 2.6 * len(cols)), sharex=True, squeeze=False)
+    t = table["time"]
+    for ax, c in zip(axes[:, 0], cols, strict=True):
+        ax.plot(t * 1e3, table[c])
+        ax.set_ylabel(c)
+    axes[-1, 0].set_xlabel("time (ms)")
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def backwash_efficiency(
+    curves: Mapping[str, Sequence[Mapping[str, float]]], path: str | None = None
+) -> Figure:
+    """Backwash efficiency against velocity, one line per variant: ``{label: [{"velocity":
+    m/s, "efficiency": ...}, ...]}`` (:meth:`Backwash.efficiency_by_step`)."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(5.5, 4))
+    for label, pts in curves.items():
+        v = [p["velocity"] * 1e3 for p in pts]
+        e = [p["efficiency"] for p in pts]
+        ax.plot(v, e, "o-", label=label)
+    ax.set_xscale("log")
+    ax.set_xlabel("backwash velocity (mm/s)")
+    ax.set_ylabel("backwash efficiency")
+    ax.set_ylim(-0.02, 1.02)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def coordination(histograms: Mapping[str, Sequence[float]], path: str | None = None) -> Figure:
+    """Coordination distributions (fraction with 0, 1, 2, ... contacts) side by side."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(5.5, 4))
+    n = max(len(h) for h in histograms.values()) if histograms else 0
+    width = 0.8 / max(len(histograms), 1)
+    for k, (label, h) in enumerate(histograms.items()):
+        ax.bar(np.arange(len(h)) + k * width, h, width=width, label=label)
+    ax.set_xticks(np.arange(n) + 0.4 - width / 2, [str(i) for i in range(n)])
+    ax.set_xlabel("contacts per particle")
+    ax.set_ylabel("fraction")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def profiles(
+    slabs: Mapping[str, Mapping[str, Any]],
+    what: Sequence[str] = ("solid_fraction", "coordination", "contact_distance"),
+    path: str | None = None,
+) -> Figure:
+    """Slab profiles against position (:func:`colloidem.analysis.slab_profiles`), one
+    line per label."""
+    plt = _plt()
+    fig, axes = plt.subplots(1, len(what), figsize=(4 * len(what), 3.6), squeeze=False)
+    for ax, key in zip(axes[0], what, strict=True):
+        for label, prof in slabs.items():
+            ax.plot(np.asarray(prof["centre"]) * 1e6, prof[key], "o-", ms=3, label=label)
+        ax.set_xlabel("position (µm)")
+        ax.set_ylabel(key)
+    axes[0, 0].legend(fontsize=8)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def event_counts(events: Any, bins: int = 20, path: str | None = None) -> Figure:
+    """Events per kind against time (a histogram of their times per kind)."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6, 4))
+    if len(events):
+        t = np.asarray(events["time"], dtype=float)
+        edges = np.linspace(t.min(), t.max() + 1e-300, bins + 1)
+        for kind in np.unique(events["kind"]):
+            sel = events["kind"] == kind
+            counts, _ = np.histogram(t[sel], bins=edges)
+            ax.step(edges[:-1] * 1e3, np.cumsum(counts), where="post", label=str(kind))
+        ax.legend(fontsize=8)
+    ax.set_xlabel("time (ms)")
+    ax.set_ylabel("cumulative events")
+    fig.tight_layout()
+    return _save(fig, path)

@@ -1,0 +1,437 @@
+"""Filtration and backwash protocols (SPEC §7): filtration at constant mean velocity or
+constant transmembrane pressure with the feed volume fraction kept by insertion upstream
+and deletion at the outlet; backwash from a saved state keeping only attached particles
+with the study's stepped velocity schedule (or any other); pressure-step schedules of the
+soft-cake study; protocols chained with ``+`` in one run.
+
+Schedules are piecewise-linear ``[(t, value), ...]`` in the protocol's own time (t = 0 at
+its start), strictly increasing in t; a protocol is run by :meth:`Simulation.run`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any, ClassVar
+
+import numpy as np
+
+from ._validate import finite
+
+if TYPE_CHECKING:
+    from .simulation import Simulation, _Session
+
+Schedule = list[tuple[float, float]]
+
+#: Longest default interval between a protocol's records and feed refills, s.
+RECORD_EVERY = 1e-4
+
+
+def schedule(points: float | Sequence[tuple[float, float]], name: str, unit: str) -> Schedule:
+    """A checked schedule: a constant or [(t s, value), ...] with strictly increasing t ≥ 0."""
+    if isinstance(points, (int, float)):
+        return [(0.0, finite(name, points, unit))]
+    pts = [(finite(f"{name} time", t, "s"), finite(name, v, unit)) for t, v in points]
+    if not pts:
+        raise ValueError(f"{name} schedule is empty: give at least one (time s, value {unit})")
+    times = [t for t, _ in pts]
+    if times[0] < 0:
+        raise ValueError(f"{name} schedule starts at t = {times[0]} s: valid is t >= 0 s")
+    for a, b in zip(times, times[1:], strict=False):
+        if b <= a:
+            raise ValueError(
+                f"{name} schedule times (s) must be strictly increasing, got {a} then {b}"
+            )
+    return pts
+
+
+def value_at(points: Schedule, t: float) -> float:
+    """The schedule's value at ``t`` (held constant outside its times)."""
+    ts = [p[0] for p in points]
+    vs = [p[1] for p in points]
+    return float(np.interp(t, ts, vs))
+
+
+def _shift(points: Schedule, t0: float, scale: float = 1.0) -> list[tuple[float, float]]:
+    """The schedule in simulation time (starting at ``t0``), values times ``scale``."""
+    return [(t0 + t, scale * v) for t, v in points]
+
+
+class Protocol:
+    """A stage of a run (or several chained with ``+``)."""
+
+    #: Length of the stage, s.
+    duration: float = 0.0
+    #: Interval between its bookkeeping (insertion, deletion, records), s.
+    every: float = 0.0
+
+    def stages(self) -> list[Protocol]:
+        """The stages, in order."""
+        return [self]
+
+    def __add__(self, other: Protocol) -> Chain:
+        return Chain([*self.stages(), *other.stages()])
+
+    def begin(self, sim: Simulation) -> None:
+        """Prepares the simulation at the stage's start (fluid, particles)."""
+        raise NotImplementedError
+
+    def on_interval(self, sim: Simulation, session: _Session) -> None:
+        """Bookkeeping every :attr:`every` seconds."""
+        raise NotImplementedError
+
+    def describe(self) -> dict[str, Any]:
+        """What the output stores about the stage under ``/run``."""
+        raise NotImplementedError
+
+    def max_speed(self, sim: Simulation) -> float:
+        """Largest mean fluid speed the stage imposes (m/s), for pre-flight checks."""
+        raise NotImplementedError
+
+
+class Chain(Protocol):
+    """Stages run one after another in one run and one output file."""
+
+    def __init__(self, stages: Sequence[Protocol]) -> None:
+        if not stages:
+            raise ValueError("a protocol chain needs at least one stage")
+        self._stages = list(stages)
+        self.duration = sum(s.duration for s in self._stages)
+
+    def stages(self) -> list[Protocol]:
+        return list(self._stages)
+
+    def describe(self) -> dict[str, Any]:
+        return {"kind": "chain", "stages": [s.describe() for s in self._stages]}
+
+    def max_speed(self, sim: Simulation) -> float:
+        return max(s.max_speed(sim) for s in self._stages)
+
+
+def _need_fluid(sim: Simulation, what: str) -> None:
+    if sim.geometry is None:
+        raise ValueError(
+            f"{what} needs a geometry: build the Simulation with geometry=cd.geometry.…(...)"
+        )
+    if sim.fluid_cell is None:
+        raise ValueError(f"{what} needs a fluid: give the Simulation fluid_cell= (m)")
+
+
+def _attached_count(sim: Simulation) -> int:
+    if len(sim) == 0:
+        return 0
+    return int(np.count_nonzero(sim.contacts().attached))
+
+
+def _observables(sim: Simulation) -> dict[str, tuple[float, str]]:
+    obs = sim.fluid_observables() or {}
+    return {
+        "pressure_drop": (obs.get("pressure_drop", math.nan), "Pa"),
+        "superficial_velocity": (obs.get("superficial_velocity", math.nan), "m/s"),
+        "mean_voidage": (obs.get("mean_voidage", math.nan), "1"),
+    }
+
+
+class Filtration(Protocol):
+    """Filtration for ``duration`` (s) at a mean inlet ``velocity`` (m/s) or a
+    transmembrane ``pressure`` (Pa), each a constant or a schedule, with the feed kept at
+    ``feed_fraction`` (volume fraction of ``species``) in the geometry's feed region by
+    random insertion, and particles deleted in its outlet region, every ``every`` s
+    (default: the time the flow needs to cross half the feed region, at most
+    :data:`RECORD_EVERY`)."""
+
+    def __init__(
+        self,
+        *,
+        duration: float,
+        feed_fraction: float,
+        velocity: float | Sequence[tuple[float, float]] | None = None,
+        pressure: float | Sequence[tuple[float, float]] | None = None,
+        species: str | None = None,
+        every: float | None = None,
+    ) -> None:
+        if (velocity is None) == (pressure is None):
+            raise ValueError("give exactly one of velocity (m/s) or pressure (Pa)")
+        self.duration = finite("duration", duration, "s")
+        if self.duration <= 0:
+            raise ValueError(f"duration = {duration} s is out of range: valid is > 0 s")
+        phi = finite("feed_fraction", feed_fraction, "1")
+        if not 0.0 <= phi <= 0.5:
+            raise ValueError(
+                f"feed_fraction = {feed_fraction} is out of range: valid is 0 to 0.5 "
+                "(volume fraction of the feed)"
+            )
+        self.feed_fraction = phi
+        self.velocity = None if velocity is None else schedule(velocity, "velocity", "m/s")
+        self.pressure = None if pressure is None else schedule(pressure, "pressure", "Pa")
+        self.species = species
+        self._every = None if every is None else finite("every", every, "s")
+        if self._every is not None and self._every <= 0:
+            raise ValueError(f"every = {every} s is out of range: valid is > 0 s")
+        self.t0 = 0.0
+
+    def max_speed(self, sim: Simulation) -> float:
+        if self.velocity is not None:
+            return max(abs(v) for _, v in self.velocity)
+        assert self.pressure is not None
+        # clean-membrane Darcy flux Δp/(η R_M), or a 1 mm/s scale without a membrane
+        geom = sim.geometry
+        r_m = geom.membrane_resistance if geom is not None else 0.0
+        dp = max(abs(p) for _, p in self.pressure)
+        return dp / (sim.medium.viscosity * r_m) if r_m > 0 else 1e-3
+
+    def _species_name(self, sim: Simulation) -> str:
+        name = self.species or sim.config["species"][0]["name"]
+        sim._species_index(name)
+        return name
+
+    def begin(self, sim: Simulation) -> None:
+        _need_fluid(sim, "Filtration")
+        geom = sim.geometry
+        assert geom is not None and sim.fluid_cell is not None
+        self.t0 = sim.time
+        species = self._species_name(sim)
+        fluid = geom.fluid(
+            sim.medium,
+            sim.fluid_cell,
+            velocity=None if self.velocity is None else _shift(self.velocity, self.t0),
+            pressure=None if self.pressure is None else _shift(self.pressure, self.t0),
+        )
+        fluid.solve_steady(tol=1e-6, max_iterations=2000)
+        sim.attach_fluid(fluid)
+        if self._every is None:
+            lo, hi = geom.feed_region
+            length = hi[geom.flow_axis] - lo[geom.flow_axis]
+            crossing = 0.5 * length / max(self.max_speed(sim), 1e-12)
+            self.every = max(sim.coupling.every * sim.dt, min(crossing, RECORD_EVERY))
+        else:
+            self.every = self._every
+        self._species = species
+        self._refill(sim)
+
+    def _refill(self, sim: Simulation) -> int:
+        """Inserts particles in the feed region up to the feed fraction; returns how many."""
+        geom = sim.geometry
+        assert geom is not None
+        if self.feed_fraction <= 0:
+            return 0
+        lo, hi = (np.asarray(c, dtype=float) for c in geom.feed_region)
+        k = sim._species_index(self._species)
+        d = sim.config["species"][k]
+        body = d["body"]
+        a = body["hard"]["radius"] if "hard" in body else 0.5 * body["microgel"]["shell_diameter"]
+        volume = float(np.prod(hi - lo))
+        target = round(self.feed_fraction * volume / (4.0 / 3.0 * math.pi * a**3))
+        x = sim.positions
+        inside = np.all((x >= lo) & (x <= hi), axis=1).sum() if len(x) else 0
+        missing = int(target - inside)
+        if missing <= 0:
+            return 0
+        return len(sim.insert_random(self._species, lo, hi, count=missing, max_attempts=200_000))
+
+    def on_interval(self, sim: Simulation, session: _Session) -> None:
+        geom = sim.geometry
+        assert geom is not None
+        removed = 0
+        if geom.outlet_region is not None:
+            removed = sim.delete_in(*geom.outlet_region)
+        inserted = self._refill(sim)
+        t = sim.time - self.t0
+        row: dict[str, tuple[float, str]] = {
+            "time": (sim.time, "s"),
+            "inserted": (inserted, "1"),
+            "removed": (removed, "1"),
+            "n_particles": (len(sim), "1"),
+            "n_attached": (_attached_count(sim), "1"),
+            **_observables(sim),
+        }
+        if self.velocity is not None:
+            row["velocity_setpoint"] = (value_at(self.velocity, t), "m/s")
+        else:
+            assert self.pressure is not None
+            row["pressure_setpoint"] = (value_at(self.pressure, t), "Pa")
+        session.record("protocol", row)
+
+    def describe(self) -> dict[str, Any]:
+        return {
+            "kind": "filtration",
+            "start": self.t0,
+            "duration": self.duration,
+            "feed_fraction": self.feed_fraction,
+            "velocity": self.velocity,
+            "pressure": self.pressure,
+            "species": self.species,
+            "every": self.every,
+        }
+
+
+class PressureSteps(Filtration):
+    """Constant-TMP filtration following a pressure schedule (SPEC §7, soft cakes):
+    :attr:`DENSE` relaxes a dense cake (300 → 10 → 300 mbar), :attr:`LOOSE` peaks a loose
+    one (10 → 300 → 10 mbar). Times in s, pressures in Pa; ``feed_fraction`` defaults to 0
+    (no new feed during the steps)."""
+
+    DENSE: ClassVar[Schedule] = [
+        (0.0, 300e2),
+        (30e-3, 10e2),
+        (50e-3, 10e2),
+        (80e-3, 300e2),
+        (100e-3, 300e2),
+    ]
+    LOOSE: ClassVar[Schedule] = [
+        (0.0, 10e2),
+        (30e-3, 300e2),
+        (50e-3, 300e2),
+        (80e-3, 10e2),
+        (100e-3, 10e2),
+    ]
+
+    def __init__(
+        self,
+        steps: Sequence[tuple[float, float]] = DENSE,
+        *,
+        time_scale: float = 1.0,
+        feed_fraction: float = 0.0,
+        species: str | None = None,
+        every: float | None = None,
+    ) -> None:
+        ts = finite("time_scale", time_scale, "1")
+        if ts <= 0:
+            raise ValueError(f"time_scale = {time_scale} is out of range: valid is > 0")
+        pts = schedule(steps, "pressure", "Pa")
+        pts = [(ts * t, p) for t, p in pts]
+        super().__init__(
+            duration=pts[-1][0] if pts[-1][0] > 0 else 1e-3,
+            feed_fraction=feed_fraction,
+            pressure=pts,
+            species=species,
+            every=every,
+        )
+
+    def describe(self) -> dict[str, Any]:
+        return {**super().describe(), "kind": "pressure_steps"}
+
+
+class Backwash(Protocol):
+    """Backwash (SPEC §7): keeps only the attached particles of the current state (drops
+    the rest), reverses the flow and drives it along ``schedule`` ([(t s, mean velocity
+    m/s)], positive values = reversed flow; default the study's stepped ramp,
+    :attr:`STUDY_STEPS`), deleting particles washed back into the feed region. Records
+    the attached count and the backwash efficiency 1 − N_att(t)/N_att(0) against the
+    current velocity every ``every`` s (default 0.1 ms × ``time_scale``)."""
+
+    #: The study's schedule (time ms → mean velocity mm/s), SPEC §7, in SI.
+    STUDY_STEPS: ClassVar[Schedule] = [
+        (0.0, 0.0),
+        (0.5e-3, 4.5e-3),
+        (2.5e-3, 4.5e-3),
+        (3.0e-3, 22.5e-3),
+        (5.0e-3, 22.5e-3),
+        (5.5e-3, 45e-3),
+        (7.5e-3, 45e-3),
+        (8.0e-3, 90e-3),
+        (10.0e-3, 90e-3),
+        (10.5e-3, 225e-3),
+        (12.5e-3, 225e-3),
+        (13.0e-3, 450e-3),
+        (15.0e-3, 450e-3),
+    ]
+
+    def __init__(
+        self,
+        schedule_: Sequence[tuple[float, float]] = STUDY_STEPS,
+        *,
+        time_scale: float = 1.0,
+        velocity_scale: float = 1.0,
+        keep_attached: bool = True,
+        every: float | None = None,
+    ) -> None:
+        ts = finite("time_scale", time_scale, "1")
+        vs = finite("velocity_scale", velocity_scale, "1")
+        if ts <= 0 or vs <= 0:
+            raise ValueError("time_scale and velocity_scale must be > 0")
+        pts = schedule(schedule_, "backwash velocity", "m/s")
+        self.schedule = [(ts * t, vs * v) for t, v in pts]
+        self.duration = self.schedule[-1][0]
+        if self.duration <= 0:
+            raise ValueError("a backwash schedule must last > 0 s (its last time)")
+        self.keep_attached = bool(keep_attached)
+        self._every = RECORD_EVERY * ts if every is None else finite("every", every, "s")
+        if self._every <= 0:
+            raise ValueError(f"every = {every} s is out of range: valid is > 0 s")
+        self.every = self._every
+        self.t0 = 0.0
+        self.n0 = 0
+        #: (time since start s, velocity m/s, attached, efficiency) per record.
+        self.history: list[tuple[float, float, int, float]] = []
+
+    @classmethod
+    def stepped(cls, steps: Sequence[tuple[float, float]] = STUDY_STEPS, **kw: Any) -> Backwash:
+        """A backwash along ``steps`` (the study's by default)."""
+        return cls(steps, **kw)
+
+    def max_speed(self, sim: Simulation) -> float:
+        return max(abs(v) for _, v in self.schedule)
+
+    def begin(self, sim: Simulation) -> None:
+        _need_fluid(sim, "Backwash")
+        geom = sim.geometry
+        assert geom is not None and sim.fluid_cell is not None
+        self.t0 = sim.time
+        if self.keep_attached and len(sim):
+            g = sim.contacts()
+            loose = sim.ids[~np.asarray(g.attached, dtype=bool)]
+            sim.delete_ids(loose)
+        self.n0 = _attached_count(sim)
+        fluid = geom.fluid(
+            sim.medium, sim.fluid_cell, velocity=_shift(self.schedule, self.t0, scale=-1.0)
+        )
+        fluid.solve_steady(tol=1e-6, max_iterations=2000)
+        sim.attach_fluid(fluid)
+        self.history = [(0.0, value_at(self.schedule, 0.0), self.n0, 0.0)]
+
+    def on_interval(self, sim: Simulation, session: _Session) -> None:
+        geom = sim.geometry
+        assert geom is not None
+        lo, hi = (list(c) for c in geom.feed_region)
+        removed = sim.delete_in(lo, hi)
+        t = sim.time - self.t0
+        n = _attached_count(sim)
+        eff = 1.0 - n / self.n0 if self.n0 > 0 else math.nan
+        u = value_at(self.schedule, t)
+        self.history.append((t, u, n, eff))
+        session.record(
+            "protocol",
+            {
+                "time": (sim.time, "s"),
+                "velocity_setpoint": (u, "m/s"),
+                "removed": (removed, "1"),
+                "n_particles": (len(sim), "1"),
+                "n_attached": (n, "1"),
+                "backwash_efficiency": (eff, "1"),
+                **_observables(sim),
+            },
+        )
+
+    def describe(self) -> dict[str, Any]:
+        return {
+            "kind": "backwash",
+            "start": self.t0,
+            "duration": self.duration,
+            "schedule": self.schedule,
+            "keep_attached": self.keep_attached,
+            "attached_initial": self.n0,
+            "every": self.every,
+        }
+
+    def efficiency_by_step(self) -> list[dict[str, float]]:
+        """Backwash efficiency at the end of each constant-velocity hold of the schedule:
+        ``[{"velocity": m/s, "efficiency": ..., "attached": ...}, ...]``."""
+        out: list[dict[str, float]] = []
+        for (_, v_a), (t_b, v_b) in zip(self.schedule, self.schedule[1:], strict=False):
+            if v_a == v_b and v_a > 0:
+                recs = [h for h in self.history if h[0] <= t_b + 1e-12]
+                if recs:
+                    _, _, n, eff = recs[-1]
+                    out.append({"velocity": v_a, "efficiency": eff, "attached": n})
+        return out

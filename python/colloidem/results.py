@@ -1,0 +1,134 @@
+"""Reading a run's HDF5 file (DESIGN "HDF5 layout"): configuration, the geometry and
+protocols of ``/run``, series, the protocol table, frames and events.
+
+>>> run = cd.open("clog.h5")
+>>> run.series["time"], run.protocol["pressure_drop"], run.frame(-1)["position"]
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass
+from typing import Any
+
+import h5py
+import numpy as np
+from numpy.typing import NDArray
+
+
+@dataclass
+class Run:
+    """An output file, read eagerly except for frames."""
+
+    path: str
+    config: dict[str, Any]
+    run: dict[str, Any]
+    attrs: dict[str, Any]
+    series: dict[str, NDArray[np.float64]]
+    protocol: dict[str, NDArray[np.float64]]
+    frame_names: list[str]
+    frame_times: NDArray[np.float64]
+    has_checkpoint: bool
+
+    def frame(self, k: int) -> dict[str, Any]:
+        """Frame ``k`` (negative counts from the end): ``time``, ``step`` and the
+        particle datasets (``position``, ``velocity``, ``radius``, ``id``, ...)."""
+        if not self.frame_names:
+            raise ValueError(f"{self.path} holds no frames")
+        name = self.frame_names[k]
+        with h5py.File(self.path, "r") as f:
+            g = f["frames"][name]
+            out: dict[str, Any] = {"time": float(g.attrs["time"]), "step": int(g.attrs["step"])}
+            for key, ds in g["particles"].items():
+                out[key] = ds[()]
+            if "fluid" in g:
+                out["fluid"] = {key: ds[()] for key, ds in g["fluid"].items()}
+        return out
+
+    def frame_at(self, time: float) -> dict[str, Any]:
+        """The frame nearest to ``time`` (s)."""
+        if not self.frame_names:
+            raise ValueError(f"{self.path} holds no frames")
+        return self.frame(int(np.argmin(np.abs(self.frame_times - time))))
+
+    def events(self) -> Any:
+        """The event log (see :func:`colloidem.analysis.read_events`)."""
+        from . import analysis
+
+        return analysis.read_events(self.path)
+
+    @property
+    def duration(self) -> float:
+        """Simulated time covered by the frames, s."""
+        return float(self.frame_times[-1] - self.frame_times[0]) if len(self.frame_times) else 0.0
+
+    def info(self) -> str:
+        """A human-readable summary (what ``colloidem info`` prints)."""
+        lines = [f"{self.path}"]
+        for k, v in self.attrs.items():
+            lines.append(f"  {k}: {v}")
+        species = ", ".join(s["name"] for s in self.config.get("species", []))
+        lines.append(f"  species: {species}; walls: {len(self.config.get('walls', []))}")
+        lines.append(f"  dt: {self.config.get('dt')} s; seed: {self.config.get('seed')}")
+        if "geometry" in self.run:
+            lines.append(f"  geometry: {self.run['geometry']['name']}")
+        for p in self.run.get("protocols", []):
+            lines.append(
+                f"  protocol: {p['kind']} from {p['start']:.4g} s for {p['duration']:.4g} s"
+            )
+        lines.append(
+            f"  frames: {len(self.frame_names)} over {self.duration:.4g} s; "
+            f"checkpoint: {'yes' if self.has_checkpoint else 'no'}"
+        )
+        for group, table in (("series", self.series), ("protocol", self.protocol)):
+            if table:
+                lines.append(f"  {group}: {len(next(iter(table.values())))} rows")
+                for key, col in table.items():
+                    if len(col):
+                        lines.append(
+                            f"    {key:<22} first {col[0]:.4g}  last {col[-1]:.4g}  "
+                            f"min {np.nanmin(col):.4g}  max {np.nanmax(col):.4g}"
+                        )
+        try:
+            ev = self.events()
+        except (KeyError, ValueError, ImportError, AttributeError):
+            ev = None
+        if ev is not None and len(ev):
+            kinds, counts = np.unique(ev["kind"], return_counts=True)
+            lines.append(
+                "  events: " + ", ".join(f"{k} {c}" for k, c in zip(kinds, counts, strict=True))
+            )
+        return "\n".join(lines)
+
+
+def _table(f: h5py.File, name: str) -> dict[str, NDArray[np.float64]]:
+    if name not in f:
+        return {}
+    return {k: np.asarray(v[()], dtype=float) for k, v in f[name].items()}
+
+
+def open(path: str | os.PathLike[str]) -> Run:  # noqa: A001 - mirrors h5py/builtin open
+    """Opens a run file written by :meth:`Simulation.run`."""
+    path = os.fspath(path)
+    if not os.path.exists(path):
+        raise ValueError(f"no such run file: {path}")
+    with h5py.File(path, "r") as f:
+        if "config" not in f:
+            raise ValueError(f"{path} is not a colloidem run file (no /config)")
+        config = json.loads(f["config"][()])
+        run = json.loads(f["run"][()]) if "run" in f else {}
+        attrs = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
+        names = sorted(f["frames"].keys()) if "frames" in f else []
+        times = np.array([float(f["frames"][n].attrs["time"]) for n in names])
+        return Run(
+            path=path,
+            config=config,
+            run=run,
+            attrs=attrs,
+            series=_table(f, "series"),
+            protocol=_table(f, "protocol"),
+            frame_names=names,
+            frame_times=times,
+            has_checkpoint="checkpoint" in f,
+        )
