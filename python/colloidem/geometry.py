@@ -67,6 +67,8 @@ class Geometry:
     membrane_resistance: float = 0.0
     #: Region whose solid fraction is the clog's (the pore, the pillar array, the cake).
     clog_region: Region | None = None
+    #: Walls the fluid flows through (DEM-only surfaces such as a membrane's face).
+    permeable_walls: list[str] = field(default_factory=list)
     #: Free-form parameters the builder was called with (stored in outputs).
     parameters: dict[str, Any] = field(default_factory=dict)
 
@@ -132,7 +134,7 @@ class Geometry:
         return Fluid(
             self.fluid_grid(cell),
             medium,
-            walls=self.walls,
+            walls=[w for w in self.walls if w.name not in self.permeable_walls],
             inlet=inlet,
             outlet=PressureOutlet(face=self.outlet_face, pressure=outlet_pressure),
             porous=self.porous,
@@ -153,6 +155,7 @@ class Geometry:
             "porous": [z.to_config() for z in self.porous],
             "min_opening": self.min_opening if math.isfinite(self.min_opening) else None,
             "open_area": self.open_area,
+            "permeable_walls": self.permeable_walls,
         }
 
     def plot(
@@ -215,6 +218,7 @@ def geometry_from_config(run: dict[str, Any], walls: Sequence[dict[str, Any]]) -
         open_area=g.get("open_area"),
         membrane_resistance=float(g["membrane_resistance"]),
         clog_region=region(g["clog_region"]),
+        permeable_walls=list(g.get("permeable_walls", [])),
         parameters=dict(g["parameters"]),
     )
 
@@ -431,6 +435,7 @@ def cake_cell(
         min_opening=math.inf,
         membrane_resistance=r,
         clog_region=((0.0, 0.0, z_wall), (w, w, lz - fh)),
+        permeable_walls=["membrane"],
         parameters={
             "width": w,
             "height": lz,

@@ -268,8 +268,9 @@ class Filtration(Protocol):
 class PressureSteps(Filtration):
     """Constant-TMP filtration following a pressure schedule (SPEC §7, soft cakes):
     :attr:`DENSE` relaxes a dense cake (300 → 10 → 300 mbar), :attr:`LOOSE` peaks a loose
-    one (10 → 300 → 10 mbar). Times in s, pressures in Pa; ``feed_fraction`` defaults to 0
-    (no new feed during the steps)."""
+    one (10 → 300 → 10 mbar). Times in s (scaled by ``time_scale``), pressures in Pa; the
+    stage lasts to the schedule's last time unless ``duration`` (s) is given;
+    ``feed_fraction`` defaults to 0 (no new feed during the steps)."""
 
     DENSE: ClassVar[Schedule] = [
         (0.0, 300e2),
@@ -291,6 +292,7 @@ class PressureSteps(Filtration):
         steps: Sequence[tuple[float, float]] = DENSE,
         *,
         time_scale: float = 1.0,
+        duration: float | None = None,
         feed_fraction: float = 0.0,
         species: str | None = None,
         every: float | None = None,
@@ -301,7 +303,7 @@ class PressureSteps(Filtration):
         pts = schedule(steps, "pressure", "Pa")
         pts = [(ts * t, p) for t, p in pts]
         super().__init__(
-            duration=pts[-1][0] if pts[-1][0] > 0 else 1e-3,
+            duration=pts[-1][0] if duration is None else duration,
             feed_fraction=feed_fraction,
             pressure=pts,
             species=species,

@@ -12,7 +12,7 @@ import sys
 import time as _time
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -236,16 +236,23 @@ class Simulation:
         *,
         fluid_cell: float | None = None,
         coupling: Coupling | None = None,
+        interactions: XDLVO | None | Literal["stored"] = "stored",
     ) -> Simulation:
         """Continues a run from the ``/checkpoint`` of an output file (its geometry too,
         if the run had one). ``fluid_cell`` and ``coupling`` set up the fluid a following
-        protocol attaches (e.g. a backwash from a saved clog)."""
+        protocol attaches (e.g. a backwash from a saved clog); ``interactions`` replaces
+        the stored colloid forces (e.g. adhesion scaled by 0.5 for a backwash variant)."""
         import h5py
 
         from .geometry import geometry_from_config
 
         obj = cls.__new__(cls)
-        obj._sim = _core.Simulation.from_checkpoint(os.fspath(path))
+        override = (
+            None
+            if isinstance(interactions, str)
+            else json.dumps(None if interactions is None else interactions.to_config())
+        )
+        obj._sim = _core.Simulation.from_checkpoint(os.fspath(path), override)
         obj.config = json.loads(obj._sim.config_json())
         obj._species = {s["name"]: k for k, s in enumerate(obj.config["species"])}
         obj.medium = Water.from_config(obj.config["medium"])

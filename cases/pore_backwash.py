@@ -1,0 +1,167 @@
+"""Study 2 (SPEC §9.2): backwash of a clogged single pore. 4.2 µm polystyrene on PDMS in
+100 mM, xDLVO (A_pp = 1.4e-20 J, A_pw = 0.6e-20 J, ζ = −37 / −23 mV) and lubrication
+(minimum gap 10 nm); filtration at 4.5 mm/s and 5 vol % to a clog, saved at three times
+(the three clog states); from each, a backwash keeping only the attached particles along
+the study's stepped velocity schedule (SPEC §7), for the reference interactions and with
+pp or pw scaled by 0.5 and 0.1.
+
+Writes the filtration and backwash runs (HDF5), the backwash efficiency against velocity
+for every variant (mean and spread over the clog states), snapshots of the clog during
+the backwash, and ``summary.json``: per variant and clog state ``velocity`` (m/s per
+step), ``efficiency``, ``attached_initial`` and ``attached_final``.
+``--quick``: a 60 µm pore, one clog state after 4 ms, the schedule compressed 20×.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import colloidem as cd
+from colloidem.studies import polystyrene, stable_dt, write_summary
+from colloidem.sweep import Parameter
+
+PARAMETERS = {
+    "velocity": Parameter(4.5e-3, "m/s", doc="filtration mean inlet velocity"),
+    "feed_fraction": Parameter(0.05, "1", doc="feed volume fraction"),
+    "salt_mM": Parameter(100.0, "mM", doc="salt concentration"),
+    "filtration_time": Parameter(30e-3, "s", doc="filtration time to the last clog state"),
+}
+
+DIAMETER = 4.2e-6
+VARIANTS = {
+    "reference": (1.0, 1.0),
+    "pp_x0.5": (0.5, 1.0),
+    "pp_x0.1": (0.1, 1.0),
+    "pw_x0.5": (1.0, 0.5),
+    "pw_x0.1": (1.0, 0.1),
+}
+
+
+def _interactions(scale_pp: float, scale_pw: float) -> cd.XDLVO:
+    return cd.XDLVO(
+        closest_approach=0.158e-9,
+        hamaker_pp=1.4e-20,
+        hamaker_pw=0.6e-20,
+        scale_pp=scale_pp,
+        scale_pw=scale_pw,
+    )
+
+
+def _geometry(quick: bool) -> cd.geometry.Geometry:
+    pdms = cd.materials.get("pdms").with_(zeta=-23e-3, young=8.7e6)
+    if quick:
+        return cd.geometry.single_pore(
+            20e-6, 60e-6, 20e-6, wall=pdms, pitch=40e-6, upstream=30e-6, downstream=15e-6
+        )
+    return cd.geometry.single_pore(20e-6, 200e-6, 50e-6, wall=pdms, pitch=70e-6, upstream=80e-6)
+
+
+def filtration(out: Path, quick: bool, p: dict[str, float]) -> list[Path]:
+    """Filters to a clog and saves the clog states; returns their files."""
+    geom = _geometry(quick)
+    water = cd.Water(celsius=20, millimolar=p["salt_mM"])
+    ps = polystyrene("aps", zeta=-37e-3)
+
+    def build(dt: float) -> cd.Simulation:
+        return cd.Simulation(
+            geometry=geom,
+            medium=water,
+            species=[cd.Species("ps", diameter=DIAMETER, material=ps)],
+            interactions=_interactions(1.0, 1.0),
+            lubrication=cd.Lubrication(min_gap=10e-9),
+            dt=dt,
+            seed=2,
+            fluid_cell=5e-6,
+            coupling=cd.Coupling(every=40, drag="gidaspow"),
+            events=cd.Events(every=400),
+        )
+
+    # the step must also hold for the backwash's fastest flow through the pore
+    pore_speed = (
+        max(b for _, b in cd.Backwash.STUDY_STEPS)
+        * geom.inlet_area
+        / (geom.open_area or geom.inlet_area)
+    )
+    sim = build(stable_dt(build, speed=pore_speed))
+    states = [4e-3] if quick else [p["filtration_time"] * k / 3 for k in (1, 2, 3)]
+    files, t_prev = [], 0.0
+    for k, t in enumerate(states):
+        f = out / f"clog_state{k + 1}.h5"
+        duration = t - t_prev
+        sim.run(
+            cd.Filtration(
+                velocity=p["velocity"], feed_fraction=p["feed_fraction"], duration=duration
+            ),
+            output=cd.Output(f, every=duration / 8),
+        )
+        files.append(f)
+        t_prev = t
+    return files
+
+
+def backwash(state: Path, out: Path, scales: tuple[float, float], quick: bool) -> dict[str, Any]:
+    """Backwashes one clog state with the given (pp, pw) scales."""
+    sim = cd.Simulation.from_checkpoint(
+        state,
+        fluid_cell=5e-6,
+        coupling=cd.Coupling(every=40, drag="gidaspow"),
+        interactions=_interactions(*scales),
+    )
+    bw = cd.Backwash(cd.Backwash.STUDY_STEPS, time_scale=0.05 if quick else 1.0)
+    sim.run(bw, output=cd.Output(out, every=bw.duration / 30))
+    steps = bw.efficiency_by_step()
+    return {
+        "velocity": [s["velocity"] for s in steps],
+        "efficiency": [s["efficiency"] for s in steps],
+        "attached_initial": bw.n0,
+        "attached_final": int(bw.history[-1][2]),
+        "file": str(out),
+    }
+
+
+def run(out: Path, quick: bool = False, **params: float) -> dict[str, Any]:
+    p = {k: float(v.default) for k, v in PARAMETERS.items()} | params
+    out.mkdir(parents=True, exist_ok=True)
+    states = filtration(out, quick, p)
+    result: dict[str, Any] = {"parameters": p, "quick": quick, "variants": {}}
+    curves: dict[str, list[dict[str, float]]] = {}
+    for name, scales in VARIANTS.items():
+        per = {
+            f"state{k + 1}": backwash(s, out / f"backwash_{name}_state{k + 1}.h5", scales, quick)
+            for k, s in enumerate(states)
+        }
+        result["variants"][name] = per
+        eff = np.array([r["efficiency"] for r in per.values()], dtype=float)
+        vel = next(iter(per.values()))["velocity"]
+        result["variants"][name]["mean"] = {
+            "velocity": vel,
+            "efficiency": list(np.nanmean(eff, axis=0)),
+            "spread": list(np.nanstd(eff, axis=0)),
+        }
+        curves[name] = [
+            {"velocity": v, "efficiency": e}
+            for v, e in zip(vel, result["variants"][name]["mean"]["efficiency"], strict=True)
+        ]
+    cd.plots.backwash_efficiency(curves, path=str(out / "backwash_efficiency.png"))
+    # the clog breaking up: snapshots of the reference backwash of the first state
+    run1 = cd.open(out / "backwash_reference_state1.h5")
+    geom = cd.geometry.geometry_from_config(run1.run, run1.config["walls"])
+    for k in np.linspace(0, len(run1.frame_names) - 1, 4).astype(int):
+        fr = run1.frame(int(k))
+        cd.plots.snapshot(
+            geom,
+            fr["position"],
+            fr["radius"],
+            color_by="cluster",
+            path=str(out / f"backwash_snapshot_{k:02d}.png"),
+            title=f"backwash, t = {fr['time'] * 1e3:.3g} ms (colour: cluster)",
+        )
+    write_summary(out, result)
+    return result
+
+
+if __name__ == "__main__":
+    cd.cli.case_main(__file__)

@@ -1,0 +1,185 @@
+"""Study 4 (SPEC §9.4): soft cakes. Microgels (multi-Hertz core–shell contact, SPEC §1.4;
+5 µm shell, 4.15 µm core, shell modulus 50 / 100 / 200 kPa, core 1000 kPa, hydrodynamic
+radius 0.975 a, minimum cell voidage 0.1) against 5 µm hard polystyrene spheres, filtered
+at constant TMP 10 / 100 / 300 mbar onto the porous membrane (R_M = 2.4e9 1/m over
+15 µm) from a 30 vol % feed, then the two pressure-step protocols (dense cake
+300 → 10 → 300 mbar, loose cake 10 → 300 → 10 mbar, SPEC §7). Contact forces only (the
+study's soft-cake runs are hydrodynamics and contact mechanics).
+
+Writes every run (HDF5), contact-distance and coordination profiles against the distance
+to the membrane, flux and cake resistance over time, the TMP–flux curve, and
+``summary.json``: per particle kind and TMP ``solid_fraction``, ``flux`` (m/s),
+``cake_resistance`` and ``membrane_resistance`` (1/m), ``coordination_mean``,
+``coordination_profile`` and ``contact_distance_profile`` ([[z, value], ...]); for the
+pressure-step runs the same ``before`` and ``after``.
+``--quick``: a 20 µm cell, 100 kPa gels and hard spheres at 100 and 300 mbar, 3 ms
+filtrations, steps compressed 50×.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import colloidem as cd
+from colloidem.studies import cake_resistance, polystyrene, stable_dt, write_summary
+from colloidem.sweep import Parameter
+
+PARAMETERS = {
+    "feed_fraction": Parameter(0.30, "1", doc="feed volume fraction"),
+    "duration": Parameter(20e-3, "s", doc="filtration time per TMP (quick: at most 3 ms)"),
+}
+
+DIAMETER = 5e-6
+R_M = 2.4e9
+MBAR = 100.0  # Pa
+QUICK_DURATION = 3e-3
+
+
+def _species(kind: str, shell_young: float) -> cd.Species:
+    if kind == "hard":
+        return cd.Species("hard", diameter=DIAMETER, material=polystyrene("aps"))
+    gel = cd.Microgel(shell_diameter=DIAMETER, core_diameter=4.15e-6, shell_young=shell_young)
+    return cd.Species("gel", material=polystyrene("aps", young=1e6, poisson=0.3), microgel=gel)
+
+
+def _cake_state(sim: cd.Simulation, geom: cd.geometry.Geometry) -> dict[str, Any]:
+    """Cake structure and hydraulics of the current state (SPEC §8)."""
+    obs = sim.fluid_observables() or {}
+    eta = sim.medium.viscosity
+    z_m = geom.parameters["membrane_surface"]
+    x, a = sim.positions, sim.radii
+    g = sim.contacts()
+    top = float(np.max(x[g.attached, 2] + a[g.attached])) if np.any(g.attached) else z_m
+    lo, hi = geom.domain.lo, geom.domain.hi
+    profiles = cd.analysis.slab_profiles(
+        x, a, g, axis=2, lo=z_m, hi=max(top, z_m + 5e-6), width=5e-6
+    )
+    z = np.asarray(profiles["centre"]) - z_m
+    u = float(obs.get("superficial_velocity", np.nan))
+    dp = float(obs.get("pressure_drop", np.nan))
+    coordination = np.asarray(g.coordination)[g.attached]
+    return {
+        "solid_fraction": float(
+            cd.analysis.solid_fraction(x, a, (lo[0], lo[1], z_m), (hi[0], hi[1], top))
+        )
+        if top > z_m
+        else 0.0,
+        "cake_height": top - z_m,
+        "flux": abs(u),
+        "pressure_drop": dp,
+        "cake_resistance": cake_resistance(dp, u, eta, R_M) if abs(u) > 0 else None,
+        "membrane_resistance": R_M,
+        "coordination_mean": float(coordination.mean()) if len(coordination) else 0.0,
+        "coordination_profile": [
+            [float(zz), float(v)] for zz, v in zip(z, profiles["coordination"], strict=True)
+        ],
+        "contact_distance_profile": [
+            [float(zz), float(v)] for zz, v in zip(z, profiles["contact_distance"], strict=True)
+        ],
+    }
+
+
+def run_one(
+    out: Path,
+    kind: str,
+    shell_young: float,
+    tmp: float,
+    quick: bool,
+    p: dict[str, float],
+    steps: str | None = None,
+) -> dict[str, Any]:
+    water = cd.Water(celsius=20, millimolar=100)
+    wall = cd.materials.get("pa").with_(young=1e9, poisson=0.3)
+    w = 20e-6 if quick else 40e-6
+    geom = cd.geometry.cake_cell(
+        width=w,
+        height=60e-6 if quick else 120e-6,
+        wall=wall,
+        particle_radius=DIAMETER / 2,
+        membrane_thickness=15e-6,
+        membrane_resistance=R_M,
+        feed_height=20e-6 if quick else 40e-6,
+    )
+    coupling = cd.Coupling(
+        every=40, drag="gidaspow", voidage="divided", min_voidage=0.1 if kind == "gel" else 0.05
+    )
+
+    def build(dt: float) -> cd.Simulation:
+        return cd.Simulation(
+            geometry=geom,
+            medium=water,
+            species=[_species(kind, shell_young)],
+            dt=dt,
+            seed=4,
+            fluid_cell=DIAMETER,
+            coupling=coupling,
+        )
+
+    speed = tmp / (water.viscosity * R_M)
+    sim = build(stable_dt(build, speed=max(10 * speed, 0.05)))
+    # the 30 vol % suspension fills the cell above the membrane at the start
+    lo = (0.0, 0.0, geom.parameters["membrane_surface"])
+    sim.insert_random(
+        sim.config["species"][0]["name"],
+        lo,
+        (w, w, geom.domain.hi[2]),
+        volume_fraction=p["feed_fraction"],
+    )
+    duration = min(p["duration"], QUICK_DURATION) if quick else p["duration"]
+    name = f"{kind}{'' if kind == 'hard' else f'_{shell_young / 1e3:g}kPa'}_{tmp / MBAR:g}mbar"
+    filt = cd.Filtration(pressure=tmp, feed_fraction=p["feed_fraction"], duration=duration)
+    sim.run(filt, output=cd.Output(out / f"{name}.h5", every=duration / 10))
+    result = _cake_state(sim, geom)
+    result["file"] = str(out / f"{name}.h5")
+    if steps is not None:
+        schedule = cd.PressureSteps.DENSE if steps == "dense" else cd.PressureSteps.LOOSE
+        ps = cd.PressureSteps(schedule, time_scale=0.02 if quick else 1.0)
+        h5 = out / f"{name}_{steps}_steps.h5"
+        sim.run(ps, output=cd.Output(h5, every=ps.duration / 20))
+        result = {"before": result, "after": _cake_state(sim, geom), "file": str(h5)}
+    return result
+
+
+def run(out: Path, quick: bool = False, **params: float) -> dict[str, Any]:
+    p = {k: float(v.default) for k, v in PARAMETERS.items()} | params
+    out.mkdir(parents=True, exist_ok=True)
+    tmps = [100 * MBAR, 300 * MBAR] if quick else [10 * MBAR, 100 * MBAR, 300 * MBAR]
+    moduli = [100e3] if quick else [50e3, 100e3, 200e3]
+    kinds = [("hard", 0.0)] + [("gel", e) for e in moduli]
+    result: dict[str, Any] = {"parameters": p, "quick": quick}
+    plt = cd.plots._plt()
+    fig, (ax_flux, ax_prof) = plt.subplots(1, 2, figsize=(11, 4))
+    for kind, e in kinds:
+        label = "hard" if kind == "hard" else f"gel {e / 1e3:g} kPa"
+        result[label] = {}
+        for tmp in tmps:
+            result[label][f"{tmp / MBAR:g} mbar"] = run_one(out, kind, e, tmp, quick, p)
+        flux = [result[label][f"{t / MBAR:g} mbar"]["flux"] for t in tmps]
+        ax_flux.plot(np.asarray(tmps) / MBAR, np.asarray(flux) * 1e3, "o-", label=label)
+        prof = np.asarray(result[label][f"{tmps[-1] / MBAR:g} mbar"]["coordination_profile"])
+        if len(prof):
+            ax_prof.plot(
+                prof[:, 0] * 1e6, prof[:, 1], "o-", label=f"{label}, {tmps[-1] / MBAR:g} mbar"
+            )
+    steps_kinds = [("hard", 0.0), ("gel", moduli[len(moduli) // 2])]
+    for steps, tmp0 in (("dense", 300 * MBAR), ("loose", 10 * MBAR if not quick else 100 * MBAR)):
+        for kind, e in steps_kinds:
+            label = "hard" if kind == "hard" else f"gel {e / 1e3:g} kPa"
+            result[f"{label} {steps} steps"] = run_one(out, kind, e, tmp0, quick, p, steps=steps)
+    ax_flux.set_xlabel("TMP (mbar)")
+    ax_flux.set_ylabel("flux (mm/s)")
+    ax_flux.legend(fontsize=8)
+    ax_prof.set_xlabel("distance to the membrane (µm)")
+    ax_prof.set_ylabel("coordination")
+    ax_prof.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "tmp_flux_and_profiles.png", dpi=120)
+    write_summary(out, result)
+    return result
+
+
+if __name__ == "__main__":
+    cd.cli.case_main(__file__)

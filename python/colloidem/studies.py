@@ -1,0 +1,153 @@
+"""Building blocks the study cases (``cases/*.py``) share: the study's particle
+materials, a step from the stability bounds, the passages ("throats") of a geometry and
+whether deposits block them, and the summary file.
+
+A throat is the narrowest open channel between two neighbouring pillars of a row (or the
+pore itself); it is **blocked** when, at some cross-section along it, particles cover at
+least :data:`BLOCKED_AREA_FRACTION` of its open area (circle cuts of the spheres with the
+cross-section, clipped to the throat's width).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Callable
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from . import materials
+from .materials import Material
+
+if TYPE_CHECKING:
+    from .geometry import Geometry, Region
+    from .simulation import Simulation
+
+#: Area fraction of a throat's cross-section covered by particles above which it is blocked.
+BLOCKED_AREA_FRACTION = 0.5
+
+
+def polystyrene(
+    kind: str = "aps",
+    *,
+    young: float = 3.6e6,
+    poisson: float = 0.45,
+    restitution: float = 0.6,
+    friction: float = 0.5,
+    rolling_friction: float = 0.01,
+    density: float = 1000.0,
+    **changes: Any,
+) -> Material:
+    """The study's polystyrene (SPEC §4): Y = 3.6e6 Pa (the study's 1000× reduced modulus
+    that allows a larger step), ν = 0.45, e = 0.6, μ = 0.5, μ_r = 0.01, ρ = 1000 kg/m³;
+    any other number via ``changes`` (e.g. ``zeta=-37e-3``)."""
+    return materials.get(kind).with_(
+        young=young,
+        poisson=poisson,
+        restitution=restitution,
+        friction=friction,
+        rolling_friction=rolling_friction,
+        density=density,
+        **changes,
+    )
+
+
+def stable_dt(build: Callable[[float], Simulation], speed: float, fraction: float = 0.5) -> float:
+    """``fraction`` of the stable step (s) of the simulation ``build(dt)`` makes, for
+    impacts at ``speed`` (m/s); the probe is built with a step far below any bound."""
+    probe = build(1e-12)
+    return fraction * float(probe.suggest_timestep(speed=speed)["stable"])
+
+
+def throats(geom: Geometry) -> list[Region]:
+    """The throats of a built geometry: per pillar row the gaps between pillars across y
+    (microchannel arrays; a straight array's channels run its full length), or the pore."""
+    p = geom.parameters
+    lo, hi = geom.domain.lo, geom.domain.hi
+    if geom.name == "single_pore":
+        assert geom.clog_region is not None
+        return [geom.clog_region]
+    if not geom.name.startswith("microchannel_array"):
+        raise ValueError(f"{geom.name}: throats are defined for microchannel arrays and pores")
+    w, s = p["passage_width"], p["pillar_width"]
+    pitch = w + s
+    x0 = p["feed_length"]
+    out: list[Region] = []
+    if p["topology"] == "straight":
+        length = p["rows"] * pitch
+        for j in range(p["passages"]):
+            y0 = (j + 0.5) * pitch + 0.5 * s
+            out.append(((x0, y0, lo[2]), (x0 + length, y0 + w, hi[2])))
+        return out
+    for i in range(p["rows"]):
+        xc = x0 + (i + 0.5) * pitch
+        shift = 0.5 * pitch if (p["topology"] == "staggered" and i % 2 == 1) else 0.0
+        for j in range(p["passages"]):
+            y0 = ((j + 0.5) * pitch + shift + 0.5 * s) % (hi[1] - lo[1])
+            out.append(((xc - 0.5 * s, y0, lo[2]), (xc + 0.5 * s, y0 + w, hi[2])))
+    return out
+
+
+def _band_area(yc: NDArray[np.float64], r: NDArray[np.float64], y0: float, y1: float) -> Any:
+    """Area of circles (centre yc, radius r) between the lines y = y0 and y = y1."""
+
+    def below(t: float) -> Any:
+        u = np.clip((t - yc) / np.maximum(r, 1e-300), -1.0, 1.0)
+        return r**2 * (u * np.sqrt(1 - u**2) + np.arcsin(u) + math.pi / 2)
+
+    return below(y1) - below(y0)
+
+
+def throat_coverage(
+    geom: Geometry, positions: Any, radii: Any, samples: int = 16
+) -> NDArray[np.float64]:
+    """Per throat, the largest fraction of its cross-section covered by particles over
+    ``samples`` cross-sections along it (periodic images across y included)."""
+    x = np.asarray(positions, dtype=float).reshape(-1, 3)
+    a = np.asarray(radii, dtype=float).reshape(-1)
+    ly = geom.domain.hi[1] - geom.domain.lo[1]
+    out = []
+    for t_lo, t_hi in throats(geom):
+        area = (t_hi[1] - t_lo[1]) * (t_hi[2] - t_lo[2])
+        best = 0.0
+        for c in np.linspace(t_lo[0], t_hi[0], samples):
+            dx = x[:, 0] - c
+            cut = np.abs(dx) < a
+            if not cut.any():
+                continue
+            r = np.sqrt(a[cut] ** 2 - dx[cut] ** 2)
+            covered = 0.0
+            for shift in (-ly, 0.0, ly):
+                covered += float(_band_area(x[cut, 1] + shift, r, t_lo[1], t_hi[1]).sum())
+            best = max(best, covered / area)
+        out.append(min(best, 1.0))
+    return np.asarray(out)
+
+
+def blocked_throats(geom: Geometry, positions: Any, radii: Any) -> NDArray[np.bool_]:
+    """Which throats deposits block (coverage ≥ :data:`BLOCKED_AREA_FRACTION`)."""
+    return throat_coverage(geom, positions, radii) >= BLOCKED_AREA_FRACTION
+
+
+def cake_resistance(
+    pressure_drop: float, superficial_velocity: float, viscosity: float, membrane_resistance: float
+) -> float:
+    """Cake resistance R_C = Δp / (η u_s) − R_M (SPEC §5, §8), 1/m, from the pressure drop
+    (Pa) and superficial velocity (m/s) across cake and membrane."""
+    u = abs(superficial_velocity)
+    if u == 0 or viscosity <= 0:
+        raise ValueError("cake resistance needs a flow (u_s ≠ 0 m/s) and a viscosity > 0 Pa s")
+    return pressure_drop / (viscosity * u) - membrane_resistance
+
+
+def write_summary(out: Path, summary: dict[str, Any]) -> Path:
+    """Writes ``summary.json`` (SI units) in ``out`` and returns its path."""
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "summary.json"
+    tmp = path.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(summary, indent=2, default=float) + "\n")
+    tmp.replace(path)
+    return path
