@@ -194,10 +194,20 @@ impl PySimulation {
         })
     }
 
+    /// Restores `/checkpoint`; `interactions` (JSON, "null" for none) replaces the stored
+    /// colloid forces, e.g. to backwash one clog with scaled adhesion.
     #[staticmethod]
-    fn from_checkpoint(path: PathBuf) -> PyResult<Self> {
+    #[pyo3(signature = (path, interactions=None))]
+    fn from_checkpoint(path: PathBuf, interactions: Option<&str>) -> PyResult<Self> {
         let (config_json, state) = read_checkpoint(&path).map_err(py_err)?;
-        let cfg: SimulationConfig = parse("stored configuration", &config_json)?;
+        let mut cfg: SimulationConfig = parse("stored configuration", &config_json)?;
+        let config_json = match interactions {
+            Some(json) => {
+                cfg.interactions = parse("interactions", json)?;
+                to_json(&cfg)?
+            }
+            None => config_json,
+        };
         Ok(Self {
             sim: Simulation::from_checkpoint(cfg, state).map_err(py_err)?,
             config_json,
