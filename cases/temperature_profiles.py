@@ -1,17 +1,23 @@
 """Temperature study, potentials only (SPEC §9.3): xDLVO profiles of anionic PS on PDMS
-at 50 mM and cationic PS on polyamide at 10 mM, at 20 and 80 °C, particle–particle and
-particle–wall, every property from the temperature models of the material library.
+and cationic PS on polyamide at one temperature, particle–particle and particle–wall,
+every property from the temperature models of the material library.
 
-Prints the energy barriers and saves ``profiles.png`` and ``summary.json`` in the output
-folder. Usage: ``python cases/temperature_profiles.py [--out DIR] [--quick]``.
+One run is one temperature; the study's comparison is the sweep
+``colloidem sweep cases/temperature_profiles.py --grid celsius=20,80``. Prints the energy
+barriers and writes ``profiles.h5`` (``/config``: the parameters; ``/<system>/<pair>/``:
+distance m, energy J, force N), ``profiles.png`` and ``summary.json`` (per system
+``APS-PDMS``/``CPS-PA`` and pair ``pp``/``pw``: barrier, minima, bond strength, Hamaker
+constant, surface potentials, Debye length; SI units, energies also in kT).
+Usage: ``python cases/temperature_profiles.py [--quick] [--out DIR] [--set celsius=80]``.
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 from pathlib import Path
+from typing import Any
 
+import h5py
 import matplotlib
 
 matplotlib.use("Agg")
@@ -20,76 +26,117 @@ import matplotlib.pyplot as plt  # noqa: E402
 import colloidem as cd  # noqa: E402
 
 RADIUS = 2.1e-6  # m: the study's "4.2 µm" particles are diameters (SPEC conventions)
-SYSTEMS = {
-    "APS-PDMS 50 mM": ("aps", "pdms", 50.0),
-    "CPS-PA 10 mM": ("cps", "pa", 10.0),
+
+PARAMETERS = {
+    "celsius": cd.sweep.Parameter(
+        20.0, "degC", "water temperature (range of the water correlations)", valid=(0.0, 100.0)
+    ),
+    "salt_aps_pdms": cd.sweep.Parameter(
+        50.0, "mM", "1:1 salt of the APS–PDMS system (study: 50 mM)", valid=(0.01, 1000.0)
+    ),
+    "salt_cps_pa": cd.sweep.Parameter(
+        10.0, "mM", "1:1 salt of the CPS–polyamide system (study: 10 mM)", valid=(0.01, 1000.0)
+    ),
+    "closest_approach": cd.sweep.Parameter(
+        0.158, "nm", "closest approach D_min of every family", valid=(0.05, 2.0)
+    ),
 }
-TEMPERATURES = (20.0, 80.0)
+# The standard sweep plots: barrier and secondary minimum of each system and pair.
+METRICS = [
+    f"{system}.{pair}.{metric}"
+    for system in ("APS-PDMS", "CPS-PA")
+    for pair in ("pp", "pw")
+    for metric in ("barrier_kT", "secondary_minimum_kT")
+]
 
 
-def compute(points: int) -> dict[str, dict[str, dict[str, cd.Profile]]]:
-    out: dict[str, dict[str, dict[str, cd.Profile]]] = {}
-    for name, (particle, wall, mm) in SYSTEMS.items():
-        out[name] = {}
-        for celsius in TEMPERATURES:
-            water = cd.Water(celsius=celsius, millimolar=mm)
-            out[name][f"{celsius:g}"] = {
-                "pp": cd.profile(
-                    particle,
-                    particle,
-                    water,
-                    radius=RADIUS,
-                    geometry="sphere-sphere",
-                    points=points,
-                ),
-                "pw": cd.profile(particle, wall, water, radius=RADIUS, points=points),
-            }
+def compute(
+    celsius: float, salts: dict[str, float], closest_approach: float, points: int
+) -> dict[str, dict[str, cd.Profile]]:
+    """Profiles per system (``APS-PDMS``, ``CPS-PA``) and pair (``pp``, ``pw``)."""
+    systems = {"APS-PDMS": ("aps", "pdms"), "CPS-PA": ("cps", "pa")}
+    spec = cd.XDLVO(closest_approach=closest_approach)
+    out: dict[str, dict[str, cd.Profile]] = {}
+    for name, (particle, wall) in systems.items():
+        water = cd.Water(celsius=celsius, millimolar=salts[name])
+        out[name] = {
+            "pp": cd.profile(
+                particle,
+                particle,
+                water,
+                radius=RADIUS,
+                geometry="sphere-sphere",
+                interactions=spec,
+                points=points,
+            ),
+            "pw": cd.profile(
+                particle, wall, water, radius=RADIUS, interactions=spec, points=points
+            ),
+        }
     return out
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default="out/temperature_profiles", help="output folder")
-    ap.add_argument("--quick", action="store_true", help="coarser profiles (tests)")
-    args = ap.parse_args()
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    results = compute(points=800 if args.quick else 4000)
+def run(
+    out: Path,
+    quick: bool = False,
+    *,
+    celsius: float,
+    salt_aps_pdms: float,
+    salt_cps_pa: float,
+    closest_approach: float,
+) -> dict[str, Any]:
+    """One temperature: profiles, table, figure, HDF5 and summary in ``out``."""
+    params = {
+        "celsius": celsius,
+        "salt_aps_pdms": salt_aps_pdms,
+        "salt_cps_pa": salt_cps_pa,
+        "closest_approach": closest_approach,
+    }
+    salts = {"APS-PDMS": salt_aps_pdms, "CPS-PA": salt_cps_pa}
+    results = compute(celsius, salts, closest_approach * 1e-9, points=800 if quick else 4000)
 
-    summary: dict[str, dict[str, dict[str, object]]] = {}
+    summary: dict[str, Any] = {}
     print(
-        f"{'system':<16} {'T °C':>5} {'pair':>4} {'barrier kT':>11} {'2nd min kT':>11} "
-        f"{'F_max nN':>9} {'A (J)':>10}"
+        f"{'system':<9} {'mM':>5} {'T °C':>5} {'pair':>4} {'barrier kT':>11} "
+        f"{'2nd min kT':>11} {'F_max nN':>9} {'A (J)':>10}"
     )
-    for name, by_t in results.items():
-        summary[name] = {}
-        for t, pair in by_t.items():
-            summary[name][t] = {}
+    for name, pair in results.items():
+        summary[name] = {kind: p.summary() for kind, p in pair.items()}
+        for kind, p in pair.items():
+            sec = "—" if p.secondary_minimum_kT is None else f"{p.secondary_minimum_kT:.3g}"
+            print(
+                f"{name:<9} {salts[name]:>5g} {celsius:>5g} {kind:>4} {p.barrier_kT:>11.4g} "
+                f"{sec:>11} {p.max_attractive_force * 1e9:>9.3g} {p.hamaker:>10.3g}"
+            )
+
+    with h5py.File(out / "profiles.h5", "w") as f:
+        config = {"case": "temperature_profiles", "parameters": params, "quick": quick}
+        f.create_dataset("config", data=json.dumps(config))
+        for name, pair in results.items():
             for kind, p in pair.items():
-                s = p.summary()
-                summary[name][t][kind] = s
-                sec = "—" if p.secondary_minimum_kT is None else f"{p.secondary_minimum_kT:.3g}"
-                print(
-                    f"{name:<16} {t:>5} {kind:>4} {p.barrier_kT:>11.4g} {sec:>11} "
-                    f"{p.max_attractive_force * 1e9:>9.3g} {p.hamaker:>10.3g}"
-                )
+                g = f.create_group(f"{name}/{kind}")
+                g.create_dataset("distance", data=p.distance)
+                g.create_dataset("energy", data=p.energy)
+                g.create_dataset("force", data=p.force)
+                g.attrs["summary"] = json.dumps(summary[name][kind])
 
     fig, axes = plt.subplots(2, 2, figsize=(11, 8), sharex=True)
-    for row, (name, by_t) in enumerate(results.items()):
+    for row, (name, pair) in enumerate(results.items()):
         for col, kind in enumerate(("pp", "pw")):
             ax = axes[row][col]
-            for t, pair in by_t.items():
-                pair[kind].plot(ax, label=f"{t} °C", components=False)
-            ax.set_title(f"{name}, {'particle–particle' if kind == 'pp' else 'particle–wall'}")
-            w = [pair[kind].energy / pair[kind].thermal_energy for pair in by_t.values()]
-            hi = max(float(x.max()) for x in w)
+            p = pair[kind]
+            p.plot(ax, label=f"{celsius:g} °C")
+            pair_name = "particle–particle" if kind == "pp" else "particle–wall"
+            ax.set_title(f"{name} {salts[name]:g} mM, {pair_name}")
+            hi = float((p.energy / p.thermal_energy).max())
             ax.set_ylim(-max(50.0, 0.2 * hi), max(50.0, 1.2 * hi))
             ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(out / "profiles.png", dpi=120)
+    plt.close(fig)
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
-    print(f"wrote {out / 'profiles.png'} and {out / 'summary.json'}")
+    return summary
 
 
 if __name__ == "__main__":
-    main()
+    cd.cli.case_main(__file__)

@@ -91,10 +91,8 @@ def test_temperature_case_outputs(temperature_case: tuple[str, Path]) -> None:
     stdout, out = temperature_case
     assert (out / "profiles.png").stat().st_size > 20_000
     summary = json.loads((out / "summary.json").read_text())
-    assert set(summary) == {"APS-PDMS 50 mM", "CPS-PA 10 mM"}
-    for system in summary.values():
-        assert set(system) == {"20", "80"}
-        for pair in system.values():
-            assert set(pair) == {"pp", "pw"}
-            assert "barrier_kT" in pair["pw"]
+    assert set(summary) == {"APS-PDMS", "CPS-PA"}
+    for pair in summary.values():
+        assert set(pair) == {"pp", "pw"}
+        assert "barrier_kT" in pair["pw"]
     assert "barrier kT" in stdout

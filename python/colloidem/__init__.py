@@ -6,7 +6,7 @@ SI units everywhere; °C and mM only through explicitly named keywords
 
 from __future__ import annotations
 
-from . import bc, flows, materials, walls
+from . import bc, cli, flows, materials, sweep, walls
 from ._core import __version__
 from .fluid import Coupling, Fluid, FluidGrid, PorousZone
 from .interactions import DLVO, XDLVO
@@ -22,6 +22,8 @@ __all__ = [
     "FluidGrid",
     "PorousZone",
     "bc",
+    "cli",
+    "sweep",
     "Domain",
     "Lubrication",
     "Microgel",

@@ -7,10 +7,11 @@ import json
 import sys
 from collections.abc import Sequence
 
-from . import __version__
+from ._core import __version__
 from .interactions import DLVO, XDLVO
 from .medium import Water
 from .profile import Profile, profile
+from .sweep import case_main as case_main
 
 
 def _profile_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -105,15 +106,75 @@ def _run_profile(args: argparse.Namespace) -> int:
     return 0
 
 
+def _sweep_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    p = sub.add_parser(
+        "sweep",
+        help="run a case over a parameter grid on Dask (resumable)",
+        description="One task per grid point on dask.distributed (a local cluster unless "
+        "--scheduler is given); each point writes OUT/<point>/ (summary.json, point.h5 with "
+        "its parameters in /config); finished points are skipped when run again. Writes "
+        "OUT/table.csv and OUT/plots/vs_<parameter>.png.",
+    )
+    p.add_argument("case", help="case script (cases/X.py)")
+    p.add_argument(
+        "--grid",
+        action="append",
+        required=True,
+        metavar="NAME=V1,V2,...",
+        help="values of one parameter, may carry a unit (salt_mM=0.01M,50); repeat for a "
+        "cartesian product",
+    )
+    p.add_argument("--scheduler", help="address of a running Dask scheduler (tcp://host:8786)")
+    p.add_argument("--workers", type=int, help="local cluster: worker processes (default: cores)")
+    p.add_argument("--retries", type=int, default=2, help="retries of a failed point (2)")
+    p.add_argument("--quick", action="store_true", help="the cases' quick size")
+    p.add_argument("--out", help="output folder (default out/sweeps/<case>)")
+    p.add_argument("--no-plots", action="store_true", help="skip the standard plots")
+
+
+def _run_sweep(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from . import sweep
+
+    out = Path(args.out or f"out/sweeps/{Path(args.case).stem}")
+    try:
+        report = sweep.run_sweep(
+            args.case,
+            out,
+            grid=sweep.parse_grid(args.grid),
+            quick=args.quick,
+            scheduler=args.scheduler,
+            workers=args.workers,
+            retries=args.retries,
+        )
+    except sweep.SweepError as e:
+        print(f"colloidem: sweep: {e}", file=sys.stderr)
+        return 1
+    except ImportError as e:
+        print(f"colloidem: error: {e}", file=sys.stderr)
+        return 1
+    table = sweep.collect(out)
+    table.to_csv(out / "table.csv", index=False)
+    print(f"{len(report.ran)} points run, {len(report.skipped)} skipped; {out / 'table.csv'}")
+    if not args.no_plots:
+        for path in sweep.plot_sweep(table, out / "plots", report.case.metrics or None):
+            print(f"wrote {path}")
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="colloidem", description=__doc__)
     parser.add_argument("--version", action="version", version=f"colloidem {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     _profile_parser(sub)
+    _sweep_parser(sub)
     args = parser.parse_args(argv)
     try:
         if args.command == "profile":
             return _run_profile(args)
+        if args.command == "sweep":
+            return _run_sweep(args)
     except ValueError as e:
         print(f"colloidem: error: {e}", file=sys.stderr)
         return 2
