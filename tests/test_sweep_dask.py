@@ -24,7 +24,7 @@ SLEEPY = ROOT / "tests" / "sweep_sleepy_case.py"
 
 def _cluster() -> distributed.LocalCluster:
     return distributed.LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0"
     )
 
 
@@ -86,8 +86,13 @@ def test_resume_skips_finished_points(client: distributed.Client, tmp_path: Path
     after = _files(out)
     assert {k: after[k] for k in before} == before
     assert list(second.table["y"]) == [1.0, 4.0, 9.0, 16.0]
-    third = cd.sweep.run_sweep(SLEEPY, out, grid={"x": [4, 1]}, scheduler=client, progress=False)
+    # Also found by their /config when the grid names more parameters (sleep = 0 is the
+    # default, so x=4_sleep=0 is the point x=4).
+    third = cd.sweep.run_sweep(
+        SLEEPY, out, grid={"x": [4, 1], "sleep": [0]}, scheduler=client, progress=False
+    )
     assert third.ran == [] and sorted(third.skipped) == ["x=1", "x=4"]
+    assert list(third.table["y"]) == [1.0, 16.0]
     assert _files(out) == after
 
 

@@ -14,6 +14,7 @@ Needs the ``sweep`` extra (``pip install 'colloidem[sweep]'``: dask[distributed]
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import sys
@@ -72,7 +73,10 @@ def plan(
     quick: bool,
 ) -> tuple[dict[str, dict[str, Value]], list[str]]:
     """Checks the request and the output folder: ``(name → full point, names already
-    done)``. Every error is raised here, before anything is submitted."""
+    done)``. A point is done when some folder of ``out`` holds a finished record with
+    its ``/config`` (whatever the folder is called: a sweep over more parameters finds
+    the points of an earlier, smaller one). Every error is raised here, before anything
+    is submitted."""
     if (grid is None) == (points is None):
         raise ValueError("give either grid= (a cartesian product) or points= (a list)")
     chosen = (
@@ -81,25 +85,43 @@ def plan(
         else check_points(points or [], case.parameters, case.name)
     )
     keys = [k for k in case.parameters if any(k in p for p in chosen)]
-    named = {point_name(p, keys): case.resolve(p) for p in chosen}
+    existing = _finished(out)
+    named: dict[str, dict[str, Value]] = {}
     done = []
-    for name, values in named.items():
-        folder = out / name
-        if not folder.exists():
-            continue
-        record = read_record(folder)
-        if record is None:
+    for point in chosen:
+        values = case.resolve(point)
+        name = point_name(values, keys)
+        config = json.dumps(case.config(values, quick), sort_keys=True)
+        if config in existing:  # finished before, maybe under another folder name
+            name = existing[config]
+            done.append(name)
+        elif (out / name).exists():
+            record = read_record(out / name)
+            if record is None:
+                raise ValueError(
+                    f"{out / name} exists but is not a finished point (no readable point.h5 "
+                    "and summary.json); move it away or choose another --out"
+                )
             raise ValueError(
-                f"{folder} exists but is not a finished point (no readable point.h5 and "
-                "summary.json); move it away or choose another --out"
+                f"{out / name} holds a different run (its /config is {record[0]}, this "
+                f"sweep asks {case.config(values, quick)}); choose another --out"
             )
-        if not same_config(record[0], case.config(values, quick)):
-            raise ValueError(
-                f"{folder} holds a different run (its /config is {record[0]}, this sweep "
-                f"asks {case.config(values, quick)}); choose another --out"
-            )
-        done.append(name)
+        named[name] = values
     return named, done
+
+
+def _finished(out: Path) -> dict[str, str]:
+    """Canonical JSON of the ``/config`` of every finished point under ``out`` → its
+    folder name."""
+    if not out.is_dir():
+        return {}
+    found = {}
+    for folder in sorted(out.iterdir()):
+        if folder.is_dir() and not folder.name.startswith("."):
+            record = read_record(folder)
+            if record is not None:
+                found.setdefault(json.dumps(record[0], sort_keys=True), folder.name)
+    return found
 
 
 def run_point(case_path: str, out: str, name: str, params: dict[str, Value], quick: bool) -> float:
@@ -147,10 +169,18 @@ def _start_client(scheduler: Any, workers: int | None) -> tuple[Any, bool, Any]:
         n_workers=n,
         threads_per_worker=1,
         processes=True,
-        dashboard_address=None,
+        dashboard_address=":0",
         env={"RAYON_NUM_THREADS": str(max(1, cores // n))},
     )
     return Client(cluster), True, cluster
+
+
+def _dashboard(client: Any) -> str:
+    """``", dashboard http://..."`` when the scheduler serves Dask's dashboard (it needs
+    bokeh, which colloidem does not install)."""
+    import importlib.util
+
+    return f", dashboard {client.dashboard_link}" if importlib.util.find_spec("bokeh") else ""
 
 
 def _say(progress: bool, text: str) -> None:
@@ -218,7 +248,8 @@ def run_sweep(
                 for name in todo
             }
             n_workers = len(client.scheduler_info()["workers"])
-            _say(progress, f"  on {client.scheduler.address} ({n_workers} workers)")
+            board = _dashboard(client)
+            _say(progress, f"  on {client.scheduler.address} ({n_workers} workers){board}")
             start = time.perf_counter()
             for k, future in enumerate(as_completed(futures), start=1):
                 name = futures[future]
