@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import os
 import signal
+import subprocess
+import sys
 import threading
 import time
 from collections.abc import Iterator
@@ -182,3 +184,18 @@ def test_killed_worker_mid_sweep(tmp_path: Path) -> None:
     attempts = {p.name: len(p.read_text().splitlines()) for p in (out / ".attempts").iterdir()}
     killed = report.points[running]["x"]
     assert attempts == {f"x={float(x)!r}": 2 if x == killed else 1 for x in grid["x"]}
+
+
+def test_cli_sweep_writes_points_table_and_plots(tmp_path: Path) -> None:
+    out = tmp_path / "cli"
+    cmd = [sys.executable, "-m", "colloidem.cli", "sweep", str(SLEEPY), "--grid", "x=1,2,3"]
+    r = subprocess.run([*cmd, "--workers", "1", "--out", str(out)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert "[3/3]" in r.stderr and "3 points run, 0 skipped" in r.stdout
+    table = pd.read_csv(out / "table.csv")
+    assert list(table["y"]) == [1.0, 4.0, 9.0]
+    assert (out / "plots" / "vs_x.png").stat().st_size > 10_000
+    again = subprocess.run(
+        [*cmd, "--workers", "1", "--out", str(out), "--no-plots"], capture_output=True, text=True
+    )
+    assert again.returncode == 0 and "0 points run, 3 skipped" in again.stdout
