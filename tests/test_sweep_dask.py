@@ -41,6 +41,18 @@ def _executing(dask_worker: distributed.Worker) -> list[str]:
     return [str(ts.key) for ts in dask_worker.state.executing]
 
 
+def _fresh_partial(out: Path, name: str) -> bool:
+    """Whether an attempt at point ``name`` made its temporary folder within 0.4 s (so
+    more than 1 s of its 1.5 s sleep is left)."""
+    for p in (out / ".partial").glob(f"{name}.*"):
+        try:
+            if time.time() - p.stat().st_mtime < 0.4:
+                return True
+        except FileNotFoundError:  # renamed into place meanwhile
+            pass
+    return False
+
+
 def _files(folder: Path) -> dict[str, tuple[int, int]]:
     """(inode, mtime ns) of every file under ``folder``: a rewrite changes one of them."""
     return {
@@ -162,7 +174,7 @@ def test_killed_worker_mid_sweep(tmp_path: Path) -> None:
             executing = watcher.run(_executing)
             for worker, keys in executing.items():
                 for n in names:
-                    started = list((out / ".partial").glob(f"{n}.*"))
+                    started = _fresh_partial(out, n)
                     if finished and started and any(f"-{n}-" in k for k in keys):
                         victim, running = worker, n
             time.sleep(0.05)
