@@ -11,10 +11,11 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from . import __version__
+from ._core import __version__
 from .interactions import DLVO, XDLVO
 from .medium import Water
 from .profile import Profile, profile
+from .sweep import case_main as case_main
 
 
 def _profile_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -133,11 +134,17 @@ def _run_parsers(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-
 def _run_case(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from .sweep import parse_assignments, run_case
+    from .sweep import run_case
 
     case = Path(args.case)
     out = Path(args.out) if args.out else Path("out") / case.stem
-    summary = run_case(case, out, quick=args.quick, params=parse_assignments(case, args.set))
+    given: dict[str, str] = {}
+    for item in args.set:
+        name, sep, value = item.partition("=")
+        if not sep or not name.strip():
+            raise ValueError(f"--set {item!r}: write NAME=VALUE")
+        given[name.strip()] = value.strip()
+    summary = run_case(case, out, quick=args.quick, params=given)
     print(json.dumps(summary, indent=2, default=str))
     return 0
 
@@ -188,6 +195,62 @@ def _plot(args: argparse.Namespace) -> int:
         hist = np.bincount(c) / max(len(c), 1)
         plots.coordination({f"t = {fr['time']:.4g} s": list(hist)}, path=out)
     print(out)
+
+
+def _sweep_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    p = sub.add_parser(
+        "sweep",
+        help="run a case over a parameter grid on Dask (resumable)",
+        description="One task per grid point on dask.distributed (a local cluster unless "
+        "--scheduler is given); each point writes OUT/<point>/ (summary.json, point.h5 with "
+        "its parameters in /config); finished points are skipped when run again. Writes "
+        "OUT/table.csv and OUT/plots/vs_<parameter>.png.",
+    )
+    p.add_argument("case", help="case script (cases/X.py)")
+    p.add_argument(
+        "--grid",
+        action="append",
+        required=True,
+        metavar="NAME=V1,V2,...",
+        help="values of one parameter, may carry a unit (salt_mM=0.01M,50); repeat for a "
+        "cartesian product",
+    )
+    p.add_argument("--scheduler", help="address of a running Dask scheduler (tcp://host:8786)")
+    p.add_argument("--workers", type=int, help="local cluster: worker processes (default: cores)")
+    p.add_argument("--retries", type=int, default=2, help="retries of a failed point (2)")
+    p.add_argument("--quick", action="store_true", help="the cases' quick size")
+    p.add_argument("--out", help="output folder (default out/sweeps/<case>)")
+    p.add_argument("--no-plots", action="store_true", help="skip the standard plots")
+
+
+def _run_sweep(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from . import sweep
+
+    out = Path(args.out or f"out/sweeps/{Path(args.case).stem}")
+    try:
+        report = sweep.run_sweep(
+            args.case,
+            out,
+            grid=sweep.parse_grid(args.grid),
+            quick=args.quick,
+            scheduler=args.scheduler,
+            workers=args.workers,
+            retries=args.retries,
+        )
+    except sweep.SweepError as e:
+        print(f"colloidem: sweep: {e}", file=sys.stderr)
+        return 1
+    except ImportError as e:
+        print(f"colloidem: error: {e}", file=sys.stderr)
+        return 1
+    table = sweep.collect(out)
+    table.to_csv(out / "table.csv", index=False)
+    print(f"{len(report.ran)} points run, {len(report.skipped)} skipped; {out / 'table.csv'}")
+    if not args.no_plots:
+        for path in sweep.plot_sweep(table, out / "plots", report.case.metrics or None):
+            print(f"wrote {path}")
     return 0
 
 
@@ -197,6 +260,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     sub = parser.add_subparsers(dest="command", required=True)
     _profile_parser(sub)
     _run_parsers(sub)
+    _sweep_parser(sub)
     args = parser.parse_args(argv)
     try:
         if args.command == "profile":
@@ -207,6 +271,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _info(args)
         if args.command == "plot":
             return _plot(args)
+        if args.command == "sweep":
+            return _run_sweep(args)
     except ValueError as e:
         print(f"colloidem: error: {e}", file=sys.stderr)
         return 2
