@@ -6,8 +6,9 @@ SI units everywhere; °C and mM only through explicitly named keywords
 
 from __future__ import annotations
 
-from . import bc, flows, materials, walls
+from . import analysis, bc, flows, materials, walls
 from ._core import __version__
+from .analysis import Events
 from .fluid import Coupling, Fluid, FluidGrid, PorousZone
 from .interactions import DLVO, XDLVO
 from .materials import Material, ZetaModel
@@ -23,6 +24,8 @@ __all__ = [
     "PorousZone",
     "bc",
     "Domain",
+    "Events",
+    "analysis",
     "Lubrication",
     "Microgel",
     "Output",

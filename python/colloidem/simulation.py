@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 
 from . import _core
 from ._validate import finite
+from .analysis import ContactGraph, Events, events_table
 from .flows import Flow
 from .fluid import Coupling, Fluid
 from .interactions import XDLVO
@@ -164,6 +165,7 @@ class Simulation:
         allow_unstable_dt: bool = False,
         fluid: Fluid | None = None,
         coupling: Coupling | None = None,
+        events: Events | None = None,
     ) -> None:
         if not species:
             raise ValueError("species: at least one species is needed")
@@ -184,6 +186,7 @@ class Simulation:
             "seed": int(seed),
             "skin": None if skin is None else finite("skin", skin, "m"),
             "allow_unstable_dt": bool(allow_unstable_dt),
+            "events": None if events is None else events.to_config(),
         }
         self._sim = _core.Simulation(json.dumps(self.config))
         if fluid is not None:
@@ -382,6 +385,18 @@ class Simulation:
     def coordination(self) -> NDArray[np.uint32]:
         """Contacts per particle at the last step (N,)."""
         return self._sim.coordination()
+
+    def contacts(
+        self, bond_gap: float | None = None, wall_gap: float | None = None
+    ) -> ContactGraph:
+        """Contact graph of the current state (clusters labelled by particle id); gaps in
+        m, None for the profile defaults (see :mod:`colloidem.analysis`)."""
+        return ContactGraph(self._sim.contacts(bond_gap, wall_gap), self.config["domain"])
+
+    def events(self) -> NDArray[np.void]:
+        """Every event logged so far (needs ``events=Events(...)``), as a table of
+        :data:`colloidem.analysis.EVENT_DTYPE`."""
+        return events_table(self._sim.events())
 
     def __len__(self) -> int:
         return int(self._sim.n_particles)

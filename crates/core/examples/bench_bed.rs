@@ -324,6 +324,7 @@ fn main() {
         seed: 1,
         skin: args.skin,
         allow_unstable_dt: false,
+        events: None,
     };
     let rss_base = rss("VmRSS:");
     reset_peak_rss();

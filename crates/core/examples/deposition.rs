@@ -57,6 +57,7 @@ fn main() -> colloidem_core::Result<()> {
         seed: 7,
         skin: None,
         allow_unstable_dt: true,
+        events: None,
     };
     // ask the engine for its bounds, then run at the suggested step
     let report = Simulation::new(config.clone())?.suggest_timestep(0.01)?;

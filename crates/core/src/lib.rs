@@ -27,6 +27,7 @@
 //! assert!(barrier.energy_kt > 10.0 && barrier.distance < 10e-9);
 //! # Ok::<(), colloidem_core::Error>(())
 //! ```
+pub mod analysis;
 pub mod colloid;
 pub mod contact;
 pub mod domain;

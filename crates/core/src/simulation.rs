@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::Vec3;
+use crate::analysis::events::{EventDetector, EventSpec};
 use crate::colloid::PairGeometry;
 use crate::colloid::lubrication::Lubrication;
 use crate::colloid::table::ForceTable;
@@ -98,6 +99,9 @@ pub struct SimulationConfig {
     /// Run even when `dt` exceeds the stable bound of [`Simulation::suggest_timestep`].
     #[serde(default)]
     pub allow_unstable_dt: bool,
+    /// Microscopic event log (None: off; [`crate::analysis::events`]).
+    #[serde(default)]
+    pub events: Option<EventSpec>,
 }
 
 /// Impact speed at which the Hertz collision-time bound is checked before a run, m/s
@@ -132,6 +136,7 @@ pub struct Simulation {
     forces_valid: bool,
     rng: Pcg64,
     fluid: Option<Box<dyn FluidCoupling>>,
+    events: Option<EventDetector>,
 }
 
 fn pair_model(
@@ -430,6 +435,7 @@ impl Simulation {
             forces_valid: false,
             rng,
             fluid: None,
+            events: None,
         };
         sim.fluid = sim
             .config
@@ -447,6 +453,11 @@ impl Simulation {
                     report.stable, report.limited_by, report.suggested
                 ),
             });
+        }
+        if let Some(spec) = sim.config.events {
+            let rules =
+                crate::analysis::thresholds::rules_with(&sim, spec.bond_gap, spec.wall_gap)?;
+            sim.events = Some(EventDetector::new(spec, rules)?);
         }
         Ok(sim)
     }
@@ -707,6 +718,7 @@ impl Simulation {
             particles: self.particles.clone(),
             histories: self.histories.clone(),
             rng: serde_json::to_string(&self.rng).unwrap_or_default(),
+            events: self.events.as_ref().map(|e| e.state().clone()),
         }
     }
 
@@ -737,6 +749,9 @@ impl Simulation {
         sim.time = state.time;
         sim.steps = state.steps;
         sim.forces_valid = true;
+        if let (Some(detector), Some(events)) = (sim.events.as_mut(), state.events) {
+            detector.restore(events);
+        }
         Ok(sim)
     }
 
@@ -838,6 +853,11 @@ impl Simulation {
             self.steps += 1;
             self.time += dt;
             self.check_finite()?;
+            if let Some(events) = self.events.as_mut() {
+                let state =
+                    crate::analysis::State::of(&self.config.domain, &self.particles, &self.walls);
+                events.after_step(self.steps, self.time, &state, &self.particles.v)?;
+            }
         }
         Ok(())
     }
@@ -948,5 +968,15 @@ impl Simulation {
     /// The model between species `s` and wall `w`.
     pub fn wall_model(&self, s: usize, w: usize) -> &PairModel {
         &self.wall_models[s * self.walls.len() + w]
+    }
+
+    /// The walls, in configuration order.
+    pub fn walls(&self) -> &[Wall] {
+        &self.walls
+    }
+
+    /// The event detector, when the configuration asks for events.
+    pub fn events(&self) -> Option<&EventDetector> {
+        self.events.as_ref()
     }
 }

@@ -2,6 +2,7 @@
 //! the boundary as JSON (the same text that is stored in every output file's `/config`),
 //! results come back as numpy arrays; no physics lives here.
 
+mod analysis;
 mod fluid;
 
 use std::path::PathBuf;
@@ -179,6 +180,8 @@ struct PySimulation {
     sim: Simulation,
     config_json: String,
     writer: Option<RunWriter>,
+    /// Events already in the open file.
+    events_written: usize,
 }
 
 #[pymethods]
@@ -191,6 +194,7 @@ impl PySimulation {
             sim: Simulation::new(cfg).map_err(py_err)?,
             config_json,
             writer: None,
+            events_written: 0,
         })
     }
 
@@ -202,6 +206,7 @@ impl PySimulation {
             sim: Simulation::from_checkpoint(cfg, state).map_err(py_err)?,
             config_json,
             writer: None,
+            events_written: 0,
         })
     }
 
@@ -292,7 +297,11 @@ impl PySimulation {
     }
 
     fn open_output(&mut self, path: PathBuf) -> PyResult<()> {
-        self.writer = Some(RunWriter::create(&path, &self.config_json).map_err(py_err)?);
+        let mut writer = RunWriter::create(&path, &self.config_json).map_err(py_err)?;
+        // the file logs the events from now on (the earlier ones are in earlier files)
+        self.events_written = self.sim.events().map_or(0, |e| e.events().len());
+        writer.append_events(&[]).map_err(py_err)?;
+        self.writer = Some(writer);
         Ok(())
     }
 
@@ -303,8 +312,11 @@ impl PySimulation {
             .ok_or_else(|| PyValueError::new_err("no output is open"))?;
         let p = self.sim.particles();
         let contacts = self.sim.contact_counts();
-        w.write_frame(self.sim.time(), self.sim.steps(), p, &contacts)
+        let (coordination, clusters) = analysis::frame_analysis(&self.sim)?;
+        w.write_frame(self.sim.time(), self.sim.steps(), p, &coordination)
             .map_err(py_err)?;
+        w.write_frame_clusters(&clusters).map_err(py_err)?;
+        analysis::flush_events(w, &self.sim, &mut self.events_written)?;
         w.append_series(&SeriesRow {
             time: self.sim.time(),
             step: self.sim.steps(),
@@ -321,6 +333,7 @@ impl PySimulation {
             .writer
             .as_mut()
             .ok_or_else(|| PyValueError::new_err("no output is open"))?;
+        analysis::flush_events(w, &self.sim, &mut self.events_written)?;
         w.write_checkpoint(&self.sim.checkpoint()).map_err(py_err)
     }
 
@@ -370,6 +383,20 @@ impl PySimulation {
     fn coordination<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u32>> {
         self.sim.contact_counts().into_pyarray(py)
     }
+
+    #[pyo3(signature = (bond_gap=None, wall_gap=None))]
+    fn contacts<'py>(
+        &self,
+        py: Python<'py>,
+        bond_gap: Option<f64>,
+        wall_gap: Option<f64>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        analysis::simulation_contacts(py, &self.sim, bond_gap, wall_gap)
+    }
+
+    fn events<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        analysis::simulation_events(py, &self.sim)
+    }
 }
 
 #[pymodule]
@@ -385,5 +412,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(hamaker_constant, m)?)?;
     m.add_function(wrap_pyfunction!(profile, m)?)?;
     m.add_function(wrap_pyfunction!(save_profile, m)?)?;
+    analysis::register(m)?;
     Ok(())
 }

@@ -16,4 +16,6 @@ pub struct Checkpoint {
     pub histories: Vec<Vec<History>>,
     /// Random generator state (JSON of its serde form).
     pub rng: String,
+    /// State of the event detector, when events are on.
+    pub events: Option<crate::analysis::events::EventState>,
 }

@@ -5,6 +5,8 @@
 mod checkpoint;
 pub use checkpoint::Checkpoint;
 #[cfg(feature = "hdf5")]
+pub mod events;
+#[cfg(feature = "hdf5")]
 pub mod hdf5;
 #[cfg(feature = "hdf5")]
 pub mod run;

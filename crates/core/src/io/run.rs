@@ -122,6 +122,12 @@ impl RunWriter {
         &self.path
     }
 
+    /// The open file and the group name of the last frame written (for the analysis
+    /// datasets of `io::events`).
+    pub(crate) fn file_and_last_frame(&self) -> (&File, Option<&str>) {
+        (&self.file, self.frames.last().map(|f| f.2.as_str()))
+    }
+
     /// Appends one row to every series.
     pub fn append_series(&mut self, row: &SeriesRow) -> Result<()> {
         let values = [
@@ -230,6 +236,7 @@ impl RunWriter {
             g.new_attr::<VarLenUnicode>()
                 .create("rng")?
                 .write_scalar(&rng)?;
+            super::events::write_state(&g, state.events.as_ref())?;
             g.new_dataset_builder().with_data(&p.id).create("id")?;
             g.new_dataset_builder()
                 .with_data(&p.species)
@@ -330,6 +337,7 @@ pub fn read_checkpoint(path: &Path) -> Result<(String, Checkpoint)> {
                 particles,
                 histories,
                 rng: rng.as_str().to_string(),
+                events: super::events::read_state(&g)?,
             },
         ))
     })()

@@ -1,0 +1,706 @@
+//! The microscopic event log (SPEC §8 "events"; issue 5 item 5).
+//!
+//! An [`EventDetector`] observes the state every `every` steps (the first observation,
+//! after the first step it sees, is the baseline and emits nothing), builds the contact
+//! graph and clusters ([`super::contacts`], [`super::clusters`]) and compares them with the
+//! previous observation, particle by particle through their stable ids:
+//!
+//! | kind | when | `particle` | `other` | `gap` |
+//! |---|---|---|---|---|
+//! | `attach_primary`, `attach_secondary` | a particle enters the attached set | its id | wall index, or −1 when it attached through a particle | its wall gap, or its smallest gap to an attached partner |
+//! | `detach` | an attached particle leaves the attached set | its id | −1 | none |
+//! | `reentrain` | a detached particle, not attached since, is one diameter (2a) or more from where it detached (minimum image) | its id | −1 | none |
+//! | `cluster_break` | the members of a cluster of ≥ 2 (still present) now lie in ≥ 2 clusters; one event per split cluster | its old label | number of pieces | none |
+//! | `cluster_attach` | an attached cluster of ≥ 2 none of whose members was attached, two of which were already in one cluster | its label | its size | none |
+//! | `glide` | an attached particle touching a wall moves along it (velocity minus its wall-normal part) faster than `glide_speed`; once when it starts | its id | wall index | its wall gap |
+//!
+//! Primary or secondary: the gap is compared with the position of the energy barrier of
+//! the particle–wall (or particle–particle) kind ([`super::contacts::KindRule::barrier`]):
+//! below it the particle sits in the primary minimum, above it in the secondary one; a kind
+//! without a barrier attaches in the primary minimum. Particles deleted between
+//! observations leave no event. Events of one observation come in a fixed order (particle
+//! events by ascending id, then re-entrainments, then cluster events by label), and only
+//! ids enter the comparison, so the log is independent of storage order and thread count.
+//! The detector's state ([`EventState`]) is part of the checkpoint: a restarted run emits
+//! the same events as the uninterrupted one.
+
+use serde::{Deserialize, Serialize};
+
+use super::clusters::{Clusters, clusters};
+use super::contacts::{BondRules, ContactGraph, State, contact_graph};
+use crate::Vec3;
+use crate::error::{Check, Error, Result};
+
+/// Default glide threshold, m/s.
+pub const DEFAULT_GLIDE_SPEED: f64 = 1e-4;
+
+/// Event detection settings (part of the simulation configuration).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EventSpec {
+    /// Observe every this many steps (≥ 1).
+    pub every: u64,
+    /// Bond gap of particle pairs, m (None: from each pair kind's profile, see
+    /// [`super::thresholds`]).
+    #[serde(default)]
+    pub bond_gap: Option<f64>,
+    /// Attachment gap of particle–wall kinds, m (None: `bond_gap` if given, else from the
+    /// profiles).
+    #[serde(default)]
+    pub wall_gap: Option<f64>,
+    /// Tangential speed above which an attached particle glides, m/s.
+    #[serde(default = "default_glide_speed")]
+    pub glide_speed: f64,
+}
+
+fn default_glide_speed() -> f64 {
+    DEFAULT_GLIDE_SPEED
+}
+
+impl EventSpec {
+    /// Checks the ranges: every ≥ 1, gaps ≥ 0 m, glide_speed > 0 m/s.
+    pub fn validated(self) -> Result<Self> {
+        if self.every == 0 {
+            return Err(Error::OutOfRange {
+                parameter: "events.every".into(),
+                unit: "steps",
+                value: 0.0,
+                valid: ">= 1 steps".into(),
+            });
+        }
+        if let Some(g) = self.bond_gap {
+            Check::new("events.bond_gap", "m", g).non_negative()?;
+        }
+        if let Some(g) = self.wall_gap {
+            Check::new("events.wall_gap", "m", g).non_negative()?;
+        }
+        Check::new("events.glide_speed", "m/s", self.glide_speed).positive()?;
+        Ok(self)
+    }
+}
+
+/// What happened.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EventKind {
+    /// Attached in the primary minimum.
+    AttachPrimary,
+    /// Attached in the secondary minimum.
+    AttachSecondary,
+    /// Left the attached set.
+    Detach,
+    /// Carried away (one diameter) after detaching.
+    Reentrain,
+    /// A cluster split.
+    ClusterBreak,
+    /// A cluster attached as a whole.
+    ClusterAttach,
+    /// Started gliding along a wall.
+    Glide,
+}
+
+impl EventKind {
+    /// Every kind, in code order (the HDF5 `kind` code is the index).
+    pub const ALL: [EventKind; 7] = [
+        Self::AttachPrimary,
+        Self::AttachSecondary,
+        Self::Detach,
+        Self::Reentrain,
+        Self::ClusterBreak,
+        Self::ClusterAttach,
+        Self::Glide,
+    ];
+
+    /// The name used in files and in Python.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::AttachPrimary => "attach_primary",
+            Self::AttachSecondary => "attach_secondary",
+            Self::Detach => "detach",
+            Self::Reentrain => "reentrain",
+            Self::ClusterBreak => "cluster_break",
+            Self::ClusterAttach => "cluster_attach",
+            Self::Glide => "glide",
+        }
+    }
+
+    /// The code stored in files (index in [`EventKind::ALL`]).
+    pub fn code(self) -> u8 {
+        Self::ALL.iter().position(|&k| k == self).unwrap_or(0) as u8
+    }
+}
+
+/// One event.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Event {
+    /// Time of the observation, s.
+    pub time: f64,
+    /// Step of the observation.
+    pub step: u64,
+    /// What happened.
+    pub kind: EventKind,
+    /// Particle id (for cluster events, the cluster label).
+    pub particle: u64,
+    /// Wall index, cluster size or piece count, or −1 (table in the module documentation).
+    pub other: i64,
+    /// Surface gap, m, where it has one.
+    pub gap: Option<f64>,
+}
+
+/// What the detector remembers of a particle from the previous observation.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Observed {
+    /// Particle id.
+    pub id: u64,
+    /// Attached.
+    pub attached: bool,
+    /// Gliding.
+    pub gliding: bool,
+    /// Cluster label.
+    pub cluster: u64,
+}
+
+/// A detached particle waiting to be re-entrained.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Detached {
+    /// Particle id.
+    pub id: u64,
+    /// Centre when it detached, m.
+    pub position: Vec3,
+    /// Radius, m.
+    pub radius: f64,
+}
+
+/// The detector's restartable state.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct EventState {
+    /// Whether the baseline observation has been made.
+    pub observed: bool,
+    /// The previous observation, by ascending id.
+    pub particles: Vec<Observed>,
+    /// Detached particles not yet re-entrained or re-attached, by ascending id.
+    pub detached: Vec<Detached>,
+    /// Every event so far.
+    pub events: Vec<Event>,
+}
+
+/// The event detector of a simulation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EventDetector {
+    spec: EventSpec,
+    rules: BondRules,
+    state: EventState,
+}
+
+/// The particle's direct wall contact with the smallest gap: (wall, gap, normal).
+fn closest_walls(graph: &ContactGraph) -> Vec<Option<(u32, f64, Vec3)>> {
+    let mut best: Vec<Option<(u32, f64, Vec3)>> = vec![None; graph.n];
+    for b in &graph.walls {
+        let slot = &mut best[b.particle as usize];
+        if slot.is_none_or(|(_, g, _)| b.gap < g) {
+            *slot = Some((b.wall, b.gap, b.normal));
+        }
+    }
+    best
+}
+
+impl EventDetector {
+    /// A detector with `spec` (validated) and the contact `rules` of the simulation.
+    pub fn new(spec: EventSpec, rules: BondRules) -> Result<Self> {
+        Ok(Self {
+            spec: spec.validated()?,
+            rules,
+            state: EventState::default(),
+        })
+    }
+
+    /// The settings.
+    pub fn spec(&self) -> &EventSpec {
+        &self.spec
+    }
+
+    /// The contact rules in use.
+    pub fn rules(&self) -> &BondRules {
+        &self.rules
+    }
+
+    /// Every event so far.
+    pub fn events(&self) -> &[Event] {
+        &self.state.events
+    }
+
+    /// The restartable state.
+    pub fn state(&self) -> &EventState {
+        &self.state
+    }
+
+    /// Restores a state saved by [`EventDetector::state`].
+    pub fn restore(&mut self, state: EventState) {
+        self.state = state;
+    }
+
+    /// Observes when `step` is a multiple of `every` (or for the baseline); call after
+    /// every step.
+    pub fn after_step(
+        &mut self,
+        step: u64,
+        time: f64,
+        state: &State<'_>,
+        velocities: &[Vec3],
+    ) -> Result<()> {
+        if self.state.observed && step % self.spec.every != 0 {
+            return Ok(());
+        }
+        self.observe(step, time, state, velocities)
+    }
+
+    /// Observes `state` now and appends the events since the previous observation.
+    pub fn observe(
+        &mut self,
+        step: u64,
+        time: f64,
+        state: &State<'_>,
+        velocities: &[Vec3],
+    ) -> Result<()> {
+        if velocities.len() != state.len() {
+            return Err(Error::Invalid {
+                parameter: "velocities".into(),
+                reason: format!("{} for {} particles", velocities.len(), state.len()),
+            });
+        }
+        let graph = contact_graph(state, &self.rules)?;
+        let cl = clusters(state.ids, &graph)?;
+        let wall = closest_walls(&graph);
+        let n = state.len();
+        let mut order: Vec<usize> = (0..n).collect();
+        order.sort_unstable_by_key(|&i| state.ids[i]);
+        let gliding: Vec<bool> = (0..n)
+            .map(|i| {
+                cl.attached[i]
+                    && wall[i].is_some_and(|(_, _, normal)| {
+                        let v = velocities[i];
+                        (v - v.dot(&normal) * normal).norm() > self.spec.glide_speed
+                    })
+            })
+            .collect();
+        let current: Vec<Observed> = order
+            .iter()
+            .map(|&i| Observed {
+                id: state.ids[i],
+                attached: cl.attached[i],
+                gliding: gliding[i],
+                cluster: cl.label[i],
+            })
+            .collect();
+        if self.state.observed {
+            let new = self.compare(step, time, state, &graph, &cl, &wall, &order, &current);
+            self.state.events.extend(new);
+        }
+        self.state.particles = current;
+        self.state.observed = true;
+        Ok(())
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn compare(
+        &mut self,
+        step: u64,
+        time: f64,
+        state: &State<'_>,
+        graph: &ContactGraph,
+        cl: &Clusters,
+        wall: &[Option<(u32, f64, Vec3)>],
+        order: &[usize],
+        current: &[Observed],
+    ) -> Vec<Event> {
+        let event = |kind, particle, other, gap| Event {
+            time,
+            step,
+            kind,
+            particle,
+            other,
+            gap,
+        };
+        let previous = std::mem::take(&mut self.state.particles);
+        let prev = |id: u64| {
+            previous
+                .binary_search_by_key(&id, |o| o.id)
+                .ok()
+                .map(|k| previous[k])
+        };
+        // smallest gap to a partner in the attached set: (gap, partner species)
+        let mut partner: Vec<Option<(f64, u16)>> = vec![None; graph.n];
+        for (&[i, j], &gap) in graph.pairs.iter().zip(&graph.gaps) {
+            for (a, b) in [(i as usize, j as usize), (j as usize, i as usize)] {
+                if cl.attached[b] && partner[a].is_none_or(|(g, _)| gap < g) {
+                    partner[a] = Some((gap, state.species[b]));
+                }
+            }
+        }
+        let mut out = Vec::new();
+        let mut detached = std::mem::take(&mut self.state.detached);
+        for (&i, now) in order.iter().zip(current) {
+            let before = prev(now.id);
+            let was_attached = before.is_some_and(|o| o.attached);
+            let si = state.species[i] as usize;
+            if now.attached && !was_attached {
+                let (other, gap, barrier) = match (wall[i], partner[i]) {
+                    (Some((w, gap, _)), _) => {
+                        (w as i64, gap, self.rules.wall(si, w as usize).barrier)
+                    }
+                    (None, Some((gap, sj))) => (-1, gap, self.rules.pair(si, sj as usize).barrier),
+                    (None, None) => (-1, f64::NAN, None),
+                };
+                let kind = match barrier {
+                    Some(b) if gap >= b => EventKind::AttachSecondary,
+                    _ => EventKind::AttachPrimary,
+                };
+                out.push(event(kind, now.id, other, gap.is_finite().then_some(gap)));
+                detached.retain(|d| d.id != now.id);
+            }
+            if was_attached && !now.attached {
+                out.push(event(EventKind::Detach, now.id, -1, None));
+                detached.push(Detached {
+                    id: now.id,
+                    position: state.positions[i],
+                    radius: state.radii[i],
+                });
+            }
+            if now.gliding && !before.is_some_and(|o| o.gliding) {
+                let (w, gap, _) = wall[i].unwrap_or((0, f64::NAN, Vec3::zeros()));
+                out.push(event(
+                    EventKind::Glide,
+                    now.id,
+                    w as i64,
+                    gap.is_finite().then_some(gap),
+                ));
+            }
+        }
+        // re-entrainment of the detached particles still present
+        let index = |id: u64| {
+            current
+                .binary_search_by_key(&id, |o| o.id)
+                .ok()
+                .map(|k| order[k])
+        };
+        detached.sort_unstable_by_key(|d| d.id);
+        detached.retain(|d| {
+            let Some(i) = index(d.id) else {
+                return false; // deleted
+            };
+            let moved = state
+                .domain
+                .minimum_image(state.positions[i] - d.position)
+                .norm();
+            if moved >= 2.0 * d.radius {
+                out.push(event(EventKind::Reentrain, d.id, -1, None));
+                false
+            } else {
+                true
+            }
+        });
+        self.state.detached = detached;
+        // cluster breakage: previous clusters of ≥ 2 whose present members are now in ≥ 2
+        let mut groups: Vec<(u64, u64)> = previous.iter().map(|o| (o.cluster, o.id)).collect();
+        groups.sort_unstable();
+        for chunk in groups.chunk_by(|a, b| a.0 == b.0) {
+            if chunk.len() < 2 {
+                continue;
+            }
+            let mut labels: Vec<u64> = chunk
+                .iter()
+                .filter_map(|&(_, id)| index(id).map(|i| cl.label[i]))
+                .collect();
+            labels.sort_unstable();
+            labels.dedup();
+            if labels.len() >= 2 {
+                out.push(event(
+                    EventKind::ClusterBreak,
+                    chunk[0].0,
+                    labels.len() as i64,
+                    None,
+                ));
+            }
+        }
+        // re-attachment of clusters
+        let mut now_groups: Vec<(u64, u64)> = current.iter().map(|o| (o.cluster, o.id)).collect();
+        now_groups.sort_unstable();
+        for chunk in now_groups.chunk_by(|a, b| a.0 == b.0) {
+            let members: Vec<Option<Observed>> = chunk.iter().map(|&(_, id)| prev(id)).collect();
+            let attached_now = index(chunk[0].1).is_some_and(|i| cl.attached[i]);
+            if chunk.len() < 2 || !attached_now || members.iter().flatten().any(|o| o.attached) {
+                continue;
+            }
+            let mut old: Vec<u64> = members.iter().flatten().map(|o| o.cluster).collect();
+            old.sort_unstable();
+            let together = old.windows(2).any(|w| w[0] == w[1]);
+            if together {
+                out.push(event(
+                    EventKind::ClusterAttach,
+                    chunk[0].0,
+                    chunk.len() as i64,
+                    None,
+                ));
+            }
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::contacts::KindRule;
+    use crate::domain::Domain;
+    use crate::walls::{Wall, WallShape};
+
+    /// Unit spheres over a floor at z = 0: pairs bond when touching, walls attach up to a
+    /// gap of 0.5 with a barrier at 0.2.
+    struct Bench {
+        domain: Domain,
+        walls: Vec<Wall>,
+        detector: EventDetector,
+        step: u64,
+    }
+
+    impl Bench {
+        fn new() -> Self {
+            let walls = vec![
+                Wall::new(
+                    "floor",
+                    WallShape::Plane {
+                        point: Vec3::zeros(),
+                        normal: Vec3::z(),
+                    },
+                )
+                .unwrap(),
+            ];
+            let rules = BondRules::new(
+                1,
+                1,
+                vec![KindRule {
+                    gap: 0.0,
+                    barrier: None,
+                }],
+                vec![KindRule {
+                    gap: 0.5,
+                    barrier: Some(0.2),
+                }],
+            )
+            .unwrap();
+            let spec = EventSpec {
+                every: 1,
+                bond_gap: None,
+                wall_gap: None,
+                glide_speed: 1e-4,
+            };
+            Self {
+                domain: Domain::new(Vec3::repeat(-50.0), Vec3::repeat(50.0), [false; 3]).unwrap(),
+                walls,
+                detector: EventDetector::new(spec, rules).unwrap(),
+                step: 0,
+            }
+        }
+
+        /// Observes particles `ids` at `x` with velocities `v`; returns the new events.
+        fn observe(&mut self, ids: &[u64], x: &[Vec3], v: &[Vec3]) -> Vec<Event> {
+            let before = self.detector.events().len();
+            let radii = vec![1.0; x.len()];
+            let species = vec![0; x.len()];
+            let state = State {
+                domain: &self.domain,
+                ids,
+                species: &species,
+                positions: x,
+                radii: &radii,
+                walls: &self.walls,
+            };
+            self.step += 1;
+            self.detector
+                .after_step(self.step, self.step as f64 * 1e-3, &state, v)
+                .unwrap();
+            self.detector.events()[before..].to_vec()
+        }
+    }
+
+    fn at(x: f64, y: f64, z: f64) -> Vec3 {
+        Vec3::new(x, y, z)
+    }
+
+    fn kinds(e: &[Event]) -> Vec<EventKind> {
+        e.iter().map(|e| e.kind).collect()
+    }
+
+    /// A chain of four touching spheres away from the wall; half of it is moved away:
+    /// exactly one cluster_break, labelled by the chain's smallest id, with 2 pieces. The
+    /// same in any storage order.
+    #[test]
+    fn split_cluster_gives_one_break_event() {
+        for reverse in [false, true] {
+            let mut b = Bench::new();
+            let mut ids = vec![4u64, 5, 6, 7];
+            let mut x = vec![
+                at(0.0, 0.0, 10.0),
+                at(2.0, 0.0, 10.0),
+                at(4.0, 0.0, 10.0),
+                at(6.0, 0.0, 10.0),
+            ];
+            if reverse {
+                ids.reverse();
+                x.reverse();
+            }
+            let v = vec![Vec3::zeros(); 4];
+            assert!(
+                b.observe(&ids, &x, &v).is_empty(),
+                "the baseline emits nothing"
+            );
+            assert!(b.observe(&ids, &x, &v).is_empty());
+            for k in 0..4 {
+                if ids[k] >= 6 {
+                    x[k].x += 5.0;
+                }
+            }
+            let e = b.observe(&ids, &x, &v);
+            assert_eq!(kinds(&e), vec![EventKind::ClusterBreak]);
+            assert_eq!((e[0].particle, e[0].other, e[0].gap), (4, 2, None));
+            assert!(b.observe(&ids, &x, &v).is_empty(), "one event per split");
+        }
+    }
+
+    /// Particles arriving at gaps on either side of the wall barrier (0.2): primary at 0.1,
+    /// secondary at 0.35; a third beyond the attachment gap (0.5) stays free.
+    #[test]
+    fn primary_and_secondary_attachment() {
+        let mut b = Bench::new();
+        let ids = [1, 2, 3];
+        let v = vec![Vec3::zeros(); 3];
+        b.observe(
+            &ids,
+            &[at(0.0, 0.0, 5.0), at(5.0, 0.0, 5.0), at(10.0, 0.0, 5.0)],
+            &v,
+        );
+        let e = b.observe(
+            &ids,
+            &[at(0.0, 0.0, 1.1), at(5.0, 0.0, 1.35), at(10.0, 0.0, 1.6)],
+            &v,
+        );
+        assert_eq!(
+            kinds(&e),
+            vec![EventKind::AttachPrimary, EventKind::AttachSecondary]
+        );
+        assert_eq!((e[0].particle, e[0].other), (1, 0));
+        assert_eq!((e[1].particle, e[1].other), (2, 0));
+        assert!(
+            (e[0].gap.unwrap() - 0.1).abs() < 1e-12 && (e[1].gap.unwrap() - 0.35).abs() < 1e-12
+        );
+    }
+
+    /// A particle on the wall starts moving along it: one glide event however long it
+    /// keeps moving; moving along the normal is no glide; a new start is a new event.
+    #[test]
+    fn glide_is_reported_once_per_start() {
+        let mut b = Bench::new();
+        let ids = [9];
+        let x = [at(0.0, 0.0, 1.1)];
+        let rest = [Vec3::zeros()];
+        let slide = [at(2e-4, 1e-4, 5e-3)];
+        b.observe(&ids, &x, &rest);
+        assert!(b.observe(&ids, &x, &[at(0.0, 0.0, 5e-3)]).is_empty());
+        let e = b.observe(&ids, &x, &slide);
+        assert_eq!(kinds(&e), vec![EventKind::Glide]);
+        assert_eq!((e[0].particle, e[0].other), (9, 0));
+        for _ in 0..3 {
+            assert!(b.observe(&ids, &x, &slide).is_empty());
+        }
+        assert!(b.observe(&ids, &x, &rest).is_empty());
+        assert_eq!(kinds(&b.observe(&ids, &x, &slide)), vec![EventKind::Glide]);
+    }
+
+    /// Detachment, then re-entrainment once the particle is one diameter (2) from where it
+    /// detached; a re-attachment cancels a pending re-entrainment.
+    #[test]
+    fn detach_then_reentrain() {
+        let mut b = Bench::new();
+        let ids = [3, 4];
+        let v = vec![Vec3::zeros(); 2];
+        b.observe(&ids, &[at(0.0, 0.0, 1.1), at(10.0, 0.0, 1.1)], &v);
+        let e = b.observe(&ids, &[at(0.0, 0.0, 2.0), at(10.0, 0.0, 2.0)], &v);
+        assert_eq!(kinds(&e), vec![EventKind::Detach, EventKind::Detach]);
+        let e = b.observe(&ids, &[at(1.0, 0.0, 2.0), at(10.0, 0.0, 1.15)], &v);
+        assert_eq!(kinds(&e), vec![EventKind::AttachPrimary]);
+        let e = b.observe(&ids, &[at(2.0, 0.0, 2.5), at(10.0, 0.0, 1.15)], &v);
+        assert_eq!(kinds(&e), vec![EventKind::Reentrain]);
+        assert_eq!(e[0].particle, 3);
+        // particle 4 re-attached: it is no longer waiting to be re-entrained
+        assert!(b.detector.state().detached.is_empty());
+        assert!(
+            b.observe(&ids, &[at(9.0, 0.0, 9.0), at(30.0, 0.0, 1.15)], &v)
+                .is_empty()
+        );
+    }
+
+    /// A free pair lands on the wall as a whole: both members attach (one through the
+    /// wall, one through its partner) and one cluster_attach of size 2; two singles landing
+    /// side by side are no cluster attachment.
+    #[test]
+    fn cluster_reattachment() {
+        let mut b = Bench::new();
+        let ids = [20, 21, 30, 31];
+        let v = vec![Vec3::zeros(); 4];
+        b.observe(
+            &ids,
+            &[
+                at(0.0, 0.0, 5.0),
+                at(2.0, 0.0, 5.0),
+                at(10.0, 0.0, 5.0),
+                at(14.0, 0.0, 5.0),
+            ],
+            &v,
+        );
+        let e = b.observe(
+            &ids,
+            &[
+                at(0.0, 0.0, 1.1),
+                at(0.0, 0.0, 3.1),
+                at(10.0, 0.0, 1.1),
+                at(12.0, 0.0, 1.1),
+            ],
+            &v,
+        );
+        assert_eq!(
+            kinds(&e),
+            vec![
+                EventKind::AttachPrimary,
+                EventKind::AttachPrimary,
+                EventKind::AttachPrimary,
+                EventKind::AttachPrimary,
+                EventKind::ClusterAttach
+            ]
+        );
+        assert_eq!((e[1].particle, e[1].other), (21, -1));
+        assert!(e[1].gap.unwrap().abs() < 1e-12);
+        assert_eq!((e[4].particle, e[4].other), (20, 2));
+    }
+
+    #[test]
+    fn state_survives_json_and_restore() {
+        let mut b = Bench::new();
+        let ids = [1, 2];
+        let v = vec![Vec3::zeros(); 2];
+        b.observe(&ids, &[at(0.0, 0.0, 1.1), at(2.0, 0.0, 1.1)], &v);
+        b.observe(&ids, &[at(0.0, 0.0, 3.0), at(2.0, 0.0, 1.1)], &v);
+        let json = serde_json::to_string(b.detector.state()).unwrap();
+        let back: EventState = serde_json::from_str(&json).unwrap();
+        assert_eq!(&back, b.detector.state());
+        assert_eq!(back.detached.len(), 1);
+        let e = EventSpec {
+            every: 0,
+            bond_gap: None,
+            wall_gap: None,
+            glide_speed: 1e-4,
+        }
+        .validated()
+        .unwrap_err();
+        assert!(e.to_string().contains("events.every"));
+    }
+}

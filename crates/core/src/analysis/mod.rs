@@ -1,0 +1,28 @@
+//! Analysis of a particle state (SPEC §8): the contact graph, clusters and the attached
+//! set, coordination numbers, slab profiles along the flow, solid fractions of regions,
+//! backwash efficiency, and the microscopic event log.
+//!
+//! Everything works on plain arrays ([`contacts::State`]), so the same code serves a live
+//! [`crate::simulation::Simulation`], a frame read back from a file and a state built by
+//! hand; [`thresholds`] derives each pair kind's contact threshold from its potential
+//! profile.
+
+pub mod backwash;
+pub mod clusters;
+pub mod contacts;
+pub mod coordination;
+pub mod events;
+pub mod slabs;
+pub mod thresholds;
+pub mod volumes;
+
+pub use backwash::backwash_efficiency;
+pub use clusters::{Clusters, clusters};
+pub use contacts::{BondRules, ContactGraph, KindRule, State, WallBond, contact_graph};
+pub use coordination::{coordination, histogram};
+pub use events::{Event, EventDetector, EventKind, EventSpec, EventState};
+pub use slabs::{SlabProfiles, SlabSpec, slab_profiles};
+pub use volumes::{VolumeMethod, solid_fraction, sphere_box_volume, sphere_slab_volume};
+
+#[cfg(test)]
+mod tests;

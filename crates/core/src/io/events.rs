@@ -1,0 +1,156 @@
+//! The analysis part of a run file (DESIGN "HDF5 layout"): the event log
+//! `/events/{time, step, kind, particle, other, gap}` (appended, flushed at every call;
+//! `kind` is a `u8` code whose attribute `names` lists the kinds in code order, comma
+//! separated; `gap` is NaN where an event has none), the series `/series/n_attached` and
+//! `/series/n_clusters` (one row per frame), the per-frame particle datasets `attached`
+//! (u8, 0/1) and `cluster` (u64 label), and the event detector's state in `/checkpoint`
+//! (attribute `events`, JSON).
+
+use hdf5::types::VarLenUnicode;
+use hdf5::{Dataset, Extent, Group, H5Type};
+
+use super::run::RunWriter;
+use crate::analysis::Clusters;
+use crate::analysis::events::{Event, EventKind, EventState};
+use crate::error::{Error, Result};
+
+/// Datasets of `/events` with their units.
+pub const EVENT_FIELDS: [(&str, &str); 6] = [
+    ("time", "s"),
+    ("step", "1"),
+    ("kind", "1"),
+    ("particle", "1"),
+    ("other", "1"),
+    ("gap", "m"),
+];
+
+fn text_attr(loc: &hdf5::Location, name: &str, value: &str) -> hdf5::Result<()> {
+    let v: VarLenUnicode = value
+        .parse()
+        .map_err(|_| "text attribute with a NUL byte")?;
+    loc.new_attr::<VarLenUnicode>()
+        .create(name)?
+        .write_scalar(&v)
+}
+
+/// The resizable 1-D dataset `name` of `group`, created on first use.
+fn column<T: H5Type>(group: &Group, name: &str, unit: &str) -> hdf5::Result<Dataset> {
+    if group.link_exists(name) {
+        return group.dataset(name);
+    }
+    let ds = group
+        .new_dataset::<T>()
+        .chunk(256)
+        .shape(Extent::resizable(0))
+        .create(name)?;
+    text_attr(&ds, "unit", unit)?;
+    Ok(ds)
+}
+
+fn append<T: H5Type + Copy>(ds: &Dataset, values: &[T]) -> hdf5::Result<()> {
+    let n = ds.shape()[0];
+    ds.resize(n + values.len())?;
+    ds.write_slice(values, n..n + values.len())
+}
+
+fn events_group(file: &hdf5::File) -> hdf5::Result<Group> {
+    if file.link_exists("events") {
+        return file.group("events");
+    }
+    let g = file.create_group("events")?;
+    let names: Vec<&str> = EventKind::ALL.iter().map(|k| k.name()).collect();
+    let kind = column::<u8>(&g, "kind", "1")?;
+    text_attr(&kind, "names", &names.join(","))?;
+    column::<f64>(&g, "time", "s")?;
+    column::<u64>(&g, "step", "1")?;
+    column::<i64>(&g, "particle", "1")?;
+    column::<i64>(&g, "other", "1")?;
+    column::<f64>(&g, "gap", "m")?;
+    Ok(g)
+}
+
+fn io_err(w: &RunWriter) -> impl Fn(hdf5::Error) -> Error + '_ {
+    move |e| Error::Io {
+        path: w.path().display().to_string(),
+        reason: e.to_string(),
+    }
+}
+
+impl RunWriter {
+    /// Appends `events` to `/events` (creating it, empty, on the first call) and flushes.
+    pub fn append_events(&mut self, events: &[Event]) -> Result<()> {
+        let (file, _) = self.file_and_last_frame();
+        (|| -> hdf5::Result<()> {
+            let g = events_group(file)?;
+            let time: Vec<f64> = events.iter().map(|e| e.time).collect();
+            let step: Vec<u64> = events.iter().map(|e| e.step).collect();
+            let kind: Vec<u8> = events.iter().map(|e| e.kind.code()).collect();
+            let particle: Vec<i64> = events.iter().map(|e| e.particle as i64).collect();
+            let other: Vec<i64> = events.iter().map(|e| e.other).collect();
+            let gap: Vec<f64> = events.iter().map(|e| e.gap.unwrap_or(f64::NAN)).collect();
+            append(&g.dataset("time")?, &time)?;
+            append(&g.dataset("step")?, &step)?;
+            append(&g.dataset("kind")?, &kind)?;
+            append(&g.dataset("particle")?, &particle)?;
+            append(&g.dataset("other")?, &other)?;
+            append(&g.dataset("gap")?, &gap)?;
+            file.flush()
+        })()
+        .map_err(io_err(self))
+    }
+
+    /// Writes the clusters of the last frame (`attached`, `cluster` beside its particles)
+    /// and appends a row to `/series/n_attached` and `/series/n_clusters` (clusters of two
+    /// or more). Call right after [`RunWriter::write_frame`].
+    pub fn write_frame_clusters(&mut self, clusters: &Clusters) -> Result<()> {
+        let (file, frame) = self.file_and_last_frame();
+        let Some(frame) = frame else {
+            return Err(Error::Invalid {
+                parameter: "frame".into(),
+                reason: "no frame has been written yet".into(),
+            });
+        };
+        (|| -> hdf5::Result<()> {
+            let q = file.group(&format!("frames/{frame}/particles"))?;
+            let attached: Vec<u8> = clusters.attached.iter().map(|&a| a as u8).collect();
+            q.new_dataset_builder()
+                .with_data(&attached)
+                .create("attached")?;
+            q.new_dataset_builder()
+                .with_data(&clusters.label)
+                .create("cluster")?;
+            let s = file.group("series")?;
+            append(
+                &column::<f64>(&s, "n_attached", "1")?,
+                &[clusters.n_attached() as f64],
+            )?;
+            append(
+                &column::<f64>(&s, "n_clusters", "1")?,
+                &[clusters.n_clusters() as f64],
+            )?;
+            file.flush()
+        })()
+        .map_err(io_err(self))
+    }
+}
+
+/// Stores the detector state as the JSON attribute `events` of the checkpoint group.
+pub(crate) fn write_state(g: &Group, state: Option<&EventState>) -> hdf5::Result<()> {
+    match state {
+        Some(s) => {
+            let json = serde_json::to_string(s).map_err(|e| e.to_string())?;
+            text_attr(g, "events", &json)
+        }
+        None => Ok(()),
+    }
+}
+
+/// Reads the detector state of a checkpoint group (None when it has none).
+pub(crate) fn read_state(g: &Group) -> hdf5::Result<Option<EventState>> {
+    if !g.attr_names()?.iter().any(|n| n == "events") {
+        return Ok(None);
+    }
+    let json: VarLenUnicode = g.attr("events")?.read_scalar()?;
+    let state = serde_json::from_str(json.as_str()).map_err(|e| e.to_string())?;
+    Ok(Some(state))
+}

@@ -1,0 +1,359 @@
+//! The analysis layer for Python (`colloidem.analysis`): contact graphs of arrays or of a
+//! live simulation, slab profiles, solid fractions, backwash efficiency, the event log.
+//! Conversion only; the physics is in `colloidem_core::analysis`.
+
+use colloidem_core::Vec3;
+use colloidem_core::analysis::{
+    self, BondRules, Clusters, ContactGraph, EventKind, SlabSpec, State, VolumeMethod,
+};
+use colloidem_core::domain::Domain;
+use colloidem_core::io::run::RunWriter;
+use colloidem_core::simulation::Simulation;
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::fluid::walls_from_json;
+use crate::{parse, py_err, vec3s};
+
+fn index_pairs(pairs: impl Iterator<Item = [i64; 2]>) -> Array2<i64> {
+    let rows: Vec<[i64; 2]> = pairs.collect();
+    let mut a = Array2::zeros((rows.len(), 2));
+    for (k, r) in rows.iter().enumerate() {
+        a[[k, 0]] = r[0];
+        a[[k, 1]] = r[1];
+    }
+    a
+}
+
+/// The graph and its clusters as a dict of numpy arrays.
+fn graph_dict<'py>(
+    py: Python<'py>,
+    graph: ContactGraph,
+    clusters: Clusters,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let z = analysis::coordination(&graph);
+    d.set_item(
+        "pairs",
+        index_pairs(graph.pairs.iter().map(|p| [p[0] as i64, p[1] as i64])).into_pyarray(py),
+    )?;
+    d.set_item("gaps", graph.gaps.into_pyarray(py))?;
+    d.set_item("distances", graph.distances.into_pyarray(py))?;
+    d.set_item(
+        "wall_pairs",
+        index_pairs(
+            graph
+                .walls
+                .iter()
+                .map(|b| [b.particle as i64, b.wall as i64]),
+        )
+        .into_pyarray(py),
+    )?;
+    d.set_item(
+        "wall_gaps",
+        graph
+            .walls
+            .iter()
+            .map(|b| b.gap)
+            .collect::<Vec<_>>()
+            .into_pyarray(py),
+    )?;
+    d.set_item("coordination", z.into_pyarray(py))?;
+    d.set_item("clusters", clusters.label.into_pyarray(py))?;
+    let (labels, sizes): (Vec<u64>, Vec<i64>) =
+        clusters.sizes.iter().map(|&(l, s)| (l, s as i64)).unzip();
+    d.set_item("cluster_labels", labels.into_pyarray(py))?;
+    d.set_item("cluster_sizes", sizes.into_pyarray(py))?;
+    d.set_item("attached", clusters.attached.into_pyarray(py))?;
+    Ok(d)
+}
+
+fn domain_from_json(json: &str) -> PyResult<Domain> {
+    let d: Domain = parse("domain", json)?;
+    Domain::new(d.lo, d.hi, d.periodic).map_err(py_err)
+}
+
+/// Contact graph of arrays: `positions` (N, 3) m, `radii` (N,) m, the box (JSON), walls (JSON list), one bond gap for pairs and
+/// one for walls (m, default 0 = touching or overlapping), optional ids (default 0..N).
+#[pyfunction]
+#[pyo3(signature = (positions, radii, domain, walls, bond_gap, wall_gap, ids=None))]
+#[allow(clippy::too_many_arguments)]
+fn contacts<'py>(
+    py: Python<'py>,
+    positions: PyReadonlyArray2<'_, f64>,
+    radii: PyReadonlyArray1<'_, f64>,
+    domain: &str,
+    walls: &str,
+    bond_gap: Option<f64>,
+    wall_gap: Option<f64>,
+    ids: Option<PyReadonlyArray1<'_, u64>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let x = vec3s(&positions, "positions")?;
+    let r = radii.as_slice()?.to_vec();
+    let domain = domain_from_json(domain)?;
+    let walls = walls_from_json(walls)?;
+    let n = x.len();
+    let ids: Vec<u64> = match ids {
+        Some(a) => a.as_slice()?.to_vec(),
+        None => (0..n as u64).collect(),
+    };
+    let mut sorted = ids.clone();
+    sorted.sort_unstable();
+    if sorted.windows(2).any(|w| w[0] == w[1]) {
+        return Err(PyValueError::new_err("ids must be distinct"));
+    }
+    let bond = bond_gap.unwrap_or(0.0);
+    let rules = BondRules::uniform(walls.len(), bond, wall_gap.unwrap_or(bond)).map_err(py_err)?;
+    let species = vec![0u16; n];
+    let state = State {
+        domain: &domain,
+        ids: &ids,
+        species: &species,
+        positions: &x,
+        radii: &r,
+        walls: &walls,
+    };
+    let (graph, clusters) = py
+        .detach(|| {
+            let g = analysis::contact_graph(&state, &rules)?;
+            let c = analysis::clusters(&ids, &g)?;
+            Ok((g, c))
+        })
+        .map_err(py_err)?;
+    graph_dict(py, graph, clusters)
+}
+
+/// The rules a live simulation analyses with: the event detector's when nothing is
+/// overridden, else the profile defaults with the overrides (m).
+fn live_rules(
+    sim: &Simulation,
+    bond_gap: Option<f64>,
+    wall_gap: Option<f64>,
+) -> PyResult<BondRules> {
+    match (sim.events(), bond_gap, wall_gap) {
+        (Some(e), None, None) => Ok(e.rules().clone()),
+        _ => analysis::thresholds::rules_with(sim, bond_gap, wall_gap).map_err(py_err),
+    }
+}
+
+fn live_graph(
+    sim: &Simulation,
+    bond_gap: Option<f64>,
+    wall_gap: Option<f64>,
+) -> PyResult<(ContactGraph, Clusters)> {
+    let rules = live_rules(sim, bond_gap, wall_gap)?;
+    let state = State::of(&sim.config().domain, sim.particles(), sim.walls());
+    let g = analysis::contact_graph(&state, &rules).map_err(py_err)?;
+    let c = analysis::clusters(state.ids, &g).map_err(py_err)?;
+    Ok((g, c))
+}
+
+/// The contact graph of a live simulation as a dict (clusters labelled by particle id).
+pub(crate) fn simulation_contacts<'py>(
+    py: Python<'py>,
+    sim: &Simulation,
+    bond_gap: Option<f64>,
+    wall_gap: Option<f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let (g, c) = live_graph(sim, bond_gap, wall_gap)?;
+    graph_dict(py, g, c)
+}
+
+/// Every event so far as a dict of arrays (`kind` as codes, `kinds` the names).
+pub(crate) fn simulation_events<'py>(
+    py: Python<'py>,
+    sim: &Simulation,
+) -> PyResult<Bound<'py, PyDict>> {
+    let events = sim.events().map_or(&[][..], |e| e.events());
+    let d = PyDict::new(py);
+    d.set_item(
+        "time",
+        events
+            .iter()
+            .map(|e| e.time)
+            .collect::<Vec<_>>()
+            .into_pyarray(py),
+    )?;
+    d.set_item(
+        "step",
+        events
+            .iter()
+            .map(|e| e.step)
+            .collect::<Vec<_>>()
+            .into_pyarray(py),
+    )?;
+    d.set_item(
+        "kind",
+        events
+            .iter()
+            .map(|e| e.kind.code())
+            .collect::<Vec<_>>()
+            .into_pyarray(py),
+    )?;
+    d.set_item(
+        "particle",
+        events
+            .iter()
+            .map(|e| e.particle as i64)
+            .collect::<Vec<_>>()
+            .into_pyarray(py),
+    )?;
+    d.set_item(
+        "other",
+        events
+            .iter()
+            .map(|e| e.other)
+            .collect::<Vec<_>>()
+            .into_pyarray(py),
+    )?;
+    d.set_item(
+        "gap",
+        events
+            .iter()
+            .map(|e| e.gap.unwrap_or(f64::NAN))
+            .collect::<Vec<_>>()
+            .into_pyarray(py),
+    )?;
+    d.set_item("kinds", event_kinds())?;
+    Ok(d)
+}
+
+/// Names of the event kinds in code order.
+#[pyfunction]
+fn event_kinds() -> Vec<&'static str> {
+    EventKind::ALL.iter().map(|k| k.name()).collect()
+}
+
+/// Writes the analysis of the frame just written (attached, cluster, the series) and the
+/// events not yet in the file; returns the graph's coordination for the frame.
+pub(crate) fn frame_analysis(sim: &Simulation) -> PyResult<(Vec<u32>, Clusters)> {
+    let (g, c) = live_graph(sim, None, None)?;
+    Ok((analysis::coordination(&g), c))
+}
+
+/// Appends the events emitted since `written` to the file; updates `written`.
+pub(crate) fn flush_events(
+    writer: &mut RunWriter,
+    sim: &Simulation,
+    written: &mut usize,
+) -> PyResult<()> {
+    let events = sim.events().map_or(&[][..], |e| e.events());
+    let from = (*written).min(events.len());
+    writer.append_events(&events[from..]).map_err(py_err)?;
+    *written = events.len();
+    Ok(())
+}
+
+/// Slab profiles along `axis` from `lo` to `hi` (m) in slabs of `width` (m) over the
+/// cross-section `area` (m², default the domain's): contact pairs (M, 2) and the
+/// coordination of each particle from a contact graph.
+#[pyfunction]
+#[pyo3(signature = (positions, radii, domain, pairs, coordination, axis, lo, hi, width, area=None))]
+#[allow(clippy::too_many_arguments)]
+fn slab_profiles<'py>(
+    py: Python<'py>,
+    positions: PyReadonlyArray2<'_, f64>,
+    radii: PyReadonlyArray1<'_, f64>,
+    domain: &str,
+    pairs: PyReadonlyArray2<'_, i64>,
+    coordination: PyReadonlyArray1<'_, u32>,
+    axis: usize,
+    lo: f64,
+    hi: f64,
+    width: f64,
+    area: Option<f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let x = vec3s(&positions, "positions")?;
+    let domain = domain_from_json(domain)?;
+    let p = pairs.as_array();
+    if p.ncols() != 2 && !p.is_empty() {
+        return Err(PyValueError::new_err(format!(
+            "pairs must have shape (M, 2), got {:?}",
+            p.shape()
+        )));
+    }
+    let n = x.len() as i64;
+    let mut list = Vec::with_capacity(p.nrows());
+    for r in p.rows() {
+        if r[0] < 0 || r[1] < 0 || r[0] >= n || r[1] >= n {
+            return Err(PyValueError::new_err(format!(
+                "pairs: ({}, {}) is not a pair of particle indices 0..{n}",
+                r[0], r[1]
+            )));
+        }
+        list.push([r[0] as u32, r[1] as u32]);
+    }
+    let spec = SlabSpec {
+        axis,
+        lo,
+        hi,
+        width,
+        area,
+    };
+    let prof = analysis::slab_profiles(
+        &domain,
+        &x,
+        radii.as_slice()?,
+        &list,
+        coordination.as_slice()?,
+        &spec,
+    )
+    .map_err(py_err)?;
+    let d = PyDict::new(py);
+    d.set_item("centre", prof.centre.into_pyarray(py))?;
+    d.set_item("lower", prof.lower.into_pyarray(py))?;
+    d.set_item("upper", prof.upper.into_pyarray(py))?;
+    d.set_item("contact_distance", prof.contact_distance.into_pyarray(py))?;
+    d.set_item("coordination", prof.coordination.into_pyarray(py))?;
+    d.set_item("solid_fraction", prof.solid_fraction.into_pyarray(py))?;
+    let count = |v: Vec<usize>| v.into_iter().map(|c| c as i64).collect::<Vec<_>>();
+    d.set_item("n_contacts", count(prof.n_contacts).into_pyarray(py))?;
+    d.set_item("n_particles", count(prof.n_particles).into_pyarray(py))?;
+    Ok(d)
+}
+
+/// Solid fraction of the box [lo, hi] (m) and the method used ("slab" or "box").
+#[pyfunction]
+#[pyo3(signature = (positions, radii, lo, hi, domain=None))]
+fn solid_fraction(
+    positions: PyReadonlyArray2<'_, f64>,
+    radii: PyReadonlyArray1<'_, f64>,
+    lo: [f64; 3],
+    hi: [f64; 3],
+    domain: Option<&str>,
+) -> PyResult<(f64, String)> {
+    let x = vec3s(&positions, "positions")?;
+    let domain = domain.map(domain_from_json).transpose()?;
+    let (phi, method) = analysis::solid_fraction(
+        &x,
+        radii.as_slice()?,
+        &Vec3::from(lo),
+        &Vec3::from(hi),
+        domain.as_ref(),
+    )
+    .map_err(py_err)?;
+    let method = match method {
+        VolumeMethod::Slab(axis) => format!("slab along axis {axis}"),
+        VolumeMethod::Box => "box".to_string(),
+    };
+    Ok((phi, method))
+}
+
+/// η = 1 − N(t)/N(0) of a series of attached counts.
+#[pyfunction]
+fn backwash_efficiency(n_attached: PyReadonlyArray1<'_, f64>) -> PyResult<Vec<f64>> {
+    analysis::backwash_efficiency(n_attached.as_slice()?).map_err(py_err)
+}
+
+/// Adds the analysis functions to the module.
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(contacts, m)?)?;
+    m.add_function(wrap_pyfunction!(slab_profiles, m)?)?;
+    m.add_function(wrap_pyfunction!(solid_fraction, m)?)?;
+    m.add_function(wrap_pyfunction!(backwash_efficiency, m)?)?;
+    m.add_function(wrap_pyfunction!(event_kinds, m)?)?;
+    Ok(())
+}
