@@ -36,6 +36,7 @@ fn config(dt: f64, events: Option<EventSpec>) -> SimulationConfig {
                 normal: Vec3::z(),
             },
             material: pdms,
+            contact_only: false,
         }],
         domain: Domain::new(
             Vec3::zeros(),
