@@ -60,6 +60,7 @@ fn config(n: [usize; 3], colloid_and_lubrication: bool) -> SimulationConfig {
                 normal: Vec3::new(0.0, 0.0, 1.0),
             },
             material: material("pdms", -23.0),
+            contact_only: false,
         }],
         domain: Domain::new(Vec3::zeros(), hi, [true, true, false]).expect("box"),
         interactions: colloid_and_lubrication.then(|| InteractionSpec {
