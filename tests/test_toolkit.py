@@ -276,7 +276,9 @@ def test_backwash_from_a_saved_clog_with_scaled_adhesion(tmp_path: Path) -> None
     )
     n_att = int(np.count_nonzero(sim.contacts().attached))
     weak = cd.DLVO(closest_approach=0.4e-9, hamaker_pp=1.4e-20, hamaker_pw=1.4e-20, scale_pw=0.1)
-    again = cd.Simulation.from_checkpoint(clog, fluid_cell=5e-6, interactions=weak)
+    again = cd.Simulation.from_checkpoint(
+        clog, fluid_cell=5e-6, coupling=cd.Coupling(every=40), interactions=weak
+    )
     assert again.geometry is not None and again.geometry.name == "single_pore"
     assert again.config["interactions"]["scale_pw"] == 0.1
     wash = cd.Backwash([(0, 0), (1e-4, 50e-3), (4e-4, 50e-3)], every=1e-4)

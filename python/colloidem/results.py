@@ -10,11 +10,13 @@ from __future__ import annotations
 import json
 import os
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import h5py
 import numpy as np
 from numpy.typing import NDArray
+
+if TYPE_CHECKING:  # h5py is imported where a file is read: numpy is the one import-time dependency
+    import h5py
 
 
 @dataclass
@@ -37,6 +39,8 @@ class Run:
         if not self.frame_names:
             raise ValueError(f"{self.path} holds no frames")
         name = self.frame_names[k]
+        import h5py
+
         with h5py.File(self.path, "r") as f:
             g = f["frames"][name]
             out: dict[str, Any] = {"time": float(g.attrs["time"]), "step": int(g.attrs["step"])}
@@ -113,6 +117,8 @@ def open(path: str | os.PathLike[str]) -> Run:  # noqa: A001 - mirrors h5py/buil
     path = os.fspath(path)
     if not os.path.exists(path):
         raise ValueError(f"no such run file: {path}")
+    import h5py
+
     with h5py.File(path, "r") as f:
         if "config" not in f:
             raise ValueError(f"{path} is not a colloidem run file (no /config)")
