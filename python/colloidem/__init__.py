@@ -6,8 +6,9 @@ SI units everywhere; °C and mM only through explicitly named keywords
 
 from __future__ import annotations
 
-from . import bc, cli, flows, geometry, materials, plots, sweep, walls
+from . import analysis, bc, cli, flows, geometry, materials, plots, sweep, walls
 from ._core import __version__
+from .analysis import Events
 from .fluid import Coupling, Fluid, FluidGrid, PorousZone
 from .interactions import DLVO, XDLVO
 from .materials import Material, ZetaModel
@@ -36,6 +37,8 @@ __all__ = [
     "cli",
     "sweep",
     "Domain",
+    "Events",
+    "analysis",
     "Lubrication",
     "Microgel",
     "Output",
