@@ -140,8 +140,7 @@ def run(out: Path, quick: bool = False, **params: float) -> dict[str, Any]:
             path=str(folder / "coordination.png"),
         )
     result.update(result["variants"]["base"])
-    write_summary(out, result)
-    return result
+    return write_summary(out, result)
 
 
 if __name__ == "__main__":

@@ -159,8 +159,7 @@ def run(out: Path, quick: bool = False, **params: float) -> dict[str, Any]:
             path=str(out / f"backwash_snapshot_{k:02d}.png"),
             title=f"backwash, t = {fr['time'] * 1e3:.3g} ms (colour: cluster)",
         )
-    write_summary(out, result)
-    return result
+    return write_summary(out, result)
 
 
 if __name__ == "__main__":

@@ -177,8 +177,7 @@ def run(out: Path, quick: bool = False, **params: float) -> dict[str, Any]:
     ax_prof.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(out / "tmp_flux_and_profiles.png", dpi=120)
-    write_summary(out, result)
-    return result
+    return write_summary(out, result)
 
 
 if __name__ == "__main__":

@@ -128,8 +128,7 @@ def run(out: Path, quick: bool = False, **params: float) -> dict[str, Any]:
     ax_dep.legend(fontsize=8)
     fig_dep.tight_layout()
     fig_dep.savefig(out / "deposition.png", dpi=120)
-    write_summary(out, result)
-    return result
+    return write_summary(out, result)
 
 
 if __name__ == "__main__":

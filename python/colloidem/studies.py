@@ -143,11 +143,26 @@ def cake_resistance(
     return pressure_drop / (viscosity * u) - membrane_resistance
 
 
-def write_summary(out: Path, summary: dict[str, Any]) -> Path:
-    """Writes ``summary.json`` (SI units) in ``out`` and returns its path."""
+def write_summary(out: Path, summary: dict[str, Any]) -> dict[str, Any]:
+    """Writes ``summary.json`` (SI units) in ``out``; returns the summary as plain JSON
+    types (numpy numbers converted), which is what a case's ``run`` returns."""
     out.mkdir(parents=True, exist_ok=True)
+    text = json.dumps(summary, indent=2, default=_plain)
     path = out / "summary.json"
     tmp = path.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(summary, indent=2, default=float) + "\n")
+    tmp.write_text(text)
     tmp.replace(path)
-    return path
+    result: dict[str, Any] = json.loads(text)
+    return result
+
+
+def _plain(x: Any) -> Any:
+    if isinstance(x, np.integer):
+        return int(x)
+    if isinstance(x, np.floating):
+        return float(x)
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    if isinstance(x, Path):
+        return str(x)
+    raise TypeError(f"{type(x).__name__} is not JSON")
