@@ -1,7 +1,8 @@
 """Study 1 (SPEC §9.1): clogging of microchannel membrane mimics by 5 µm polystyrene in
 100 mM KCl at 4.5 mm/s and 5 vol % feed — straight, connected and staggered pillars.
 
-Variants (full size; ``--quick`` runs the base variant on a small chip for a few ms):
+The chip starts with its feed channel full of the 5 vol % suspension. Variants (full
+size; ``--quick`` runs the base variant on a small chip for 5 ms):
 ``base`` DLVO with a 0.4 nm closest approach; ``dmin_0.16nm``; ``lubrication`` (minimum
 gap 10 nm); ``lubrication_x0.1`` (interactions scaled by 0.1); ``xdlvo_lubrication``
 (xDLVO with PS γ⁻ = 25 mJ/m², the value that removes the pp barrier at the 200 mM
@@ -30,11 +31,11 @@ PARAMETERS = {
     "feed_fraction": Parameter(0.05, "1", doc="feed volume fraction"),
     "salt_mM": Parameter(100.0, "mM", doc="KCl concentration"),
     "celsius": Parameter(20.0, "degC", doc="temperature"),
-    "duration": Parameter(30e-3, "s", doc="filtration time (quick: at most 3 ms)"),
+    "duration": Parameter(30e-3, "s", doc="filtration time (quick: at most 5 ms)"),
 }
 
 DIAMETER = 5e-6
-QUICK_DURATION = 3e-3
+QUICK_DURATION = 5e-3
 VARIANTS: dict[str, dict[str, Any]] = {
     "base": {"closest_approach": 0.4e-9},
     "dmin_0.16nm": {"closest_approach": 0.16e-9},
@@ -82,8 +83,8 @@ def run_one(
             dt=dt,
             seed=1,
             fluid_cell=DIAMETER,
-            coupling=cd.Coupling(every=40, drag="gidaspow", voidage="divided"),
-            events=cd.Events(every=400),
+            coupling=cd.Coupling(every=20, drag="gidaspow", voidage="divided"),
+            events=cd.Events(every=200),
         )
 
     sim = build(stable_dt(build, speed=10 * p["velocity"]))
@@ -91,7 +92,12 @@ def run_one(
     h5 = out / f"{topology}.h5"
     frames = 6 if quick else 30
     sim.run(
-        cd.Filtration(velocity=p["velocity"], feed_fraction=p["feed_fraction"], duration=duration),
+        cd.Filtration(
+            velocity=p["velocity"],
+            feed_fraction=p["feed_fraction"],
+            duration=duration,
+            prefill=True,
+        ),
         output=cd.Output(h5, every=duration / frames),
     )
     g = sim.contacts()

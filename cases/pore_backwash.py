@@ -75,8 +75,8 @@ def filtration(out: Path, quick: bool, p: dict[str, float]) -> list[Path]:
             dt=dt,
             seed=2,
             fluid_cell=5e-6,
-            coupling=cd.Coupling(every=40, drag="gidaspow"),
-            events=cd.Events(every=400),
+            coupling=cd.Coupling(every=20, drag="gidaspow"),
+            events=cd.Events(every=200),
         )
 
     # the step must also hold for the backwash's fastest flow through the pore
@@ -93,7 +93,10 @@ def filtration(out: Path, quick: bool, p: dict[str, float]) -> list[Path]:
         duration = t - t_prev
         sim.run(
             cd.Filtration(
-                velocity=p["velocity"], feed_fraction=p["feed_fraction"], duration=duration
+                velocity=p["velocity"],
+                feed_fraction=p["feed_fraction"],
+                duration=duration,
+                prefill=k == 0,
             ),
             output=cd.Output(f, every=duration / 8),
         )
@@ -107,7 +110,7 @@ def backwash(state: Path, out: Path, scales: tuple[float, float], quick: bool) -
     sim = cd.Simulation.from_checkpoint(
         state,
         fluid_cell=5e-6,
-        coupling=cd.Coupling(every=40, drag="gidaspow"),
+        coupling=cd.Coupling(every=20, drag="gidaspow"),
         interactions=_interactions(*scales),
     )
     bw = cd.Backwash(cd.Backwash.STUDY_STEPS, time_scale=0.05 if quick else 1.0)

@@ -104,7 +104,7 @@ def run_one(
         feed_height=20e-6 if quick else 40e-6,
     )
     coupling = cd.Coupling(
-        every=40, drag="gidaspow", voidage="divided", min_voidage=0.1 if kind == "gel" else 0.05
+        every=20, drag="gidaspow", voidage="divided", min_voidage=0.1 if kind == "gel" else 0.05
     )
 
     def build(dt: float) -> cd.Simulation:
@@ -120,17 +120,12 @@ def run_one(
 
     speed = tmp / (water.viscosity * R_M)
     sim = build(stable_dt(build, speed=max(10 * speed, 0.05)))
-    # the 30 vol % suspension fills the cell above the membrane at the start
-    lo = (0.0, 0.0, geom.parameters["membrane_surface"])
-    sim.insert_random(
-        sim.config["species"][0]["name"],
-        lo,
-        (w, w, geom.domain.hi[2]),
-        volume_fraction=p["feed_fraction"],
-    )
     duration = min(p["duration"], QUICK_DURATION) if quick else p["duration"]
     name = f"{kind}{'' if kind == 'hard' else f'_{shell_young / 1e3:g}kPa'}_{tmp / MBAR:g}mbar"
-    filt = cd.Filtration(pressure=tmp, feed_fraction=p["feed_fraction"], duration=duration)
+    # the 30 vol % suspension fills the cell above the membrane at the start
+    filt = cd.Filtration(
+        pressure=tmp, feed_fraction=p["feed_fraction"], duration=duration, prefill=True
+    )
     sim.run(filt, output=cd.Output(out / f"{name}.h5", every=duration / 10))
     result = _cake_state(sim, geom)
     result["file"] = str(out / f"{name}.h5")

@@ -63,8 +63,8 @@ def run_one(
             dt=dt,
             seed=3,
             fluid_cell=5e-6,
-            coupling=cd.Coupling(every=40, drag="gidaspow"),
-            events=cd.Events(every=400),
+            coupling=cd.Coupling(every=20, drag="gidaspow"),
+            events=cd.Events(every=200),
         )
 
     sim = build(stable_dt(build, speed=10 * p["velocity"]))
@@ -72,7 +72,12 @@ def run_one(
     tag = f"{particle}_{wall}_{celsius:g}C"
     h5 = out / f"{tag}.h5"
     sim.run(
-        cd.Filtration(velocity=p["velocity"], feed_fraction=p["feed_fraction"], duration=duration),
+        cd.Filtration(
+            velocity=p["velocity"],
+            feed_fraction=p["feed_fraction"],
+            duration=duration,
+            prefill=True,
+        ),
         output=cd.Output(h5, every=duration / 10),
     )
     g = sim.contacts()

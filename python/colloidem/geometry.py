@@ -67,6 +67,9 @@ class Geometry:
     membrane_resistance: float = 0.0
     #: Region whose solid fraction is the clog's (the pore, the pillar array, the cake).
     clog_region: Region | None = None
+    #: Region a filtration with ``prefill=True`` fills with feed at its start (everything
+    #: upstream of the pores, or above the membrane).
+    prefill_region: Region | None = None
     #: Walls the fluid flows through (DEM-only surfaces such as a membrane's face).
     permeable_walls: list[str] = field(default_factory=list)
     #: Free-form parameters the builder was called with (stored in outputs).
@@ -156,6 +159,7 @@ class Geometry:
             "min_opening": self.min_opening if math.isfinite(self.min_opening) else None,
             "open_area": self.open_area,
             "permeable_walls": self.permeable_walls,
+            "prefill_region": self.prefill_region,
         }
 
     def plot(
@@ -219,6 +223,7 @@ def geometry_from_config(run: dict[str, Any], walls: Sequence[dict[str, Any]]) -
         membrane_resistance=float(g["membrane_resistance"]),
         clog_region=region(g["clog_region"]),
         permeable_walls=list(g.get("permeable_walls", [])),
+        prefill_region=region(g.get("prefill_region")),
         parameters=dict(g["parameters"]),
     )
 
@@ -331,6 +336,7 @@ def microchannel_array(
         min_opening=min(w, h),
         open_area=npass * w * h,
         clog_region=((x0, 0.0, 0.0), (x0 + array_length, ly, h)),
+        prefill_region=((0.0, 0.0, 0.0), (x0, ly, h)),
         parameters={
             "topology": topology,
             "passage_width": w,
@@ -385,6 +391,7 @@ def single_pore(
         min_opening=min(w, h),
         open_area=w * h,
         clog_region=((x0, y0, 0.0), (x1, y1, h)),
+        prefill_region=((0.0, 0.0, 0.0), (x0, p, h)),
         parameters={
             "width": w,
             "length": lp,
@@ -436,6 +443,7 @@ def cake_cell(
         membrane_resistance=r,
         clog_region=((0.0, 0.0, z_wall), (w, w, lz - fh)),
         permeable_walls=["membrane"],
+        prefill_region=((0.0, 0.0, z_wall), (w, w, lz)),
         parameters={
             "width": w,
             "height": lz,

@@ -138,7 +138,8 @@ class Filtration(Protocol):
     ``feed_fraction`` (volume fraction of ``species``) in the geometry's feed region by
     random insertion, and particles deleted in its outlet region, every ``every`` s
     (default: the time the flow needs to cross half the feed region, at most
-    :data:`RECORD_EVERY`)."""
+    :data:`RECORD_EVERY`). ``prefill=True`` starts with the geometry's prefill region
+    (upstream of the pores, or above the membrane) full of feed."""
 
     def __init__(
         self,
@@ -149,6 +150,7 @@ class Filtration(Protocol):
         pressure: float | Sequence[tuple[float, float]] | None = None,
         species: str | None = None,
         every: float | None = None,
+        prefill: bool = False,
     ) -> None:
         if (velocity is None) == (pressure is None):
             raise ValueError("give exactly one of velocity (m/s) or pressure (Pa)")
@@ -165,6 +167,7 @@ class Filtration(Protocol):
         self.velocity = None if velocity is None else schedule(velocity, "velocity", "m/s")
         self.pressure = None if pressure is None else schedule(pressure, "pressure", "Pa")
         self.species = species
+        self.prefill = bool(prefill)
         self._every = None if every is None else finite("every", every, "s")
         if self._every is not None and self._every <= 0:
             raise ValueError(f"every = {every} s is out of range: valid is > 0 s")
@@ -207,15 +210,18 @@ class Filtration(Protocol):
         else:
             self.every = self._every
         self._species = species
+        if self.prefill and geom.prefill_region is not None:
+            self._refill(sim, geom.prefill_region)
         self._refill(sim)
 
-    def _refill(self, sim: Simulation) -> int:
-        """Inserts particles in the feed region up to the feed fraction; returns how many."""
+    def _refill(self, sim: Simulation, region: Any = None) -> int:
+        """Inserts particles in the feed region (or ``region``) up to the feed fraction;
+        returns how many."""
         geom = sim.geometry
         assert geom is not None
         if self.feed_fraction <= 0:
             return 0
-        lo, hi = (np.asarray(c, dtype=float) for c in geom.feed_region)
+        lo, hi = (np.asarray(c, dtype=float) for c in (region or geom.feed_region))
         k = sim._species_index(self._species)
         d = sim.config["species"][k]
         body = d["body"]
@@ -262,6 +268,7 @@ class Filtration(Protocol):
             "pressure": self.pressure,
             "species": self.species,
             "every": self.every,
+            "prefill": self.prefill,
         }
 
 
