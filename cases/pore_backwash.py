@@ -142,7 +142,7 @@ def run(out: Path, quick: bool = False, **params: float) -> dict[str, Any]:
         result["variants"][name]["mean"] = {
             "velocity": vel,
             "efficiency": list(np.nanmean(eff, axis=0)),
-            "spread": list(np.nanstd(eff, axis=0)),
+            "spread": list(np.nanstd(eff, axis=0)) if len(eff) > 1 else [0.0] * len(vel),
         }
         curves[name] = [
             {"velocity": v, "efficiency": e}

@@ -1,6 +1,6 @@
 """Study 4 (SPEC §9.4): soft cakes. Microgels (multi-Hertz core–shell contact, SPEC §1.4;
 5 µm shell, 4.15 µm core, shell modulus 50 / 100 / 200 kPa, core 1000 kPa, hydrodynamic
-radius 0.975 a, minimum cell voidage 0.1) against 5 µm hard polystyrene spheres, filtered
+radius 0.975 a, minimum cell voidage 0.1) against 5 µm hard polystyrene spheres (Y = 3.6e8 Pa), filtered
 at constant TMP 10 / 100 / 300 mbar onto the porous membrane (R_M = 2.4e9 1/m over
 15 µm) from a 30 vol % feed, then the two pressure-step protocols (dense cake
 300 → 10 → 300 mbar, loose cake 10 → 300 → 10 mbar, SPEC §7). Contact forces only (the
@@ -40,7 +40,10 @@ QUICK_DURATION = 3e-3
 
 def _species(kind: str, shell_young: float) -> cd.Species:
     if kind == "hard":
-        return cd.Species("hard", diameter=DIAMETER, material=polystyrene("aps"))
+        # Y = 3.6e8 Pa: a tenth of PS's, 3600× the gel shell's; at 300 mbar the cake's
+        # contact forces (≈ Δp d²) overlap it by < 2 % of a radius, while the study's
+        # reduced 3.6e6 Pa would squash it by a third
+        return cd.Species("hard", diameter=DIAMETER, material=polystyrene("aps", young=3.6e8))
     gel = cd.Microgel(shell_diameter=DIAMETER, core_diameter=4.15e-6, shell_young=shell_young)
     return cd.Species("gel", material=polystyrene("aps", young=1e6, poisson=0.3), microgel=gel)
 

@@ -609,7 +609,8 @@ impl Simulation {
 
     /// Inserts particles of `species` at random non-overlapping positions inside the box
     /// [lo, hi] (clear of walls and of every particle, periodic images included): `count`
-    /// of them, or as many as reach `volume_fraction` of the box. Uses the run's seeded
+    /// of them, or as many as reach `volume_fraction` of the box. Centres keep a radius
+    /// from the box faces, except across a periodic axis the box spans. Uses the run's seeded
     /// generator (part of the checkpoint). Fails after `max_attempts` rejected draws.
     pub fn insert_random(
         &mut self,
@@ -643,6 +644,9 @@ impl Simulation {
             }
         }
         let domain = self.config.domain;
+        let wraps: [bool; 3] = std::array::from_fn(|k| {
+            domain.periodic[k] && lo[k] <= domain.lo[k] && hi[k] >= domain.hi[k]
+        });
         let rmax = self.particles.radius.iter().cloned().fold(a, f64::max);
         let mut grid = InsertionGrid::new(domain, 2.0 * rmax);
         for i in 0..self.particles.len() {
@@ -664,7 +668,9 @@ impl Simulation {
             }
             let mut x = Vec3::zeros();
             for k in 0..3 {
-                x[k] = lo[k] + a + (hi[k] - lo[k] - 2.0 * a) * self.rng.random::<f64>();
+                // a region spanning a periodic axis has no faces there: centres anywhere
+                let margin = if wraps[k] { 0.0 } else { a };
+                x[k] = lo[k] + margin + (hi[k] - lo[k] - 2.0 * margin) * self.rng.random::<f64>();
             }
             if !domain.contains(&x) || !grid.free(&x, a) {
                 continue;
