@@ -3,10 +3,10 @@
 //! tabulated colloid forces. Lubrication is collected here and integrated implicitly in
 //! [`crate::integrate`].
 //!
-//! Forces are gathered per particle over a full neighbour list (rayon-parallel above a
-//! size threshold): each pair is evaluated by both partners in the same canonical order
-//! (lower id first), so the two results are exact negatives and the run is identical
-//! for any thread count.
+//! Each pair of the neighbour lists' half list is evaluated once (in the canonical frame
+//! of the lower id), its spring kept in a flat per-pair store ([`PairSprings`]), and
+//! every particle sums its contributions in a fixed order, so the run is identical for
+//! any thread count (see [`compute`]; rayon-parallel above a size threshold).
 
 use rayon::prelude::*;
 
@@ -75,24 +75,36 @@ pub struct LubricatedPair {
 /// Per-particle outputs of the loop.
 #[derive(Clone, Debug, Default)]
 pub struct ParticleOutput {
-    /// Contact histories after this step.
-    pub history: Vec<History>,
-    /// Lubricated partners with a larger id (pairs) and walls, for the implicit update.
+    /// Lubricated pairs with a larger index (owned by the lower index; normal from this
+    /// particle to the partner) and walls, for the implicit update.
     pub lubricated: Vec<LubricatedPair>,
     /// Number of contacts (overlap > 0).
     pub contacts: u32,
     /// Largest overlap of this particle's contacts as a fraction of its radius (a state
     /// far beyond elastic contact means the step is too large).
     pub max_overlap_ratio: f64,
+    /// The wall springs of the previous step while the new ones are computed.
+    wall_previous: Vec<History>,
     /// Scratch buffer of the wall queries.
-    pub wall_scratch: Vec<WallContact>,
+    wall_scratch: Vec<WallContact>,
+}
+
+impl ParticleOutput {
+    /// Counts a contact of overlap `overlap` (m; none when ≤ 0) of a particle of radius `radius`.
+    #[inline(always)]
+    fn record(&mut self, overlap: f64, radius: f64) {
+        if overlap > 0.0 {
+            self.contacts += 1;
+            self.max_overlap_ratio = self.max_overlap_ratio.max(overlap / radius);
+        }
+    }
 }
 
 /// What the loop reads.
 pub struct ForceContext<'a> {
     /// Box and periodicity.
     pub domain: &'a Domain,
-    /// Neighbours.
+    /// Neighbours (built for the current particle order and count).
     pub neighbors: &'a NeighborList,
     /// Pair models, `pair_models[sa * n_species + sb]`.
     pub pair_models: &'a [PairModel],
@@ -102,10 +114,109 @@ pub struct ForceContext<'a> {
     pub walls: &'a [Wall],
     /// Number of species.
     pub n_species: usize,
+    /// Largest [`PairModel::range`] of the pair models, m.
+    pub range: f64,
     /// Time step, s.
     pub dt: f64,
-    /// Histories of the previous step, per particle, sorted by key.
-    pub previous: &'a [Vec<History>],
+    /// Gravity g, m/s²: each particle also gets its buoyant weight (m − ρ_f V) g.
+    pub gravity: Vec3,
+    /// Density ρ_f of the medium, kg/m³ (buoyancy).
+    pub fluid_density: f64,
+}
+
+/// An id-keyed spring: (lower id, higher id, ξ in the frame of the lower id).
+pub type KeyedSpring = (u64, u64, Vec3);
+
+/// The tangential springs ξ of the particle pairs (SPEC §1.2 history), one per slot of the
+/// neighbour lists' half list ([`NeighborList::half_offsets`]), updated in place by the
+/// pair that owns the slot; zero while a pair is not in contact. When the lists are
+/// rebuilt or the particles reordered, inserted or deleted, [`Self::stash`] first moves
+/// the non-zero springs to a list keyed by the ids of the two particles; the next force
+/// evaluation, on the new lists, picks each contact's spring from it (a merge by
+/// (id, id) across rebuilds).
+#[derive(Clone, Debug, Default)]
+pub struct PairSprings {
+    /// ξ per pair slot (frame of the lower id), m.
+    xi: Vec<Vec3>,
+    /// Generation of the neighbour lists whose slots `xi` follows (None: see `pending`).
+    layout: Option<u64>,
+    /// Springs waiting for the next lists, sorted by (lower id, higher id).
+    pending: Vec<KeyedSpring>,
+    /// Per-pair results of the parallel pass, slot-aligned with the half list.
+    buffer: Vec<PairOutput>,
+}
+
+fn pair_key(a: u64, b: u64) -> (u64, u64) {
+    if a < b { (a, b) } else { (b, a) }
+}
+
+impl PairSprings {
+    /// Moves the springs from the slots of `neighbors` (indices as in `ids`, the particle
+    /// ids of that build) to the id-keyed list. Call it before the lists are rebuilt or
+    /// invalidated and before particles are reordered, inserted or deleted; a second call
+    /// before the next force evaluation does nothing.
+    pub fn stash(&mut self, neighbors: &NeighborList, ids: &[u64]) {
+        if self.layout != Some(neighbors.generation()) {
+            return;
+        }
+        let half = neighbors.half_offsets();
+        for i in 0..neighbors.len() {
+            let first = half[i] as usize;
+            for (k, &j) in neighbors.upper_neighbors(i).iter().enumerate() {
+                let xi = self.xi[first + k];
+                if xi != Vec3::zeros() {
+                    let (a, b) = pair_key(ids[i], ids[j as usize]);
+                    self.pending.push((a, b, xi));
+                }
+            }
+        }
+        self.pending.sort_unstable_by_key(|&(a, b, _)| (a, b));
+        self.layout = None;
+    }
+
+    /// Replaces every spring by `springs` (any order; a pair listed twice must carry the
+    /// same spring): e.g. from a checkpoint.
+    pub fn set(&mut self, mut springs: Vec<KeyedSpring>) {
+        springs.sort_unstable_by_key(|&(a, b, _)| (a, b));
+        springs.dedup_by_key(|&mut (a, b, _)| (a, b));
+        self.pending = springs;
+        self.layout = None;
+        self.xi.clear();
+    }
+
+    /// The non-zero springs as (lower id, higher id, ξ), for particles with ids `ids`
+    /// (indices as in the last build of `neighbors`).
+    pub fn springs(&self, neighbors: &NeighborList, ids: &[u64]) -> Vec<KeyedSpring> {
+        if self.layout != Some(neighbors.generation()) {
+            return self.pending.clone();
+        }
+        let half = neighbors.half_offsets();
+        let mut out = Vec::new();
+        for i in 0..neighbors.len() {
+            let first = half[i] as usize;
+            for (k, &j) in neighbors.upper_neighbors(i).iter().enumerate() {
+                let xi = self.xi[first + k];
+                if xi != Vec3::zeros() {
+                    let (a, b) = pair_key(ids[i], ids[j as usize]);
+                    out.push((a, b, xi));
+                }
+            }
+        }
+        out
+    }
+}
+
+/// What a pair contributes, in its slot of the half list.
+#[derive(Clone, Copy, Debug, Default)]
+struct PairOutput {
+    /// Force on the first (lower-index) particle, N; −that on the second.
+    force: Vec3,
+    /// Torque on the first particle, N m.
+    torque_first: Vec3,
+    /// Torque on the second particle, N m.
+    torque_second: Vec3,
+    /// Overlap when in contact, m; 0 otherwise.
+    overlap: f64,
 }
 
 fn find(history: &[History], key: u64) -> Vec3 {
@@ -151,6 +262,7 @@ fn multi_hertz_contact(
 
 /// Contact of two bodies seen from body `a` (canonical order).
 #[allow(clippy::too_many_arguments)]
+#[inline]
 fn contact_force(
     model: &PairModel,
     n: &Vec3,
@@ -174,10 +286,7 @@ fn contact_force(
     };
     let (approach, v_t) = contact_velocity(va, vb, wa, wb, arm_a, arm_b, n);
     let (normal, (k_t, gamma_t)) = match &model.multi_hertz {
-        None => (
-            model.hertz.normal(overlap, approach),
-            model.hertz.tangential_coefficients(overlap),
-        ),
+        None => model.hertz.normal_and_tangential(overlap, approach),
         Some(mh) => multi_hertz_contact(model, mh, contact_distance, overlap, approach),
     };
     let cap = model.hertz.friction * normal.total.max(0.0);
@@ -193,90 +302,120 @@ fn contact_force(
     (-normal.total * n + f_t, f_t, m_r)
 }
 
-fn particle_forces(
+fn find_keyed(springs: &[KeyedSpring], key: (u64, u64)) -> Vec3 {
+    match springs.binary_search_by_key(&key, |&(a, b, _)| (a, b)) {
+        Ok(k) => springs[k].2,
+        Err(_) => Vec3::zeros(),
+    }
+}
+
+/// Evaluates the pair (i, j > i) of the half list: contact (in the canonical frame of the
+/// lower id, so that the spring is frame-independent) and colloid forces, with the spring
+/// `xi` of its slot updated in place (or taken from `pending` on new lists), and the
+/// lubricated pair appended to `lubricated`. None when the pair is out of range.
+#[inline(always)]
+fn pair_forces(
+    (i, j): (usize, usize),
+    p: &ParticleSet,
+    ctx: &ForceContext<'_>,
+    xi: &mut Vec3,
+    pending: Option<&[KeyedSpring]>,
+    lubricated: &mut Vec<LubricatedPair>,
+) -> Option<PairOutput> {
+    let d = ctx.domain.minimum_image(p.x[j] - p.x[i]);
+    let r2 = d.norm_squared();
+    // cheap rejection of the skin entries, with a margin so that the exact test decides
+    let reach = p.radius[i] + p.radius[j] + ctx.range;
+    if r2 > reach * reach * (1.0 + 1e-9) {
+        *xi = Vec3::zeros();
+        return None;
+    }
+    let r = r2.sqrt();
+    let gap = r - p.radius[i] - p.radius[j];
+    let (si, sj) = (p.species[i] as usize, p.species[j] as usize);
+    let (lo, hi) = if si <= sj { (si, sj) } else { (sj, si) };
+    let model = &ctx.pair_models[lo * ctx.n_species + hi];
+    if gap > model.range() || r == 0.0 {
+        *xi = Vec3::zeros();
+        return None;
+    }
+    // canonical frame: a = lower id
+    let i_is_a = p.id[i] < p.id[j];
+    let (a, b) = if i_is_a { (i, j) } else { (j, i) };
+    let n_ab = if i_is_a { d / r } else { -d / r };
+    let sign = if i_is_a { 1.0 } else { -1.0 };
+    let mut f_a = Vec3::zeros();
+    if let Some(table) = &model.colloid {
+        f_a -= table.force(gap) * n_ab;
+    }
+    let mut out = PairOutput::default();
+    if gap < 0.0 {
+        let mut spring = match pending {
+            None => *xi,
+            Some(list) => find_keyed(list, pair_key(p.id[i], p.id[j])),
+        };
+        let (f_c, f_t, m_r) = contact_force(
+            model,
+            &n_ab,
+            gap,
+            (&p.v[a], &p.v[b]),
+            (&p.w[a], &p.w[b]),
+            (p.radius[a], p.radius[b]),
+            (p.inertia[a], p.inertia[b]),
+            &mut spring,
+            ctx.dt,
+        );
+        *xi = spring;
+        f_a += f_c;
+        // torque on k: arm_k n_ab × F_t,a + sign_k M_r,a (SPEC §1.2–1.3)
+        let m = n_ab.cross(&f_t);
+        out.torque_first = (p.radius[i] + 0.5 * gap) * m + sign * m_r;
+        out.torque_second = (p.radius[j] + 0.5 * gap) * m + (-sign) * m_r;
+        out.overlap = -gap;
+    } else {
+        *xi = Vec3::zeros();
+    }
+    if let Some(lub) = &model.lubrication
+        && gap <= lub.range()
+    {
+        lubricated.push(LubricatedPair {
+            other: j,
+            normal: d / r,
+            coefficient: lub.coefficient(gap),
+        });
+    }
+    out.force = sign * f_a;
+    Some(out)
+}
+
+/// Adds the wall forces and torques of particle `i` (wall springs `springs`, replaced by
+/// this step's) and its buoyant weight to `force`, `torque`, one contribution at a time.
+fn wall_and_body_forces(
     i: usize,
     p: &ParticleSet,
     ctx: &ForceContext<'_>,
     out: &mut ParticleOutput,
-) -> (Vec3, Vec3) {
-    out.history.clear();
-    out.lubricated.clear();
-    out.contacts = 0;
-    out.max_overlap_ratio = 0.0;
-    let (mut force, mut torque) = (Vec3::zeros(), Vec3::zeros());
-    let previous = &ctx.previous[i];
-    for &j in ctx.neighbors.neighbors(i) {
-        let j = j as usize;
-        let d = ctx.domain.minimum_image(p.x[j] - p.x[i]);
-        let r = d.norm();
-        let gap = r - p.radius[i] - p.radius[j];
-        let (si, sj) = (p.species[i] as usize, p.species[j] as usize);
-        let (lo, hi) = if si <= sj { (si, sj) } else { (sj, si) };
-        let model = &ctx.pair_models[lo * ctx.n_species + hi];
-        if gap > model.range() || r == 0.0 {
-            continue;
-        }
-        // canonical frame: a = lower id
-        let i_is_a = p.id[i] < p.id[j];
-        let (a, b) = if i_is_a { (i, j) } else { (j, i) };
-        let n_ab = if i_is_a { d / r } else { -d / r };
-        let sign = if i_is_a { 1.0 } else { -1.0 };
-        let mut f_a = Vec3::zeros();
-        if let Some(table) = &model.colloid {
-            f_a -= table.force(gap) * n_ab;
-        }
-        if gap < 0.0 {
-            out.contacts += 1;
-            out.max_overlap_ratio = out.max_overlap_ratio.max(-gap / p.radius[i]);
-            let key = p.id[j];
-            let mut xi = find(previous, key);
-            let (f_c, f_t, m_r) = contact_force(
-                model,
-                &n_ab,
-                gap,
-                (&p.v[a], &p.v[b]),
-                (&p.w[a], &p.w[b]),
-                (p.radius[a], p.radius[b]),
-                (p.inertia[a], p.inertia[b]),
-                &mut xi,
-                ctx.dt,
-            );
-            f_a += f_c;
-            out.history.push(History { key, xi });
-            let arm_i = p.radius[i] + 0.5 * gap;
-            // torque on i: arm_i n_ij × F_t,i with n_ij = sign n_ab and F_t,i = sign F_t,a
-            torque += arm_i * n_ab.cross(&f_t) + sign * m_r;
-        }
-        if let Some(lub) = &model.lubrication
-            && gap <= lub.range()
-            && i_is_a
-        {
-            out.lubricated.push(LubricatedPair {
-                other: j,
-                normal: n_ab,
-                coefficient: lub.coefficient(gap),
-            });
-        }
-        force += sign * f_a;
-    }
-    // walls
+    springs: &mut Vec<History>,
+    (force, torque): (&mut Vec3, &mut Vec3),
+) {
+    std::mem::swap(springs, &mut out.wall_previous);
+    springs.clear();
     let si = p.species[i] as usize;
     for (w, wall) in ctx.walls.iter().enumerate() {
         let model = &ctx.wall_models[si * ctx.walls.len() + w];
         let reach = p.radius[i] + model.range().max(0.0);
-        let mut scratch = std::mem::take(&mut out.wall_scratch);
-        wall.contacts(&p.x[i], reach, &mut scratch);
-        for (k, c) in scratch.iter().enumerate() {
+        wall.contacts(&p.x[i], reach, &mut out.wall_scratch);
+        for (k, c) in out.wall_scratch.iter().enumerate() {
             let gap = c.distance - p.radius[i];
             let n = c.normal;
             if let Some(table) = &model.colloid {
-                force -= table.force(gap) * n;
+                *force -= table.force(gap) * n;
             }
             if gap < 0.0 {
                 out.contacts += 1;
                 out.max_overlap_ratio = out.max_overlap_ratio.max(-gap / p.radius[i]);
                 let key = wall_key(w, k);
-                let mut xi = find(previous, key);
+                let mut xi = find(&out.wall_previous, key);
                 let zero = Vec3::zeros();
                 let (f_c, f_t, m_r) = contact_force(
                     model,
@@ -289,9 +428,10 @@ fn particle_forces(
                     &mut xi,
                     ctx.dt,
                 );
-                force += f_c;
-                out.history.push(History { key, xi });
-                torque += (p.radius[i] + 0.5 * gap) * n.cross(&f_t) + m_r;
+                *force += f_c;
+                // keys grow with (wall, contact): the list stays sorted
+                springs.push(History { key, xi });
+                *torque += (p.radius[i] + 0.5 * gap) * n.cross(&f_t) + m_r;
             }
             if let Some(lub) = &model.lubrication
                 && gap <= lub.range()
@@ -303,37 +443,193 @@ fn particle_forces(
                 });
             }
         }
-        out.wall_scratch = scratch;
     }
-    out.history.sort_unstable_by_key(|h| h.key);
-    (force, torque)
+    if ctx.gravity != Vec3::zeros() {
+        let volume = 4.0 / 3.0 * std::f64::consts::PI * p.radius[i].powi(3);
+        *force += (p.mass[i] - ctx.fluid_density * volume) * ctx.gravity;
+    }
 }
 
-/// Computes contact and colloid forces and torques of every particle into `p.f`, `p.t`
-/// (overwritten), and the per-particle outputs.
-pub fn compute(p: &mut ParticleSet, ctx: &ForceContext<'_>, outputs: &mut [ParticleOutput]) {
+/// Particles per parallel task (fixed; results never depend on it).
+const CHUNK: usize = 256;
+
+/// Phase A of the parallel loop over the particles `lo..hi` (their pair slots, outputs):
+/// every pair of the half list into its slot, split recursively into tasks of ≤ `CHUNK`
+/// particles.
+#[allow(clippy::too_many_arguments)]
+fn pairs_into_slots(
+    (lo, hi): (usize, usize),
+    p: &ParticleSet,
+    ctx: &ForceContext<'_>,
+    pending: Option<&[KeyedSpring]>,
+    xi: &mut [Vec3],
+    slots: &mut [PairOutput],
+    outputs: &mut [ParticleOutput],
+) {
+    let half = ctx.neighbors.half_offsets();
+    if hi - lo <= CHUNK {
+        let base = half[lo] as usize;
+        for (i, out) in (lo..hi).zip(outputs.iter_mut()) {
+            out.lubricated.clear();
+            let first = half[i] as usize - base;
+            for (k, &j) in ctx.neighbors.upper_neighbors(i).iter().enumerate() {
+                let s = first + k;
+                slots[s] = pair_forces(
+                    (i, j as usize),
+                    p,
+                    ctx,
+                    &mut xi[s],
+                    pending,
+                    &mut out.lubricated,
+                )
+                .unwrap_or_default();
+            }
+        }
+        return;
+    }
+    let mid = lo + ((hi - lo) / 2).div_ceil(CHUNK) * CHUNK;
+    let cut = (half[mid] - half[lo]) as usize;
+    let (xi_lo, xi_hi) = xi.split_at_mut(cut);
+    let (slots_lo, slots_hi) = slots.split_at_mut(cut);
+    let (out_lo, out_hi) = outputs.split_at_mut(mid - lo);
+    rayon::join(
+        || pairs_into_slots((lo, mid), p, ctx, pending, xi_lo, slots_lo, out_lo),
+        || pairs_into_slots((mid, hi), p, ctx, pending, xi_hi, slots_hi, out_hi),
+    );
+}
+
+/// Computes contact, colloid and wall forces, torques and buoyant weights of every
+/// particle into `p.f`, `p.t` (overwritten), the per-particle outputs, and advances the
+/// pair springs `springs` and the wall springs `wall_springs` (one list per particle).
+///
+/// Each pair of the half list is evaluated once. Every particle sums its contributions in
+/// a fixed order — its pairs in ascending partner index (partners below it, then above
+/// it), then its walls one by one, then its weight — whether the loop runs serially
+/// (scattering each pair to both partners while sweeping the particles in index order) or
+/// in parallel (phase A: each pair into its slot; phase B: each particle gathers its
+/// slots): the forces are bit-identical for any thread count. A pair out of range
+/// contributes nothing (an exact zero, which leaves the sums unchanged).
+///
+/// Returns the largest [`ParticleOutput::max_overlap_ratio`].
+pub fn compute(
+    p: &mut ParticleSet,
+    ctx: &ForceContext<'_>,
+    springs: &mut PairSprings,
+    outputs: &mut [ParticleOutput],
+    wall_springs: &mut [Vec<History>],
+) -> f64 {
     let n = p.len();
+    debug_assert_eq!(ctx.neighbors.len(), n);
+    let half = ctx.neighbors.half_offsets();
+    let nslots = half[n] as usize;
+    let PairSprings {
+        xi,
+        layout,
+        pending,
+        buffer,
+    } = springs;
+    let fresh = *layout != Some(ctx.neighbors.generation());
+    if fresh {
+        xi.clear();
+        xi.resize(nslots, Vec3::zeros());
+    }
+    let pending_ref = fresh.then_some(&pending[..]);
     let mut f = std::mem::take(&mut p.f);
     let mut t = std::mem::take(&mut p.t);
     let state: &ParticleSet = p;
-    let body = |(i, ((fi, ti), out)): (usize, ((&mut Vec3, &mut Vec3), &mut ParticleOutput))| {
-        let (force, torque) = particle_forces(i, state, ctx, out);
-        *fi = force;
-        *ti = torque;
-    };
-    if n >= PARALLEL_THRESHOLD {
+    let worst = if n >= PARALLEL_THRESHOLD && rayon::current_num_threads() > 1 {
+        buffer.resize(nslots, PairOutput::default());
+        pairs_into_slots(
+            (0, n),
+            state,
+            ctx,
+            pending_ref,
+            &mut xi[..nslots],
+            &mut buffer[..nslots],
+            outputs,
+        );
+        let slots: &[PairOutput] = buffer;
         f.par_iter_mut()
             .zip(t.par_iter_mut())
             .zip(outputs.par_iter_mut())
+            .zip(wall_springs.par_iter_mut())
             .enumerate()
-            .for_each(body);
+            .with_min_len(CHUNK)
+            .map(|(i, (((fi, ti), out), walls))| {
+                let (mut force, mut torque) = (Vec3::zeros(), Vec3::zeros());
+                out.contacts = 0;
+                out.max_overlap_ratio = 0.0;
+                let radius = state.radius[i];
+                for &s in ctx.neighbors.lower_neighbors(i).1 {
+                    let po = &slots[s as usize];
+                    force -= po.force;
+                    torque += po.torque_second;
+                    out.record(po.overlap, radius);
+                }
+                for po in &slots[half[i] as usize..half[i + 1] as usize] {
+                    force += po.force;
+                    torque += po.torque_first;
+                    out.record(po.overlap, radius);
+                }
+                wall_and_body_forces(i, state, ctx, out, walls, (&mut force, &mut torque));
+                *fi = force;
+                *ti = torque;
+                out.max_overlap_ratio
+            })
+            .reduce(|| 0.0, f64::max)
     } else {
-        f.iter_mut()
-            .zip(t.iter_mut())
-            .zip(outputs.iter_mut())
-            .enumerate()
-            .for_each(body);
+        for ((fi, ti), out) in f.iter_mut().zip(t.iter_mut()).zip(outputs.iter_mut()) {
+            *fi = Vec3::zeros();
+            *ti = Vec3::zeros();
+            out.contacts = 0;
+            out.max_overlap_ratio = 0.0;
+        }
+        let mut worst = 0.0f64;
+        for i in 0..n {
+            let first = half[i] as usize;
+            let mut lubricated = std::mem::take(&mut outputs[i].lubricated);
+            lubricated.clear();
+            for (k, &j) in ctx.neighbors.upper_neighbors(i).iter().enumerate() {
+                let j = j as usize;
+                let s = first + k;
+                if let Some(po) = pair_forces(
+                    (i, j),
+                    state,
+                    ctx,
+                    &mut xi[s],
+                    pending_ref,
+                    &mut lubricated,
+                ) {
+                    f[i] += po.force;
+                    t[i] += po.torque_first;
+                    f[j] -= po.force;
+                    t[j] += po.torque_second;
+                    outputs[i].record(po.overlap, state.radius[i]);
+                    outputs[j].record(po.overlap, state.radius[j]);
+                }
+            }
+            outputs[i].lubricated = lubricated;
+            let (mut force, mut torque) = (f[i], t[i]);
+            wall_and_body_forces(
+                i,
+                state,
+                ctx,
+                &mut outputs[i],
+                &mut wall_springs[i],
+                (&mut force, &mut torque),
+            );
+            f[i] = force;
+            t[i] = torque;
+            // particle i has all its contributions now
+            worst = worst.max(outputs[i].max_overlap_ratio);
+        }
+        worst
+    };
+    if fresh {
+        pending.clear();
+        *layout = Some(ctx.neighbors.generation());
     }
     p.f = f;
     p.t = t;
+    worst
 }

@@ -12,23 +12,128 @@
 //! impulse. It is unconditionally stable, reaches the quasi-steady squeeze-film speed
 //! a m*/c when c h/m* ≫ 1, and conserves momentum exactly.
 
+use rayon::prelude::*;
+
 use crate::Vec3;
+use crate::domain::Domain;
 use crate::forces::ParticleOutput;
 use crate::particles::ParticleSet;
 
-/// Drift: x += v dt.
-pub fn drift(p: &mut ParticleSet, dt: f64) {
-    for i in 0..p.len() {
-        p.x[i] += p.v[i] * dt;
+/// Particle count from which the kick and drift passes run in parallel (when the pool
+/// has more than one thread): below it a fork-join costs more than the memory-bound pass.
+pub const PARALLEL_THRESHOLD: usize = 8192;
+
+/// Particles per parallel task of the passes.
+const CHUNK: usize = 1024;
+
+fn parallel(n: usize) -> bool {
+    n >= PARALLEL_THRESHOLD && rayon::current_num_threads() > 1
+}
+
+/// Half kick of one particle: v += F dt/(2m), ω += T dt/(2I).
+#[inline(always)]
+fn kick(v: &mut Vec3, w: &mut Vec3, (f, t): (&Vec3, &Vec3), (m, inertia): (f64, f64), dt: f64) {
+    *v += f * (0.5 * dt / m);
+    *w += t * (0.5 * dt / inertia);
+}
+
+/// 0 when every component is finite, NaN otherwise (0 · ±∞ and 0 · NaN are NaN).
+#[inline(always)]
+fn probe(a: &Vec3, b: &Vec3, c: &Vec3) -> f64 {
+    (a + b + c).sum() * 0.0
+}
+
+/// Applies `body(x, v, w, f, t, m, I)` to every particle, in parallel above the threshold.
+fn for_each_particle<F>(p: &mut ParticleSet, body: F)
+where
+    F: Fn(&mut Vec3, &mut Vec3, &mut Vec3, (&Vec3, &Vec3), (f64, f64)) + Sync,
+{
+    let n = p.len();
+    let (x, v, w) = (&mut p.x, &mut p.v, &mut p.w);
+    let (f, t, m, inertia) = (&p.f, &p.t, &p.mass, &p.inertia);
+    if parallel(n) {
+        x.par_iter_mut()
+            .zip(v.par_iter_mut())
+            .zip(w.par_iter_mut())
+            .zip(f.par_iter().zip(t.par_iter()))
+            .zip(m.par_iter().zip(inertia.par_iter()))
+            .with_min_len(CHUNK)
+            .for_each(|((((x, v), w), (f, t)), (m, i))| body(x, v, w, (f, t), (*m, *i)));
+    } else {
+        for k in 0..n {
+            body(
+                &mut x[k],
+                &mut v[k],
+                &mut w[k],
+                (&f[k], &t[k]),
+                (m[k], inertia[k]),
+            );
+        }
     }
+}
+
+/// Drift x += v dt, then positions wrapped into the box along periodic axes.
+pub fn drift(p: &mut ParticleSet, dt: f64, domain: &Domain) {
+    for_each_particle(p, |x, v, _, _, _| {
+        *x += *v * dt;
+        domain.wrap(x);
+    });
 }
 
 /// Half kick of velocity Verlet with the current forces and torques over dt/2.
 pub fn half_kick(p: &mut ParticleSet, dt: f64) {
-    for i in 0..p.len() {
-        p.v[i] += p.f[i] * (0.5 * dt / p.mass[i]);
-        p.w[i] += p.t[i] * (0.5 * dt / p.inertia[i]);
-    }
+    for_each_particle(p, |_, v, w, ft, mi| kick(v, w, ft, mi, dt));
+}
+
+/// [`half_kick`] then [`drift`] in one pass (no lubrication between them).
+pub fn kick_drift(p: &mut ParticleSet, dt: f64, domain: &Domain) {
+    for_each_particle(p, |x, v, w, ft, mi| {
+        kick(v, w, ft, mi, dt);
+        *x += *v * dt;
+        domain.wrap(x);
+    });
+}
+
+/// Whether every position, velocity and angular velocity is finite.
+pub fn is_finite(p: &ParticleSet) -> bool {
+    let s: f64 = if parallel(p.len()) {
+        (p.x.par_iter(), p.v.par_iter(), p.w.par_iter())
+            .into_par_iter()
+            .with_min_len(CHUNK)
+            .map(|(x, v, w)| probe(x, v, w))
+            .sum()
+    } else {
+        (0..p.len()).map(|k| probe(&p.x[k], &p.v[k], &p.w[k])).sum()
+    };
+    s == 0.0
+}
+
+/// [`half_kick`] and then [`is_finite`] in one pass.
+pub fn half_kick_is_finite(p: &mut ParticleSet, dt: f64) -> bool {
+    let n = p.len();
+    let (x, v, w) = (&p.x, &mut p.v, &mut p.w);
+    let (f, t, m, inertia) = (&p.f, &p.t, &p.mass, &p.inertia);
+    let s: f64 = if parallel(n) {
+        v.par_iter_mut()
+            .zip(w.par_iter_mut())
+            .zip(x.par_iter())
+            .zip(f.par_iter().zip(t.par_iter()))
+            .zip(m.par_iter().zip(inertia.par_iter()))
+            .with_min_len(CHUNK)
+            .map(|((((v, w), x), ft), (m, i))| {
+                kick(v, w, ft, (*m, *i), dt);
+                probe(x, v, w)
+            })
+            .sum()
+    } else {
+        let mut s = 0.0;
+        for k in 0..n {
+            kick(&mut v[k], &mut w[k], (&f[k], &t[k]), (m[k], inertia[k]), dt);
+            s += probe(&x[k], &v[k], &w[k]);
+        }
+        s
+    };
+    s == 0.0
 }
 
 /// The implicit (exact-exponential) lubrication update over a time `h` (half a step),

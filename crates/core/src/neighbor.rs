@@ -9,6 +9,11 @@
 //! (covers every pair within `r_i + r_j + range`) until some particle has moved more than
 //! `skin / 2` since the build, which [`NeighborList::needs_rebuild`] checks cheaply.
 //!
+//! Each build also numbers the unordered pairs (a *half list*: the pairs (i, j > i) in CSR
+//! order get consecutive slots) and records for every entry of the full list the slot of
+//! its pair, so that a force loop can evaluate each pair once into its slot and every
+//! particle can then sum its pairs in ascending partner order (see `crate::forces`).
+//!
 //! # Cell grid
 //! The grid has cells of edge ≥ `2·r_max + range + skin` on every axis, so every listed
 //! pair lies in the same or adjacent cells (a 27-cell stencil). Along a periodic axis with
@@ -271,6 +276,19 @@ pub struct NeighborList {
     counts: Vec<u32>,
     /// Parallel build: neighbour indices per chunk of `CHUNK` particles.
     chunks: Vec<Vec<u32>>,
+    /// Per particle: CSR position of its first neighbour with a larger index.
+    upper_start: Vec<u32>,
+    /// Half list: the pairs (i, j > i) numbered in CSR order; pair slots of particle i are
+    /// `half_offsets[i]..half_offsets[i + 1]`.
+    half_offsets: Vec<u32>,
+    /// Per CSR entry (i, j): the pair slot of {i, j}.
+    pair_slot: Vec<u32>,
+    /// Scratch of the half-list build: per particle, the next lower entry to fill.
+    fill: Vec<u32>,
+    /// Set by [`Self::invalidate`]: the lists no longer match the particles.
+    stale: bool,
+    /// Changes at every build and invalidation (identifies the pair-slot layout).
+    generation: u64,
 }
 
 impl NeighborList {
@@ -287,7 +305,28 @@ impl NeighborList {
             grid: Grid::default(),
             counts: Vec::new(),
             chunks: Vec::new(),
+            upper_start: Vec::new(),
+            half_offsets: vec![0],
+            pair_slot: Vec::new(),
+            fill: Vec::new(),
+            stale: false,
+            generation: 0,
         })
+    }
+
+    /// Forces the next [`Self::needs_rebuild`] to answer true (particles were inserted,
+    /// deleted or reordered: the indices of the lists no longer match).
+    pub fn invalidate(&mut self) {
+        self.stale = true;
+        self.generation += 1;
+        self.reference.clear();
+        self.offsets.clear();
+        self.offsets.push(0);
+        self.indices.clear();
+        self.half_offsets.clear();
+        self.half_offsets.push(0);
+        self.upper_start.clear();
+        self.pair_slot.clear();
     }
 
     /// Sets the particle count from which the build runs in parallel (default
@@ -354,10 +393,46 @@ impl NeighborList {
         } else {
             self.gather_serial(n)?;
         }
+        self.build_half(n);
         self.reference.clear();
         self.reference.extend_from_slice(positions);
         self.builds += 1;
+        self.generation += 1;
+        self.stale = false;
         Ok(())
+    }
+
+    /// Numbers the unordered pairs: the pairs (i, j > i) of each particle's (ascending)
+    /// list, in CSR order, get consecutive slots, and every entry of the full list records
+    /// the slot of its pair. Particle j's entries below j are the pairs (i < j, j) in
+    /// ascending i, met in that order by the sweep over i: one pass, O(pairs).
+    fn build_half(&mut self, n: usize) {
+        self.upper_start.clear();
+        self.half_offsets.clear();
+        self.half_offsets.push(0);
+        self.fill.clear();
+        let mut slots = 0u32;
+        for i in 0..n {
+            let (a, b) = (self.offsets[i] as usize, self.offsets[i + 1] as usize);
+            let lower = self.indices[a..b].partition_point(|&j| (j as usize) < i);
+            self.upper_start.push((a + lower) as u32);
+            self.fill.push(a as u32);
+            slots += (b - a - lower) as u32;
+            self.half_offsets.push(slots);
+        }
+        self.pair_slot.resize(self.indices.len(), 0);
+        for i in 0..n {
+            let (u, b) = (self.upper_start[i] as usize, self.offsets[i + 1] as usize);
+            let first = self.half_offsets[i] as usize;
+            for k in u..b {
+                let s = (first + k - u) as u32;
+                let j = self.indices[k] as usize;
+                self.pair_slot[k] = s;
+                self.pair_slot[self.fill[j] as usize] = s;
+                self.fill[j] += 1;
+            }
+        }
+        debug_assert!((0..n).all(|j| self.fill[j] == self.upper_start[j]));
     }
 
     /// Validates the box and chooses the cells.
@@ -539,9 +614,10 @@ impl NeighborList {
     }
 
     /// True once any particle moved more than skin/2 (minimum image) since the last build,
-    /// or the particle count changed (or nothing was built yet, or a position is not finite).
+    /// or the particle count changed, or [`Self::invalidate`] was called (or nothing was built
+    /// yet, or a position is not finite).
     pub fn needs_rebuild(&self, domain: &Domain, positions: &[Vec3]) -> bool {
-        if self.builds == 0 || positions.len() != self.reference.len() {
+        if self.builds == 0 || self.stale || positions.len() != self.reference.len() {
             return true;
         }
         let lim2 = 0.25 * self.skin * self.skin;
@@ -566,6 +642,27 @@ impl NeighborList {
     #[inline]
     pub fn neighbors(&self, i: usize) -> &[u32] {
         &self.indices[self.offsets[i] as usize..self.offsets[i + 1] as usize]
+    }
+
+    /// Neighbours of particle `i` with a larger index (ascending): its pairs of the half
+    /// list, in pair slots `half_offsets()[i]..half_offsets()[i + 1]`.
+    #[inline]
+    pub fn upper_neighbors(&self, i: usize) -> &[u32] {
+        &self.indices[self.upper_start[i] as usize..self.offsets[i + 1] as usize]
+    }
+
+    /// Neighbours of particle `i` with a smaller index (ascending) and the pair slot of
+    /// each, as (index, slot) slices of equal length.
+    #[inline]
+    pub fn lower_neighbors(&self, i: usize) -> (&[u32], &[u32]) {
+        let (a, u) = (self.offsets[i] as usize, self.upper_start[i] as usize);
+        (&self.indices[a..u], &self.pair_slot[a..u])
+    }
+
+    /// Half-list offsets: pair slots of particle i (its pairs with larger indices) are
+    /// `half_offsets()[i]..half_offsets()[i + 1]`; the last entry is the number of pairs.
+    pub fn half_offsets(&self) -> &[u32] {
+        &self.half_offsets
     }
 
     /// CSR offsets: the neighbours of `i` are `indices()[offsets()[i]..offsets()[i + 1]]`.
@@ -596,6 +693,12 @@ impl NeighborList {
     /// The skin, m.
     pub fn skin(&self) -> f64 {
         self.skin
+    }
+
+    /// Identifies the current lists (and so the pair-slot layout of the half list): it
+    /// changes at every build and [`Self::invalidate`].
+    pub fn generation(&self) -> u64 {
+        self.generation
     }
 
     /// Number of builds so far.
@@ -786,6 +889,29 @@ mod tests {
             }
         }
         assert_eq!(nl.indices.len() % 2, 0);
+        // the half list: every unordered pair once, in the slots of its lower index, and
+        // every lower entry pointing at the slot of its pair
+        let half = nl.half_offsets();
+        assert_eq!(half.len(), n + 1);
+        assert_eq!(half[n] as usize, nl.pair_count());
+        for i in 0..n {
+            let upper: Vec<u32> = nl
+                .neighbors(i)
+                .iter()
+                .copied()
+                .filter(|&j| j as usize > i)
+                .collect();
+            assert_eq!(nl.upper_neighbors(i), &upper[..], "upper list of {i}");
+            assert_eq!((half[i + 1] - half[i]) as usize, upper.len());
+            let (lower, slots) = nl.lower_neighbors(i);
+            assert_eq!(lower.len() + upper.len(), nl.neighbors(i).len());
+            for (&j, &s) in lower.iter().zip(slots) {
+                let j = j as usize;
+                assert!(j < i);
+                assert!(half[j] <= s && s < half[j + 1], "slot {s} of ({j}, {i})");
+                assert_eq!(nl.upper_neighbors(j)[(s - half[j]) as usize] as usize, i);
+            }
+        }
     }
 
     fn assert_matches_brute(nl: &NeighborList, d: &Domain, x: &[Vec3], r: &[f64], extra: f64) {
@@ -952,6 +1078,24 @@ mod tests {
         nl.build(&d, &x, &r, 0.0).unwrap();
         assert_eq!(nl.cells(), [1, 1, 1]);
         assert_matches_brute(&nl, &d, &x, &r, 0.5);
+    }
+
+    #[test]
+    fn invalidate_forces_a_rebuild_and_a_new_generation() {
+        let d = Domain::new(Vec3::zeros(), Vec3::new(10.0, 10.0, 10.0), [true; 3]).unwrap();
+        let x = vec![Vec3::new(1.0, 1.0, 1.0), Vec3::new(2.0, 1.0, 1.0)];
+        let r = vec![0.5, 0.5];
+        let mut nl = NeighborList::new(0.1).unwrap();
+        nl.build(&d, &x, &r, 0.0).unwrap();
+        let g = nl.generation();
+        assert!(!nl.needs_rebuild(&d, &x));
+        nl.invalidate();
+        assert!(nl.needs_rebuild(&d, &x));
+        assert_ne!(nl.generation(), g);
+        nl.build(&d, &x, &r, 0.0).unwrap();
+        assert!(!nl.needs_rebuild(&d, &x));
+        assert_eq!(nl.upper_neighbors(0), &[1]);
+        assert_eq!(nl.lower_neighbors(1), (&[0u32][..], &[0u32][..]));
     }
 
     #[test]

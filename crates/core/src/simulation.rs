@@ -12,7 +12,7 @@ use crate::contact::multi_hertz::MultiHertz;
 use crate::domain::Domain;
 use crate::error::{Check, Error, Result};
 use crate::flow::{CouplingView, Flow, FluidCoupling};
-use crate::forces::{self, ForceContext, History, PairModel, ParticleOutput};
+use crate::forces::{self, ForceContext, History, PairModel, PairSprings, ParticleOutput};
 use crate::integrate;
 use crate::interactions::InteractionSpec;
 use crate::materials::Material;
@@ -123,8 +123,15 @@ pub struct Simulation {
     wall_models: Vec<PairModel>,
     walls: Vec<Wall>,
     hydrodynamic_factor: Vec<f64>,
-    histories: Vec<Vec<History>>,
+    /// Tangential springs of the particle pairs.
+    springs: PairSprings,
+    /// Tangential springs of each particle's wall contacts, sorted by key.
+    wall_springs: Vec<Vec<History>>,
     outputs: Vec<ParticleOutput>,
+    /// Some pair or wall model has lubrication.
+    lubricated: bool,
+    /// Largest overlap / radius of the last force evaluation.
+    max_overlap_ratio: f64,
     hydro_radius: Vec<f64>,
     range: f64,
     time: f64,
@@ -421,8 +428,11 @@ impl Simulation {
             wall_models,
             walls,
             hydrodynamic_factor,
-            histories: Vec::new(),
+            springs: PairSprings::default(),
+            wall_springs: Vec::new(),
             outputs: Vec::new(),
+            lubricated: false,
+            max_overlap_ratio: 0.0,
             hydro_radius: Vec::new(),
             range,
             time: 0.0,
@@ -431,6 +441,11 @@ impl Simulation {
             rng,
             fluid: None,
         };
+        sim.lubricated = sim
+            .pair_models
+            .iter()
+            .chain(&sim.wall_models)
+            .any(|m| m.lubrication.is_some());
         sim.fluid = sim
             .config
             .flow
@@ -572,6 +587,9 @@ impl Simulation {
                 }
             }
         }
+        self.springs
+            .stash(&self.neighbors, &self.particles.id);
+        self.neighbors.invalidate();
         let mut ids = Vec::with_capacity(positions.len());
         for (k, x) in positions.iter().enumerate() {
             let v = velocities.map_or(Vec3::zeros(), |v| v[k]);
@@ -579,7 +597,7 @@ impl Simulation {
                 self.particles
                     .push(species as u16, *x, v, Vec3::zeros(), a, m, inertia),
             );
-            self.histories.push(Vec::new());
+            self.wall_springs.push(Vec::new());
             self.outputs.push(ParticleOutput::default());
             self.hydro_radius
                 .push(a * self.hydrodynamic_factor[species]);
@@ -684,9 +702,12 @@ impl Simulation {
     }
 
     fn retain(&mut self, keep: &[bool]) {
+        self.springs
+            .stash(&self.neighbors, &self.particles.id);
+        self.neighbors.invalidate();
         self.particles.retain(keep);
         let mut k = 0;
-        self.histories.retain(|_| {
+        self.wall_springs.retain(|_| {
             k += 1;
             keep[k - 1]
         });
@@ -705,7 +726,7 @@ impl Simulation {
             time: self.time,
             steps: self.steps,
             particles: self.particles.clone(),
-            histories: self.histories.clone(),
+            histories: self.histories(),
             rng: serde_json::to_string(&self.rng).unwrap_or_default(),
         }
     }
@@ -731,8 +752,24 @@ impl Simulation {
                     * sim.hydrodynamic_factor[state.particles.species[i] as usize]
             })
             .collect();
+        let mut pairs = Vec::new();
+        sim.wall_springs = state
+            .histories
+            .into_iter()
+            .zip(&state.particles.id)
+            .map(|(list, &id)| {
+                let (walls, partners): (Vec<History>, Vec<History>) =
+                    list.into_iter().partition(|h| h.key & (1 << 63) != 0);
+                pairs.extend(
+                    partners
+                        .into_iter()
+                        .map(|h| (id.min(h.key), id.max(h.key), h.xi)),
+                );
+                walls
+            })
+            .collect();
+        sim.springs.set(pairs);
         sim.particles = state.particles;
-        sim.histories = state.histories;
         sim.outputs = vec![ParticleOutput::default(); n];
         sim.time = state.time;
         sim.steps = state.steps;
@@ -764,11 +801,35 @@ impl Simulation {
         Ok(())
     }
 
+    /// Per particle: its springs with particles (key = partner id) and walls, sorted by key.
+    fn histories(&self) -> Vec<Vec<History>> {
+        let index: std::collections::HashMap<u64, usize> = self
+            .particles
+            .id
+            .iter()
+            .enumerate()
+            .map(|(k, &id)| (id, k))
+            .collect();
+        let mut out = self.wall_springs.clone();
+        for (a, b, xi) in self.springs.springs(&self.neighbors, &self.particles.id) {
+            if let (Some(&ia), Some(&ib)) = (index.get(&a), index.get(&b)) {
+                out[ia].push(History { key: b, xi });
+                out[ib].push(History { key: a, xi });
+            }
+        }
+        for list in &mut out {
+            list.sort_unstable_by_key(|h| h.key);
+        }
+        out
+    }
+
     fn compute_forces(&mut self) -> Result<()> {
         if self
             .neighbors
             .needs_rebuild(&self.config.domain, &self.particles.x)
         {
+            self.springs
+                .stash(&self.neighbors, &self.particles.id);
             self.neighbors.build(
                 &self.config.domain,
                 &self.particles.x,
@@ -783,19 +844,19 @@ impl Simulation {
             wall_models: &self.wall_models,
             walls: &self.walls,
             n_species: self.config.species.len(),
+            range: self.range,
             dt: self.config.dt,
-            previous: &self.histories,
+            gravity: self.config.gravity,
+            fluid_density: self.water.density,
         };
-        forces::compute(&mut self.particles, &ctx, &mut self.outputs);
+        self.max_overlap_ratio = forces::compute(
+            &mut self.particles,
+            &ctx,
+            &mut self.springs,
+            &mut self.outputs,
+            &mut self.wall_springs,
+        );
         let p = &mut self.particles;
-        let g = self.config.gravity;
-        if g != Vec3::zeros() {
-            let rho_f = self.water.density;
-            for i in 0..p.len() {
-                let volume = 4.0 / 3.0 * std::f64::consts::PI * p.radius[i].powi(3);
-                p.f[i] += (p.mass[i] - rho_f * volume) * g;
-            }
-        }
         if let Some(fluid) = self.fluid.as_mut() {
             let view = CouplingView {
                 x: &p.x,
@@ -818,26 +879,31 @@ impl Simulation {
         let dt = self.config.dt;
         if !self.forces_valid {
             self.compute_forces()?;
-            self.std_swap_histories();
             self.forces_valid = true;
         }
+        let domain = self.config.domain;
         for _ in 0..n {
-            integrate::half_kick(&mut self.particles, dt);
-            integrate::lubricate(&mut self.particles, &self.outputs, 0.5 * dt);
-            integrate::drift(&mut self.particles, dt);
-            for x in &mut self.particles.x {
-                self.config.domain.wrap(x);
+            if self.lubricated {
+                integrate::half_kick(&mut self.particles, dt);
+                integrate::lubricate(&mut self.particles, &self.outputs, 0.5 * dt);
+                integrate::drift(&mut self.particles, dt, &domain);
+            } else {
+                integrate::kick_drift(&mut self.particles, dt, &domain);
             }
             if self.steps % SORT_EVERY == 0 && self.particles.len() >= SORT_MIN_PARTICLES {
                 self.sort_for_locality()?;
             }
             self.compute_forces()?;
-            integrate::half_kick(&mut self.particles, dt);
-            integrate::lubricate(&mut self.particles, &self.outputs, 0.5 * dt);
-            self.std_swap_histories();
+            let finite = if self.lubricated {
+                integrate::half_kick(&mut self.particles, dt);
+                integrate::lubricate(&mut self.particles, &self.outputs, 0.5 * dt);
+                integrate::is_finite(&self.particles)
+            } else {
+                integrate::half_kick_is_finite(&mut self.particles, dt)
+            };
             self.steps += 1;
             self.time += dt;
-            self.check_finite()?;
+            self.check_finite(finite)?;
         }
         Ok(())
     }
@@ -848,12 +914,15 @@ impl Simulation {
         let rmax = self.particles.radius.iter().cloned().fold(0.0, f64::max);
         let cell = 2.0 * rmax + self.range + self.neighbors.skin();
         let order = crate::neighbor::morton_order(&self.config.domain, &self.particles.x, cell);
+        self.springs
+            .stash(&self.neighbors, &self.particles.id);
+        self.neighbors.invalidate();
         self.particles.permute(&order);
         let permute = |v: &mut Vec<Vec<History>>| {
             let mut old = std::mem::take(v);
             v.extend(order.iter().map(|&k| std::mem::take(&mut old[k as usize])));
         };
-        permute(&mut self.histories);
+        permute(&mut self.wall_springs);
         self.hydro_radius = order
             .iter()
             .map(|&k| self.hydro_radius[k as usize])
@@ -866,13 +935,12 @@ impl Simulation {
         )
     }
 
-    fn std_swap_histories(&mut self) {
-        for (h, o) in self.histories.iter_mut().zip(self.outputs.iter_mut()) {
-            std::mem::swap(h, &mut o.history);
+    /// Stops a blown-up run; `finite`: the quick test found every position and velocity
+    /// finite (the particle-by-particle search then only checks the overlaps).
+    fn check_finite(&self, finite: bool) -> Result<()> {
+        if finite && self.max_overlap_ratio <= BLOW_UP_OVERLAP {
+            return Ok(());
         }
-    }
-
-    fn check_finite(&self) -> Result<()> {
         let p = &self.particles;
         for i in 0..p.len() {
             let overlap = self.outputs[i].max_overlap_ratio;
@@ -948,5 +1016,151 @@ impl Simulation {
     /// The model between species `s` and wall `w`.
     pub fn wall_model(&self, s: usize, w: usize) -> &PairModel {
         &self.wall_models[s * self.walls.len() + w]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::materials;
+    use crate::units::kelvin;
+
+    const A: f64 = 2.5e-6;
+
+    /// A periodic cube of `n` × `n` × `n` frictional spheres with rolling friction (the
+    /// bench bed's soft polystyrene, 3.6 MPa, μ = 0.5, μ_r = 0.1) on a lattice compressed by
+    /// 0.2 % of d (six contacts each), jittered, with pseudo-random velocities of ~1 cm/s
+    /// and spins, so that contacts slide, stick, open and close; no walls, no gravity.
+    fn bed(n: usize, skin: f64) -> Simulation {
+        let mut ps = materials::get("aps").unwrap();
+        ps.mechanical.young = 3.6e6;
+        ps.mechanical.restitution = 0.95;
+        ps.mechanical.friction = 0.5;
+        ps.mechanical.rolling_friction = 0.1;
+        let s = 2.0 * A * 0.998;
+        let l = n as f64 * s;
+        let mut cfg = SimulationConfig {
+            medium: WaterConfig::new(kelvin(20.0), 100.0),
+            species: vec![Species::hard("ps", 2.0 * A, ps).unwrap()],
+            walls: Vec::new(),
+            domain: Domain::new(Vec3::zeros(), Vec3::new(l, l, l), [true; 3]).unwrap(),
+            interactions: None,
+            lubrication: None,
+            flow: None,
+            gravity: Vec3::zeros(),
+            dt: 1e-12,
+            seed: 1,
+            skin: Some(skin),
+            allow_unstable_dt: false,
+        };
+        cfg.dt = Simulation::new(cfg.clone())
+            .unwrap()
+            .suggest_timestep(0.05)
+            .unwrap()
+            .suggested;
+        let mut sim = Simulation::new(cfg).unwrap();
+        let mut x = Vec::new();
+        let mut v = Vec::new();
+        let mut w = Vec::new();
+        let mut k = 0u64;
+        // a Weyl sequence in [−1, 1): reproducible, no dependency
+        let mut u = || {
+            k += 1;
+            2.0 * ((k as f64 * 0.618_033_988_749_895) % 1.0) - 1.0
+        };
+        for i in 0..n {
+            for j in 0..n {
+                for m in 0..n {
+                    let c = Vec3::new(i as f64 + 0.5, j as f64 + 0.5, m as f64 + 0.5) * s;
+                    x.push(c + Vec3::new(u(), u(), u()) * 1e-4 * A);
+                    v.push(Vec3::new(u(), u(), u()) * 1e-2);
+                    w.push(Vec3::new(u(), u(), u()) * 1e-2 / A);
+                }
+            }
+        }
+        sim.add_particles(0, &x, Some(&v)).unwrap();
+        sim.set_angular_velocities(&w).unwrap();
+        sim
+    }
+
+    fn state(sim: &Simulation) -> Vec<[u64; 9]> {
+        let p = sim.particles();
+        (0..p.len())
+            .map(|i| {
+                let (x, v, w) = (p.x[i], p.v[i], p.w[i]);
+                [x.x, x.y, x.z, v.x, v.y, v.z, w.x, w.y, w.z].map(f64::to_bits)
+            })
+            .collect()
+    }
+
+    /// Each pair is evaluated once and acts on both partners with opposite forces, so the
+    /// total momentum of a closed periodic system only changes by the rounding of the
+    /// sums: ≤ 1e-12 of Σ m|v| (a one-sided or mis-signed pair changes it by O(1)).
+    /// Tangential springs are really carried: the spring store holds contacts.
+    #[test]
+    fn pair_forces_conserve_momentum() {
+        let mut sim = bed(6, 0.1 * A);
+        let scale: f64 = (0..sim.particles.len())
+            .map(|i| sim.particles.mass[i] * sim.particles.v[i].norm())
+            .sum();
+        let before = sim.particles.momentum();
+        sim.step(200).unwrap();
+        let drift = (sim.particles.momentum() - before).norm();
+        assert!(drift <= 1e-12 * scale, "momentum changed by {drift:e} of {scale:e}");
+        let contacts: u32 = sim.contact_counts().iter().sum();
+        assert!(contacts > 0);
+        let springs = sim.springs.springs(&sim.neighbors, &sim.particles.id);
+        assert!(!springs.is_empty());
+        assert!(springs.len() <= contacts as usize / 2);
+    }
+
+    /// The forces do not depend on the neighbour lists beyond the pairs in range: a skin so
+    /// thin that the lists are rebuilt every few steps (springs carried across each rebuild
+    /// by their ids) gives the bit-identical trajectory of a skin that never rebuilds, and
+    /// both match with the parallel loop on 2 threads (> `forces::PARALLEL_THRESHOLD`).
+    #[test]
+    fn trajectory_independent_of_rebuilds_and_threads() {
+        let run = |threads: usize, skin: f64| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| {
+                    let mut sim = bed(13, skin);
+                    assert!(sim.particles.len() > forces::PARALLEL_THRESHOLD);
+                    sim.step(150).unwrap();
+                    (state(&sim), sim.neighbors.builds())
+                })
+        };
+        let (thick, thick_builds) = run(1, 0.5 * A);
+        let (thin, thin_builds) = run(1, 2e-5 * A);
+        assert_eq!(thick_builds, 1);
+        assert!(thin_builds > 10, "only {thin_builds} rebuilds");
+        assert!(thick == thin, "the trajectory depends on the neighbour rebuilds");
+        let (parallel, _) = run(2, 2e-5 * A);
+        assert!(thick == parallel, "the trajectory depends on the thread count");
+    }
+
+    /// The checkpoint lists every pair spring under both partners (key = the other id)
+    /// and a simulation restored from it writes the same checkpoint.
+    #[test]
+    fn checkpoint_histories_round_trip() {
+        let mut sim = bed(6, 0.1 * A);
+        sim.step(50).unwrap();
+        let ckpt = sim.checkpoint();
+        let entries: usize = ckpt.histories.iter().map(Vec::len).sum();
+        let springs = sim.springs.springs(&sim.neighbors, &sim.particles.id);
+        assert_eq!(entries, 2 * springs.len());
+        for (i, list) in ckpt.histories.iter().enumerate() {
+            let id = ckpt.particles.id[i];
+            assert!(list.windows(2).all(|w| w[0].key < w[1].key));
+            for h in list {
+                let k = ckpt.particles.id.iter().position(|&o| o == h.key).unwrap();
+                let back = ckpt.histories[k].iter().find(|g| g.key == id).unwrap();
+                assert_eq!(back.xi, h.xi);
+            }
+        }
+        let restored = Simulation::from_checkpoint(sim.config.clone(), ckpt.clone()).unwrap();
+        assert_eq!(restored.checkpoint(), ckpt);
     }
 }

@@ -125,6 +125,7 @@ impl HertzPair {
     }
 
     /// Damping coefficient −2 √(5/6) β √(S m*) of a contact of stiffness S (N s/m).
+    #[inline]
     fn damping_coefficient(&self, stiffness: f64) -> f64 {
         -2.0 * SQRT_FIVE_SIXTHS * self.beta * (stiffness * self.m_eff).sqrt()
     }
@@ -134,9 +135,15 @@ impl HertzPair {
     /// γ_n = −2√(5/6) β √(S_n m*) (SPEC §1.1, corrected). Zero for δ ≤ 0 (no contact).
     ///
     /// `total` is not clipped at 0 (see the module documentation): the caller decides.
+    #[inline]
     pub fn normal(&self, overlap: f64, overlap_rate: f64) -> NormalForce {
         let delta = overlap.max(0.0);
-        let root = (self.r_eff * delta).sqrt();
+        self.normal_at(delta, (self.r_eff * delta).sqrt(), overlap_rate)
+    }
+
+    /// [`Self::normal`] at δ = `delta` ≥ 0 with `root` = √(R*δ).
+    #[inline]
+    fn normal_at(&self, delta: f64, root: f64, overlap_rate: f64) -> NormalForce {
         let stiffness = 4.0 / 3.0 * self.y_eff * root;
         let gamma = self.damping_coefficient(2.0 * self.y_eff * root);
         let elastic = stiffness * delta;
@@ -159,9 +166,23 @@ impl HertzPair {
 
     /// Tangential stiffness and damping (SPEC §1.2) at overlap δ:
     /// k_t = S_t = 8 G* √(R*δ) (N/m), γ_t = −2√(5/6) β √(S_t m*) (N s/m); zero for δ ≤ 0.
+    #[inline]
     pub fn tangential_coefficients(&self, overlap: f64) -> (f64, f64) {
         let k_t = 8.0 * self.g_eff * (self.r_eff * overlap.max(0.0)).sqrt();
         (k_t, self.damping_coefficient(k_t))
+    }
+
+    /// [`Self::normal`] and [`Self::tangential_coefficients`] together, sharing √(R*δ)
+    /// (the same numbers, one square root fewer).
+    #[inline]
+    pub fn normal_and_tangential(&self, overlap: f64, overlap_rate: f64) -> (NormalForce, (f64, f64)) {
+        let delta = overlap.max(0.0);
+        let root = (self.r_eff * delta).sqrt();
+        let k_t = 8.0 * self.g_eff * root;
+        (
+            self.normal_at(delta, root, overlap_rate),
+            (k_t, self.damping_coefficient(k_t)),
+        )
     }
 
     /// Elastic Hertz collision duration t_c = 2.868 (m*²/(R* Y*² v))^{1/5} (s) of a
@@ -218,6 +239,25 @@ mod tests {
     fn ps_wall(e: f64) -> HertzPair {
         let ps = polystyrene(e);
         HertzPair::with_wall(&ps, A, mass(&ps), &pdms(e)).unwrap()
+    }
+
+    /// The fused evaluation gives bit-for-bit the separate ones (it only shares √(R*δ)).
+    #[test]
+    fn fused_normal_and_tangential_equal_separate() {
+        let pair = HertzPair::new(
+            &polystyrene(0.6),
+            2.1e-6,
+            4e-14,
+            &pdms(0.6),
+            f64::INFINITY,
+            f64::INFINITY,
+        )
+        .unwrap();
+        for (overlap, rate) in [(1e-9, 0.01), (3e-8, -0.2), (0.0, 0.1), (-1e-9, 0.1)] {
+            let (n, t) = pair.normal_and_tangential(overlap, rate);
+            assert_eq!(n, pair.normal(overlap, rate));
+            assert_eq!(t, pair.tangential_coefficients(overlap));
+        }
     }
 
     #[test]

@@ -23,6 +23,7 @@ const DAMPING_PER_STEP: f64 = 0.5;
 /// `w_rel` = ω_i − ω_j (rad/s), `n` the unit contact normal, `mu_r` the rolling friction
 /// coefficient, `normal_elastic` the elastic normal force k_n δ (N, clipped at 0), `r_eff`
 /// R* (m), `w_reg` the regularisation ω_reg ≥ 0 (rad/s). Zero when ω_s = 0.
+#[inline]
 pub fn rolling_torque(
     w_rel: &Vec3,
     n: &Vec3,
@@ -45,6 +46,7 @@ pub fn rolling_torque(
 /// linear law removes at most half of ω_rel per explicit step, so ω_rel decays without
 /// changing sign. I* = I_i I_j/(I_i + I_j) is the effective moment of inertia (kg m²;
 /// I_i = 2/5 m_i a_i², I* = I_i for a wall).
+#[inline]
 pub fn default_regularisation(
     mu_r: f64,
     normal_elastic: f64,

@@ -25,6 +25,7 @@ pub fn coulomb_cap(friction: f64, normal_force: f64) -> f64 {
 /// to the contact point (`arm_i`, `arm_j`; for a wall `w_j` = 0 and any arm).
 ///
 /// Returns (v_rel · n, positive = approaching, i.e. the overlap rate; v_rel − (v_rel · n) n).
+#[inline]
 pub fn contact_velocity(
     v_i: &Vec3,
     v_j: &Vec3,
@@ -56,6 +57,7 @@ pub fn contact_torques(n: &Vec3, f_t: &Vec3, arm_i: f64, arm_j: f64) -> (Vec3, V
 ///    ξ = −(F_t + γ_t v_t)/k_t, so that the spring stops growing while sliding.
 ///
 /// `k_t` > 0 (N/m) and `gamma_t` ≥ 0 (N s/m) from the current overlap; `v_t` tangential.
+#[inline]
 pub fn tangential_force(
     xi: &mut Vec3,
     normal: &Vec3,
