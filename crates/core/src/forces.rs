@@ -61,7 +61,8 @@ pub fn wall_key(wall: usize, k: usize) -> u64 {
     (1 << 63) | ((wall as u64) << 8) | k as u64
 }
 
-/// A lubricated pair found by the force loop (for the implicit update).
+/// A lubricated pair found by the force loop (for the implicit update of
+/// [`crate::integrate::lubricate`] over half steps h = dt/2).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LubricatedPair {
     /// Index of the second particle, or `usize::MAX` for a wall.
@@ -70,6 +71,37 @@ pub struct LubricatedPair {
     pub normal: Vec3,
     /// Damping coefficient c (N s/m) at the current gap.
     pub coefficient: f64,
+    /// 1/m of the particle and of the partner (0 for a wall), 1/kg.
+    pub inv_mass: (f64, f64),
+    /// Effective mass m* = 1/(1/m_a + 1/m_b), kg.
+    pub m_eff: f64,
+    /// Decay e^{−c h/m*} of the relative normal velocity over h = dt/2 (computed here, in
+    /// the parallel loop, once for the two half-step sweeps that use this pair).
+    pub decay: f64,
+}
+
+impl LubricatedPair {
+    /// The pair of a particle of mass `m_a` with a partner `other` of mass `m_b` (∞: a
+    /// wall) along `normal`, damper `coefficient` (N s/m), step `dt` (s).
+    pub(crate) fn new(
+        other: usize,
+        normal: Vec3,
+        coefficient: f64,
+        (m_a, m_b): (f64, f64),
+        dt: f64,
+    ) -> Self {
+        let inv_mass = (1.0 / m_a, if m_b.is_finite() { 1.0 / m_b } else { 0.0 });
+        let m_eff = 1.0 / (inv_mass.0 + inv_mass.1);
+        let x = coefficient * (0.5 * dt) / m_eff;
+        Self {
+            other,
+            normal,
+            coefficient,
+            inv_mass,
+            m_eff,
+            decay: (-x).exp(),
+        }
+    }
 }
 
 /// Per-particle outputs of the loop.
@@ -378,11 +410,13 @@ fn pair_forces(
     if let Some(lub) = &model.lubrication
         && gap <= lub.range()
     {
-        lubricated.push(LubricatedPair {
-            other: j,
-            normal: d / r,
-            coefficient: lub.coefficient(gap),
-        });
+        lubricated.push(LubricatedPair::new(
+            j,
+            d / r,
+            lub.coefficient(gap),
+            (p.mass[i], p.mass[j]),
+            ctx.dt,
+        ));
     }
     out.force = sign * f_a;
     Some(out)
@@ -436,11 +470,13 @@ fn wall_and_body_forces(
             if let Some(lub) = &model.lubrication
                 && gap <= lub.range()
             {
-                out.lubricated.push(LubricatedPair {
-                    other: usize::MAX,
-                    normal: n,
-                    coefficient: lub.coefficient(gap),
-                });
+                out.lubricated.push(LubricatedPair::new(
+                    usize::MAX,
+                    n,
+                    lub.coefficient(gap),
+                    (p.mass[i], f64::INFINITY),
+                    ctx.dt,
+                ));
             }
         }
     }
@@ -592,14 +628,9 @@ pub fn compute(
             for (k, &j) in ctx.neighbors.upper_neighbors(i).iter().enumerate() {
                 let j = j as usize;
                 let s = first + k;
-                if let Some(po) = pair_forces(
-                    (i, j),
-                    state,
-                    ctx,
-                    &mut xi[s],
-                    pending_ref,
-                    &mut lubricated,
-                ) {
+                if let Some(po) =
+                    pair_forces((i, j), state, ctx, &mut xi[s], pending_ref, &mut lubricated)
+                {
                     f[i] += po.force;
                     t[i] += po.torque_first;
                     f[j] -= po.force;

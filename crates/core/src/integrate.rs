@@ -136,27 +136,29 @@ pub fn half_kick_is_finite(p: &mut ParticleSet, dt: f64) -> bool {
     s == 0.0
 }
 
-/// The implicit (exact-exponential) lubrication update over a time `h` (half a step),
-/// the velocities having just received the kick of the other forces over `h`; pairs
-/// taken in particle order then in the order the force loop listed them (deterministic).
+/// The implicit (exact-exponential) lubrication update over a time `h` (half a step,
+/// the h of [`LubricatedPair::decay`], e^{−ch/m*}), the velocities having just received
+/// the kick of the other forces over `h`; pairs taken in particle order (the owner, the
+/// lower index) then in the order the force loop listed them (deterministic).
+///
+/// [`LubricatedPair::decay`]: crate::forces::LubricatedPair::decay
 pub fn lubricate(p: &mut ParticleSet, outputs: &[ParticleOutput], h: f64) {
     for (a, out) in outputs.iter().enumerate() {
         for lp in &out.lubricated {
             let n = lp.normal;
-            let (inv_a, vb, fb, inv_b) = if lp.other == usize::MAX {
-                (1.0 / p.mass[a], Vec3::zeros(), Vec3::zeros(), 0.0)
+            let (inv_a, inv_b) = lp.inv_mass;
+            let (vb, fb) = if lp.other == usize::MAX {
+                (Vec3::zeros(), Vec3::zeros())
             } else {
-                let b = lp.other;
-                (1.0 / p.mass[a], p.v[b], p.f[b], 1.0 / p.mass[b])
+                (p.v[lp.other], p.f[lp.other])
             };
-            let m_eff = 1.0 / (inv_a + inv_b);
+            let m_eff = lp.m_eff;
             let u_now = (p.v[a] - vb).dot(&n);
             let accel = (p.f[a] * inv_a - fb * inv_b).dot(&n);
-            let x = lp.coefficient * h / m_eff;
             // velocity before the kick of the other forces over h
             let u0 = u_now - accel * h;
             let steady = accel * m_eff / lp.coefficient;
-            let u_new = steady + (u0 - steady) * (-x).exp();
+            let u_new = steady + (u0 - steady) * lp.decay;
             let impulse = m_eff * (u_new - u_now);
             p.v[a] += n * (impulse * inv_a);
             if lp.other != usize::MAX {

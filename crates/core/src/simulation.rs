@@ -587,8 +587,7 @@ impl Simulation {
                 }
             }
         }
-        self.springs
-            .stash(&self.neighbors, &self.particles.id);
+        self.springs.stash(&self.neighbors, &self.particles.id);
         self.neighbors.invalidate();
         let mut ids = Vec::with_capacity(positions.len());
         for (k, x) in positions.iter().enumerate() {
@@ -702,8 +701,7 @@ impl Simulation {
     }
 
     fn retain(&mut self, keep: &[bool]) {
-        self.springs
-            .stash(&self.neighbors, &self.particles.id);
+        self.springs.stash(&self.neighbors, &self.particles.id);
         self.neighbors.invalidate();
         self.particles.retain(keep);
         let mut k = 0;
@@ -828,8 +826,7 @@ impl Simulation {
             .neighbors
             .needs_rebuild(&self.config.domain, &self.particles.x)
         {
-            self.springs
-                .stash(&self.neighbors, &self.particles.id);
+            self.springs.stash(&self.neighbors, &self.particles.id);
             self.neighbors.build(
                 &self.config.domain,
                 &self.particles.x,
@@ -914,8 +911,7 @@ impl Simulation {
         let rmax = self.particles.radius.iter().cloned().fold(0.0, f64::max);
         let cell = 2.0 * rmax + self.range + self.neighbors.skin();
         let order = crate::neighbor::morton_order(&self.config.domain, &self.particles.x, cell);
-        self.springs
-            .stash(&self.neighbors, &self.particles.id);
+        self.springs.stash(&self.neighbors, &self.particles.id);
         self.neighbors.invalidate();
         self.particles.permute(&order);
         let permute = |v: &mut Vec<Vec<History>>| {
@@ -1030,8 +1026,9 @@ mod tests {
     /// A periodic cube of `n` × `n` × `n` frictional spheres with rolling friction (the
     /// bench bed's soft polystyrene, 3.6 MPa, μ = 0.5, μ_r = 0.1) on a lattice compressed by
     /// 0.2 % of d (six contacts each), jittered, with pseudo-random velocities of ~1 cm/s
-    /// and spins, so that contacts slide, stick, open and close; no walls, no gravity.
-    fn bed(n: usize, skin: f64) -> Simulation {
+    /// and spins, so that contacts slide, stick, open and close; no walls, no gravity;
+    /// with squeeze-film lubrication if `lubricated` (range a/2).
+    fn bed(n: usize, skin: f64, lubricated: bool) -> Simulation {
         let mut ps = materials::get("aps").unwrap();
         ps.mechanical.young = 3.6e6;
         ps.mechanical.restitution = 0.95;
@@ -1045,7 +1042,10 @@ mod tests {
             walls: Vec::new(),
             domain: Domain::new(Vec3::zeros(), Vec3::new(l, l, l), [true; 3]).unwrap(),
             interactions: None,
-            lubrication: None,
+            lubrication: lubricated.then_some(LubricationSpec {
+                min_gap: 1e-9,
+                range: None,
+            }),
             flow: None,
             gravity: Vec3::zeros(),
             dt: 1e-12,
@@ -1096,17 +1096,25 @@ mod tests {
     /// Each pair is evaluated once and acts on both partners with opposite forces, so the
     /// total momentum of a closed periodic system only changes by the rounding of the
     /// sums: ≤ 1e-12 of Σ m|v| (a one-sided or mis-signed pair changes it by O(1)).
-    /// Tangential springs are really carried: the spring store holds contacts.
+    /// Tangential springs are really carried: the spring store holds contacts. The same
+    /// with lubrication (equal and opposite impulses), serial and parallel force loop.
     #[test]
     fn pair_forces_conserve_momentum() {
-        let mut sim = bed(6, 0.1 * A);
-        let scale: f64 = (0..sim.particles.len())
-            .map(|i| sim.particles.mass[i] * sim.particles.v[i].norm())
-            .sum();
-        let before = sim.particles.momentum();
+        for (n, lubricated) in [(6, false), (6, true), (13, true)] {
+            let mut sim = bed(n, 0.1 * A, lubricated);
+            let scale: f64 = (0..sim.particles.len())
+                .map(|i| sim.particles.mass[i] * sim.particles.v[i].norm())
+                .sum();
+            let before = sim.particles.momentum();
+            sim.step(200).unwrap();
+            let drift = (sim.particles.momentum() - before).norm();
+            assert!(
+                drift <= 1e-12 * scale,
+                "n = {n}, lubricated {lubricated}: momentum changed by {drift:e} of {scale:e}"
+            );
+        }
+        let mut sim = bed(6, 0.1 * A, false);
         sim.step(200).unwrap();
-        let drift = (sim.particles.momentum() - before).norm();
-        assert!(drift <= 1e-12 * scale, "momentum changed by {drift:e} of {scale:e}");
         let contacts: u32 = sim.contact_counts().iter().sum();
         assert!(contacts > 0);
         let springs = sim.springs.springs(&sim.neighbors, &sim.particles.id);
@@ -1117,16 +1125,23 @@ mod tests {
     /// The forces do not depend on the neighbour lists beyond the pairs in range: a skin so
     /// thin that the lists are rebuilt every few steps (springs carried across each rebuild
     /// by their ids) gives the bit-identical trajectory of a skin that never rebuilds, and
-    /// both match with the parallel loop on 2 threads (> `forces::PARALLEL_THRESHOLD`).
+    /// both match with the parallel loop on 2 threads (> `forces::PARALLEL_THRESHOLD`);
+    /// with lubrication too (its sweep order does not depend on the lists either).
     #[test]
     fn trajectory_independent_of_rebuilds_and_threads() {
+        for lubricated in [false, true] {
+            check_rebuilds_and_threads(lubricated);
+        }
+    }
+
+    fn check_rebuilds_and_threads(lubricated: bool) {
         let run = |threads: usize, skin: f64| {
             rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
                 .build()
                 .unwrap()
                 .install(|| {
-                    let mut sim = bed(13, skin);
+                    let mut sim = bed(13, skin, lubricated);
                     assert!(sim.particles.len() > forces::PARALLEL_THRESHOLD);
                     sim.step(150).unwrap();
                     (state(&sim), sim.neighbors.builds())
@@ -1136,16 +1151,22 @@ mod tests {
         let (thin, thin_builds) = run(1, 2e-5 * A);
         assert_eq!(thick_builds, 1);
         assert!(thin_builds > 10, "only {thin_builds} rebuilds");
-        assert!(thick == thin, "the trajectory depends on the neighbour rebuilds");
+        assert!(
+            thick == thin,
+            "the trajectory depends on the neighbour rebuilds"
+        );
         let (parallel, _) = run(2, 2e-5 * A);
-        assert!(thick == parallel, "the trajectory depends on the thread count");
+        assert!(
+            thick == parallel,
+            "the trajectory depends on the thread count"
+        );
     }
 
     /// The checkpoint lists every pair spring under both partners (key = the other id)
     /// and a simulation restored from it writes the same checkpoint.
     #[test]
     fn checkpoint_histories_round_trip() {
-        let mut sim = bed(6, 0.1 * A);
+        let mut sim = bed(6, 0.1 * A, false);
         sim.step(50).unwrap();
         let ckpt = sim.checkpoint();
         let entries: usize = ckpt.histories.iter().map(Vec::len).sum();

@@ -175,7 +175,11 @@ impl HertzPair {
     /// [`Self::normal`] and [`Self::tangential_coefficients`] together, sharing √(R*δ)
     /// (the same numbers, one square root fewer).
     #[inline]
-    pub fn normal_and_tangential(&self, overlap: f64, overlap_rate: f64) -> (NormalForce, (f64, f64)) {
+    pub fn normal_and_tangential(
+        &self,
+        overlap: f64,
+        overlap_rate: f64,
+    ) -> (NormalForce, (f64, f64)) {
         let delta = overlap.max(0.0);
         let root = (self.r_eff * delta).sqrt();
         let k_t = 8.0 * self.g_eff * root;
