@@ -20,7 +20,10 @@ use crate::forces::ParticleOutput;
 use crate::particles::ParticleSet;
 
 /// Particle count from which the kick and drift passes run in parallel (when the pool
-/// has more than one thread): below it a fork-join costs more than the memory-bound pass.
+/// has more than one thread). Not measured separately (the shared machine was too loaded
+/// for a 2-thread timing): set where a pass of a few ns per particle (tens of µs) clearly
+/// outweighs a rayon fork-join (a few µs); compare [`crate::neighbor`]'s measured
+/// thresholds. Results do not depend on it (the passes are per particle).
 pub const PARALLEL_THRESHOLD: usize = 8192;
 
 /// Particles per parallel task of the passes.
