@@ -60,6 +60,7 @@ fn config(n: [usize; 3], colloid_and_lubrication: bool) -> SimulationConfig {
                 normal: Vec3::new(0.0, 0.0, 1.0),
             },
             material: material("pdms", -23.0),
+            contact_only: false,
         }],
         domain: Domain::new(Vec3::zeros(), hi, [true, true, false]).expect("box"),
         interactions: colloid_and_lubrication.then(|| InteractionSpec {
@@ -77,6 +78,7 @@ fn config(n: [usize; 3], colloid_and_lubrication: bool) -> SimulationConfig {
         seed: 1,
         skin: Some(0.25 * D),
         allow_unstable_dt: false,
+        events: None,
     }
 }
 

@@ -1,4 +1,6 @@
-"""Command line: ``colloidem profile ...`` (more subcommands come with the simulation)."""
+"""Command line: ``colloidem profile ...`` (potential profiles), ``colloidem run CASE.py``
+(a study case), ``colloidem info FILE.h5`` (what a run file holds) and ``colloidem plot
+FILE.h5 WHAT`` (its figures)."""
 
 from __future__ import annotations
 
@@ -7,10 +9,13 @@ import json
 import sys
 from collections.abc import Sequence
 
-from . import __version__
+import numpy as np
+
+from ._core import __version__
 from .interactions import DLVO, XDLVO
 from .medium import Water
 from .profile import Profile, profile
+from .sweep import case_main as case_main
 
 
 def _profile_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -105,15 +110,169 @@ def _run_profile(args: argparse.Namespace) -> int:
     return 0
 
 
+PLOTS = ("series", "pressure", "snapshot", "geometry", "events", "coordination")
+
+
+def _run_parsers(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    p = sub.add_parser("run", help="run a case script (cases/*.py)")
+    p.add_argument("case", help="path of the case script")
+    p.add_argument("--quick", action="store_true", help="the case's small, fast size")
+    p.add_argument("--out", help="output folder (default out/<case name>)")
+    p.add_argument(
+        "--set", action="append", default=[], metavar="NAME=VALUE", help="a case parameter"
+    )
+    p = sub.add_parser("info", help="summarise a run file: config, duration, series, events")
+    p.add_argument("file")
+    p = sub.add_parser("plot", help="figures of a run file")
+    p.add_argument("file")
+    p.add_argument("what", choices=PLOTS)
+    p.add_argument("--out", help="image file (default FILE_<what>.png)")
+    p.add_argument("--frame", type=int, default=-1, help="frame for snapshot/coordination")
+    p.add_argument("--color-by", default="attached", choices=("attached", "cluster", "speed"))
+
+
+def _run_case(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from .sweep import run_case
+
+    case = Path(args.case)
+    out = Path(args.out) if args.out else Path("out") / case.stem
+    given: dict[str, str] = {}
+    for item in args.set:
+        name, sep, value = item.partition("=")
+        if not sep or not name.strip():
+            raise ValueError(f"--set {item!r}: write NAME=VALUE")
+        given[name.strip()] = value.strip()
+    summary = run_case(case, out, quick=args.quick, params=given)
+    print(json.dumps(summary, indent=2, default=str))
+    return 0
+
+
+def _info(args: argparse.Namespace) -> int:
+    from .results import open as open_run
+
+    print(open_run(args.file).info())
+    return 0
+
+
+def _plot(args: argparse.Namespace) -> int:
+    from . import plots
+    from .geometry import geometry_from_config
+    from .results import open as open_run
+
+    run = open_run(args.file)
+    out = args.out or f"{args.file.rsplit('.', 1)[0]}_{args.what}.png"
+    if args.what in ("series", "pressure"):
+        cols = (
+            ("pressure_drop", "superficial_velocity")
+            if args.what == "pressure"
+            else tuple(c for c in (run.protocol or run.series) if c != "time")
+        )
+        plots.series(run, cols, path=out)
+    elif args.what in ("snapshot", "geometry"):
+        if "geometry" not in run.run:
+            raise ValueError(f"{args.file} has no geometry in /run: nothing to draw it in")
+        geom = geometry_from_config(run.run, run.config["walls"])
+        if args.what == "geometry":
+            geom.plot(out)
+        else:
+            fr = run.frame(args.frame)
+            plots.snapshot(
+                geom,
+                fr["position"],
+                fr["radius"],
+                color_by=args.color_by,
+                velocities=fr.get("velocity"),
+                path=out,
+                title=f"{geom.name}, t = {fr['time']:.4g} s",
+            )
+    elif args.what == "events":
+        plots.event_counts(run.events(), path=out)
+    elif args.what == "coordination":
+        fr = run.frame(args.frame)
+        c = np.asarray(fr["coordination"], dtype=int)
+        hist = np.bincount(c) / max(len(c), 1)
+        plots.coordination({f"t = {fr['time']:.4g} s": list(hist)}, path=out)
+    print(out)
+
+
+def _sweep_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    p = sub.add_parser(
+        "sweep",
+        help="run a case over a parameter grid on Dask (resumable)",
+        description="One task per grid point on dask.distributed (a local cluster unless "
+        "--scheduler is given); each point writes OUT/<point>/ (summary.json, point.h5 with "
+        "its parameters in /config); finished points are skipped when run again. Writes "
+        "OUT/table.csv and OUT/plots/vs_<parameter>.png.",
+    )
+    p.add_argument("case", help="case script (cases/X.py)")
+    p.add_argument(
+        "--grid",
+        action="append",
+        required=True,
+        metavar="NAME=V1,V2,...",
+        help="values of one parameter, may carry a unit (salt_mM=0.01M,50); repeat for a "
+        "cartesian product",
+    )
+    p.add_argument("--scheduler", help="address of a running Dask scheduler (tcp://host:8786)")
+    p.add_argument("--workers", type=int, help="local cluster: worker processes (default: cores)")
+    p.add_argument("--retries", type=int, default=2, help="retries of a failed point (2)")
+    p.add_argument("--quick", action="store_true", help="the cases' quick size")
+    p.add_argument("--out", help="output folder (default out/sweeps/<case>)")
+    p.add_argument("--no-plots", action="store_true", help="skip the standard plots")
+
+
+def _run_sweep(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from . import sweep
+
+    out = Path(args.out or f"out/sweeps/{Path(args.case).stem}")
+    try:
+        report = sweep.run_sweep(
+            args.case,
+            out,
+            grid=sweep.parse_grid(args.grid),
+            quick=args.quick,
+            scheduler=args.scheduler,
+            workers=args.workers,
+            retries=args.retries,
+        )
+    except sweep.SweepError as e:
+        print(f"colloidem: sweep: {e}", file=sys.stderr)
+        return 1
+    except ImportError as e:
+        print(f"colloidem: error: {e}", file=sys.stderr)
+        return 1
+    table = sweep.collect(out)
+    table.to_csv(out / "table.csv", index=False)
+    print(f"{len(report.ran)} points run, {len(report.skipped)} skipped; {out / 'table.csv'}")
+    if not args.no_plots:
+        for path in sweep.plot_sweep(table, out / "plots", report.case.metrics or None):
+            print(f"wrote {path}")
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="colloidem", description=__doc__)
     parser.add_argument("--version", action="version", version=f"colloidem {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     _profile_parser(sub)
+    _run_parsers(sub)
+    _sweep_parser(sub)
     args = parser.parse_args(argv)
     try:
         if args.command == "profile":
             return _run_profile(args)
+        if args.command == "run":
+            return _run_case(args)
+        if args.command == "info":
+            return _info(args)
+        if args.command == "plot":
+            return _plot(args)
+        if args.command == "sweep":
+            return _run_sweep(args)
     except ValueError as e:
         print(f"colloidem: error: {e}", file=sys.stderr)
         return 2

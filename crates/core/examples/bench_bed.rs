@@ -307,6 +307,7 @@ fn main() {
                 normal: Vec3::new(0.0, 0.0, 1.0),
             },
             material: wall,
+            contact_only: false,
         }],
         domain,
         interactions: args.colloid.then(|| InteractionSpec {
@@ -324,6 +325,7 @@ fn main() {
         seed: 1,
         skin: args.skin,
         allow_unstable_dt: false,
+        events: None,
     };
     let rss_base = rss("VmRSS:");
     reset_peak_rss();

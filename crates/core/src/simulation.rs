@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::Vec3;
+use crate::analysis::events::{EventDetector, EventSpec};
 use crate::colloid::PairGeometry;
 use crate::colloid::lubrication::Lubrication;
 use crate::colloid::table::ForceTable;
@@ -60,6 +61,10 @@ pub struct WallSpec {
     pub shape: WallShape,
     /// Material (contact and colloid laws).
     pub material: Material,
+    /// Contact only: no colloid forces between particles and this wall (e.g. the top and
+    /// bottom faces of the microchannel study, SPEC §6.1). Lubrication still acts.
+    #[serde(default)]
+    pub contact_only: bool,
 }
 
 /// The whole configuration of a DEM run, stored verbatim in outputs.
@@ -98,6 +103,9 @@ pub struct SimulationConfig {
     /// Run even when `dt` exceeds the stable bound of [`Simulation::suggest_timestep`].
     #[serde(default)]
     pub allow_unstable_dt: bool,
+    /// Microscopic event log (None: off; [`crate::analysis::events`]).
+    #[serde(default)]
+    pub events: Option<EventSpec>,
 }
 
 /// Impact speed at which the Hertz collision-time bound is checked before a run, m/s
@@ -139,6 +147,7 @@ pub struct Simulation {
     forces_valid: bool,
     rng: Pcg64,
     fluid: Option<Box<dyn FluidCoupling>>,
+    events: Option<EventDetector>,
 }
 
 fn pair_model(
@@ -384,7 +393,11 @@ impl Simulation {
         let mut wall_models = Vec::with_capacity(ns * walls.len());
         for s in &config.species {
             for w in &config.walls {
-                wall_models.push(pair_model(&config, &water, s, None, Some(&w.material))?);
+                let mut model = pair_model(&config, &water, s, None, Some(&w.material))?;
+                if w.contact_only {
+                    model.colloid = None;
+                }
+                wall_models.push(model);
             }
         }
         let rmin = config
@@ -440,6 +453,7 @@ impl Simulation {
             forces_valid: false,
             rng,
             fluid: None,
+            events: None,
         };
         sim.lubricated = sim
             .pair_models
@@ -462,6 +476,11 @@ impl Simulation {
                     report.stable, report.limited_by, report.suggested
                 ),
             });
+        }
+        if let Some(spec) = sim.config.events {
+            let rules =
+                crate::analysis::thresholds::rules_with(&sim, spec.bond_gap, spec.wall_gap)?;
+            sim.events = Some(EventDetector::new(spec, rules)?);
         }
         Ok(sim)
     }
@@ -700,6 +719,28 @@ impl Simulation {
         removed
     }
 
+    /// Deletes the particles with the given ids (unknown ids are ignored); returns how many
+    /// were removed (e.g. the non-attached ones before a backwash, SPEC §7).
+    pub fn delete_ids(&mut self, ids: &[u64]) -> usize {
+        let gone: std::collections::HashSet<u64> = ids.iter().copied().collect();
+        let keep: Vec<bool> = self
+            .particles
+            .id
+            .iter()
+            .map(|id| !gone.contains(id))
+            .collect();
+        let removed = keep.iter().filter(|k| !**k).count();
+        if removed > 0 {
+            self.retain(&keep);
+        }
+        removed
+    }
+
+    /// Integral state of the coupled fluid (None without one or for a prescribed flow).
+    pub fn fluid_observables(&self) -> Option<crate::flow::FluidObservables> {
+        self.fluid.as_ref().and_then(|f| f.observables())
+    }
+
     fn retain(&mut self, keep: &[bool]) {
         self.springs.stash(&self.neighbors, &self.particles.id);
         self.neighbors.invalidate();
@@ -726,6 +767,7 @@ impl Simulation {
             particles: self.particles.clone(),
             histories: self.histories(),
             rng: serde_json::to_string(&self.rng).unwrap_or_default(),
+            events: self.events.as_ref().map(|e| e.state().clone()),
         }
     }
 
@@ -772,6 +814,9 @@ impl Simulation {
         sim.time = state.time;
         sim.steps = state.steps;
         sim.forces_valid = true;
+        if let (Some(detector), Some(events)) = (sim.events.as_mut(), state.events) {
+            detector.restore(events);
+        }
         Ok(sim)
     }
 
@@ -901,6 +946,11 @@ impl Simulation {
             self.steps += 1;
             self.time += dt;
             self.check_finite(finite)?;
+            if let Some(events) = self.events.as_mut() {
+                let state =
+                    crate::analysis::State::of(&self.config.domain, &self.particles, &self.walls);
+                events.after_step(self.steps, self.time, &state, &self.particles.v)?;
+            }
         }
         Ok(())
     }
@@ -1013,6 +1063,16 @@ impl Simulation {
     pub fn wall_model(&self, s: usize, w: usize) -> &PairModel {
         &self.wall_models[s * self.walls.len() + w]
     }
+
+    /// The walls, in configuration order.
+    pub fn walls(&self) -> &[Wall] {
+        &self.walls
+    }
+
+    /// The event detector, when the configuration asks for events.
+    pub fn events(&self) -> Option<&EventDetector> {
+        self.events.as_ref()
+    }
 }
 
 #[cfg(test)]
@@ -1052,6 +1112,7 @@ mod tests {
             seed: 1,
             skin: Some(skin),
             allow_unstable_dt: false,
+            events: None,
         };
         cfg.dt = Simulation::new(cfg.clone())
             .unwrap()

@@ -2,6 +2,7 @@
 //! the boundary as JSON (the same text that is stored in every output file's `/config`),
 //! results come back as numpy arrays; no physics lives here.
 
+mod analysis;
 mod fluid;
 
 use std::path::PathBuf;
@@ -179,6 +180,8 @@ struct PySimulation {
     sim: Simulation,
     config_json: String,
     writer: Option<RunWriter>,
+    /// Events already in the open file.
+    events_written: usize,
 }
 
 #[pymethods]
@@ -191,17 +194,29 @@ impl PySimulation {
             sim: Simulation::new(cfg).map_err(py_err)?,
             config_json,
             writer: None,
+            events_written: 0,
         })
     }
 
+    /// Restores `/checkpoint`; `interactions` (JSON, "null" for none) replaces the stored
+    /// colloid forces, e.g. to backwash one clog with scaled adhesion.
     #[staticmethod]
-    fn from_checkpoint(path: PathBuf) -> PyResult<Self> {
+    #[pyo3(signature = (path, interactions=None))]
+    fn from_checkpoint(path: PathBuf, interactions: Option<&str>) -> PyResult<Self> {
         let (config_json, state) = read_checkpoint(&path).map_err(py_err)?;
-        let cfg: SimulationConfig = parse("stored configuration", &config_json)?;
+        let mut cfg: SimulationConfig = parse("stored configuration", &config_json)?;
+        let config_json = match interactions {
+            Some(json) => {
+                cfg.interactions = parse("interactions", json)?;
+                to_json(&cfg)?
+            }
+            None => config_json,
+        };
         Ok(Self {
             sim: Simulation::from_checkpoint(cfg, state).map_err(py_err)?,
             config_json,
             writer: None,
+            events_written: 0,
         })
     }
 
@@ -291,9 +306,65 @@ impl PySimulation {
         self.run_steps(py, n)
     }
 
-    fn open_output(&mut self, path: PathBuf) -> PyResult<()> {
-        self.writer = Some(RunWriter::create(&path, &self.config_json).map_err(py_err)?);
+    /// Creates the run file; `run` (JSON: geometry, protocol, case) goes to `/run`.
+    #[pyo3(signature = (path, run=None))]
+    fn open_output(&mut self, path: PathBuf, run: Option<&str>) -> PyResult<()> {
+        let mut writer = RunWriter::create(&path, &self.config_json).map_err(py_err)?;
+        if let Some(run) = run {
+            writer.write_text("run", run).map_err(py_err)?;
+        }
+        // the file logs the events from now on (the earlier ones are in earlier files)
+        self.events_written = self.sim.events().map_or(0, |e| e.events().len());
+        writer.append_events(&[]).map_err(py_err)?;
+        self.writer = Some(writer);
         Ok(())
+    }
+
+    /// Appends a row `{column: value}` with `units` `{column: unit}` to the table
+    /// `group` of the open output (e.g. `/protocol`); rewrites `/run` if `run` is given.
+    #[pyo3(signature = (group, names, units, values, run=None))]
+    fn append_row(
+        &mut self,
+        group: &str,
+        names: Vec<String>,
+        units: Vec<String>,
+        values: Vec<f64>,
+        run: Option<&str>,
+    ) -> PyResult<()> {
+        let w = self
+            .writer
+            .as_mut()
+            .ok_or_else(|| PyValueError::new_err("no output is open"))?;
+        if names.len() != values.len() || units.len() != values.len() {
+            return Err(PyValueError::new_err(
+                "names, units and values differ in length",
+            ));
+        }
+        let cols: Vec<(&str, &str, f64)> = names
+            .iter()
+            .zip(&units)
+            .zip(&values)
+            .map(|((n, u), v)| (n.as_str(), u.as_str(), *v))
+            .collect();
+        w.append_row(group, &cols).map_err(py_err)?;
+        if let Some(run) = run {
+            w.write_text("run", run).map_err(py_err)?;
+        }
+        Ok(())
+    }
+
+    /// Deletes the particles with these ids; returns how many were removed.
+    fn delete_ids(&mut self, ids: Vec<u64>) -> usize {
+        self.sim.delete_ids(&ids)
+    }
+
+    /// Pressure drop (Pa), superficial velocity (m/s) and mean voidage of the coupled
+    /// fluid as JSON, or None without one.
+    fn fluid_observables(&self) -> PyResult<Option<String>> {
+        self.sim
+            .fluid_observables()
+            .map(|o| to_json(&o))
+            .transpose()
     }
 
     fn write_frame(&mut self) -> PyResult<()> {
@@ -303,8 +374,11 @@ impl PySimulation {
             .ok_or_else(|| PyValueError::new_err("no output is open"))?;
         let p = self.sim.particles();
         let contacts = self.sim.contact_counts();
-        w.write_frame(self.sim.time(), self.sim.steps(), p, &contacts)
+        let (coordination, clusters) = analysis::frame_analysis(&self.sim)?;
+        w.write_frame(self.sim.time(), self.sim.steps(), p, &coordination)
             .map_err(py_err)?;
+        w.write_frame_clusters(&clusters).map_err(py_err)?;
+        analysis::flush_events(w, &self.sim, &mut self.events_written)?;
         w.append_series(&SeriesRow {
             time: self.sim.time(),
             step: self.sim.steps(),
@@ -321,6 +395,7 @@ impl PySimulation {
             .writer
             .as_mut()
             .ok_or_else(|| PyValueError::new_err("no output is open"))?;
+        analysis::flush_events(w, &self.sim, &mut self.events_written)?;
         w.write_checkpoint(&self.sim.checkpoint()).map_err(py_err)
     }
 
@@ -370,6 +445,20 @@ impl PySimulation {
     fn coordination<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u32>> {
         self.sim.contact_counts().into_pyarray(py)
     }
+
+    #[pyo3(signature = (bond_gap=None, wall_gap=None))]
+    fn contacts<'py>(
+        &self,
+        py: Python<'py>,
+        bond_gap: Option<f64>,
+        wall_gap: Option<f64>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        analysis::simulation_contacts(py, &self.sim, bond_gap, wall_gap)
+    }
+
+    fn events<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        analysis::simulation_events(py, &self.sim)
+    }
 }
 
 #[pymodule]
@@ -385,5 +474,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(hamaker_constant, m)?)?;
     m.add_function(wrap_pyfunction!(profile, m)?)?;
     m.add_function(wrap_pyfunction!(save_profile, m)?)?;
+    analysis::register(m)?;
     Ok(())
 }
