@@ -195,6 +195,7 @@ def _plot(args: argparse.Namespace) -> int:
         hist = np.bincount(c) / max(len(c), 1)
         plots.coordination({f"t = {fr['time']:.4g} s": list(hist)}, path=out)
     print(out)
+    return 0
 
 
 def _sweep_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
