@@ -24,6 +24,20 @@ pub struct CouplingView<'a> {
     pub viscosity: f64,
 }
 
+/// The momentum exchanged at the last exchange step (N), for momentum-balance checks:
+/// what the fluid received and what the particles got at that same step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ExchangeBalance {
+    /// Drag exchange the fluid felt, Σ_c K_c V_c (u_c − ⟨u_p⟩_c), with the sign of the
+    /// drag on the particles (the fluid's force is its negative).
+    pub exchange: Vec3,
+    /// Σ of the drag forces F_i = β_i (u_f,i − u_p,i) on the particles.
+    pub drag: Vec3,
+    /// Σ of the pressure-gradient forces −V_p ∇p on the particles (not exchanged: the
+    /// fluid's −ε∇p term holds its reaction).
+    pub pressure_force: Vec3,
+}
+
 /// A fluid that exchanges momentum with the particles. `crates/fluid` implements it for
 /// the finite-volume solver; [`Flow`] implements it for prescribed fields.
 ///
@@ -39,6 +53,11 @@ pub trait FluidCoupling: Send + Sync {
     /// DEM steps between exchanges.
     fn interval(&self) -> u64 {
         1
+    }
+    /// The momentum exchanged at the last exchange (None: the fluid does not respond to
+    /// the particles, or there was no exchange yet).
+    fn last_balance(&self) -> Option<ExchangeBalance> {
+        None
     }
 }
 

@@ -747,6 +747,11 @@ impl Simulation {
         self.forces_valid = false;
     }
 
+    /// The coupled fluid, if any (e.g. for its [`FluidCoupling::last_balance`]).
+    pub fn fluid(&self) -> Option<&dyn FluidCoupling> {
+        self.fluid.as_deref()
+    }
+
     /// Sets the angular velocities of all particles (rad/s), e.g. to launch rolling.
     pub fn set_angular_velocities(&mut self, w: &[Vec3]) -> Result<()> {
         if w.len() != self.particles.len() || !w.iter().all(|x| x.iter().all(|c| c.is_finite())) {

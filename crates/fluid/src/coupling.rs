@@ -6,30 +6,42 @@
 //!    void-fraction method, ε = 1 − V_s/V_cell floored at `min_voidage`, optionally
 //!    smoothed conservatively over `smoothing_length`;
 //! 2. each particle's drag coefficient β_i = |F_d|/|u_f − u_p| follows from the drag law
-//!    at its interpolated ε and fluid velocity;
-//! 3. β_i and β_i u_p,i are deposited to the cells with the interpolation weights,
-//!    giving K_pf = Σβ_i/V_cell and the β-weighted ⟨u_p⟩, and the fluid advances by
-//!    `every`·Δt_DEM with the semi-implicit exchange R_pf = K_pf (u_f − ⟨u_p⟩);
-//! 4. the new fluid velocity and pressure gradient at each particle are held.
+//!    at its interpolated ε and the fluid velocity it saw before the step; with the
+//!    self-induced velocity correction (default, [`crate::self_induced`]) it becomes
+//!    β_i/(1 − β_i g_i), g_i the grid's mobility at the particle screened by the other
+//!    particles' exchange;
+//! 3. β_i and β_i u_p,i are deposited to the cells with the interpolation weights (and
+//!    smoothed), giving K_pf = Σβ_i/V_cell and the β-weighted ⟨u_p⟩, and the fluid
+//!    advances by `every`·Δt_DEM with the semi-implicit exchange R_pf = K_pf (u_f − ⟨u_p⟩);
+//! 4. the velocity the particles see, u_seen = S u (S the same smoothing, identity
+//!    without it), and the pressure gradient are held.
 //!
 //! At every DEM step ([`FluidCoupling::add_forces`]) a particle feels the drag of the
-//! held fluid fields at its current position and velocity, F = β_i (u_f,i − u_p) − V_p ∇p_i
+//! held fields at its current position and velocity, F = β_i (u_seen,i − u_p) − V_p ∇p_i
 //! (recomputed per step from the grid fields, so insertion, deletion and reordering of
-//! particles between exchanges are harmless). Because deposition uses the adjoint
-//! weights of the interpolation, Σ_i β_i (u_f,i − u_p,i) equals the exchange
-//! Σ_c K_c V_c (u_c − ⟨u_p⟩_c) the fluid received, to round-off, at the exchange step.
+//! particles between exchanges are harmless). Momentum balance: deposition is the
+//! adjoint of interpolation and S is symmetric, so Σ_c (S b)_c u_c = Σ_c b_c (S u)_c and
+//! Σ_i β_i (u_seen,i − u_p,i) equals the exchange Σ_c K_c V_c (u_c − ⟨u_p⟩_c) the fluid
+//! received (to round-off without smoothing, to the smoothing solve's tolerance 1e-10
+//! with it) at the exchange step, for every drag law: β_i is evaluated from the same
+//! held fields in both places.
 
 use std::f64::consts::PI;
 
 use colloidem_core::Vec3;
-use colloidem_core::error::{Check, Result};
-use colloidem_core::flow::{CouplingView, FluidCoupling};
+use colloidem_core::error::{Check, Error, Result};
+use colloidem_core::flow::{CouplingView, ExchangeBalance, FluidCoupling};
 use serde::{Deserialize, Serialize};
 
-use crate::drag::{DragLaw, drag, pressure_gradient_force};
-use crate::interpolate::{deposit, deposit_vec, trilinear, trilinear_vec};
+use crate::drag::{DragLaw, pressure_gradient_force};
+use crate::interpolate::{deposit, deposit_vec, stencil_fractions, trilinear, trilinear_vec};
+use crate::self_induced::{MAX_BETA_G, SelfInduced};
 use crate::solver::FluidSolver;
 use crate::voidage::{VoidageMethod, smooth, smooth_vec, solid_volume, voidage_from_solid};
+
+fn default_true() -> bool {
+    true
+}
 
 /// Coupling settings (Python `cd.Coupling`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -45,6 +57,10 @@ pub struct CouplingConfig {
     pub min_voidage: f64,
     /// Conservative smoothing length of voidage and exchange fields, m (None: off).
     pub smoothing_length: Option<f64>,
+    /// Feed the drag law the undisturbed fluid velocity, without the particle's own
+    /// disturbance ([`crate::self_induced`]; default on).
+    #[serde(default = "default_true")]
+    pub self_induced_correction: bool,
 }
 
 /// The fluid solver coupled to the particles.
@@ -53,6 +69,7 @@ pub struct CoupledFluid {
     config: CouplingConfig,
     dt_dem: f64,
     density: f64,
+    correction: Option<SelfInduced>,
     // per-cell scratch
     solid: Vec<f64>,
     eps: Vec<f64>,
@@ -60,10 +77,18 @@ pub struct CoupledFluid {
     momentum: Vec<Vec3>,
     particle_velocity: Vec<Vec3>,
     grad_p: Vec<Vec3>,
+    // held per-cell fields
+    /// Velocity the particles see after the last step, S u (m/s).
+    u_seen: Vec<Vec3>,
+    /// u_seen before the last step: the slip of the drag coefficients (m/s).
+    u_ref: Vec<Vec3>,
+    /// Exchange field of the raw drag coefficients (kg m⁻³ s⁻¹): the screening of the
+    /// self-induced correction.
+    k_raw: Vec<f64>,
     // per particle, at the exchange
     beta: Vec<f64>,
     scratch_beta_v: Vec<Vec3>,
-    last_exchange: Vec3,
+    balance: Option<ExchangeBalance>,
     dropped_volume: f64,
 }
 
@@ -76,7 +101,7 @@ impl CoupledFluid {
         density: f64,
     ) -> Result<Self> {
         if config.every == 0 {
-            return Err(colloidem_core::Error::Invalid {
+            return Err(Error::Invalid {
                 parameter: "coupling.every".into(),
                 reason: "must be at least 1 DEM step".into(),
             });
@@ -86,23 +111,40 @@ impl CoupledFluid {
             Check::new("coupling.smoothing_length", "m", l).positive()?;
         }
         Check::new("dt", "s", dt_dem).positive()?;
-        let n = solver.grid().len();
-        Ok(Self {
-            solver,
+        let grid = solver.grid().clone();
+        let n = grid.len();
+        let correction = if config.self_induced_correction {
+            Some(SelfInduced::new(
+                &grid,
+                solver.config().viscosity,
+                config.smoothing_length,
+            )?)
+        } else {
+            None
+        };
+        let mut s = Self {
             config,
             dt_dem,
             density: Check::new("fluid density", "kg/m^3", density).positive()?,
+            correction,
             solid: vec![0.0; n],
             eps: vec![1.0; n],
             exchange: vec![0.0; n],
             momentum: vec![Vec3::zeros(); n],
             particle_velocity: vec![Vec3::zeros(); n],
             grad_p: vec![Vec3::zeros(); n],
+            u_seen: vec![Vec3::zeros(); n],
+            u_ref: vec![Vec3::zeros(); n],
+            k_raw: vec![0.0; n],
             beta: Vec::new(),
             scratch_beta_v: Vec::new(),
-            last_exchange: Vec3::zeros(),
+            balance: None,
             dropped_volume: 0.0,
-        })
+            solver,
+        };
+        s.hold_fluid_fields()?;
+        s.u_ref.copy_from_slice(&s.u_seen);
+        Ok(s)
     }
 
     /// The fluid solver.
@@ -119,63 +161,83 @@ impl CoupledFluid {
     /// Total momentum exchange rate Σ_c K_c V_c (u_c − ⟨u_p⟩_c) given to the fluid at the
     /// last exchange (N), for momentum-balance checks.
     pub fn last_exchange(&self) -> Vec3 {
-        self.last_exchange
+        self.balance.map_or(Vec3::zeros(), |b| b.exchange)
     }
 
-    /// Drag coefficient β (N s/m) and fluid velocity at particle `i`.
-    fn particle_drag(&self, view: &CouplingView<'_>, i: usize) -> (f64, Vec3) {
+    /// u_seen = S u and ∇p of the solver's current state.
+    fn hold_fluid_fields(&mut self) -> Result<()> {
+        self.u_seen.copy_from_slice(self.solver.cell_velocity());
+        if let Some(l) = self.config.smoothing_length {
+            smooth_vec(self.solver.grid(), &mut self.u_seen, l, self.solver.solid())?;
+        }
+        self.solver.pressure_gradient_into(&mut self.grad_p);
+        Ok(())
+    }
+
+    /// Raw drag coefficient β (N s/m) of particle `i` from the drag law at its
+    /// interpolated voidage and the slip against the reference velocity.
+    fn raw_coefficient(&self, view: &CouplingView<'_>, i: usize) -> f64 {
         let grid = self.solver.grid();
         let x = &view.x[i];
-        let u_f = trilinear_vec(grid, self.solver.cell_velocity(), x);
+        let u_f = trilinear_vec(grid, &self.u_ref, x);
         let eps = trilinear(grid, &self.eps, x).clamp(self.config.min_voidage, 1.0);
-        let d = 2.0 * view.hydrodynamic_radius[i];
-        (
-            drag(
-                self.config.drag,
-                d,
-                eps,
-                &u_f,
-                &view.v[i],
-                self.density,
-                view.viscosity,
-            )
-            .1,
-            u_f,
+        self.config.drag.coefficient(
+            2.0 * view.hydrodynamic_radius[i],
+            eps,
+            (u_f - view.v[i]).norm(),
+            self.density,
+            view.viscosity,
         )
     }
-}
 
-impl FluidCoupling for CoupledFluid {
-    fn exchange(&mut self, view: &CouplingView<'_>, time: f64) -> Result<()> {
-        let grid = self.solver.grid().clone();
-        let blocked = self.solver.solid().to_vec();
-        solid_volume(
-            &grid,
-            self.config.voidage,
-            view.x,
-            view.hydrodynamic_radius,
-            &mut self.solid,
-        )?;
-        if let Some(l) = self.config.smoothing_length {
-            smooth(&grid, &mut self.solid, l, &blocked)?;
+    /// The coefficient particle `i` exchanges (N s/m): the raw one, or with the
+    /// self-induced velocity correction β/(1 − β g) at the background exchange K_bg; and
+    /// β g (0 without the correction).
+    fn coefficient(&self, view: &CouplingView<'_>, i: usize) -> (f64, f64) {
+        let beta = self.raw_coefficient(view, i);
+        match &self.correction {
+            None => (beta, 0.0),
+            Some(c) => {
+                let grid = self.solver.grid();
+                let x = &view.x[i];
+                let t = stencil_fractions(grid, x);
+                let own = beta * c.own_weight(t) / grid.cell_volume();
+                let k_bg = (trilinear(grid, &self.k_raw, x) - own).max(0.0);
+                c.corrected(beta, t, k_bg)
+            }
         }
-        self.dropped_volume =
-            voidage_from_solid(&grid, &self.solid, self.config.min_voidage, &mut self.eps)?;
-        let beta: Vec<f64> = (0..view.x.len())
-            .map(|i| self.particle_drag(view, i).0)
-            .collect();
-        self.beta = beta;
-        let v_cell = grid.cell_volume();
-        deposit(&grid, view.x, &self.beta, &mut self.exchange);
+    }
+
+    /// Drag and pressure-gradient force (N) on particle `i` from the held fields.
+    fn particle_force(&self, view: &CouplingView<'_>, i: usize) -> (Vec3, Vec3) {
+        let grid = self.solver.grid();
+        let x = &view.x[i];
+        let a = view.hydrodynamic_radius[i];
+        let (beta, _) = self.coefficient(view, i);
+        let drag = beta * (trilinear_vec(grid, &self.u_seen, x) - view.v[i]);
+        let grad_p = trilinear_vec(grid, &self.grad_p, x);
+        (
+            drag,
+            pressure_gradient_force(4.0 / 3.0 * PI * a.powi(3), &grad_p),
+        )
+    }
+
+    /// Deposits `self.beta` (and β u_p) into K (kg m⁻³ s⁻¹, into `self.exchange`) and the
+    /// β-weighted particle velocity, smoothed if set.
+    fn deposit_exchange(&mut self, view: &CouplingView<'_>) -> Result<()> {
+        let grid = self.solver.grid();
+        let blocked = self.solver.solid();
+        deposit(grid, view.x, &self.beta, &mut self.exchange);
         self.scratch_beta_v.clear();
         self.scratch_beta_v
             .extend(view.v.iter().zip(&self.beta).map(|(v, b)| v * *b));
-        deposit_vec(&grid, view.x, &self.scratch_beta_v, &mut self.momentum);
+        deposit_vec(grid, view.x, &self.scratch_beta_v, &mut self.momentum);
         if let Some(l) = self.config.smoothing_length {
-            // conservative: Σ β and Σ β u_p are unchanged, so momentum still balances
-            smooth(&grid, &mut self.exchange, l, &blocked)?;
-            smooth_vec(&grid, &mut self.momentum, l, &blocked)?;
+            // conservative: Σ β and Σ β u_p are unchanged
+            smooth(grid, &mut self.exchange, l, blocked)?;
+            smooth_vec(grid, &mut self.momentum, l, blocked)?;
         }
+        let v_cell = grid.cell_volume();
         for c in 0..grid.len() {
             let b = self.exchange[c];
             self.particle_velocity[c] = if b > 0.0 {
@@ -185,31 +247,95 @@ impl FluidCoupling for CoupledFluid {
             };
             self.exchange[c] = b / v_cell;
         }
+        Ok(())
+    }
+}
+
+impl FluidCoupling for CoupledFluid {
+    fn exchange(&mut self, view: &CouplingView<'_>, time: f64) -> Result<()> {
+        let grid = self.solver.grid().clone();
+        solid_volume(
+            &grid,
+            self.config.voidage,
+            view.x,
+            view.hydrodynamic_radius,
+            &mut self.solid,
+        )?;
+        if let Some(l) = self.config.smoothing_length {
+            smooth(&grid, &mut self.solid, l, self.solver.solid())?;
+        }
+        self.dropped_volume =
+            voidage_from_solid(&grid, &self.solid, self.config.min_voidage, &mut self.eps)?;
+        // the slip of the coefficients is against the velocity seen before this step
+        self.u_ref.copy_from_slice(&self.u_seen);
+        let n = view.x.len();
+        let mut beta = std::mem::take(&mut self.beta);
+        beta.clear();
+        beta.extend((0..n).map(|i| self.raw_coefficient(view, i)));
+        self.beta = beta;
+        if self.correction.is_some() {
+            self.deposit_exchange(view)?;
+            self.k_raw.copy_from_slice(&self.exchange);
+            let mut corrected = std::mem::take(&mut self.beta);
+            for (i, b) in corrected.iter_mut().enumerate() {
+                let (beta, bg) = self.coefficient(view, i);
+                if bg > MAX_BETA_G {
+                    return Err(Error::Invalid {
+                        parameter: "coupling.self_induced_correction".into(),
+                        reason: format!(
+                            "particle {i} (d = {:e} m at {:?} m) is too large for the cells {:?} m: its \
+                             self-induced velocity is β g = {bg:.3} of its slip (valid < {MAX_BETA_G}); use \
+                             larger cells, a smoothing_length of about the cell size, or switch the \
+                             correction off",
+                            2.0 * view.hydrodynamic_radius[i],
+                            view.x[i].as_slice(),
+                            grid.spacing().as_slice()
+                        ),
+                    });
+                }
+                *b = beta;
+            }
+            self.beta = corrected;
+        }
+        self.deposit_exchange(view)?;
         self.solver
             .set_particle_fields(&self.eps, &self.exchange, &self.particle_velocity)?;
         self.solver
             .step(self.config.every as f64 * self.dt_dem, time)?;
-        self.solver.pressure_gradient_into(&mut self.grad_p);
+        self.hold_fluid_fields()?;
         let u = self.solver.cell_velocity();
-        self.last_exchange = (0..grid.len())
+        let v_cell = grid.cell_volume();
+        let exchange = (0..grid.len())
             .map(|c| (u[c] - self.particle_velocity[c]) * (self.exchange[c] * v_cell))
             .sum();
+        let (mut drag, mut pressure_force) = (Vec3::zeros(), Vec3::zeros());
+        for i in 0..n {
+            let (d, p) = self.particle_force(view, i);
+            drag += d;
+            pressure_force += p;
+        }
+        self.balance = Some(ExchangeBalance {
+            exchange,
+            drag,
+            pressure_force,
+        });
         Ok(())
     }
 
     fn add_forces(&self, view: &CouplingView<'_>, force: &mut [Vec3], torque: &mut [Vec3]) {
-        let grid = self.solver.grid();
         for i in 0..view.x.len() {
             let a = view.hydrodynamic_radius[i];
-            let volume = 4.0 / 3.0 * PI * a.powi(3);
-            let (beta, u_f) = self.particle_drag(view, i);
-            let grad_p = trilinear_vec(grid, &self.grad_p, &view.x[i]);
-            force[i] += beta * (u_f - view.v[i]) + pressure_gradient_force(volume, &grad_p);
+            let (drag, pressure) = self.particle_force(view, i);
+            force[i] += drag + pressure;
             torque[i] -= 8.0 * PI * view.viscosity * a.powi(3) * view.w[i];
         }
     }
 
     fn interval(&self) -> u64 {
         self.config.every
+    }
+
+    fn last_balance(&self) -> Option<ExchangeBalance> {
+        self.balance
     }
 }

@@ -36,26 +36,10 @@ impl Stencil {
     /// The trilinear stencil of `x` (m): along each axis, the two cell centres around
     /// it with weights 1 − t and t, t the fractional position between them.
     pub fn new(grid: &Grid, x: &Vec3) -> Self {
-        let h = grid.spacing();
         let mut pair = [[0usize; 2]; 3];
         let mut t = [0.0; 3];
         for a in 0..3 {
-            let n = grid.cells[a];
-            let s = (x[a] - grid.lo[a]) / h[a] - 0.5;
-            let f = s.floor();
-            if grid.periodic[a] {
-                let i0 = (f as i64).rem_euclid(n as i64) as usize;
-                pair[a] = [i0, (i0 + 1) % n];
-                t[a] = s - f;
-            } else if s <= 0.0 {
-                pair[a] = [0, 0];
-            } else if s >= (n - 1) as f64 {
-                pair[a] = [n - 1, n - 1];
-            } else {
-                let i0 = f as usize;
-                pair[a] = [i0, i0 + 1];
-                t[a] = s - f;
-            }
+            (pair[a], t[a]) = axis_pair(grid, a, x[a]);
         }
         let mut cells = [0usize; 8];
         let mut weights = [0.0; 8];
@@ -126,6 +110,33 @@ impl Stencil {
             out[c] += w * value;
         }
     }
+}
+
+/// The two cell indices along axis `a` around coordinate `x` (m) and the fraction t of
+/// the way from the first centre to the second: periodic axes wrap; on a bounded axis a
+/// point beyond the first (last) centre takes that cell alone (both indices equal,
+/// t = 0).
+fn axis_pair(grid: &Grid, a: usize, x: f64) -> ([usize; 2], f64) {
+    let n = grid.cells[a];
+    let s = (x - grid.lo[a]) / grid.spacing()[a] - 0.5;
+    let f = s.floor();
+    if grid.periodic[a] {
+        let i0 = (f as i64).rem_euclid(n as i64) as usize;
+        ([i0, (i0 + 1) % n], s - f)
+    } else if s <= 0.0 {
+        ([0, 0], 0.0)
+    } else if s >= (n - 1) as f64 {
+        ([n - 1, n - 1], 0.0)
+    } else {
+        let i0 = f as usize;
+        ([i0, i0 + 1], s - f)
+    }
+}
+
+/// The fractions t ∈ [0, 1) of the trilinear stencil of `x` (m) per axis (0 where a
+/// bounded axis is clamped), e.g. for the self-induced velocity of a particle there.
+pub fn stencil_fractions(grid: &Grid, x: &Vec3) -> [f64; 3] {
+    [0, 1, 2].map(|a| axis_pair(grid, a, x[a]).1)
 }
 
 /// Trilinear interpolation of a cell-centred vector field (length `grid.len()`) to `x`

@@ -7,6 +7,7 @@ pub mod coupling;
 pub mod drag;
 pub mod grid;
 pub mod interpolate;
+pub mod self_induced;
 pub mod solver;
 pub mod voidage;
 

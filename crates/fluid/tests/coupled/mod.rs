@@ -1,0 +1,196 @@
+//! A coupled DEM + fluid settling case in a fully periodic box (see `settling.rs`).
+#![allow(dead_code)]
+
+use std::f64::consts::PI;
+
+use colloidem_core::Vec3;
+use colloidem_core::domain::Domain;
+use colloidem_core::materials;
+use colloidem_core::properties::WaterConfig;
+use colloidem_core::simulation::{InsertionTarget, Simulation, SimulationConfig};
+use colloidem_core::species::Species;
+use colloidem_core::units::kelvin;
+use colloidem_fluid::Grid;
+use colloidem_fluid::coupling::{CoupledFluid, CouplingConfig};
+use colloidem_fluid::drag::DragLaw;
+use colloidem_fluid::solver::{FluidConfig, FluidSolver};
+use colloidem_fluid::voidage::VoidageMethod;
+
+/// Particle density, kg/m³ (heavy: fast settling, long relaxation time τ_p).
+pub const RHO_P: f64 = 1e4;
+/// Gravity, m/s².
+pub const G: f64 = 9.81;
+
+/// What to settle.
+pub struct Case {
+    /// Particle diameter, m.
+    pub d: f64,
+    /// Cells per axis of the cubic periodic box.
+    pub cells: usize,
+    /// Cell size, m.
+    pub h: f64,
+    /// Initial centres (empty: random insertion to `fill`).
+    pub positions: Vec<Vec3>,
+    pub drag: DragLaw,
+    pub smoothing_length: Option<f64>,
+    pub correction: bool,
+    /// DEM steps per fluid step.
+    pub every: u64,
+}
+
+/// The measured settling.
+pub struct Settled {
+    /// Mean settling velocity relative to the mixture's zero-volume-flux frame, m/s
+    /// (downward positive).
+    pub velocity: f64,
+    /// Stokes velocity of one sphere, W/(3πηd), m/s.
+    pub stokes: f64,
+    /// Solid volume fraction of the box.
+    pub volume_fraction: f64,
+}
+
+/// Hasimoto's (1959) settling factor of a simple cubic array of spheres at volume
+/// fraction φ: 1 − 1.7601 φ^{1/3} + φ.
+pub fn hasimoto_factor(phi: f64) -> f64 {
+    1.0 - 1.7601 * phi.cbrt() + phi
+}
+
+/// A simulation of the case: soft frictionless spheres (E = 10 kPa: contacts last
+/// ≫ Δt, overlaps stay ≪ d), gravity −z, the fluid with the balancing body force.
+/// `fill`: random insertion to this volume fraction when `case.positions` is empty.
+pub fn build(case: &Case, fill: f64) -> (Simulation, f64) {
+    let l = case.cells as f64 * case.h;
+    let mut m = materials::get("aps").unwrap();
+    m.mechanical.density = RHO_P;
+    m.mechanical.young = 1e4;
+    m.mechanical.friction = 0.0;
+    m.mechanical.rolling_friction = 0.0;
+    let medium = WaterConfig::new(kelvin(20.0), 100.0);
+    let probe_cfg = |dt: f64| SimulationConfig {
+        medium: medium.clone(),
+        species: vec![Species::hard("s", case.d, m.clone()).unwrap()],
+        walls: vec![],
+        domain: Domain::new(Vec3::zeros(), Vec3::new(l, l, l), [true; 3]).unwrap(),
+        interactions: None,
+        lubrication: None,
+        flow: None,
+        gravity: Vec3::new(0.0, 0.0, -G),
+        dt,
+        seed: 7,
+        skin: None,
+        allow_unstable_dt: true,
+    };
+    let probe = Simulation::new(probe_cfg(1e-9)).unwrap();
+    let (eta, rho_f) = (probe.water().viscosity, probe.water().density);
+    let vp = PI / 6.0 * case.d.powi(3);
+    // particle relaxation time m/(3πηd); explicit drag needs Δt < 2 τ/(1 + β_eff/β)
+    let tau = RHO_P * vp / (3.0 * PI * eta * case.d);
+    let dt = tau / 8.0;
+    let mut sim = Simulation::new(probe_cfg(dt)).unwrap();
+    if case.positions.is_empty() {
+        sim.insert_random(
+            0,
+            Vec3::zeros(),
+            Vec3::new(l, l, l),
+            InsertionTarget::VolumeFraction(fill),
+            10_000_000,
+        )
+        .unwrap();
+    } else {
+        sim.add_particles(0, &case.positions, None).unwrap();
+    }
+    let n = sim.particles().len() as f64;
+    let weight = (RHO_P - rho_f) * vp * G;
+    let volume = l * l * l;
+    // Σ W (downward) is balanced by a uniform upward force on the fluid, entering as ε f
+    let f = n * weight / (volume - n * vp);
+    let grid = Grid::new(
+        Vec3::zeros(),
+        Vec3::new(l, l, l),
+        [case.cells; 3],
+        [true; 3],
+    )
+    .unwrap();
+    let fluid = FluidSolver::new(
+        FluidConfig::new(grid, eta, rho_f).with_body_force(Vec3::new(0.0, 0.0, f)),
+        &[],
+    )
+    .unwrap();
+    let coupling = CouplingConfig {
+        every: case.every,
+        drag: case.drag,
+        voidage: VoidageMethod::Divided { markers: 29 },
+        min_voidage: 0.1,
+        smoothing_length: case.smoothing_length,
+        self_induced_correction: case.correction,
+    };
+    sim.set_fluid(Box::new(
+        CoupledFluid::new(fluid, coupling, dt, rho_f).unwrap(),
+    ));
+    (sim, weight / (3.0 * PI * eta * case.d))
+}
+
+/// Settles the case: a transient of five slowest fluid modes L²/(4π²ν) (and 20 τ_p),
+/// then the mean velocity over a settling distance `distance` (m) at the expected
+/// Stokes rate (particles keep their order: no insertion, and the DEM reorders only the
+/// storage, which ids undo).
+pub fn settle_filled(case: &Case, fill: f64, distance: f64) -> Settled {
+    let (mut sim, stokes) = build(case, fill);
+    let l = case.cells as f64 * case.h;
+    let nu = sim.water().viscosity / sim.water().density;
+    let dt = sim.config().dt;
+    let vp = PI / 6.0 * case.d.powi(3);
+    let transient = (5.0 * l * l / (4.0 * PI * PI * nu)).max(20.0 * 8.0 * dt);
+    sim.run_until(transient).unwrap();
+    let by_id = |sim: &Simulation| {
+        let p = sim.particles();
+        let mut z: Vec<(u64, f64)> = p.id.iter().cloned().zip(p.x.iter().map(|x| x.z)).collect();
+        z.sort_by_key(|a| a.0);
+        z.into_iter().map(|a| a.1).collect::<Vec<f64>>()
+    };
+    let sorted_sim_z = |sim: &Simulation, previous: &[f64]| {
+        let p = sim.particles();
+        let mut order: Vec<usize> = (0..p.len()).collect();
+        order.sort_by_key(|&i| p.id[i]);
+        let z: Vec<f64> = order.iter().map(|&i| p.x[i].z).collect();
+        z.iter()
+            .zip(previous)
+            .map(|(&z, &prev)| {
+                let mut z = z;
+                while z - prev > 0.5 * l {
+                    z -= l;
+                }
+                while prev - z > 0.5 * l {
+                    z += l;
+                }
+                z
+            })
+            .collect::<Vec<f64>>()
+    };
+    let start = by_id(&sim);
+    let t0 = sim.time();
+    let chunks = 20;
+    let duration = distance / stokes;
+    let mut z = start.clone();
+    for c in 1..=chunks {
+        sim.run_until(t0 + duration * c as f64 / chunks as f64).unwrap();
+        z = sorted_sim_z(&sim, &z);
+    }
+    let n = start.len() as f64;
+    let mean_v = -(z.iter().sum::<f64>() - start.iter().sum::<f64>()) / n / (sim.time() - t0);
+    let phi = n * vp / (l * l * l);
+    // zero total momentum: the fluid's superficial mean is −Σ m v/(ρ_f V), so the
+    // mixture's volume flux is j = φ ⟨v⟩ (1 − ρ_p/ρ_f) (downward positive)
+    let rho_f = sim.water().density;
+    let j = phi * mean_v * (1.0 - RHO_P / rho_f);
+    Settled {
+        velocity: mean_v - j,
+        stokes,
+        volume_fraction: phi,
+    }
+}
+
+/// [`settle_filled`] for placed particles.
+pub fn settle(case: &Case, distance: f64) -> Settled {
+    settle_filled(case, 0.0, distance)
+}
