@@ -38,6 +38,28 @@ pub struct ExchangeBalance {
     pub pressure_force: Vec3,
 }
 
+/// The cell fields of a coupled fluid on its uniform grid (C order, index
+/// (i·ny + j)·nz + k), for output and diagnostics.
+#[derive(Clone, Copy, Debug)]
+pub struct FluidFields<'a> {
+    /// Lower corner of the grid, m.
+    pub lo: Vec3,
+    /// Cell edge lengths, m.
+    pub spacing: Vec3,
+    /// Cells per axis.
+    pub cells: [usize; 3],
+    /// Interstitial velocity per cell, m/s (the superficial velocity is ε u).
+    pub velocity: &'a [Vec3],
+    /// Pressure per cell, Pa.
+    pub pressure: &'a [f64],
+    /// Void fraction per cell.
+    pub voidage: &'a [f64],
+    /// Mean inlet minus mean outlet pressure, Pa.
+    pub pressure_drop: f64,
+    /// Flow rate through the outlets over their area, m/s.
+    pub superficial_velocity: f64,
+}
+
 /// A fluid that exchanges momentum with the particles. `crates/fluid` implements it for
 /// the finite-volume solver; [`Flow`] implements it for prescribed fields.
 ///
@@ -57,6 +79,10 @@ pub trait FluidCoupling: Send + Sync {
     /// The momentum exchanged at the last exchange (None: the fluid does not respond to
     /// the particles, or there was no exchange yet).
     fn last_balance(&self) -> Option<ExchangeBalance> {
+        None
+    }
+    /// The fluid's cell fields (None: a prescribed field without a grid).
+    fn fields(&self) -> Option<FluidFields<'_>> {
         None
     }
 }

@@ -30,7 +30,7 @@ use std::f64::consts::PI;
 
 use colloidem_core::Vec3;
 use colloidem_core::error::{Check, Error, Result};
-use colloidem_core::flow::{CouplingView, ExchangeBalance, FluidCoupling};
+use colloidem_core::flow::{CouplingView, ExchangeBalance, FluidCoupling, FluidFields};
 use serde::{Deserialize, Serialize};
 
 use crate::drag::{DragLaw, pressure_gradient_force};
@@ -337,5 +337,20 @@ impl FluidCoupling for CoupledFluid {
 
     fn last_balance(&self) -> Option<ExchangeBalance> {
         self.balance
+    }
+
+    fn fields(&self) -> Option<FluidFields<'_>> {
+        let s = &self.solver;
+        let g = s.grid();
+        Some(FluidFields {
+            lo: g.lo,
+            spacing: g.spacing(),
+            cells: g.cells,
+            velocity: s.cell_velocity(),
+            pressure: s.pressure(),
+            voidage: s.voidage(),
+            pressure_drop: s.pressure_drop(),
+            superficial_velocity: s.superficial_velocity(),
+        })
     }
 }

@@ -59,3 +59,59 @@ fn single_sphere_reaches_stokes_terminal_velocity() {
         );
     }
 }
+
+/// Hindered settling of a random suspension (d = 10 µm, cells of 3 d, smoothing over one
+/// cell, Gidaspow drag) against Richardson & Zaki (1954): U/U_t = ε^n, n = 4.65 at
+/// Re_t < 0.2 (here 5e-3; the box is periodic, so no wall term 19.5 d/D). The mean-field
+/// model (Wen–Yu's ε^−2.65 at the interstitial slip, the column's pressure gradient
+/// carrying φ of the weight) gives ε^4.65 exactly; the test measures what the coupling
+/// (voidage fluctuations, screening, interpolation, the self-induced correction) does to
+/// it. Tolerance 15 % (the bound). Returns U/U_t for each φ.
+fn hindered(fractions: &[f64], cells: usize) -> Vec<f64> {
+    let d = 10e-6;
+    let h = 3.0 * d;
+    fractions
+        .iter()
+        .map(|&phi| {
+            let case = Case {
+                d,
+                cells,
+                h,
+                positions: vec![],
+                drag: DragLaw::Gidaspow,
+                smoothing_length: Some(h),
+                correction: true,
+                every: 10,
+            };
+            let out = coupled::settle_filled(&case, phi, 0.3 * h);
+            let eps = 1.0 - out.volume_fraction;
+            let rz = eps.powf(4.65);
+            let ratio = out.velocity / out.stokes;
+            eprintln!(
+                "φ = {:.4}: U/U_t = {ratio:.4}, Richardson–Zaki ε^4.65 = {rz:.4} ({:+.1} %)",
+                out.volume_fraction,
+                100.0 * (ratio / rz - 1.0)
+            );
+            assert!(
+                (ratio / rz - 1.0).abs() < 0.15,
+                "φ = {phi}: U/U_t = {ratio:.4} against ε^4.65 = {rz:.4}"
+            );
+            ratio
+        })
+        .collect()
+}
+
+/// The quick variant of the suite: φ = 0.1 in a box of 6³ cells (18 d).
+#[test]
+fn hindered_settling_follows_richardson_zaki() {
+    hindered(&[0.1], 6);
+}
+
+/// φ = 0.05, 0.1, 0.15, 0.2 in a box of 8³ cells (24 d); several minutes in release:
+/// `cargo test --release -p colloidem-fluid --test settling -- --ignored`.
+#[test]
+#[ignore]
+fn hindered_settling_sweep() {
+    let u = hindered(&[0.05, 0.1, 0.15, 0.2], 8);
+    assert!(u.windows(2).all(|w| w[1] < w[0]), "{u:?}");
+}

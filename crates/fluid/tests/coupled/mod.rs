@@ -56,7 +56,7 @@ pub fn hasimoto_factor(phi: f64) -> f64 {
 }
 
 /// A simulation of the case: soft frictionless spheres (E = 10 kPa: contacts last
-/// ≫ Δt, overlaps stay ≪ d), gravity −z, the fluid with the balancing body force.
+/// ≫ Δt, overlaps stay ≪ d), gravity −z, the mean pressure gradient as a body force.
 /// `fill`: random insertion to this volume fraction when `case.positions` is empty.
 pub fn build(case: &Case, fill: f64) -> (Simulation, f64) {
     let l = case.cells as f64 * case.h;
@@ -66,7 +66,7 @@ pub fn build(case: &Case, fill: f64) -> (Simulation, f64) {
     m.mechanical.friction = 0.0;
     m.mechanical.rolling_friction = 0.0;
     let medium = WaterConfig::new(kelvin(20.0), 100.0);
-    let probe_cfg = |dt: f64| SimulationConfig {
+    let config = |dt: f64, gravity: f64| SimulationConfig {
         medium: medium.clone(),
         species: vec![Species::hard("s", case.d, m.clone()).unwrap()],
         walls: vec![],
@@ -74,36 +74,42 @@ pub fn build(case: &Case, fill: f64) -> (Simulation, f64) {
         interactions: None,
         lubrication: None,
         flow: None,
-        gravity: Vec3::new(0.0, 0.0, -G),
+        gravity: Vec3::new(0.0, 0.0, -gravity),
         dt,
         seed: 7,
         skin: None,
         allow_unstable_dt: true,
     };
-    let probe = Simulation::new(probe_cfg(1e-9)).unwrap();
+    let mut probe = Simulation::new(config(1e-9, G)).unwrap();
     let (eta, rho_f) = (probe.water().viscosity, probe.water().density);
+    let positions = if case.positions.is_empty() {
+        probe
+            .insert_random(
+                0,
+                Vec3::zeros(),
+                Vec3::new(l, l, l),
+                InsertionTarget::VolumeFraction(fill),
+                10_000_000,
+            )
+            .unwrap();
+        probe.particles().x.clone()
+    } else {
+        case.positions.clone()
+    };
     let vp = PI / 6.0 * case.d.powi(3);
+    let n = positions.len() as f64;
+    let weight = (RHO_P - rho_f) * vp * G;
+    let volume = l * l * l;
+    // The mean pressure gradient of a column, −∇p = φ(ρ_p − ρ_f) g = ΣW/V, as a body
+    // force: on the fluid (entering as ε f) and on the particles (V_p f against their
+    // weight, i.e. gravity × (1 − φ)); together they cancel ΣW.
+    let phi = n * vp / volume;
+    let f = n * weight / volume;
     // particle relaxation time m/(3πηd); explicit drag needs Δt < 2 τ/(1 + β_eff/β)
     let tau = RHO_P * vp / (3.0 * PI * eta * case.d);
     let dt = tau / 8.0;
-    let mut sim = Simulation::new(probe_cfg(dt)).unwrap();
-    if case.positions.is_empty() {
-        sim.insert_random(
-            0,
-            Vec3::zeros(),
-            Vec3::new(l, l, l),
-            InsertionTarget::VolumeFraction(fill),
-            10_000_000,
-        )
-        .unwrap();
-    } else {
-        sim.add_particles(0, &case.positions, None).unwrap();
-    }
-    let n = sim.particles().len() as f64;
-    let weight = (RHO_P - rho_f) * vp * G;
-    let volume = l * l * l;
-    // Σ W (downward) is balanced by a uniform upward force on the fluid, entering as ε f
-    let f = n * weight / (volume - n * vp);
+    let mut sim = Simulation::new(config(dt, G * (1.0 - phi))).unwrap();
+    sim.add_particles(0, &positions, None).unwrap();
     let grid = Grid::new(
         Vec3::zeros(),
         Vec3::new(l, l, l),
@@ -179,10 +185,21 @@ pub fn settle_filled(case: &Case, fill: f64, distance: f64) -> Settled {
     let n = start.len() as f64;
     let mean_v = -(z.iter().sum::<f64>() - start.iter().sum::<f64>()) / n / (sim.time() - t0);
     let phi = n * vp / (l * l * l);
-    // zero total momentum: the fluid's superficial mean is −Σ m v/(ρ_f V), so the
-    // mixture's volume flux is j = φ ⟨v⟩ (1 − ρ_p/ρ_f) (downward positive)
-    let rho_f = sim.water().density;
-    let j = phi * mean_v * (1.0 - RHO_P / rho_f);
+    // the frame: the mixture's mean volume flux j = φ ⟨v⟩ + ⟨ε u⟩ (downward positive).
+    // It is not zero: while the particles accelerate, the fluid, stepping every `every`
+    // DEM steps, receives the drag of the exchange instants only, and the periodic box
+    // keeps that momentum.
+    let fields = sim.fluid().and_then(|f| f.fields()).expect("a coupled fluid");
+    let cells = fields.voidage.len() as f64;
+    let superficial: f64 = fields
+        .voidage
+        .iter()
+        .zip(fields.velocity)
+        .map(|(e, u)| e * u.z)
+        .sum::<f64>()
+        / cells;
+    let v_now = -sim.particles().v.iter().map(|v| v.z).sum::<f64>() / n;
+    let j = phi * v_now - superficial;
     Settled {
         velocity: mean_v - j,
         stokes,
