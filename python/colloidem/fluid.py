@@ -58,8 +58,10 @@ class PorousZone:
 @dataclass(frozen=True)
 class Coupling:
     """CFD-DEM coupling: a fluid step every ``every`` DEM steps, the ``drag`` law, the
-    ``voidage`` method ("divided" or "centre"), the cells' ``min_voidage`` and an optional
-    conservative ``smoothing_length`` (m)."""
+    ``voidage`` method ("divided" or "centre"), the cells' ``min_voidage``, an optional
+    conservative ``smoothing_length`` (m), and the self-induced velocity correction (the
+    drag law sees the fluid velocity without the particle's own disturbance; on by
+    default)."""
 
     every: int = 100
     drag: str = "gidaspow"
@@ -67,6 +69,7 @@ class Coupling:
     min_voidage: float = 0.1
     smoothing_length: float | None = None
     markers: int = 29
+    self_induced_correction: bool = True
 
     def to_config(self) -> dict[str, Any]:
         if self.drag not in DRAG_LAWS:
@@ -84,6 +87,7 @@ class Coupling:
             "smoothing_length": None
             if self.smoothing_length is None
             else finite("smoothing_length", self.smoothing_length, "m"),
+            "self_induced_correction": bool(self.self_induced_correction),
         }
 
 

@@ -133,11 +133,14 @@ class Lubrication:
 @dataclass(frozen=True)
 class Output:
     """HDF5 output: a frame every ``every`` seconds of simulated time, a checkpoint every
-    ``checkpoint_every`` seconds (default: at the end, and when interrupted)."""
+    ``checkpoint_every`` seconds (default: at the end, and when interrupted), and the
+    coupled fluid's fields with the first frame at or after every ``fluid_every`` seconds
+    (None: no fluid frames)."""
 
     path: str | os.PathLike[str]
     every: float
     checkpoint_every: float | None = None
+    fluid_every: float | None = None
 
 
 class Simulation:
@@ -286,7 +289,9 @@ class Simulation:
                 raise ValueError(f"every = {every} s is out of range: valid is > 0 s")
             self._sim.open_output(os.fspath(output.path))
             writer = output
-            self._sim.write_frame()
+        next_fluid = self._next_fluid(output, self.time)
+        if writer is not None:
+            next_fluid = self._write_frame(next_fluid, output)
         last_frame = self.steps
         start_t, start_wall = self.time, _time.monotonic()
         next_frame = self.time + output.every if output else float("inf")
@@ -302,7 +307,7 @@ class Simulation:
                 steps = max(1, round((target - self.time) / self.dt))
                 self._sim.run_steps(steps)
                 if writer is not None and self.time >= next_frame - 0.5 * self.dt:
-                    self._sim.write_frame()
+                    next_fluid = self._write_frame(next_fluid, writer)
                     last_frame = self.steps
                     next_frame += writer.every
                 if writer is not None and self.time >= next_ckpt - 0.5 * self.dt:
@@ -329,9 +334,30 @@ class Simulation:
             if writer is not None:
                 if completed:  # a blown-up state is not checkpointed; its frames stay
                     if self.steps != last_frame:
-                        self._sim.write_frame()
+                        self._write_frame(next_fluid, writer)
                     self._sim.write_checkpoint()
                 self._sim.close_output()
+
+    def _next_fluid(self, output: Output | None, now: float) -> float:
+        """Time of the first fluid frame (inf: none)."""
+        if output is None or output.fluid_every is None:
+            return float("inf")
+        every = finite("fluid_every", output.fluid_every, "s")
+        if every <= 0:
+            raise ValueError(f"fluid_every = {every} s is out of range: valid is > 0 s")
+        if "fluid" not in self.config:
+            raise ValueError("fluid_every: the simulation has no fluid")
+        return now
+
+    def _write_frame(self, next_fluid: float, output: Output) -> float:
+        """Writes a frame, with the fluid if due; returns the next fluid time."""
+        self._sim.write_frame()
+        if self.time >= next_fluid - 0.5 * self.dt:
+            self._sim.write_fluid_frame()
+            every = float(output.fluid_every or 0.0)
+            while next_fluid <= self.time + 0.5 * self.dt:
+                next_fluid += every
+        return next_fluid
 
     @property
     def time(self) -> float:

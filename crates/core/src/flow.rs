@@ -38,6 +38,45 @@ pub struct ExchangeBalance {
     pub pressure_force: Vec3,
 }
 
+/// The restartable state of a coupled fluid: named arrays of numbers (stored under
+/// `/checkpoint/fluid/<name>`), whatever the implementation needs to continue the same
+/// trajectory.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FluidState {
+    /// (name, values) pairs.
+    pub arrays: Vec<(String, Vec<f64>)>,
+}
+
+impl FluidState {
+    /// Appends an array.
+    pub fn push(&mut self, name: &str, values: Vec<f64>) {
+        self.arrays.push((name.to_string(), values));
+    }
+
+    /// The array `name` with `len` values.
+    pub fn get(&self, name: &str, len: usize) -> Result<&[f64]> {
+        let values = self
+            .arrays
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, v)| v.as_slice())
+            .ok_or_else(|| Error::Invalid {
+                parameter: format!("checkpoint.fluid.{name}"),
+                reason: "missing from the checkpoint (written without this fluid?)".into(),
+            })?;
+        if values.len() != len {
+            return Err(Error::Invalid {
+                parameter: format!("checkpoint.fluid.{name}"),
+                reason: format!(
+                    "{} values stored, {len} expected: the checkpoint is of another grid",
+                    values.len()
+                ),
+            });
+        }
+        Ok(values)
+    }
+}
+
 /// The cell fields of a coupled fluid on its uniform grid (C order, index
 /// (i·ny + j)·nz + k), for output and diagnostics.
 #[derive(Clone, Copy, Debug)]
@@ -84,6 +123,14 @@ pub trait FluidCoupling: Send + Sync {
     /// The fluid's cell fields (None: a prescribed field without a grid).
     fn fields(&self) -> Option<FluidFields<'_>> {
         None
+    }
+    /// The fluid's restartable state (None: nothing to save).
+    fn state(&self) -> Option<FluidState> {
+        None
+    }
+    /// Continues from a state saved by [`FluidCoupling::state`].
+    fn restore(&mut self, _state: &FluidState) -> Result<()> {
+        Ok(())
     }
 }
 

@@ -707,6 +707,7 @@ impl Simulation {
             particles: self.particles.clone(),
             histories: self.histories.clone(),
             rng: serde_json::to_string(&self.rng).unwrap_or_default(),
+            fluid: self.fluid.as_ref().and_then(|f| f.state()),
         }
     }
 
@@ -745,6 +746,19 @@ impl Simulation {
     pub fn set_fluid(&mut self, fluid: Box<dyn FluidCoupling>) {
         self.fluid = Some(fluid);
         self.forces_valid = false;
+    }
+
+    /// Couples a fluid restored from a checkpoint (its state continues; unlike
+    /// [`Simulation::set_fluid`] the checkpoint's forces stay valid, so the run continues
+    /// the same trajectory).
+    pub fn restore_fluid(
+        &mut self,
+        mut fluid: Box<dyn FluidCoupling>,
+        state: &crate::flow::FluidState,
+    ) -> Result<()> {
+        fluid.restore(state)?;
+        self.fluid = Some(fluid);
+        Ok(())
     }
 
     /// The coupled fluid, if any (e.g. for its [`FluidCoupling::last_balance`]).

@@ -30,7 +30,7 @@ use std::f64::consts::PI;
 
 use colloidem_core::Vec3;
 use colloidem_core::error::{Check, Error, Result};
-use colloidem_core::flow::{CouplingView, ExchangeBalance, FluidCoupling, FluidFields};
+use colloidem_core::flow::{CouplingView, ExchangeBalance, FluidCoupling, FluidFields, FluidState};
 use serde::{Deserialize, Serialize};
 
 use crate::drag::{DragLaw, pressure_gradient_force};
@@ -337,6 +337,32 @@ impl FluidCoupling for CoupledFluid {
 
     fn last_balance(&self) -> Option<ExchangeBalance> {
         self.balance
+    }
+
+    /// The solver's state and the held fields that are not recomputed from it: the
+    /// voidage, the reference velocity of the drag coefficients and the screening field.
+    fn state(&self) -> Option<FluidState> {
+        let mut out = FluidState::default();
+        self.solver.save_state(&mut out);
+        out.push("coupling.eps", self.eps.clone());
+        out.push("coupling.k_raw", self.k_raw.clone());
+        out.push(
+            "coupling.u_ref",
+            self.u_ref.iter().flat_map(|v| [v.x, v.y, v.z]).collect(),
+        );
+        Some(out)
+    }
+
+    fn restore(&mut self, state: &FluidState) -> Result<()> {
+        let n = self.eps.len();
+        self.solver.restore_state(state)?;
+        self.eps.copy_from_slice(state.get("coupling.eps", n)?);
+        self.k_raw.copy_from_slice(state.get("coupling.k_raw", n)?);
+        let u = state.get("coupling.u_ref", 3 * n)?;
+        for (v, c) in self.u_ref.iter_mut().zip(u.chunks_exact(3)) {
+            *v = Vec3::new(c[0], c[1], c[2]);
+        }
+        self.hold_fluid_fields()
     }
 
     fn fields(&self) -> Option<FluidFields<'_>> {

@@ -115,3 +115,50 @@ fn hindered_settling_sweep() {
     let u = hindered(&[0.05, 0.1, 0.15, 0.2], 8);
     assert!(u.windows(2).all(|w| w[1] < w[0]), "{u:?}");
 }
+
+/// Momentum balance through the engine: at an exchange step the drag the particles get
+/// equals the exchange the fluid received, Σ β_i (u_i − v_i) = Σ_c K_c V_c (u_c − ⟨u_p⟩_c),
+/// and the forces the DEM integrates are exactly weight + drag + pressure-gradient force
+/// (contacts cancel pairwise). Tolerances: 1e-12 of the drag without smoothing
+/// (round-off of sums over ~10³ particles and cells); 1e-8 with it (the smoothing solve
+/// stops at a relative residual of 1e-10, and S is symmetric only to that accuracy).
+#[test]
+fn exchange_balances_the_drag_on_the_particles() {
+    let d = 10e-6;
+    let h = 3.0 * d;
+    for (smoothing, tol) in [(None, 1e-12), (Some(h), 1e-8)] {
+        let case = Case {
+            d,
+            cells: 6,
+            h,
+            positions: vec![],
+            drag: DragLaw::DiFelice,
+            smoothing_length: smoothing,
+            correction: true,
+            every: 1,
+        };
+        let (mut sim, _) = coupled::build(&case, 0.1);
+        sim.step(40).unwrap();
+        let b = sim.fluid().and_then(|f| f.last_balance()).unwrap();
+        let scale = b.drag.norm();
+        assert!(scale > 0.0);
+        assert!(
+            (b.exchange - b.drag).norm() <= tol * scale,
+            "smoothing {smoothing:?}: exchange {:?} drag {:?}",
+            b.exchange,
+            b.drag
+        );
+        let p = sim.particles();
+        let g = sim.config().gravity;
+        let rho_f = sim.water().density;
+        let weight: Vec3 = (0..p.len())
+            .map(|i| (p.mass[i] - rho_f * 4.0 / 3.0 * std::f64::consts::PI * p.radius[i].powi(3)) * g)
+            .sum();
+        let total: Vec3 = p.f.iter().sum();
+        let expected = weight + b.drag + b.pressure_force;
+        assert!(
+            (total - expected).norm() <= 1e-10 * weight.norm(),
+            "Σ F = {total:?}, weight + drag + pressure = {expected:?}"
+        );
+    }
+}

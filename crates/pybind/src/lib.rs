@@ -316,6 +316,21 @@ impl PySimulation {
         .map_err(py_err)
     }
 
+    /// Adds the coupled fluid's fields to the last frame (and the fluid series).
+    fn write_fluid_frame(&mut self) -> PyResult<()> {
+        let w = self
+            .writer
+            .as_mut()
+            .ok_or_else(|| PyValueError::new_err("no output is open"))?;
+        let fields = self
+            .sim
+            .fluid()
+            .and_then(|f| f.fields())
+            .ok_or_else(|| PyValueError::new_err("fluid_every: the simulation has no fluid"))?;
+        w.write_fluid(self.sim.time(), self.sim.steps(), &fields)
+            .map_err(py_err)
+    }
+
     fn write_checkpoint(&mut self) -> PyResult<()> {
         let w = self
             .writer

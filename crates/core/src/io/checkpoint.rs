@@ -1,5 +1,6 @@
 //! The restartable state of a simulation.
 
+use crate::flow::FluidState;
 use crate::forces::History;
 use crate::particles::ParticleSet;
 
@@ -16,4 +17,6 @@ pub struct Checkpoint {
     pub histories: Vec<Vec<History>>,
     /// Random generator state (JSON of its serde form).
     pub rng: String,
+    /// The coupled fluid's state, if any (restore it with `Simulation::restore_fluid`).
+    pub fluid: Option<FluidState>,
 }

@@ -13,6 +13,7 @@ use hdf5::{Dataset, Extent, File, Group};
 use super::Checkpoint;
 use crate::Vec3;
 use crate::error::{Error, Result};
+use crate::flow::{FluidFields, FluidState};
 use crate::forces::History;
 use crate::particles::ParticleSet;
 
@@ -56,7 +57,21 @@ pub struct RunWriter {
     file: File,
     series: Vec<Dataset>,
     frames: Vec<(f64, usize, String)>,
+    /// `/series` of the fluid frames ([`FLUID_SERIES`]), created with the first.
+    fluid_series: Vec<Dataset>,
+    /// Fluid frames: time, frame name, cells and the grid's origin and spacing.
+    fluid_frames: Vec<(f64, String, [usize; 3], Vec3, Vec3)>,
 }
+
+/// Names of the series appended with every fluid frame (their own cadence, so their own
+/// time axis `fluid_time`), with units.
+pub const FLUID_SERIES: [(&str, &str); 5] = [
+    ("fluid_time", "s"),
+    ("fluid_step", "1"),
+    ("pressure_drop", "Pa"),
+    ("superficial_velocity", "m/s"),
+    ("mean_voidage", "1"),
+];
 
 fn flat(v: &[Vec3]) -> ndarray::Array2<f64> {
     let mut a = ndarray::Array2::zeros((v.len(), 3));
@@ -114,6 +129,8 @@ impl RunWriter {
             file,
             series,
             frames: Vec::new(),
+            fluid_series: Vec::new(),
+            fluid_frames: Vec::new(),
         })
     }
 
@@ -179,6 +196,87 @@ impl RunWriter {
         self.write_xdmf()
     }
 
+    /// Adds the fluid's cell fields to the last frame, as `/frames/NNNNNN/fluid/{velocity,
+    /// pressure, voidage}` with the grid's `origin`, `spacing` (m) and `cells` as
+    /// attributes, and appends [`FLUID_SERIES`] (the mean voidage over the cells). The
+    /// arrays are stored x fastest — shapes (nz, ny, nx, 3) and (nz, ny, nx) — as XDMF and
+    /// VTK expect, so the sidecar's `fluid` grid overlays the particles in ParaView.
+    pub fn write_fluid(&mut self, time: f64, step: u64, fields: &FluidFields<'_>) -> Result<()> {
+        let Some((_, _, name)) = self.frames.last().cloned() else {
+            return Err(Error::Invalid {
+                parameter: "fluid frame".into(),
+                reason: "a fluid frame is added to a particle frame: write one first".into(),
+            });
+        };
+        let [nx, ny, nz] = fields.cells;
+        let n = nx * ny * nz;
+        if fields.velocity.len() != n || fields.pressure.len() != n || fields.voidage.len() != n {
+            return Err(Error::Invalid {
+                parameter: "fluid fields".into(),
+                reason: format!("{n} cells expected for {:?} cells", fields.cells),
+            });
+        }
+        // C order (i, j, k) → x fastest (k, j, i)
+        let transposed = |f: &dyn Fn(usize) -> f64| {
+            ndarray::Array3::from_shape_fn((nz, ny, nx), |(k, j, i)| f((i * ny + j) * nz + k))
+        };
+        let velocity = ndarray::Array4::from_shape_fn((nz, ny, nx, 3), |(k, j, i, a)| {
+            fields.velocity[(i * ny + j) * nz + k][a]
+        });
+        let pressure = transposed(&|c| fields.pressure[c]);
+        let voidage = transposed(&|c| fields.voidage[c]);
+        let mean_voidage = fields.voidage.iter().sum::<f64>() / n as f64;
+        (|| -> hdf5::Result<()> {
+            let g = self.file.group("frames")?.group(&name)?.create_group("fluid")?;
+            g.new_attr::<f64>().create("time")?.write_scalar(&time)?;
+            g.new_attr_builder()
+                .with_data(fields.lo.as_slice())
+                .create("origin")?;
+            g.new_attr_builder()
+                .with_data(fields.spacing.as_slice())
+                .create("spacing")?;
+            g.new_attr_builder()
+                .with_data(&fields.cells.map(|c| c as u64))
+                .create("cells")?;
+            for (ds, unit) in [
+                (g.new_dataset_builder().with_data(&velocity).create("velocity")?, "m/s"),
+                (g.new_dataset_builder().with_data(&pressure).create("pressure")?, "Pa"),
+                (g.new_dataset_builder().with_data(&voidage).create("voidage")?, "1"),
+            ] {
+                unit_attr(&ds, unit)?;
+            }
+            if self.fluid_series.is_empty() {
+                let sg = self.file.group("series")?;
+                for (name, unit) in FLUID_SERIES {
+                    let ds = sg
+                        .new_dataset::<f64>()
+                        .chunk(256)
+                        .shape(Extent::resizable(0))
+                        .create(name)?;
+                    unit_attr(&ds, unit)?;
+                    self.fluid_series.push(ds);
+                }
+            }
+            let values = [
+                time,
+                step as f64,
+                fields.pressure_drop,
+                fields.superficial_velocity,
+                mean_voidage,
+            ];
+            for (ds, v) in self.fluid_series.iter().zip(values) {
+                let m = ds.shape()[0];
+                ds.resize(m + 1)?;
+                ds.write_slice(&[v], m..m + 1)?;
+            }
+            self.file.flush()
+        })()
+        .map_err(err(&self.path))?;
+        self.fluid_frames
+            .push((time, name, fields.cells, fields.lo, fields.spacing));
+        self.write_xdmf()
+    }
+
     fn write_xdmf(&self) -> Result<()> {
         let h5 = self
             .path
@@ -201,7 +299,40 @@ impl RunWriter {
                  </Grid>\n"
             );
         }
-        s.push_str("</Grid>\n</Domain>\n</Xdmf>\n");
+        s.push_str("</Grid>\n");
+        if !self.fluid_frames.is_empty() {
+            s.push_str(
+                "<Grid Name=\"fluid\" GridType=\"Collection\" CollectionType=\"Temporal\">\n",
+            );
+            for (time, name, [nx, ny, nz], lo, h) in &self.fluid_frames {
+                let base = format!("{h5}:/frames/{name}/fluid");
+                let cells = format!("{nz} {ny} {nx}");
+                let _ = write!(
+                    s,
+                    "<Grid Name=\"fluid {name}\" GridType=\"Uniform\">\n<Time Value=\"{time:e}\"/>\n\
+                     <Topology TopologyType=\"3DCoRectMesh\" Dimensions=\"{} {} {}\"/>\n\
+                     <Geometry GeometryType=\"ORIGIN_DXDYDZ\">\
+                     <DataItem Dimensions=\"3\" NumberType=\"Float\" Precision=\"8\" Format=\"XML\">{:e} {:e} {:e}</DataItem>\
+                     <DataItem Dimensions=\"3\" NumberType=\"Float\" Precision=\"8\" Format=\"XML\">{:e} {:e} {:e}</DataItem>\
+                     </Geometry>\n\
+                     <Attribute Name=\"fluid_velocity\" AttributeType=\"Vector\" Center=\"Cell\"><DataItem Dimensions=\"{cells} 3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">{base}/velocity</DataItem></Attribute>\n\
+                     <Attribute Name=\"pressure\" AttributeType=\"Scalar\" Center=\"Cell\"><DataItem Dimensions=\"{cells}\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">{base}/pressure</DataItem></Attribute>\n\
+                     <Attribute Name=\"voidage\" AttributeType=\"Scalar\" Center=\"Cell\"><DataItem Dimensions=\"{cells}\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">{base}/voidage</DataItem></Attribute>\n\
+                     </Grid>\n",
+                    nz + 1,
+                    ny + 1,
+                    nx + 1,
+                    lo.z,
+                    lo.y,
+                    lo.x,
+                    h.z,
+                    h.y,
+                    h.x
+                );
+            }
+            s.push_str("</Grid>\n");
+        }
+        s.push_str("</Domain>\n</Xdmf>\n");
         let xdmf = self.path.with_extension("xdmf");
         std::fs::write(&xdmf, s).map_err(|e| Error::Io {
             path: xdmf.display().to_string(),
@@ -269,6 +400,14 @@ impl RunWriter {
             g.new_dataset_builder()
                 .with_data(&flat(&xi))
                 .create("history_xi")?;
+            if let Some(fluid) = &state.fluid {
+                let fg = g.create_group("fluid")?;
+                for (name, values) in &fluid.arrays {
+                    fg.new_dataset_builder()
+                        .with_data(values.as_slice())
+                        .create(name.as_str())?;
+                }
+            }
             self.file.flush()
         })()
         .map_err(err(&self.path))
@@ -322,6 +461,16 @@ pub fn read_checkpoint(path: &Path) -> Result<(String, Checkpoint)> {
             })
             .collect();
         let rng: VarLenUnicode = g.attr("rng")?.read_scalar()?;
+        let fluid = if g.link_exists("fluid") {
+            let fg = g.group("fluid")?;
+            let mut state = FluidState::default();
+            for name in fg.member_names()? {
+                state.push(&name, fg.dataset(&name)?.read_raw()?);
+            }
+            Some(state)
+        } else {
+            None
+        };
         Ok((
             config.as_str().to_string(),
             Checkpoint {
@@ -330,8 +479,76 @@ pub fn read_checkpoint(path: &Path) -> Result<(String, Checkpoint)> {
                 particles,
                 histories,
                 rng: rng.as_str().to_string(),
+                fluid,
             },
         ))
     })()
     .map_err(e)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn path(name: &str) -> PathBuf {
+        std::env::temp_dir().join(format!("colloidem-run-{}-{name}.h5", std::process::id()))
+    }
+
+    /// A fluid state in the checkpoint comes back value for value; a fluid frame lands in
+    /// the last particle frame, transposed to x fastest, with its series and XDMF grid.
+    #[test]
+    fn fluid_checkpoint_and_frame_round_trip() {
+        let p = path("fluid");
+        let mut w = RunWriter::create(&p, "{}").unwrap();
+        let mut fluid = FluidState::default();
+        fluid.push("solver.p", vec![1.5, -2.0, 3.25]);
+        fluid.push("coupling.eps", vec![0.9; 4]);
+        let state = Checkpoint {
+            time: 1.0,
+            steps: 3,
+            particles: ParticleSet::default(),
+            histories: vec![],
+            rng: "{}".into(),
+            fluid: Some(fluid.clone()),
+        };
+        w.write_checkpoint(&state).unwrap();
+        let (_, back) = read_checkpoint(&p).unwrap();
+        let back = back.fluid.unwrap();
+        assert_eq!(back.get("solver.p", 3).unwrap(), &[1.5, -2.0, 3.25]);
+        assert_eq!(back.get("coupling.eps", 4).unwrap(), &[0.9; 4]);
+        assert!(back.get("coupling.eps", 5).is_err());
+
+        // a fluid frame needs a particle frame
+        let (nx, ny, nz) = (2usize, 3usize, 4usize);
+        let n = nx * ny * nz;
+        let velocity: Vec<Vec3> = (0..n).map(|c| Vec3::new(c as f64, 0.0, -1.0)).collect();
+        let pressure: Vec<f64> = (0..n).map(|c| c as f64).collect();
+        let voidage = vec![0.5; n];
+        let fields = FluidFields {
+            lo: Vec3::zeros(),
+            spacing: Vec3::new(1.0, 2.0, 3.0),
+            cells: [nx, ny, nz],
+            velocity: &velocity,
+            pressure: &pressure,
+            voidage: &voidage,
+            pressure_drop: 7.0,
+            superficial_velocity: 0.25,
+        };
+        assert!(w.write_fluid(0.0, 0, &fields).is_err());
+        w.write_frame(0.0, 0, &ParticleSet::default(), &[]).unwrap();
+        w.write_fluid(0.0, 0, &fields).unwrap();
+        drop(w);
+        let f = File::open(&p).unwrap();
+        let g = f.group("frames/000000/fluid").unwrap();
+        let pr = g.dataset("pressure").unwrap().read_dyn::<f64>().unwrap();
+        assert_eq!(pr.shape(), &[nz, ny, nx]);
+        // element (k, j, i) is cell (i, j, k) = (i·ny + j)·nz + k
+        assert_eq!(pr[[3, 1, 1].as_slice()], ((ny + 1) * nz + 3) as f64);
+        let dp: Vec<f64> = f.dataset("series/pressure_drop").unwrap().read_raw().unwrap();
+        assert_eq!(dp, vec![7.0]);
+        let xdmf = std::fs::read_to_string(p.with_extension("xdmf")).unwrap();
+        assert!(xdmf.contains("Dimensions=\"5 4 3\""), "{xdmf}");
+        let _ = std::fs::remove_file(&p);
+        let _ = std::fs::remove_file(p.with_extension("xdmf"));
+    }
 }

@@ -112,6 +112,7 @@ mod stencil;
 
 use colloidem_core::Vec3;
 use colloidem_core::error::{Check, Error, Result};
+use colloidem_core::flow::FluidState;
 use colloidem_core::walls::Wall;
 use rayon::prelude::*;
 
@@ -667,31 +668,9 @@ impl FluidSolver {
         } else {
             Precond::Multigrid
         };
-        let body = self.config.body_force;
         for a in 0..3 {
+            self.momentum_rhs(a, t_new, inv_dt, false);
             let m = &mut self.mom[a];
-            par::copy(&self.u[a], &mut m.unew);
-            for x in self.inlets.iter().filter(|x| x.axis == a) {
-                m.unew[x.face] = inlet_value(&self.config.boundaries, x, &self.eps, t_new);
-            }
-            let inp = RhsInputs {
-                lay,
-                a,
-                unknown: &self.unknown[a],
-                u: &self.u[a],
-                flux: [&self.flux[0], &self.flux[1], &self.flux[2]],
-                eps_f: &m.eps_f,
-                eps_old_f: &m.eps_old_f,
-                kup_f: &m.kup_f,
-                p: &self.p,
-                pbc: self.pbc_old,
-                inv_dt,
-                rho: self.rho,
-                body: body[a],
-                convection: settings.convection,
-            };
-            assemble_rhs(&inp, &mut m.rhs);
-            add_couplings(&m.parts, &m.unew, &self.u[a], &mut m.rhs);
             let out = pcg(
                 &mut m.mg,
                 &m.rhs,
@@ -708,6 +687,7 @@ impl FluidSolver {
         }
 
         // pressure correction
+        let lay = &self.lay;
         for a in 0..3 {
             face_fluxes(
                 lay,
@@ -1065,7 +1045,77 @@ impl FluidSolver {
         Ok(())
     }
 
+    /// Appends the restartable state to `out` (names `solver.*`): the staggered
+    /// velocities, pressure, the last pressure increment (the warm start of the next
+    /// solve), the voidage of the last step, the boundary pressures, time and step count.
+    /// The operators are rebuilt from them, so a restored solver continues bit-identically.
+    pub fn save_state(&self, out: &mut FluidState) {
+        for a in 0..3 {
+            out.push(&format!("solver.u{a}"), self.u[a].clone());
+        }
+        out.push("solver.p", self.p.clone());
+        out.push("solver.phi", self.phi.clone());
+        out.push("solver.eps", self.eps.clone());
+        out.push("solver.eps_old", self.eps_old.clone());
+        out.push("solver.pbc", [self.pbc, self.pbc_old].concat());
+        out.push("solver.clock", vec![self.time, self.steps as f64]);
+    }
+
+    /// Continues from a state of [`FluidSolver::save_state`] of a solver built from the
+    /// same configuration.
+    pub fn restore_state(&mut self, state: &FluidState) -> Result<()> {
+        for a in 0..3 {
+            let u = state.get(&format!("solver.u{a}"), self.lay.nface(a))?;
+            self.u[a].copy_from_slice(u);
+        }
+        let n = self.lay.ncell;
+        self.p.copy_from_slice(state.get("solver.p", n)?);
+        self.phi.copy_from_slice(state.get("solver.phi", n)?);
+        self.eps.copy_from_slice(state.get("solver.eps", n)?);
+        self.eps_old.copy_from_slice(state.get("solver.eps_old", n)?);
+        let pbc = state.get("solver.pbc", 12)?;
+        self.pbc.copy_from_slice(&pbc[..6]);
+        self.pbc_old.copy_from_slice(&pbc[6..]);
+        let clock = state.get("solver.clock", 2)?;
+        self.time = clock[0];
+        self.steps = clock[1] as usize;
+        self.coef_key = None;
+        self.fields_dirty = true;
+        self.update_cell_velocity();
+        Ok(())
+    }
+
     // ----- internals -----
+
+    /// Starts the solve of momentum component `a`: u_new ← u with the inlet values at
+    /// time `t`, and the right-hand side (module docs, predictor) with the deferred wall
+    /// couplings. Transient: the old-level ε^n and boundary pressures of the last step;
+    /// `steady`: the current ε (the pseudo-time term) and boundary pressures.
+    fn momentum_rhs(&mut self, a: usize, t: f64, inv_dt: f64, steady: bool) {
+        let m = &mut self.mom[a];
+        par::copy(&self.u[a], &mut m.unew);
+        for x in self.inlets.iter().filter(|x| x.axis == a) {
+            m.unew[x.face] = inlet_value(&self.config.boundaries, x, &self.eps, t);
+        }
+        let inp = RhsInputs {
+            lay: &self.lay,
+            a,
+            unknown: &self.unknown[a],
+            u: &self.u[a],
+            flux: [&self.flux[0], &self.flux[1], &self.flux[2]],
+            eps_f: &m.eps_f,
+            eps_old_f: if steady { &m.eps_f } else { &m.eps_old_f },
+            kup_f: &m.kup_f,
+            p: &self.p,
+            pbc: if steady { self.pbc } else { self.pbc_old },
+            inv_dt,
+            rho: self.rho,
+            body: self.config.body_force[a],
+            convection: self.config.settings.convection,
+        };
+        assemble_rhs(&inp, &mut m.rhs);
+        add_couplings(&m.parts, &m.unew, &self.u[a], &mut m.rhs);
+    }
 
     /// Pressures of the pressure conditions at time `t`.
     fn update_boundary_values(&mut self, t: f64) {

@@ -65,13 +65,15 @@ pub(crate) fn build_viscous(
                 nu * da * h[c] / h[b]
             };
             for up in [true, false] {
-                match lay.face_step(a, q, b, up) {
+                // whether the neighbour along ±b is a no-slip wall (velocity fixed to 0)
+                let wall = match lay.face_step(a, q, b, up) {
                     Some(qn) => {
                         let g = lay.face(a, qn);
                         if unknown[g] {
                             if up {
                                 op.link[b][f] = coef;
                             }
+                            false
                         } else if b == a {
                             // fixed normal neighbour at distance h_a (wall face, solid face,
                             // inlet face)
@@ -79,29 +81,17 @@ pub(crate) fn build_viscous(
                             if is_inlet_face[g] {
                                 parts.dirichlet.push((f as u32, g as u32, coef));
                             }
+                            false
                         } else {
                             // fixed tangential neighbour: a solid row (wall at h_b/2) or the
                             // edge of a solid block (zero at distance h_b)
                             let (lo, hi) = lay.face_cells(a, qn);
                             let all_solid =
                                 lo.is_none_or(|x| solid[x]) && hi.is_none_or(|x| solid[x]);
-                            if all_solid {
-                                wall_term(
-                                    lay,
-                                    a,
-                                    q,
-                                    b,
-                                    up,
-                                    f,
-                                    coef,
-                                    unknown,
-                                    second_order,
-                                    op,
-                                    &mut parts,
-                                );
-                            } else {
+                            if !all_solid {
                                 op.bcd[f] += coef;
                             }
+                            all_solid
                         }
                     }
                     None => {
@@ -111,40 +101,27 @@ pub(crate) fn build_viscous(
                         }
                         let face = Face::new(b, up);
                         match lay.bc[face.index()] {
-                            FaceBc::Periodic => {}
-                            FaceBc::Wall => wall_term(
-                                lay,
-                                a,
-                                q,
-                                b,
-                                up,
-                                f,
-                                coef,
-                                unknown,
-                                second_order,
-                                op,
-                                &mut parts,
-                            ),
-                            FaceBc::Bc(_) => {
-                                if !is_pressure_face(lay, face) {
-                                    // velocity inlet: zero tangential velocity
-                                    wall_term(
-                                        lay,
-                                        a,
-                                        q,
-                                        b,
-                                        up,
-                                        f,
-                                        coef,
-                                        unknown,
-                                        second_order,
-                                        op,
-                                        &mut parts,
-                                    )
-                                }
-                            }
+                            FaceBc::Periodic => false,
+                            FaceBc::Wall => true,
+                            // velocity inlet: zero tangential velocity
+                            FaceBc::Bc(_) => !is_pressure_face(lay, face),
                         }
                     }
+                };
+                if wall {
+                    wall_term(
+                        lay,
+                        a,
+                        q,
+                        b,
+                        up,
+                        f,
+                        coef,
+                        unknown,
+                        second_order,
+                        op,
+                        &mut parts,
+                    );
                 }
             }
         }

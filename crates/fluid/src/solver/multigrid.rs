@@ -191,10 +191,9 @@ fn coarsen(fine: &Stencil, ratio: [usize; 3], coarse: &mut Stencil) {
     };
     let fidx = |i: usize, j: usize, k: usize| (i * f1 + j) * f2 + k;
     let cper = coarse.periodic;
-    // extra and bcd
-    {
-        let (extra, bcd) = (&mut coarse.extra, &mut coarse.bcd);
-        for_chunks(extra, chunk, |start, out| {
+    // extra and bcd: sums over each aggregate's children
+    let aggregate = |field: &[f64], scale: f64, out: &mut [f64]| {
+        for_chunks(out, chunk, |start, out| {
             for (o, v) in out.iter_mut().enumerate() {
                 let c = start + o;
                 let (ci, cj, ck) = (c / cplane, (c / c2) % c1, c % c2);
@@ -205,32 +204,16 @@ fn coarsen(fine: &Stencil, ratio: [usize; 3], coarse: &mut Stencil) {
                 for i in i0..i1 {
                     for j in j0..j1 {
                         for k in k0..k1 {
-                            s += fine.extra[fidx(i, j, k)];
+                            s += field[fidx(i, j, k)];
                         }
                     }
                 }
-                *v = s;
+                *v = s * scale;
             }
         });
-        for_chunks(bcd, chunk, |start, out| {
-            for (o, v) in out.iter_mut().enumerate() {
-                let c = start + o;
-                let (ci, cj, ck) = (c / cplane, (c / c2) % c1, c % c2);
-                let (i0, i1) = children(ci, ratio[0], f0);
-                let (j0, j1) = children(cj, ratio[1], f1);
-                let (k0, k1) = children(ck, ratio[2], f2);
-                let mut s = 0.0;
-                for i in i0..i1 {
-                    for j in j0..j1 {
-                        for k in k0..k1 {
-                            s += fine.bcd[fidx(i, j, k)];
-                        }
-                    }
-                }
-                *v = s * scale_bcd;
-            }
-        });
-    }
+    };
+    aggregate(&fine.extra, 1.0, &mut coarse.extra);
+    aggregate(&fine.bcd, scale_bcd, &mut coarse.bcd);
     // links: the fine links leaving the top layer of each aggregate along the axis
     for a in 0..3 {
         let inv = 1.0 / ratio[a] as f64;

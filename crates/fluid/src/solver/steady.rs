@@ -4,9 +4,8 @@
 use colloidem_core::error::{Error, Result};
 
 use super::cg::{Precond, pcg};
-use super::momentum::{RhsInputs, add_couplings, assemble_rhs};
 use super::par::{self, for_chunks};
-use super::{AXES, CoefKey, FluidSolver, StepReport, face_fluxes, inlet_value, pressure};
+use super::{AXES, CoefKey, FluidSolver, StepReport, face_fluxes, pressure};
 
 /// Relative tolerance of the inner momentum solves (Ã y = w) of the Schur operator.
 const INNER_TOL: f64 = 1e-12;
@@ -21,7 +20,6 @@ impl FluidSolver {
         self.update_boundary_values(t);
         self.ensure_coefficients(CoefKey::Steady(dtau.to_bits()), inv_dt);
         let settings = self.config.settings.clone();
-        let body = self.config.body_force;
         let mut report = StepReport::default();
         let mut change = f64::INFINITY;
         let (mut previous, mut growing) = (f64::INFINITY, 0usize);
@@ -38,29 +36,8 @@ impl FluidSolver {
                 face_fluxes(lay, a, &self.u[a], &self.mom[a].eps_f, &mut self.flux[a]);
             }
             for a in 0..3 {
+                self.momentum_rhs(a, t, inv_dt, true);
                 let m = &mut self.mom[a];
-                par::copy(&self.u[a], &mut m.unew);
-                for x in self.inlets.iter().filter(|x| x.axis == a) {
-                    m.unew[x.face] = inlet_value(&self.config.boundaries, x, &self.eps, t);
-                }
-                let inp = RhsInputs {
-                    lay,
-                    a,
-                    unknown: &self.unknown[a],
-                    u: &self.u[a],
-                    flux: [&self.flux[0], &self.flux[1], &self.flux[2]],
-                    eps_f: &m.eps_f,
-                    eps_old_f: &m.eps_f,
-                    kup_f: &m.kup_f,
-                    p: &self.p,
-                    pbc: self.pbc,
-                    inv_dt,
-                    rho: self.rho,
-                    body: body[a],
-                    convection: settings.convection,
-                };
-                assemble_rhs(&inp, &mut m.rhs);
-                add_couplings(&m.parts, &m.unew, &self.u[a], &mut m.rhs);
                 let out = pcg(
                     &mut m.mg,
                     &m.rhs,
@@ -76,6 +53,7 @@ impl FluidSolver {
                 report.momentum_iterations += out.iterations;
             }
             // continuity residual r = −D̃ u
+            let lay = &self.lay;
             for a in 0..3 {
                 face_fluxes(
                     lay,

@@ -253,52 +253,39 @@ impl Stencil {
         });
     }
 
-    /// y ← A x.
-    pub fn apply(&self, x: &[f64], y: &mut [f64]) {
+    /// out_c ← f(c, Σ_neighbours a_cn x_n) for every cell c, row by row in parallel.
+    fn map_rows(&self, x: &[f64], out: &mut [f64], f: impl Fn(usize, f64) -> f64 + Sync) {
         assert_eq!(x.len(), self.len());
         let plane = self.plane();
         let n1 = self.dims[1];
         let n2 = self.dims[2];
         let chunk = plane * self.planes_per_task();
         let xp = x.as_ptr() as usize;
-        for_chunks(y, chunk, |start, ys| {
+        for_chunks(out, chunk, |start, os| {
             let i0 = start / plane;
-            for (pi, yp) in ys.chunks_mut(plane).enumerate() {
+            for (pi, op) in os.chunks_mut(plane).enumerate() {
                 let i = i0 + pi;
                 for j in 0..n1 {
-                    let r = self.row(i, j);
-                    let yr = &mut yp[j * n2..(j + 1) * n2];
-                    self.row_sums(&r, xp as *const f64, 0, 1, |k, s| {
-                        let c = r.base + k;
-                        yr[k] = self.diag[c] * x[c] - s;
+                    let row = self.row(i, j);
+                    let or = &mut op[j * n2..(j + 1) * n2];
+                    self.row_sums(&row, xp as *const f64, 0, 1, |k, s| {
+                        or[k] = f(row.base + k, s);
                     });
                 }
             }
         });
     }
 
+    /// y ← A x.
+    pub fn apply(&self, x: &[f64], y: &mut [f64]) {
+        self.map_rows(x, y, |c, s| self.diag[c] * x[c] - s);
+    }
+
     /// r ← b − A x (0 on inactive rows); returns ‖r‖₂² (deterministic).
     pub fn residual(&self, b: &[f64], x: &[f64], r: &mut [f64]) -> f64 {
-        assert_eq!(x.len(), self.len());
-        let plane = self.plane();
-        let n1 = self.dims[1];
-        let n2 = self.dims[2];
-        let chunk = plane * self.planes_per_task();
-        let xp = x.as_ptr() as usize;
-        for_chunks(r, chunk, |start, rs| {
-            let i0 = start / plane;
-            for (pi, rp) in rs.chunks_mut(plane).enumerate() {
-                let i = i0 + pi;
-                for j in 0..n1 {
-                    let row = self.row(i, j);
-                    let rr = &mut rp[j * n2..(j + 1) * n2];
-                    self.row_sums(&row, xp as *const f64, 0, 1, |k, s| {
-                        let c = row.base + k;
-                        let d = self.diag[c];
-                        rr[k] = if d > 0.0 { b[c] - (d * x[c] - s) } else { 0.0 };
-                    });
-                }
-            }
+        self.map_rows(x, r, |c, s| {
+            let d = self.diag[c];
+            if d > 0.0 { b[c] - (d * x[c] - s) } else { 0.0 }
         });
         sum_blocks(r.len(), |s, e| r[s..e].iter().map(|v| v * v).sum())
     }

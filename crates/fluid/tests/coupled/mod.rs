@@ -104,12 +104,25 @@ pub fn build(case: &Case, fill: f64) -> (Simulation, f64) {
     // force: on the fluid (entering as ε f) and on the particles (V_p f against their
     // weight, i.e. gravity × (1 − φ)); together they cancel ΣW.
     let phi = n * vp / volume;
-    let f = n * weight / volume;
+    let f = body_force(case, n, rho_f);
     // particle relaxation time m/(3πηd); explicit drag needs Δt < 2 τ/(1 + β_eff/β)
     let tau = RHO_P * vp / (3.0 * PI * eta * case.d);
     let dt = tau / 8.0;
     let mut sim = Simulation::new(config(dt, G * (1.0 - phi))).unwrap();
     sim.add_particles(0, &positions, None).unwrap();
+    sim.set_fluid(Box::new(fluid(case, f, eta, rho_f, dt)));
+    (sim, weight / (3.0 * PI * eta * case.d))
+}
+
+/// The mean pressure gradient ΣW/V (N/m³) of `n` particles of the case.
+pub fn body_force(case: &Case, n: f64, rho_f: f64) -> f64 {
+    let l = case.cells as f64 * case.h;
+    n * (RHO_P - rho_f) * PI / 6.0 * case.d.powi(3) * G / (l * l * l)
+}
+
+/// The coupled fluid of the case: a periodic box with the body force `f` (N/m³, +z).
+pub fn fluid(case: &Case, f: f64, eta: f64, rho_f: f64, dt: f64) -> CoupledFluid {
+    let l = case.cells as f64 * case.h;
     let grid = Grid::new(
         Vec3::zeros(),
         Vec3::new(l, l, l),
@@ -117,7 +130,7 @@ pub fn build(case: &Case, fill: f64) -> (Simulation, f64) {
         [true; 3],
     )
     .unwrap();
-    let fluid = FluidSolver::new(
+    let solver = FluidSolver::new(
         FluidConfig::new(grid, eta, rho_f).with_body_force(Vec3::new(0.0, 0.0, f)),
         &[],
     )
@@ -130,10 +143,7 @@ pub fn build(case: &Case, fill: f64) -> (Simulation, f64) {
         smoothing_length: case.smoothing_length,
         self_induced_correction: case.correction,
     };
-    sim.set_fluid(Box::new(
-        CoupledFluid::new(fluid, coupling, dt, rho_f).unwrap(),
-    ));
-    (sim, weight / (3.0 * PI * eta * case.d))
+    CoupledFluid::new(solver, coupling, dt, rho_f).unwrap()
 }
 
 /// Settles the case: a transient of five slowest fluid modes L²/(4π²ν) (and 20 τ_p),

@@ -1,0 +1,57 @@
+//! A coupled run restarted from its checkpoint continues bit-identically: the fluid's
+//! state (velocities, pressure, the pressure increment that warm-starts the next solve,
+//! the voidage history) and the coupling's held fields travel with the checkpoint.
+
+mod coupled;
+
+use colloidem_core::simulation::Simulation;
+use colloidem_fluid::drag::DragLaw;
+use coupled::{Case, body_force, build, fluid};
+
+#[test]
+fn coupled_restart_continues_the_same_trajectory() {
+    let d = 10e-6;
+    let case = Case {
+        d,
+        cells: 6,
+        h: 3.0 * d,
+        positions: vec![],
+        drag: DragLaw::Gidaspow,
+        smoothing_length: Some(3.0 * d),
+        correction: true,
+        every: 7,
+    };
+    let (mut straight, _) = build(&case, 0.05);
+    straight.step(120).unwrap();
+
+    let (mut first, _) = build(&case, 0.05);
+    first.step(45).unwrap(); // mid-interval: the next exchange is at step 49
+    let checkpoint = first.checkpoint();
+    let state = checkpoint.fluid.clone().expect("the fluid's state is checkpointed");
+    let config = first.config().clone();
+    let (eta, rho_f) = (first.water().viscosity, first.water().density);
+    let n = checkpoint.particles.len() as f64;
+    let mut resumed = Simulation::from_checkpoint(config.clone(), checkpoint).unwrap();
+    let f = body_force(&case, n, rho_f);
+    resumed
+        .restore_fluid(Box::new(fluid(&case, f, eta, rho_f, config.dt)), &state)
+        .unwrap();
+    resumed.step(75).unwrap();
+
+    let (a, b) = (straight.particles(), resumed.particles());
+    assert_eq!(a.id, b.id);
+    assert_eq!(a.x, b.x);
+    assert_eq!(a.v, b.v);
+    let (fa, fb) = (
+        straight.fluid().and_then(|f| f.fields()).unwrap(),
+        resumed.fluid().and_then(|f| f.fields()).unwrap(),
+    );
+    assert_eq!(fa.velocity, fb.velocity);
+    assert_eq!(fa.pressure, fb.pressure);
+
+    // a state of another grid is refused, naming the array
+    let other = Case { cells: 5, ..case };
+    let mut wrong = fluid(&other, f, eta, rho_f, config.dt);
+    let err = colloidem_core::flow::FluidCoupling::restore(&mut wrong, &state).unwrap_err();
+    assert!(err.to_string().contains("checkpoint.fluid.solver.u0"), "{err}");
+}
