@@ -88,20 +88,35 @@ def test_coupling_options_reach_the_engine() -> None:
     cfg = cd.Coupling(self_induced_correction=False, smoothing_length=H).to_config()
     assert cfg["self_induced_correction"] is False
     assert cd.Coupling().to_config()["self_induced_correction"] is True
-    # a particle too large for its cells is refused by the correction, naming it
-    with pytest.raises(ValueError, match="self_induced_correction"):
-        water = cd.Water(celsius=20, salt_molar=0.1)
-        grid = cd.FluidGrid(lo=(0, 0, 0), hi=(8 * D, 8 * D, 8 * D), cells=(16, 16, 16))
-        m = cd.materials.get("aps").with_(young=1e4, density=1e4)
-        sim = cd.Simulation(
-            medium=water,
-            species=[cd.Species("s", diameter=D, material=m)],
-            domain=cd.Domain(lo=(0, 0, 0), hi=(8 * D, 8 * D, 8 * D)),
-            gravity=(0, 0, -9.81),
-            dt=5e-6,
-            allow_unstable_dt=True,
-            fluid=cd.Fluid(grid, water),
-            coupling=cd.Coupling(every=1, drag="stokes"),
+
+
+def too_large_for_the_cells() -> cd.Simulation:
+    """A sphere of d = 2 h: its self-induced velocity β g exceeds the valid 0.8."""
+    water = cd.Water(celsius=20, salt_molar=0.1)
+    grid = cd.FluidGrid(lo=(0, 0, 0), hi=(8 * D, 8 * D, 8 * D), cells=(16, 16, 16))
+    m = cd.materials.get("aps").with_(young=1e4, density=1e4)
+    sim = cd.Simulation(
+        medium=water,
+        species=[cd.Species("s", diameter=D, material=m)],
+        domain=cd.Domain(lo=(0, 0, 0), hi=(8 * D, 8 * D, 8 * D)),
+        gravity=(0, 0, -9.81),
+        dt=5e-6,
+        allow_unstable_dt=True,
+        fluid=cd.Fluid(grid, water),
+        coupling=cd.Coupling(every=1, drag="stokes"),
+    )
+    sim.add_particles("s", positions=[(4.1 * D, 3.9 * D, 4.2 * D)])
+    return sim
+
+
+def test_particle_too_large_for_the_cells_is_refused_and_the_file_kept(tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match="self_induced_correction.*too large for the cells"):
+        too_large_for_the_cells().step(2)
+    path = tmp_path / "run.h5"
+    with pytest.raises(ValueError, match="too large"):
+        too_large_for_the_cells().run(
+            until=1e-3, output=cd.Output(path, every=1e-4, fluid_every=1e-4), progress=False
         )
-        sim.add_particles("s", positions=[(4.1 * D, 3.9 * D, 4.2 * D)])
-        sim.step(2)
+    with h5py.File(path, "r") as f:  # the frame written before the error is readable
+        assert "fluid" in f["frames/000000"]
+        assert len(f["series/pressure_drop"]) == 1

@@ -145,7 +145,13 @@ impl SelfInduced {
                     for (p, v) in pattern.iter_mut().enumerate() {
                         *v = weight
                             * (0..3)
-                                .map(|a| if p >> (2 - a) & 1 == 1 { kk[a].cos() } else { 1.0 })
+                                .map(|a| {
+                                    if p >> (2 - a) & 1 == 1 {
+                                        kk[a].cos()
+                                    } else {
+                                        1.0
+                                    }
+                                })
                                 .product::<f64>();
                     }
                     for p in 0..8 {
@@ -262,7 +268,10 @@ mod tests {
             let b = SelfInduced::with_box(&g, 1e-3, smoothing, 48).unwrap();
             for t in [[0.0; 3], [0.5; 3], [0.25, 0.1, 0.4]] {
                 let (x, y) = (a.mobility(t, 0.0), b.mobility(t, 0.0));
-                assert!((x / y - 1.0).abs() < 5e-3, "{smoothing:?} {t:?}: {x:e} {y:e}");
+                assert!(
+                    (x / y - 1.0).abs() < 5e-3,
+                    "{smoothing:?} {t:?}: {x:e} {y:e}"
+                );
             }
         }
     }

@@ -27,7 +27,10 @@ fn coupled_restart_continues_the_same_trajectory() {
     let (mut first, _) = build(&case, 0.05);
     first.step(45).unwrap(); // mid-interval: the next exchange is at step 49
     let checkpoint = first.checkpoint();
-    let state = checkpoint.fluid.clone().expect("the fluid's state is checkpointed");
+    let state = checkpoint
+        .fluid
+        .clone()
+        .expect("the fluid's state is checkpointed");
     let config = first.config().clone();
     let (eta, rho_f) = (first.water().viscosity, first.water().density);
     let n = checkpoint.particles.len() as f64;
@@ -53,5 +56,8 @@ fn coupled_restart_continues_the_same_trajectory() {
     let other = Case { cells: 5, ..case };
     let mut wrong = fluid(&other, f, eta, rho_f, config.dt);
     let err = colloidem_core::flow::FluidCoupling::restore(&mut wrong, &state).unwrap_err();
-    assert!(err.to_string().contains("checkpoint.fluid.solver.u0"), "{err}");
+    assert!(
+        err.to_string().contains("checkpoint.fluid.solver.u0"),
+        "{err}"
+    );
 }

@@ -152,7 +152,9 @@ fn exchange_balances_the_drag_on_the_particles() {
         let g = sim.config().gravity;
         let rho_f = sim.water().density;
         let weight: Vec3 = (0..p.len())
-            .map(|i| (p.mass[i] - rho_f * 4.0 / 3.0 * std::f64::consts::PI * p.radius[i].powi(3)) * g)
+            .map(|i| {
+                (p.mass[i] - rho_f * 4.0 / 3.0 * std::f64::consts::PI * p.radius[i].powi(3)) * g
+            })
             .sum();
         let total: Vec3 = p.f.iter().sum();
         let expected = weight + b.drag + b.pressure_force;

@@ -227,7 +227,11 @@ impl RunWriter {
         let voidage = transposed(&|c| fields.voidage[c]);
         let mean_voidage = fields.voidage.iter().sum::<f64>() / n as f64;
         (|| -> hdf5::Result<()> {
-            let g = self.file.group("frames")?.group(&name)?.create_group("fluid")?;
+            let g = self
+                .file
+                .group("frames")?
+                .group(&name)?
+                .create_group("fluid")?;
             g.new_attr::<f64>().create("time")?.write_scalar(&time)?;
             g.new_attr_builder()
                 .with_data(fields.lo.as_slice())
@@ -239,9 +243,24 @@ impl RunWriter {
                 .with_data(&fields.cells.map(|c| c as u64))
                 .create("cells")?;
             for (ds, unit) in [
-                (g.new_dataset_builder().with_data(&velocity).create("velocity")?, "m/s"),
-                (g.new_dataset_builder().with_data(&pressure).create("pressure")?, "Pa"),
-                (g.new_dataset_builder().with_data(&voidage).create("voidage")?, "1"),
+                (
+                    g.new_dataset_builder()
+                        .with_data(&velocity)
+                        .create("velocity")?,
+                    "m/s",
+                ),
+                (
+                    g.new_dataset_builder()
+                        .with_data(&pressure)
+                        .create("pressure")?,
+                    "Pa",
+                ),
+                (
+                    g.new_dataset_builder()
+                        .with_data(&voidage)
+                        .create("voidage")?,
+                    "1",
+                ),
             ] {
                 unit_attr(&ds, unit)?;
             }
@@ -544,7 +563,11 @@ mod tests {
         assert_eq!(pr.shape(), &[nz, ny, nx]);
         // element (k, j, i) is cell (i, j, k) = (i·ny + j)·nz + k
         assert_eq!(pr[[3, 1, 1].as_slice()], ((ny + 1) * nz + 3) as f64);
-        let dp: Vec<f64> = f.dataset("series/pressure_drop").unwrap().read_raw().unwrap();
+        let dp: Vec<f64> = f
+            .dataset("series/pressure_drop")
+            .unwrap()
+            .read_raw()
+            .unwrap();
         assert_eq!(dp, vec![7.0]);
         let xdmf = std::fs::read_to_string(p.with_extension("xdmf")).unwrap();
         assert!(xdmf.contains("Dimensions=\"5 4 3\""), "{xdmf}");

@@ -1072,7 +1072,8 @@ impl FluidSolver {
         self.p.copy_from_slice(state.get("solver.p", n)?);
         self.phi.copy_from_slice(state.get("solver.phi", n)?);
         self.eps.copy_from_slice(state.get("solver.eps", n)?);
-        self.eps_old.copy_from_slice(state.get("solver.eps_old", n)?);
+        self.eps_old
+            .copy_from_slice(state.get("solver.eps_old", n)?);
         let pbc = state.get("solver.pbc", 12)?;
         self.pbc.copy_from_slice(&pbc[..6]);
         self.pbc_old.copy_from_slice(&pbc[6..]);

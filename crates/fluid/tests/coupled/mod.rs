@@ -189,7 +189,8 @@ pub fn settle_filled(case: &Case, fill: f64, distance: f64) -> Settled {
     let duration = distance / stokes;
     let mut z = start.clone();
     for c in 1..=chunks {
-        sim.run_until(t0 + duration * c as f64 / chunks as f64).unwrap();
+        sim.run_until(t0 + duration * c as f64 / chunks as f64)
+            .unwrap();
         z = sorted_sim_z(&sim, &z);
     }
     let n = start.len() as f64;
@@ -199,7 +200,10 @@ pub fn settle_filled(case: &Case, fill: f64, distance: f64) -> Settled {
     // It is not zero: while the particles accelerate, the fluid, stepping every `every`
     // DEM steps, receives the drag of the exchange instants only, and the periodic box
     // keeps that momentum.
-    let fields = sim.fluid().and_then(|f| f.fields()).expect("a coupled fluid");
+    let fields = sim
+        .fluid()
+        .and_then(|f| f.fields())
+        .expect("a coupled fluid");
     let cells = fields.voidage.len() as f64;
     let superficial: f64 = fields
         .voidage
