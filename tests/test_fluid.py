@@ -88,6 +88,9 @@ def test_coupling_options_reach_the_engine() -> None:
     cfg = cd.Coupling(self_induced_correction=False, smoothing_length=H).to_config()
     assert cfg["self_induced_correction"] is False
     assert cd.Coupling().to_config()["self_induced_correction"] is True
+    assert cd.Coupling().to_config()["every"] == 0  # automatic
+    with pytest.raises(ValueError, match="every = 0 DEM steps"):
+        cd.Coupling(every=0).to_config()
 
 
 def too_large_for_the_cells() -> cd.Simulation:

@@ -57,13 +57,15 @@ class PorousZone:
 
 @dataclass(frozen=True)
 class Coupling:
-    """CFD-DEM coupling: a fluid step every ``every`` DEM steps, the ``drag`` law, the
+    """CFD-DEM coupling: a fluid step every ``every`` DEM steps (None: from the time
+    scales, a tenth of the shorter of the cell's viscous time ρh²/η and the inlet's
+    convective time h/U), the ``drag`` law, the
     ``voidage`` method ("divided" or "centre"), the cells' ``min_voidage``, an optional
     conservative ``smoothing_length`` (m), and the self-induced velocity correction (the
     drag law sees the fluid velocity without the particle's own disturbance; on by
     default)."""
 
-    every: int = 100
+    every: int | None = None
     drag: str = "gidaspow"
     voidage: str = "divided"
     min_voidage: float = 0.1
@@ -76,11 +78,15 @@ class Coupling:
             raise ValueError(f"drag = {self.drag!r}: valid are {', '.join(DRAG_LAWS)}")
         if self.voidage not in ("divided", "centre"):
             raise ValueError(f"voidage = {self.voidage!r}: valid are 'divided', 'centre'")
+        if self.every is not None and int(self.every) < 1:
+            raise ValueError(
+                f"every = {self.every} DEM steps is out of range: valid is >= 1 (None: automatic)"
+            )
         method: Any = (
             "centre" if self.voidage == "centre" else {"divided": {"markers": int(self.markers)}}
         )
         return {
-            "every": int(self.every),
+            "every": 0 if self.every is None else int(self.every),
             "drag": self.drag,
             "voidage": method,
             "min_voidage": finite("min_voidage", self.min_voidage, "1"),

@@ -36,7 +36,7 @@ use serde::{Deserialize, Serialize};
 use crate::drag::{DragLaw, pressure_gradient_force};
 use crate::interpolate::{deposit, deposit_vec, stencil_fractions, trilinear, trilinear_vec};
 use crate::self_induced::{MAX_BETA_G, SelfInduced};
-use crate::solver::FluidSolver;
+use crate::solver::{Boundary, FluidConfig, FluidSolver};
 use crate::voidage::{VoidageMethod, smooth, smooth_vec, solid_volume, voidage_from_solid};
 
 fn default_true() -> bool {
@@ -47,7 +47,7 @@ fn default_true() -> bool {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CouplingConfig {
-    /// DEM steps per fluid step.
+    /// DEM steps per fluid step; 0: from the time scales ([`automatic_interval`]).
     pub every: u64,
     /// Drag law.
     pub drag: DragLaw,
@@ -61,6 +61,33 @@ pub struct CouplingConfig {
     /// disturbance ([`crate::self_induced`]; default on).
     #[serde(default = "default_true")]
     pub self_induced_correction: bool,
+}
+
+/// Fraction of the fluid's time scale per fluid step of the automatic interval.
+const AUTOMATIC_FRACTION: f64 = 0.1;
+
+/// The automatic coupling interval (DEM steps per fluid step) for a DEM step `dt_dem`
+/// (s): the fluid steps at a tenth of the shorter of the viscous time of a cell
+/// ρ h_min²/η (momentum diffuses across a cell) and the convective time h_min/U (U the
+/// largest speed of the velocity-inlet schedules), at least every DEM step.
+pub fn automatic_interval(config: &FluidConfig, dt_dem: f64) -> u64 {
+    let h = config.grid.spacing();
+    let hmin = h.x.min(h.y).min(h.z);
+    let mut t = config.density * hmin * hmin / config.viscosity;
+    let speed = config
+        .boundaries
+        .iter()
+        .filter_map(|b| match b {
+            Boundary::VelocityInlet { velocity, .. } => {
+                velocity.values.iter().map(|v| v.abs()).reduce(f64::max)
+            }
+            _ => None,
+        })
+        .fold(0.0, f64::max);
+    if speed > 0.0 {
+        t = t.min(hmin / speed);
+    }
+    ((AUTOMATIC_FRACTION * t / dt_dem).floor() as u64).max(1)
 }
 
 /// The fluid solver coupled to the particles.
@@ -100,17 +127,15 @@ impl CoupledFluid {
         dt_dem: f64,
         density: f64,
     ) -> Result<Self> {
-        if config.every == 0 {
-            return Err(Error::Invalid {
-                parameter: "coupling.every".into(),
-                reason: "must be at least 1 DEM step".into(),
-            });
-        }
+        let mut config = config;
         Check::new("coupling.min_voidage", "1", config.min_voidage).between_open(0.0, 1.0)?;
         if let Some(l) = config.smoothing_length {
             Check::new("coupling.smoothing_length", "m", l).positive()?;
         }
         Check::new("dt", "s", dt_dem).positive()?;
+        if config.every == 0 {
+            config.every = automatic_interval(solver.config(), dt_dem);
+        }
         let grid = solver.grid().clone();
         let n = grid.len();
         let correction = if config.self_induced_correction {
@@ -378,5 +403,55 @@ impl FluidCoupling for CoupledFluid {
             pressure_drop: s.pressure_drop(),
             superficial_velocity: s.superficial_velocity(),
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grid::Grid;
+    use crate::solver::{Face, Schedule};
+
+    fn config(inlet: Option<f64>) -> FluidConfig {
+        let grid = Grid::new(
+            Vec3::zeros(),
+            Vec3::new(40e-6, 20e-6, 10e-6),
+            [8, 4, 4],
+            [false, true, true],
+        )
+        .unwrap();
+        let cfg = FluidConfig::new(grid, 1e-3, 1000.0).with_boundary(Boundary::PressureOutlet {
+            face: Face::XPlus,
+            pressure: 0.0,
+        });
+        match inlet {
+            Some(u) => cfg.with_boundary(Boundary::VelocityInlet {
+                face: Face::XMinus,
+                velocity: Schedule::new(vec![0.0, 1.0], vec![0.5 * u, -u]).unwrap(),
+            }),
+            None => cfg,
+        }
+    }
+
+    /// h_min = 2.5 µm: viscous time ρh²/η = 6.25e-6 s, a tenth of it per fluid step is
+    /// 625 DEM steps of 1e-9 s; an inlet of 1 m/s (|−1| the largest knot) makes the
+    /// convective time h/U = 2.5e-6 s the shorter: 250 steps; never below 1.
+    #[test]
+    fn automatic_interval_from_the_time_scales() {
+        assert_eq!(automatic_interval(&config(None), 1e-9), 625);
+        assert_eq!(automatic_interval(&config(Some(1.0)), 1e-9), 250);
+        assert_eq!(automatic_interval(&config(None), 1.0), 1);
+        let cfg = config(None);
+        let solver = FluidSolver::new(cfg, &[]).unwrap();
+        let coupling = CouplingConfig {
+            every: 0,
+            drag: DragLaw::Stokes,
+            voidage: VoidageMethod::Centre,
+            min_voidage: 0.1,
+            smoothing_length: None,
+            self_induced_correction: true,
+        };
+        let c = CoupledFluid::new(solver, coupling, 1e-9, 1000.0).unwrap();
+        assert_eq!(c.interval(), 625);
     }
 }
