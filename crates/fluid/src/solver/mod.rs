@@ -669,34 +669,20 @@ impl FluidSolver {
             Precond::Multigrid
         };
         for a in 0..3 {
-            self.momentum_rhs(a, t_new, inv_dt, false);
-            let m = &mut self.mom[a];
-            let out = pcg(
-                &mut m.mg,
-                &m.rhs,
-                &mut m.unew,
-                &mut m.cg,
+            report.momentum_iterations += self.solve_momentum(
+                a,
+                t_new,
+                inv_dt,
+                false,
                 settings.momentum_tolerance,
-                0.0,
-                settings.max_linear_iterations,
                 precond,
-                None,
                 &|| format!("momentum ({}) at t = {t_new:e} s", AXES[a]),
             )?;
-            report.momentum_iterations += out.iterations;
         }
 
         // pressure correction
+        self.fluxes_of_new();
         let lay = &self.lay;
-        for a in 0..3 {
-            face_fluxes(
-                lay,
-                a,
-                &self.mom[a].unew,
-                &self.mom[a].eps_f,
-                &mut self.flux[a],
-            );
-        }
         let flux = [&self.flux[0][..], &self.flux[1][..], &self.flux[2][..]];
         let pr = &mut self.pres;
         pressure::divergence(lay, flux, &mut pr.rhs);
@@ -1088,11 +1074,22 @@ impl FluidSolver {
 
     // ----- internals -----
 
-    /// Starts the solve of momentum component `a`: u_new ← u with the inlet values at
-    /// time `t`, and the right-hand side (module docs, predictor) with the deferred wall
-    /// couplings. Transient: the old-level ε^n and boundary pressures of the last step;
-    /// `steady`: the current ε (the pseudo-time term) and boundary pressures.
-    fn momentum_rhs(&mut self, a: usize, t: f64, inv_dt: f64, steady: bool) {
+    /// Solves momentum component `a` into `mom[a].unew` (returns the CG iterations):
+    /// u_new ← u with the inlet values at time `t`, the right-hand side (module docs,
+    /// predictor) with the deferred wall couplings, then PCG to `tol`. Transient: the
+    /// old-level ε^n and boundary pressures of the last step; `steady`: the current ε (the
+    /// pseudo-time term) and boundary pressures. `what` names the solve in errors.
+    #[allow(clippy::too_many_arguments)]
+    fn solve_momentum(
+        &mut self,
+        a: usize,
+        t: f64,
+        inv_dt: f64,
+        steady: bool,
+        tol: f64,
+        precond: Precond,
+        what: &dyn Fn() -> String,
+    ) -> Result<usize> {
         let m = &mut self.mom[a];
         par::copy(&self.u[a], &mut m.unew);
         for x in self.inlets.iter().filter(|x| x.axis == a) {
@@ -1116,6 +1113,19 @@ impl FluidSolver {
         };
         assemble_rhs(&inp, &mut m.rhs);
         add_couplings(&m.parts, &m.unew, &self.u[a], &mut m.rhs);
+        let out = pcg(
+            &mut m.mg,
+            &m.rhs,
+            &mut m.unew,
+            &mut m.cg,
+            tol,
+            0.0,
+            self.config.settings.max_linear_iterations,
+            precond,
+            None,
+            what,
+        )?;
+        Ok(out.iterations)
     }
 
     /// Pressures of the pressure conditions at time `t`.
@@ -1204,17 +1214,21 @@ impl FluidSolver {
     /// max |∇·(εu) + ∂ε/∂t| of the velocities in `mom[a].unew` (1/s), and relative to
     /// the largest cell throughflow.
     fn divergence_of_new(&mut self, inv_dt: f64) -> (f64, f64) {
-        let lay = &self.lay;
+        self.fluxes_of_new();
+        self.divergence_from_fluxes(inv_dt)
+    }
+
+    /// flux ← A ε_f u of the velocities in `mom[a].unew`, every axis.
+    fn fluxes_of_new(&mut self) {
         for a in 0..3 {
             face_fluxes(
-                lay,
+                &self.lay,
                 a,
                 &self.mom[a].unew,
                 &self.mom[a].eps_f,
                 &mut self.flux[a],
             );
         }
-        self.divergence_from_fluxes(inv_dt)
     }
 
     /// As [`Self::divergence_of_new`] from the fluxes in `self.flux`.

@@ -36,33 +36,19 @@ impl FluidSolver {
                 face_fluxes(lay, a, &self.u[a], &self.mom[a].eps_f, &mut self.flux[a]);
             }
             for a in 0..3 {
-                self.momentum_rhs(a, t, inv_dt, true);
-                let m = &mut self.mom[a];
-                let out = pcg(
-                    &mut m.mg,
-                    &m.rhs,
-                    &mut m.unew,
-                    &mut m.cg,
+                report.momentum_iterations += self.solve_momentum(
+                    a,
+                    t,
+                    inv_dt,
+                    true,
                     INNER_TOL,
-                    0.0,
-                    settings.max_linear_iterations,
                     Precond::Multigrid,
-                    None,
                     &|| format!("steady momentum ({})", AXES[a]),
                 )?;
-                report.momentum_iterations += out.iterations;
             }
             // continuity residual r = −D̃ u
+            self.fluxes_of_new();
             let lay = &self.lay;
-            for a in 0..3 {
-                face_fluxes(
-                    lay,
-                    a,
-                    &self.mom[a].unew,
-                    &self.mom[a].eps_f,
-                    &mut self.flux[a],
-                );
-            }
             let pr = &mut self.pres;
             {
                 let flux = [&self.flux[0][..], &self.flux[1][..], &self.flux[2][..]];
