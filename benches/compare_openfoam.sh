@@ -10,13 +10,13 @@
 # Needs OpenFOAM v1912 (`apt-get install -y openfoam`, installed here if missing) and
 # cargo. The peer case files are copied to a scratch directory; nothing under
 # /work/shared is written. Output: a markdown table on stdout and in $OUT
-# (default benches/openfoam_comparison.md), to paste into benches/RESULTS.md.
+# (default /tmp/openfoam_comparison.md), to paste into benches/RESULTS.md.
 set -euo pipefail
 HERE=$(cd "$(dirname "$0")" && pwd)
 REPO=$(dirname "$HERE")
 PEER=${PEER:-/work/shared/peers/openfoam}
 SIZES=${SIZES:-"32 64"}
-OUT=${OUT:-$HERE/openfoam_comparison.md}
+OUT=${OUT:-/tmp/openfoam_comparison.md}
 SCRATCH=$(mktemp -d /tmp/compare_openfoam.XXXXXX)
 trap 'rm -rf "$SCRATCH"' EXIT
 

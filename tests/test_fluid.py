@@ -123,3 +123,19 @@ def test_particle_too_large_for_the_cells_is_refused_and_the_file_kept(tmp_path:
     with h5py.File(path, "r") as f:  # the frame written before the error is readable
         assert "fluid" in f["frames/000000"]
         assert len(f["series/pressure_drop"]) == 1
+
+
+def test_coupled_restart_continues_the_same_trajectory(tmp_path: Path) -> None:
+    straight = coupled()
+    straight.step(130)
+    first = coupled()
+    path = tmp_path / "a.h5"
+    first.run(until=50 * first.dt, output=cd.Output(path, every=1e-3), progress=False)
+    resumed = cd.Simulation.from_checkpoint(path)
+    assert resumed.steps == 50 and "fluid" in resumed.config
+    resumed.step(80)
+    np.testing.assert_array_equal(resumed.positions, straight.positions)
+    np.testing.assert_array_equal(resumed.velocities, straight.velocities)
+    with h5py.File(path, "r") as f:
+        assert "fluid" in f["checkpoint"]
+        assert "coupling" in f["config"][()].decode()

@@ -198,11 +198,16 @@ class Simulation:
                 "walls": fluid.walls_config,
                 "coupling": coupling.to_config(),
             }
-            self._sim.attach_fluid(fluid._fluid, json.dumps(self.config["fluid"]["coupling"]))
+            self._sim.attach_fluid(
+                fluid._fluid,
+                json.dumps(self.config["fluid"]["coupling"]),
+                json.dumps(self.config["fluid"]),
+            )
 
     @classmethod
     def from_checkpoint(cls, path: str | os.PathLike[str]) -> Simulation:
-        """Continues a run from the ``/checkpoint`` of an output file."""
+        """Continues a run from the ``/checkpoint`` of an output file (with its coupled
+        fluid, if it had one)."""
         obj = cls.__new__(cls)
         obj._sim = _core.Simulation.from_checkpoint(os.fspath(path))
         obj.config = json.loads(obj._sim.config_json())

@@ -31,10 +31,11 @@ use std::f64::consts::PI;
 use colloidem_core::Vec3;
 use colloidem_core::error::{Check, Error, Result};
 use colloidem_core::flow::{CouplingView, ExchangeBalance, FluidCoupling, FluidFields, FluidState};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::drag::{DragLaw, pressure_gradient_force};
-use crate::interpolate::{deposit, deposit_vec, stencil_fractions, trilinear, trilinear_vec};
+use crate::interpolate::{Stencil, deposit, deposit_vec};
 use crate::self_induced::{MAX_BETA_G, SelfInduced};
 use crate::solver::{Boundary, FluidConfig, FluidSolver};
 use crate::voidage::{VoidageMethod, smooth, smooth_vec, solid_volume, voidage_from_solid};
@@ -62,6 +63,10 @@ pub struct CouplingConfig {
     #[serde(default = "default_true")]
     pub self_induced_correction: bool,
 }
+
+/// Particles per parallel task of the per-particle loops (each particle is independent,
+/// so the results do not depend on the split).
+const PARTICLES_PER_TASK: usize = 512;
 
 /// Fraction of the fluid's time scale per fluid step of the automatic interval.
 const AUTOMATIC_FRACTION: f64 = 0.1;
@@ -199,13 +204,13 @@ impl CoupledFluid {
         Ok(())
     }
 
-    /// Raw drag coefficient β (N s/m) of particle `i` from the drag law at its
-    /// interpolated voidage and the slip against the reference velocity.
-    fn raw_coefficient(&self, view: &CouplingView<'_>, i: usize) -> f64 {
-        let grid = self.solver.grid();
-        let x = &view.x[i];
-        let u_f = trilinear_vec(grid, &self.u_ref, x);
-        let eps = trilinear(grid, &self.eps, x).clamp(self.config.min_voidage, 1.0);
+    /// Raw drag coefficient β (N s/m) of particle `i` with stencil `st`, from the drag
+    /// law at its interpolated voidage and the slip against the reference velocity.
+    fn raw_coefficient(&self, view: &CouplingView<'_>, i: usize, st: &Stencil) -> f64 {
+        let u_f = st.interpolate_vec(&self.u_ref);
+        let eps = st
+            .interpolate(&self.eps)
+            .clamp(self.config.min_voidage, 1.0);
         self.config.drag.coefficient(
             2.0 * view.hydrodynamic_radius[i],
             eps,
@@ -218,16 +223,14 @@ impl CoupledFluid {
     /// The coefficient particle `i` exchanges (N s/m): the raw one, or with the
     /// self-induced velocity correction β/(1 − β g) at the background exchange K_bg; and
     /// β g (0 without the correction).
-    fn coefficient(&self, view: &CouplingView<'_>, i: usize) -> (f64, f64) {
-        let beta = self.raw_coefficient(view, i);
+    fn coefficient(&self, view: &CouplingView<'_>, i: usize, st: &Stencil) -> (f64, f64) {
+        let beta = self.raw_coefficient(view, i, st);
         match &self.correction {
             None => (beta, 0.0),
             Some(c) => {
-                let grid = self.solver.grid();
-                let x = &view.x[i];
-                let t = stencil_fractions(grid, x);
-                let own = beta * c.own_weight(t) / grid.cell_volume();
-                let k_bg = (trilinear(grid, &self.k_raw, x) - own).max(0.0);
+                let t = st.fractions;
+                let own = beta * c.own_weight(t) / self.solver.grid().cell_volume();
+                let k_bg = (st.interpolate(&self.k_raw) - own).max(0.0);
                 c.corrected(beta, t, k_bg)
             }
         }
@@ -235,12 +238,12 @@ impl CoupledFluid {
 
     /// Drag and pressure-gradient force (N) on particle `i` from the held fields.
     fn particle_force(&self, view: &CouplingView<'_>, i: usize) -> (Vec3, Vec3) {
-        let grid = self.solver.grid();
         let x = &view.x[i];
+        let st = Stencil::new(self.solver.grid(), x);
         let a = view.hydrodynamic_radius[i];
-        let (beta, _) = self.coefficient(view, i);
-        let drag = beta * (trilinear_vec(grid, &self.u_seen, x) - view.v[i]);
-        let grad_p = trilinear_vec(grid, &self.grad_p, x);
+        let (beta, _) = self.coefficient(view, i, &st);
+        let drag = beta * (st.interpolate_vec(&self.u_seen) - view.v[i]);
+        let grad_p = st.interpolate_vec(&self.grad_p);
         (
             drag,
             pressure_gradient_force(4.0 / 3.0 * PI * a.powi(3), &grad_p),
@@ -294,16 +297,21 @@ impl FluidCoupling for CoupledFluid {
         // the slip of the coefficients is against the velocity seen before this step
         self.u_ref.copy_from_slice(&self.u_seen);
         let n = view.x.len();
-        let mut beta = std::mem::take(&mut self.beta);
-        beta.clear();
-        beta.extend((0..n).map(|i| self.raw_coefficient(view, i)));
-        self.beta = beta;
+        let grid = &grid;
+        self.beta = (0..n)
+            .into_par_iter()
+            .with_min_len(PARTICLES_PER_TASK)
+            .map(|i| self.raw_coefficient(view, i, &Stencil::new(grid, &view.x[i])))
+            .collect();
         if self.correction.is_some() {
             self.deposit_exchange(view)?;
             self.k_raw.copy_from_slice(&self.exchange);
-            let mut corrected = std::mem::take(&mut self.beta);
-            for (i, b) in corrected.iter_mut().enumerate() {
-                let (beta, bg) = self.coefficient(view, i);
+            let corrected: Vec<(f64, f64)> = (0..n)
+                .into_par_iter()
+                .with_min_len(PARTICLES_PER_TASK)
+                .map(|i| self.coefficient(view, i, &Stencil::new(grid, &view.x[i])))
+                .collect();
+            for (i, &(beta, bg)) in corrected.iter().enumerate() {
                 if bg > MAX_BETA_G {
                     return Err(Error::Invalid {
                         parameter: "coupling.self_induced_correction".into(),
@@ -318,9 +326,8 @@ impl FluidCoupling for CoupledFluid {
                         ),
                     });
                 }
-                *b = beta;
+                self.beta[i] = beta;
             }
-            self.beta = corrected;
         }
         self.deposit_exchange(view)?;
         self.solver
@@ -333,9 +340,14 @@ impl FluidCoupling for CoupledFluid {
         let exchange = (0..grid.len())
             .map(|c| (u[c] - self.particle_velocity[c]) * (self.exchange[c] * v_cell))
             .sum();
+        let forces: Vec<(Vec3, Vec3)> = (0..n)
+            .into_par_iter()
+            .with_min_len(PARTICLES_PER_TASK)
+            .map(|i| self.particle_force(view, i))
+            .collect();
+        // summed in particle order: the same for any thread count
         let (mut drag, mut pressure_force) = (Vec3::zeros(), Vec3::zeros());
-        for i in 0..n {
-            let (d, p) = self.particle_force(view, i);
+        for (d, p) in forces {
             drag += d;
             pressure_force += p;
         }
@@ -348,12 +360,17 @@ impl FluidCoupling for CoupledFluid {
     }
 
     fn add_forces(&self, view: &CouplingView<'_>, force: &mut [Vec3], torque: &mut [Vec3]) {
-        for i in 0..view.x.len() {
-            let a = view.hydrodynamic_radius[i];
-            let (drag, pressure) = self.particle_force(view, i);
-            force[i] += drag + pressure;
-            torque[i] -= 8.0 * PI * view.viscosity * a.powi(3) * view.w[i];
-        }
+        force
+            .par_iter_mut()
+            .zip(torque.par_iter_mut())
+            .enumerate()
+            .with_min_len(PARTICLES_PER_TASK)
+            .for_each(|(i, (f, t))| {
+                let a = view.hydrodynamic_radius[i];
+                let (drag, pressure) = self.particle_force(view, i);
+                *f += drag + pressure;
+                *t -= 8.0 * PI * view.viscosity * a.powi(3) * view.w[i];
+            });
     }
 
     fn interval(&self) -> u64 {

@@ -30,6 +30,9 @@ pub struct Stencil {
     pub cells: [usize; 8],
     /// Weights, summing to one.
     pub weights: [f64; 8],
+    /// Fractional position t ∈ [0, 1) between the two cell centres per axis (0 where a
+    /// bounded axis is clamped).
+    pub fractions: [f64; 3],
 }
 
 impl Stencil {
@@ -52,7 +55,11 @@ impl Stencil {
             cells[corner] = grid.index(pair[0][bit[0]], pair[1][bit[1]], pair[2][bit[2]]);
             weights[corner] = w;
         }
-        Self { cells, weights }
+        Self {
+            cells,
+            weights,
+            fractions: t,
+        }
     }
 
     /// The stencil of `x` without the cells marked in `blocked` (length `grid.len()`):
@@ -131,12 +138,6 @@ fn axis_pair(grid: &Grid, a: usize, x: f64) -> ([usize; 2], f64) {
         let i0 = f as usize;
         ([i0, i0 + 1], s - f)
     }
-}
-
-/// The fractions t ∈ [0, 1) of the trilinear stencil of `x` (m) per axis (0 where a
-/// bounded axis is clamped), e.g. for the self-induced velocity of a particle there.
-pub fn stencil_fractions(grid: &Grid, x: &Vec3) -> [f64; 3] {
-    [0, 1, 2].map(|a| axis_pair(grid, a, x[a]).1)
 }
 
 /// Trilinear interpolation of a cell-centred vector field (length `grid.len()`) to `x`

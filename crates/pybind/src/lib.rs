@@ -197,9 +197,18 @@ impl PySimulation {
     #[staticmethod]
     fn from_checkpoint(path: PathBuf) -> PyResult<Self> {
         let (config_json, state) = read_checkpoint(&path).map_err(py_err)?;
-        let cfg: SimulationConfig = parse("stored configuration", &config_json)?;
+        // a coupled run stores its fluid beside the DEM configuration
+        let mut value: serde_json::Value = parse("stored configuration", &config_json)?;
+        let fluid = value.as_object_mut().and_then(|o| o.remove("fluid"));
+        let cfg: SimulationConfig = serde_json::from_value(value)
+            .map_err(|e| PyValueError::new_err(format!("invalid stored configuration: {e}")))?;
+        let fluid_state = state.fluid.clone();
+        let mut sim = Simulation::from_checkpoint(cfg, state).map_err(py_err)?;
+        if let (Some(entry), Some(fluid_state)) = (fluid, fluid_state) {
+            fluid::restore(&mut sim, entry, &fluid_state)?;
+        }
         Ok(Self {
-            sim: Simulation::from_checkpoint(cfg, state).map_err(py_err)?,
+            sim,
             config_json,
             writer: None,
         })
@@ -252,20 +261,24 @@ impl PySimulation {
         self.sim.delete_in(Vec3::from(lo), Vec3::from(hi))
     }
 
-    /// Couples `fluid` (moved into the simulation) with the coupling settings (JSON).
-    fn attach_fluid(&mut self, fluid: &mut fluid::PyFluid, coupling: &str) -> PyResult<()> {
-        let cfg: colloidem_fluid::coupling::CouplingConfig = parse("coupling", coupling)?;
+    /// Couples `fluid` (moved into the simulation) with the coupling settings (JSON);
+    /// `stored` (JSON: the fluid's configuration, walls and coupling) goes into the
+    /// run file's configuration, so that a restart rebuilds the fluid.
+    fn attach_fluid(
+        &mut self,
+        fluid: &mut fluid::PyFluid,
+        coupling: &str,
+        stored: &str,
+    ) -> PyResult<()> {
         let solver = fluid.solver.take().ok_or_else(|| {
             PyValueError::new_err("this fluid is already attached to a simulation")
         })?;
-        let density = self.sim.water().density;
-        let coupled = colloidem_fluid::coupling::CoupledFluid::new(
-            solver,
-            cfg,
-            self.sim.config().dt,
-            density,
-        )
-        .map_err(py_err)?;
+        let coupled = fluid::couple(&self.sim, solver, coupling)?;
+        let mut config: serde_json::Value = parse("configuration", &self.config_json)?;
+        if let Some(o) = config.as_object_mut() {
+            o.insert("fluid".into(), parse("stored fluid", stored)?);
+        }
+        self.config_json = to_json(&config)?;
         self.sim.set_fluid(Box::new(coupled));
         Ok(())
     }
