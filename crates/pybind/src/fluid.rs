@@ -57,13 +57,21 @@ struct StoredFluid {
 }
 
 /// Couples `solver` to `sim` with the coupling settings (JSON).
-pub(crate) fn couple(sim: &Simulation, solver: FluidSolver, coupling: &str) -> PyResult<CoupledFluid> {
+pub(crate) fn couple(
+    sim: &Simulation,
+    solver: FluidSolver,
+    coupling: &str,
+) -> PyResult<CoupledFluid> {
     let cfg: CouplingConfig = parse("coupling", coupling)?;
     CoupledFluid::new(solver, cfg, sim.config().dt, sim.water().density).map_err(py_err)
 }
 
 /// Rebuilds the fluid of a stored "fluid" entry and continues it from `state`.
-pub(crate) fn restore(sim: &mut Simulation, entry: serde_json::Value, state: &FluidState) -> PyResult<()> {
+pub(crate) fn restore(
+    sim: &mut Simulation,
+    entry: serde_json::Value,
+    state: &FluidState,
+) -> PyResult<()> {
     let stored: StoredFluid = serde_json::from_value(entry)
         .map_err(|e| PyValueError::new_err(format!("invalid stored fluid: {e}")))?;
     let walls = stored
