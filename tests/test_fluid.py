@@ -85,10 +85,17 @@ def test_fluid_every_without_fluid_is_refused(tmp_path: Path) -> None:
 
 
 def test_coupling_options_reach_the_engine() -> None:
-    cfg = cd.Coupling(self_induced_correction=False, smoothing_length=H).to_config()
-    assert cfg["self_induced_correction"] is False
-    assert cd.Coupling().to_config()["self_induced_correction"] is True
-    assert cd.Coupling().to_config()["every"] == 0  # automatic
+    cfg = cd.Coupling(self_induced_correction=True, smoothing_length=H).to_config()
+    assert cfg["self_induced_correction"] is True
+    assert cd.Coupling().to_config()["self_induced_correction"] is False
+    auto = cd.Coupling(every=None)
+    assert auto.to_config()["every"] == 0  # automatic
+    assert cd.Coupling().to_config()["every"] == 100
+    # the Rust rule: a tenth of ρh²/η ≈ 1e3 · (2e-5)² / 1e-3 = 4e-4 s, i.e. ~40 steps of 1 µs
+    grid = cd.FluidGrid(lo=(0, 0, 0), hi=(8e-5, 8e-5, 8e-5), cells=(4, 4, 4))
+    fl = cd.Fluid(grid, cd.Water(celsius=20, salt_molar=0.1))
+    rho, eta = fl.config["density"], fl.config["viscosity"]
+    assert auto.interval(fl.config, 1e-6) == int(0.1 * rho * 4e-10 / eta / 1e-6) == 39
     with pytest.raises(ValueError, match="every = 0 DEM steps"):
         cd.Coupling(every=0).to_config()
 
@@ -106,7 +113,7 @@ def too_large_for_the_cells() -> cd.Simulation:
         dt=5e-6,
         allow_unstable_dt=True,
         fluid=cd.Fluid(grid, water),
-        coupling=cd.Coupling(every=1, drag="stokes"),
+        coupling=cd.Coupling(every=1, drag="stokes", self_induced_correction=True),
     )
     sim.add_particles("s", positions=[(4.1 * D, 3.9 * D, 4.2 * D)])
     return sim

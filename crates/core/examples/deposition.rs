@@ -30,6 +30,7 @@ fn main() -> colloidem_core::Result<()> {
             normal: Vec3::new(0.0, 0.0, nz),
         },
         material: pdms.clone(),
+        contact_only: false,
     };
     let mut config = SimulationConfig {
         medium: WaterConfig::new(kelvin(20.0), 100.0),
@@ -57,6 +58,7 @@ fn main() -> colloidem_core::Result<()> {
         seed: 7,
         skin: None,
         allow_unstable_dt: true,
+        events: None,
     };
     // ask the engine for its bounds, then run at the suggested step
     let report = Simulation::new(config.clone())?.suggest_timestep(0.01)?;

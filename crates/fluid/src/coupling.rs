@@ -7,7 +7,7 @@
 //!    smoothed conservatively over `smoothing_length`;
 //! 2. each particle's drag coefficient β_i = |F_d|/|u_f − u_p| follows from the drag law
 //!    at its interpolated ε and the fluid velocity it saw before the step; with the
-//!    self-induced velocity correction (default, [`crate::self_induced`]) it becomes
+//!    self-induced velocity correction (an option, [`crate::self_induced`]) it becomes
 //!    β_i/(1 − β_i g_i), g_i the grid's mobility at the particle screened by the other
 //!    particles' exchange;
 //! 3. β_i and β_i u_p,i are deposited to the cells with the interpolation weights (and
@@ -30,7 +30,9 @@ use std::f64::consts::PI;
 
 use colloidem_core::Vec3;
 use colloidem_core::error::{Check, Error, Result};
-use colloidem_core::flow::{CouplingView, ExchangeBalance, FluidCoupling, FluidFields, FluidState};
+use colloidem_core::flow::{
+    CouplingView, ExchangeBalance, FluidCoupling, FluidFields, FluidObservables, FluidState,
+};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -39,10 +41,6 @@ use crate::interpolate::{Stencil, deposit, deposit_vec};
 use crate::self_induced::{MAX_BETA_G, SelfInduced};
 use crate::solver::{Boundary, FluidConfig, FluidSolver};
 use crate::voidage::{VoidageMethod, smooth, smooth_vec, solid_volume, voidage_from_solid};
-
-fn default_true() -> bool {
-    true
-}
 
 /// Coupling settings (Python `cd.Coupling`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -59,8 +57,11 @@ pub struct CouplingConfig {
     /// Conservative smoothing length of voidage and exchange fields, m (None: off).
     pub smoothing_length: Option<f64>,
     /// Feed the drag law the undisturbed fluid velocity, without the particle's own
-    /// disturbance ([`crate::self_induced`]; default on).
-    #[serde(default = "default_true")]
+    /// disturbance ([`crate::self_induced`]). Off by default: it is validated for
+    /// suspensions with cells ≥ d (settling within 1.3 % of Stokes, hindered settling of
+    /// Richardson–Zaki), but dense beds in cells of about d (the study cases) are outside
+    /// its range (β g up to 2) and are refused with it.
+    #[serde(default)]
     pub self_induced_correction: bool,
 }
 
@@ -419,6 +420,22 @@ impl FluidCoupling for CoupledFluid {
             voidage: s.voidage(),
             pressure_drop: s.pressure_drop(),
             superficial_velocity: s.superficial_velocity(),
+        })
+    }
+
+    fn observables(&self) -> Option<FluidObservables> {
+        let solid = self.solver.solid();
+        let (sum, n) = self
+            .solver
+            .voidage()
+            .iter()
+            .zip(solid)
+            .filter(|(_, s)| !**s)
+            .fold((0.0, 0usize), |(a, n), (e, _)| (a + e, n + 1));
+        Some(FluidObservables {
+            pressure_drop: self.solver.pressure_drop(),
+            superficial_velocity: self.solver.superficial_velocity(),
+            mean_voidage: if n > 0 { sum / n as f64 } else { 1.0 },
         })
     }
 }

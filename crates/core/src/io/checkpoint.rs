@@ -19,4 +19,6 @@ pub struct Checkpoint {
     pub rng: String,
     /// The coupled fluid's state, if any (restore it with `Simulation::restore_fluid`).
     pub fluid: Option<FluidState>,
+    /// State of the event detector, when events are on.
+    pub events: Option<crate::analysis::events::EventState>,
 }

@@ -139,6 +139,12 @@ impl RunWriter {
         &self.path
     }
 
+    /// The open file and the group name of the last frame written (for the analysis
+    /// datasets of `io::events`).
+    pub(crate) fn file_and_last_frame(&self) -> (&File, Option<&str>) {
+        (&self.file, self.frames.last().map(|f| f.2.as_str()))
+    }
+
     /// Appends one row to every series.
     pub fn append_series(&mut self, row: &SeriesRow) -> Result<()> {
         let values = [
@@ -380,6 +386,7 @@ impl RunWriter {
             g.new_attr::<VarLenUnicode>()
                 .create("rng")?
                 .write_scalar(&rng)?;
+            super::events::write_state(&g, state.events.as_ref())?;
             g.new_dataset_builder().with_data(&p.id).create("id")?;
             g.new_dataset_builder()
                 .with_data(&p.species)
@@ -427,6 +434,53 @@ impl RunWriter {
                         .create(name.as_str())?;
                 }
             }
+            self.file.flush()
+        })()
+        .map_err(err(&self.path))
+    }
+
+    /// Appends one row to the table group `group` (created on first use): one resizable
+    /// dataset per column `(name, unit, value)`; the columns must be the same every time.
+    pub fn append_row(&mut self, group: &str, columns: &[(&str, &str, f64)]) -> Result<()> {
+        (|| -> hdf5::Result<()> {
+            let g = if self.file.link_exists(group) {
+                self.file.group(group)?
+            } else {
+                self.file.create_group(group)?
+            };
+            for (name, unit, value) in columns {
+                let ds = if g.link_exists(name) {
+                    g.dataset(name)?
+                } else {
+                    let ds = g
+                        .new_dataset::<f64>()
+                        .chunk(256)
+                        .shape(Extent::resizable(0))
+                        .create(*name)?;
+                    unit_attr(&ds, unit)?;
+                    ds
+                };
+                let n = ds.shape()[0];
+                ds.resize(n + 1)?;
+                ds.write_slice(&[*value], n..n + 1)?;
+            }
+            self.file.flush()
+        })()
+        .map_err(err(&self.path))
+    }
+
+    /// Writes (or replaces) a root text dataset `name`, e.g. `/run`: the JSON description
+    /// of the geometry, protocol and case around the simulation's own `/config`.
+    pub fn write_text(&mut self, name: &str, text: &str) -> Result<()> {
+        (|| -> hdf5::Result<()> {
+            if self.file.link_exists(name) {
+                self.file.unlink(name)?;
+            }
+            let value: VarLenUnicode = text.parse().unwrap_or_default();
+            self.file
+                .new_dataset::<VarLenUnicode>()
+                .create(name)?
+                .write_scalar(&value)?;
             self.file.flush()
         })()
         .map_err(err(&self.path))
@@ -499,6 +553,7 @@ pub fn read_checkpoint(path: &Path) -> Result<(String, Checkpoint)> {
                 histories,
                 rng: rng.as_str().to_string(),
                 fluid,
+                events: super::events::read_state(&g)?,
             },
         ))
     })()
@@ -529,6 +584,7 @@ mod tests {
             histories: vec![],
             rng: "{}".into(),
             fluid: Some(fluid.clone()),
+            events: None,
         };
         w.write_checkpoint(&state).unwrap();
         let (_, back) = read_checkpoint(&p).unwrap();
