@@ -8,19 +8,25 @@ use colloidem_core::simulation::Simulation;
 use colloidem_fluid::drag::DragLaw;
 use coupled::{Case, body_force, build, fluid};
 
-#[test]
-fn coupled_restart_continues_the_same_trajectory() {
+/// Spheres of 10 µm in a periodic box of 6³ cells of 3 d, smoothing over a cell, the
+/// self-induced correction on, the fluid every `every` DEM steps.
+fn suspension(drag: DragLaw, every: u64) -> Case {
     let d = 10e-6;
-    let case = Case {
+    Case {
         d,
         cells: 6,
         h: 3.0 * d,
         positions: vec![],
-        drag: DragLaw::Gidaspow,
+        drag,
         smoothing_length: Some(3.0 * d),
         correction: true,
-        every: 7,
-    };
+        every,
+    }
+}
+
+#[test]
+fn coupled_restart_continues_the_same_trajectory() {
+    let case = suspension(DragLaw::Gidaspow, 7);
     let (mut straight, _) = build(&case, 0.05);
     straight.step(120).unwrap();
 
@@ -66,17 +72,7 @@ fn coupled_restart_continues_the_same_trajectory() {
 /// parallel, the sums over particles and cells are in fixed order).
 #[test]
 fn coupled_run_is_identical_for_any_thread_count() {
-    let d = 10e-6;
-    let case = Case {
-        d,
-        cells: 6,
-        h: 3.0 * d,
-        positions: vec![],
-        drag: DragLaw::DiFelice,
-        smoothing_length: Some(3.0 * d),
-        correction: true,
-        every: 5,
-    };
+    let case = suspension(DragLaw::DiFelice, 5);
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
