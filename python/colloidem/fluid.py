@@ -57,33 +57,62 @@ class PorousZone:
 
 @dataclass(frozen=True)
 class Coupling:
-    """CFD-DEM coupling: a fluid step every ``every`` DEM steps, the ``drag`` law, the
-    ``voidage`` method ("divided" or "centre"), the cells' ``min_voidage`` and an optional
-    conservative ``smoothing_length`` (m)."""
+    """CFD-DEM coupling: a fluid step every ``every`` DEM steps (None: from the time
+    scales, a tenth of the shorter of the cell's viscous time ρh²/η and the inlet's
+    convective time h/U; see :meth:`interval`), the ``drag`` law, the
+    ``voidage`` method ("divided" or "centre"), the cells' ``min_voidage``, an optional
+    conservative ``smoothing_length`` (m), and the self-induced velocity correction (the
+    drag law sees the fluid velocity without the particle's own disturbance: right for
+    suspensions in cells ≥ d; dense beds in cells of about d are outside its range and
+    refused, so it is off by default)."""
 
-    every: int = 100
+    every: int | None = 100
     drag: str = "gidaspow"
     voidage: str = "divided"
     min_voidage: float = 0.1
     smoothing_length: float | None = None
     markers: int = 29
+    self_induced_correction: bool = False
+
+    def interval(self, fluid_config: dict[str, Any], dt: float) -> int:
+        """DEM steps per fluid step for a fluid (its configuration) at DEM step ``dt`` (s):
+        ``every``, or the automatic interval of the Rust coupling (``every=None``)."""
+        if self.every is not None:
+            return int(self.every)
+        g = fluid_config["grid"]
+        h = min((g["hi"][k] - g["lo"][k]) / g["cells"][k] for k in range(3))
+        t = fluid_config["density"] * h * h / fluid_config["viscosity"]
+        speeds = [
+            abs(v)
+            for b in fluid_config["boundaries"]
+            if "VelocityInlet" in b
+            for v in b["VelocityInlet"]["velocity"]["values"]
+        ]
+        if speeds and max(speeds) > 0:
+            t = min(t, h / max(speeds))
+        return max(1, int(0.1 * t / dt))
 
     def to_config(self) -> dict[str, Any]:
         if self.drag not in DRAG_LAWS:
             raise ValueError(f"drag = {self.drag!r}: valid are {', '.join(DRAG_LAWS)}")
         if self.voidage not in ("divided", "centre"):
             raise ValueError(f"voidage = {self.voidage!r}: valid are 'divided', 'centre'")
+        if self.every is not None and int(self.every) < 1:
+            raise ValueError(
+                f"every = {self.every} DEM steps is out of range: valid is >= 1 (None: automatic)"
+            )
         method: Any = (
             "centre" if self.voidage == "centre" else {"divided": {"markers": int(self.markers)}}
         )
         return {
-            "every": int(self.every),
+            "every": 0 if self.every is None else int(self.every),
             "drag": self.drag,
             "voidage": method,
             "min_voidage": finite("min_voidage", self.min_voidage, "1"),
             "smoothing_length": None
             if self.smoothing_length is None
             else finite("smoothing_length", self.smoothing_length, "m"),
+            "self_induced_correction": bool(self.self_induced_correction),
         }
 
 

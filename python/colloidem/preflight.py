@@ -129,7 +129,12 @@ def check(sim: Simulation, protocol: Protocol | None = None) -> Report:
     )
     if sim.fluid_cell is not None or "fluid" in sim.config:
         coupling = sim.coupling
-        t_fluid = coupling.every * dt
+        every = (
+            coupling.interval(sim.config["fluid"]["fluid"], dt)
+            if "fluid" in sim.config
+            else int(coupling.every or 1)
+        )
+        t_fluid = every * dt
         eta = sim.medium.viscosity
         tau = min(
             _density(s) * (4 / 3 * math.pi * _radius(s) ** 3) / (6 * math.pi * eta * _radius(s))
@@ -142,7 +147,7 @@ def check(sim: Simulation, protocol: Protocol | None = None) -> Report:
                 MAX_INTERVAL_RELAXATION * tau,
                 "s",
                 t_fluid <= MAX_INTERVAL_RELAXATION * tau,
-                f"every = {coupling.every} steps, tau_p = {tau:.3g} s",
+                f"every = {every} steps, tau_p = {tau:.3g} s",
             )
         )
         cell = sim.fluid_cell

@@ -138,11 +138,14 @@ class Lubrication:
 @dataclass(frozen=True)
 class Output:
     """HDF5 output: a frame every ``every`` seconds of simulated time, a checkpoint every
-    ``checkpoint_every`` seconds (default: at the end, and when interrupted)."""
+    ``checkpoint_every`` seconds (default: at the end, and when interrupted), and the
+    coupled fluid's fields with the first frame at or after every ``fluid_every`` seconds
+    (None: no fluid frames)."""
 
     path: str | os.PathLike[str]
     every: float
     checkpoint_every: float | None = None
+    fluid_every: float | None = None
 
 
 class Simulation:
@@ -230,7 +233,11 @@ class Simulation:
         }
         self.run_info["fluid"] = self.config["fluid"]["fluid"]
         self.run_info["coupling"] = self.config["fluid"]["coupling"]
-        self._sim.attach_fluid(fluid._fluid, json.dumps(self.config["fluid"]["coupling"]))
+        self._sim.attach_fluid(
+            fluid._fluid,
+            json.dumps(self.config["fluid"]["coupling"]),
+            json.dumps(self.config["fluid"]),
+        )
 
     @classmethod
     def from_checkpoint(
@@ -467,6 +474,7 @@ class _Session:
         self.last_frame = -1
         self.next_frame = float("inf")
         self.next_ckpt = float("inf")
+        self.next_fluid = float("inf")
 
     def open(self) -> None:
         out = self.output
@@ -475,12 +483,29 @@ class _Session:
         every = finite("every", out.every, "s")
         if every <= 0:
             raise ValueError(f"every = {every} s is out of range: valid is > 0 s")
+        if out.fluid_every is not None:
+            fluid_every = finite("fluid_every", out.fluid_every, "s")
+            if fluid_every <= 0:
+                raise ValueError(f"fluid_every = {fluid_every} s is out of range: valid is > 0 s")
+            if "fluid" not in self.sim.config:
+                raise ValueError("fluid_every: the simulation has no fluid")
+            self.next_fluid = self.sim.time
         self.sim._sim.open_output(os.fspath(out.path), json.dumps(self.sim.run_info))
-        self.sim._sim.write_frame()
-        self.last_frame = self.sim.steps
+        self.write_frame()
         self.next_frame = self.sim.time + every
         if out.checkpoint_every:
             self.next_ckpt = self.sim.time + finite("checkpoint_every", out.checkpoint_every, "s")
+
+    def write_frame(self) -> None:
+        """Writes a frame, with the fluid's fields if due."""
+        sim = self.sim
+        sim._sim.write_frame()
+        self.last_frame = sim.steps
+        if sim.time >= self.next_fluid - 0.5 * sim.dt:
+            sim._sim.write_fluid_frame()
+            every = float(self.output.fluid_every or 0.0) if self.output else 0.0
+            while self.next_fluid <= sim.time + 0.5 * sim.dt:
+                self.next_fluid += every
 
     def write_run_info(self) -> None:
         if self.output is not None:
@@ -511,8 +536,7 @@ class _Session:
                 hook.on_interval(sim, self)
                 next_hook += hook.every
             if out is not None and sim.time >= self.next_frame - 0.5 * sim.dt:
-                sim._sim.write_frame()
-                self.last_frame = sim.steps
+                self.write_frame()
                 self.next_frame += out.every
             if out is not None and sim.time >= self.next_ckpt - 0.5 * sim.dt:
                 sim._sim.write_checkpoint()
@@ -535,6 +559,6 @@ class _Session:
             return
         if self.completed:  # a blown-up state is not checkpointed; its frames stay
             if self.sim.steps != self.last_frame:
-                self.sim._sim.write_frame()
+                self.write_frame()
             self.sim._sim.write_checkpoint()
         self.sim._sim.close_output()

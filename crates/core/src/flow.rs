@@ -24,6 +24,81 @@ pub struct CouplingView<'a> {
     pub viscosity: f64,
 }
 
+/// The momentum exchanged at the last exchange step (N), for momentum-balance checks:
+/// what the fluid received and what the particles got at that same step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ExchangeBalance {
+    /// Drag exchange the fluid felt, Σ_c K_c V_c (u_c − ⟨u_p⟩_c), with the sign of the
+    /// drag on the particles (the fluid's force is its negative).
+    pub exchange: Vec3,
+    /// Σ of the drag forces F_i = β_i (u_f,i − u_p,i) on the particles.
+    pub drag: Vec3,
+    /// Σ of the pressure-gradient forces −V_p ∇p on the particles (not exchanged: the
+    /// fluid's −ε∇p term holds its reaction).
+    pub pressure_force: Vec3,
+}
+
+/// The restartable state of a coupled fluid: named arrays of numbers (stored under
+/// `/checkpoint/fluid/<name>`), whatever the implementation needs to continue the same
+/// trajectory.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FluidState {
+    /// (name, values) pairs.
+    pub arrays: Vec<(String, Vec<f64>)>,
+}
+
+impl FluidState {
+    /// Appends an array.
+    pub fn push(&mut self, name: &str, values: Vec<f64>) {
+        self.arrays.push((name.to_string(), values));
+    }
+
+    /// The array `name` with `len` values.
+    pub fn get(&self, name: &str, len: usize) -> Result<&[f64]> {
+        let values = self
+            .arrays
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, v)| v.as_slice())
+            .ok_or_else(|| Error::Invalid {
+                parameter: format!("checkpoint.fluid.{name}"),
+                reason: "missing from the checkpoint (written without this fluid?)".into(),
+            })?;
+        if values.len() != len {
+            return Err(Error::Invalid {
+                parameter: format!("checkpoint.fluid.{name}"),
+                reason: format!(
+                    "{} values stored, {len} expected: the checkpoint is of another grid",
+                    values.len()
+                ),
+            });
+        }
+        Ok(values)
+    }
+}
+
+/// The cell fields of a coupled fluid on its uniform grid (C order, index
+/// (i·ny + j)·nz + k), for output and diagnostics.
+#[derive(Clone, Copy, Debug)]
+pub struct FluidFields<'a> {
+    /// Lower corner of the grid, m.
+    pub lo: Vec3,
+    /// Cell edge lengths, m.
+    pub spacing: Vec3,
+    /// Cells per axis.
+    pub cells: [usize; 3],
+    /// Interstitial velocity per cell, m/s (the superficial velocity is ε u).
+    pub velocity: &'a [Vec3],
+    /// Pressure per cell, Pa.
+    pub pressure: &'a [f64],
+    /// Void fraction per cell.
+    pub voidage: &'a [f64],
+    /// Mean inlet minus mean outlet pressure, Pa.
+    pub pressure_drop: f64,
+    /// Flow rate through the outlets over their area, m/s.
+    pub superficial_velocity: f64,
+}
+
 /// A fluid that exchanges momentum with the particles. `crates/fluid` implements it for
 /// the finite-volume solver; [`Flow`] implements it for prescribed fields.
 ///
@@ -39,6 +114,23 @@ pub trait FluidCoupling: Send + Sync {
     /// DEM steps between exchanges.
     fn interval(&self) -> u64 {
         1
+    }
+    /// The momentum exchanged at the last exchange (None: the fluid does not respond to
+    /// the particles, or there was no exchange yet).
+    fn last_balance(&self) -> Option<ExchangeBalance> {
+        None
+    }
+    /// The fluid's cell fields (None: a prescribed field without a grid).
+    fn fields(&self) -> Option<FluidFields<'_>> {
+        None
+    }
+    /// The fluid's restartable state (None: nothing to save).
+    fn state(&self) -> Option<FluidState> {
+        None
+    }
+    /// Continues from a state saved by [`FluidCoupling::state`].
+    fn restore(&mut self, _state: &FluidState) -> Result<()> {
+        Ok(())
     }
     /// Integral state of a solved fluid (None for a prescribed field).
     fn observables(&self) -> Option<FluidObservables> {

@@ -204,16 +204,30 @@ impl PySimulation {
     #[pyo3(signature = (path, interactions=None))]
     fn from_checkpoint(path: PathBuf, interactions: Option<&str>) -> PyResult<Self> {
         let (config_json, state) = read_checkpoint(&path).map_err(py_err)?;
-        let mut cfg: SimulationConfig = parse("stored configuration", &config_json)?;
+        // a coupled run stores its fluid beside the DEM configuration
+        let mut value: serde_json::Value = parse("stored configuration", &config_json)?;
+        let fluid = value.as_object_mut().and_then(|o| o.remove("fluid"));
+        let mut cfg: SimulationConfig = serde_json::from_value(value)
+            .map_err(|e| PyValueError::new_err(format!("invalid stored configuration: {e}")))?;
         let config_json = match interactions {
             Some(json) => {
                 cfg.interactions = parse("interactions", json)?;
-                to_json(&cfg)?
+                let mut v =
+                    serde_json::to_value(&cfg).map_err(|e| PyValueError::new_err(e.to_string()))?;
+                if let (Some(o), Some(f)) = (v.as_object_mut(), &fluid) {
+                    o.insert("fluid".into(), f.clone());
+                }
+                to_json(&v)?
             }
             None => config_json,
         };
+        let fluid_state = state.fluid.clone();
+        let mut sim = Simulation::from_checkpoint(cfg, state).map_err(py_err)?;
+        if let (Some(entry), Some(fluid_state)) = (fluid, fluid_state) {
+            fluid::restore(&mut sim, entry, &fluid_state)?;
+        }
         Ok(Self {
-            sim: Simulation::from_checkpoint(cfg, state).map_err(py_err)?,
+            sim,
             config_json,
             writer: None,
             events_written: 0,
@@ -267,20 +281,24 @@ impl PySimulation {
         self.sim.delete_in(Vec3::from(lo), Vec3::from(hi))
     }
 
-    /// Couples `fluid` (moved into the simulation) with the coupling settings (JSON).
-    fn attach_fluid(&mut self, fluid: &mut fluid::PyFluid, coupling: &str) -> PyResult<()> {
-        let cfg: colloidem_fluid::coupling::CouplingConfig = parse("coupling", coupling)?;
+    /// Couples `fluid` (moved into the simulation) with the coupling settings (JSON);
+    /// `stored` (JSON: the fluid's configuration, walls and coupling) goes into the
+    /// run file's configuration, so that a restart rebuilds the fluid.
+    fn attach_fluid(
+        &mut self,
+        fluid: &mut fluid::PyFluid,
+        coupling: &str,
+        stored: &str,
+    ) -> PyResult<()> {
         let solver = fluid.solver.take().ok_or_else(|| {
             PyValueError::new_err("this fluid is already attached to a simulation")
         })?;
-        let density = self.sim.water().density;
-        let coupled = colloidem_fluid::coupling::CoupledFluid::new(
-            solver,
-            cfg,
-            self.sim.config().dt,
-            density,
-        )
-        .map_err(py_err)?;
+        let coupled = fluid::couple(&self.sim, solver, coupling)?;
+        let mut config: serde_json::Value = parse("configuration", &self.config_json)?;
+        if let Some(o) = config.as_object_mut() {
+            o.insert("fluid".into(), parse("stored fluid", stored)?);
+        }
+        self.config_json = to_json(&config)?;
         self.sim.set_fluid(Box::new(coupled));
         Ok(())
     }
@@ -388,6 +406,21 @@ impl PySimulation {
             max_speed: p.v.iter().map(|v| v.norm()).fold(0.0, f64::max),
         })
         .map_err(py_err)
+    }
+
+    /// Adds the coupled fluid's fields to the last frame (and the fluid series).
+    fn write_fluid_frame(&mut self) -> PyResult<()> {
+        let w = self
+            .writer
+            .as_mut()
+            .ok_or_else(|| PyValueError::new_err("no output is open"))?;
+        let fields = self
+            .sim
+            .fluid()
+            .and_then(|f| f.fields())
+            .ok_or_else(|| PyValueError::new_err("fluid_every: the simulation has no fluid"))?;
+        w.write_fluid(self.sim.time(), self.sim.steps(), &fields)
+            .map_err(py_err)
     }
 
     fn write_checkpoint(&mut self) -> PyResult<()> {
