@@ -83,7 +83,9 @@ def run_one(
             dt=dt,
             seed=1,
             fluid_cell=DIAMETER,
-            coupling=cd.Coupling(every=20, drag="gidaspow", voidage="divided"),
+            coupling=cd.Coupling(
+                every=20, smoothing_length=5e-6, drag="gidaspow", voidage="divided"
+            ),
             events=cd.Events(every=200),
         )
 

@@ -75,7 +75,7 @@ def filtration(out: Path, quick: bool, p: dict[str, float]) -> list[Path]:
             dt=dt,
             seed=2,
             fluid_cell=5e-6,
-            coupling=cd.Coupling(every=20, drag="gidaspow"),
+            coupling=cd.Coupling(every=20, smoothing_length=5e-6, drag="gidaspow"),
             events=cd.Events(every=200),
         )
 
@@ -110,7 +110,7 @@ def backwash(state: Path, out: Path, scales: tuple[float, float], quick: bool) -
     sim = cd.Simulation.from_checkpoint(
         state,
         fluid_cell=5e-6,
-        coupling=cd.Coupling(every=20, drag="gidaspow"),
+        coupling=cd.Coupling(every=20, smoothing_length=5e-6, drag="gidaspow"),
         interactions=_interactions(*scales),
     )
     bw = cd.Backwash(cd.Backwash.STUDY_STEPS, time_scale=0.05 if quick else 1.0)

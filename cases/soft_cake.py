@@ -107,7 +107,11 @@ def run_one(
         feed_height=20e-6 if quick else 40e-6,
     )
     coupling = cd.Coupling(
-        every=20, drag="gidaspow", voidage="divided", min_voidage=0.1 if kind == "gel" else 0.05
+        every=20,
+        drag="gidaspow",
+        voidage="divided",
+        smoothing_length=DIAMETER,
+        min_voidage=0.1 if kind == "gel" else 0.05,
     )
 
     def build(dt: float) -> cd.Simulation:

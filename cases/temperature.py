@@ -63,7 +63,7 @@ def run_one(
             dt=dt,
             seed=3,
             fluid_cell=5e-6,
-            coupling=cd.Coupling(every=20, drag="gidaspow"),
+            coupling=cd.Coupling(every=20, smoothing_length=5e-6, drag="gidaspow"),
             events=cd.Events(every=200),
         )
 

@@ -48,7 +48,7 @@ def sim_in(
         dt=dt,
         seed=1,
         fluid_cell=5e-6,
-        coupling=cd.Coupling(every=every),
+        coupling=cd.Coupling(every=every, smoothing_length=5e-6),
         **kw,  # type: ignore[arg-type]
     )
 

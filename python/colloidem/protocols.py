@@ -123,13 +123,31 @@ def _attached_count(sim: Simulation) -> int:
     return int(np.count_nonzero(sim.contacts().attached))
 
 
-def _observables(sim: Simulation) -> dict[str, tuple[float, str]]:
-    obs = sim.fluid_observables() or {}
-    return {
-        "pressure_drop": (obs.get("pressure_drop", math.nan), "Pa"),
-        "superficial_velocity": (obs.get("superficial_velocity", math.nan), "m/s"),
-        "mean_voidage": (obs.get("mean_voidage", math.nan), "1"),
-    }
+class _Window:
+    """Means of the pressure drop and superficial velocity over the fluid steps between
+    two records (SPEC §8: time-averaged windows), from the fluid's running sums."""
+
+    def __init__(self) -> None:
+        self.last: dict[str, float] | None = None
+
+    def start(self, sim: Simulation) -> None:
+        self.last = sim.fluid_observables()
+
+    def row(self, sim: Simulation) -> dict[str, tuple[float, str]]:
+        obs = sim.fluid_observables() or {}
+        prev = self.last or {}
+        n = obs.get("steps", 0) - prev.get("steps", 0)
+        mean = {
+            key: (obs[f"{key}_sum"] - prev.get(f"{key}_sum", 0.0)) / n if n > 0 else math.nan
+            for key in ("pressure_drop", "superficial_velocity")
+        }
+        self.last = obs
+        return {
+            "pressure_drop": (mean["pressure_drop"], "Pa"),
+            "superficial_velocity": (mean["superficial_velocity"], "m/s"),
+            "pressure_drop_now": (obs.get("pressure_drop", math.nan), "Pa"),
+            "mean_voidage": (obs.get("mean_voidage", math.nan), "1"),
+        }
 
 
 class Filtration(Protocol):
@@ -202,6 +220,8 @@ class Filtration(Protocol):
         )
         fluid.solve_steady(tol=1e-6, max_iterations=2000)
         sim.attach_fluid(fluid)
+        self._window = _Window()
+        self._window.start(sim)
         if self._every is None:
             lo, hi = geom.feed_region
             length = hi[geom.flow_axis] - lo[geom.flow_axis]
@@ -249,7 +269,7 @@ class Filtration(Protocol):
             "removed": (removed, "1"),
             "n_particles": (len(sim), "1"),
             "n_attached": (_attached_count(sim), "1"),
-            **_observables(sim),
+            **self._window.row(sim),
         }
         if self.velocity is not None:
             row["velocity_setpoint"] = (value_at(self.velocity, t), "m/s")
@@ -397,6 +417,8 @@ class Backwash(Protocol):
         )
         fluid.solve_steady(tol=1e-6, max_iterations=2000)
         sim.attach_fluid(fluid)
+        self._window = _Window()
+        self._window.start(sim)
         self.history = [(0.0, value_at(self.schedule, 0.0), self.n0, 0.0)]
 
     def on_interval(self, sim: Simulation, session: _Session) -> None:
@@ -418,7 +440,7 @@ class Backwash(Protocol):
                 "n_particles": (len(sim), "1"),
                 "n_attached": (n, "1"),
                 "backwash_efficiency": (eff, "1"),
-                **_observables(sim),
+                **self._window.row(sim),
             },
         )
 

@@ -136,6 +136,10 @@ pub trait FluidCoupling: Send + Sync {
     fn observables(&self) -> Option<FluidObservables> {
         None
     }
+    /// Particles were inserted or deleted since the last exchange: their appearance or
+    /// removal is not a flow, so the next exchange must not read the voidage jump as
+    /// ∂ε/∂t in continuity (SPEC §5).
+    fn particles_changed(&mut self) {}
 }
 
 /// Integral quantities of a solved fluid that protocols and series read (SPEC §8).
@@ -147,6 +151,14 @@ pub struct FluidObservables {
     pub superficial_velocity: f64,
     /// Mean void fraction over the fluid (non-solid) cells.
     pub mean_voidage: f64,
+    /// Fluid steps (exchanges) so far in this run: with the two sums below, window means
+    /// of the pressure drop and superficial velocity (SPEC §8, time-averaged windows)
+    /// are differences of two readings.
+    pub steps: u64,
+    /// Σ of the pressure drop after each fluid step, Pa.
+    pub pressure_drop_sum: f64,
+    /// Σ of the superficial velocity after each fluid step, m/s.
+    pub superficial_velocity_sum: f64,
 }
 
 /// A prescribed fluid velocity field.

@@ -621,6 +621,9 @@ impl Simulation {
                 .push(a * self.hydrodynamic_factor[species]);
         }
         self.forces_valid = false;
+        if let Some(f) = self.fluid.as_mut() {
+            f.particles_changed();
+        }
         Ok(ids)
     }
 
@@ -763,6 +766,9 @@ impl Simulation {
         });
         self.outputs.truncate(self.particles.len());
         self.forces_valid = false;
+        if let Some(f) = self.fluid.as_mut() {
+            f.particles_changed();
+        }
     }
 
     /// The complete restartable state.

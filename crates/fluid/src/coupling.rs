@@ -123,6 +123,11 @@ pub struct CoupledFluid {
     scratch_beta_v: Vec<Vec3>,
     balance: Option<ExchangeBalance>,
     dropped_volume: f64,
+    /// Particles were inserted or deleted since the last exchange (their voidage jump is
+    /// not a flow: the next step gets no ∂ε/∂t from it).
+    particles_changed: bool,
+    /// (fluid steps, Σ pressure drop Pa, Σ superficial velocity m/s) since the start.
+    window: (u64, f64, f64),
 }
 
 impl CoupledFluid {
@@ -171,6 +176,8 @@ impl CoupledFluid {
             scratch_beta_v: Vec::new(),
             balance: None,
             dropped_volume: 0.0,
+            particles_changed: false,
+            window: (0, 0.0, 0.0),
             solver,
         };
         s.hold_fluid_fields()?;
@@ -333,8 +340,14 @@ impl FluidCoupling for CoupledFluid {
         self.deposit_exchange(view)?;
         self.solver
             .set_particle_fields(&self.eps, &self.exchange, &self.particle_velocity)?;
+        if std::mem::take(&mut self.particles_changed) {
+            self.solver.reset_voidage_history();
+        }
         self.solver
             .step(self.config.every as f64 * self.dt_dem, time)?;
+        self.window.0 += 1;
+        self.window.1 += self.solver.pressure_drop();
+        self.window.2 += self.solver.superficial_velocity();
         self.hold_fluid_fields()?;
         let u = self.solver.cell_velocity();
         let v_cell = grid.cell_volume();
@@ -393,6 +406,10 @@ impl FluidCoupling for CoupledFluid {
             "coupling.u_ref",
             self.u_ref.iter().flat_map(|v| [v.x, v.y, v.z]).collect(),
         );
+        out.push(
+            "coupling.particles_changed",
+            vec![f64::from(u8::from(self.particles_changed))],
+        );
         Some(out)
     }
 
@@ -405,7 +422,12 @@ impl FluidCoupling for CoupledFluid {
         for (v, c) in self.u_ref.iter_mut().zip(u.chunks_exact(3)) {
             *v = Vec3::new(c[0], c[1], c[2]);
         }
+        self.particles_changed = state.get("coupling.particles_changed", 1)?[0] != 0.0;
         self.hold_fluid_fields()
+    }
+
+    fn particles_changed(&mut self) {
+        self.particles_changed = true;
     }
 
     fn fields(&self) -> Option<FluidFields<'_>> {
@@ -436,6 +458,9 @@ impl FluidCoupling for CoupledFluid {
             pressure_drop: self.solver.pressure_drop(),
             superficial_velocity: self.solver.superficial_velocity(),
             mean_voidage: if n > 0 { sum / n as f64 } else { 1.0 },
+            steps: self.window.0,
+            pressure_drop_sum: self.window.1,
+            superficial_velocity_sum: self.window.2,
         })
     }
 }
