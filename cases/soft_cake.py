@@ -1,8 +1,8 @@
 """Study 4 (SPEC §9.4): soft cakes. Microgels (multi-Hertz core–shell contact, SPEC §1.4;
 5 µm shell, 4.15 µm core, shell modulus 50 / 100 / 200 kPa, core 1000 kPa, hydrodynamic
 radius 0.975 a, minimum cell voidage 0.1) against 5 µm hard polystyrene spheres
-(Y = 3.6e8 Pa), filtered at constant TMP 10 / 100 / 300 mbar onto the porous membrane (R_M = 2.4e9 1/m over
-15 µm) from a 30 vol % feed, then the two pressure-step protocols (dense cake
+(Y = 3.6e8 Pa), filtered at constant TMP 10 / 100 / 300 mbar onto the porous membrane
+(R_M = 2.4e9 1/m over 15 µm) from a 30 vol % feed, then the two pressure-step protocols (dense cake
 300 → 10 → 300 mbar, loose cake 10 → 300 → 10 mbar, SPEC §7). Contact forces only (the
 study's soft-cake runs are hydrodynamics and contact mechanics).
 
