@@ -69,6 +69,7 @@ fn config(n: [usize; 3], colloid_and_lubrication: bool) -> SimulationConfig {
             ..Default::default()
         }),
         lubrication: colloid_and_lubrication.then_some(LubricationSpec {
+            explicit: false,
             min_gap: 1e-9,
             range: None,
         }),

@@ -184,6 +184,24 @@ def test_preflight_refuses_a_coupling_interval_above_the_relaxation_time() -> No
     assert not report.ok and "coupling interval" in report.table()
 
 
+def test_preflight_refuses_an_explicit_lubrication_step_above_its_bound() -> None:
+    geom = small_array("connected")
+    lub = cd.Lubrication(min_gap=10e-9, explicit=True)
+    sim = sim_in(geom, dt=2e-8, lubrication=lub, allow_unstable_dt=True)
+    bound = sim.suggest_timestep(0.01)["explicit_lubrication"]
+    assert bound < 2e-8
+    with pytest.raises(ValueError, match="explicit lubrication") as err:
+        sim.run(cd.Filtration(velocity=4.5e-3, feed_fraction=0.05, duration=1e-4))
+    assert f"{bound:.4g}" in str(err.value)
+    # the same step with the implicit damper is not bound by it
+    implicit = sim_in(geom, dt=2e-8, lubrication=cd.Lubrication(min_gap=10e-9))
+    assert cd.preflight(
+        implicit, cd.Filtration(velocity=4.5e-3, feed_fraction=0.05, duration=1e-4)
+    ).ok
+    with pytest.raises(ValueError, match="Lubrication"):
+        sim_in(geom, dt=2e-8, lubrication=lub)  # refused at construction without the override
+
+
 # --- protocols running --------------------------------------------------------------------
 
 

@@ -123,15 +123,19 @@ class Domain:
 @dataclass(frozen=True)
 class Lubrication:
     """Squeeze-film lubrication (SPEC §2.6): held constant below ``min_gap`` (m), off
-    beyond ``range`` (m, default half the smallest radius). Integrated implicitly."""
+    beyond ``range`` (m, default half the smallest radius). Integrated implicitly (exact
+    exponential update), or as an explicit force with ``explicit=True`` (the study's
+    treatment, which bounds the step by m*/c)."""
 
     min_gap: float = 1e-9
     range: float | None = None
+    explicit: bool = False
 
     def to_config(self) -> dict[str, Any]:
         return {
             "min_gap": finite("min_gap", self.min_gap, "m"),
             "range": None if self.range is None else finite("range", self.range, "m"),
+            "explicit": bool(self.explicit),
         }
 
 

@@ -316,6 +316,7 @@ fn main() {
             ..Default::default()
         }),
         lubrication: args.lubrication.then_some(LubricationSpec {
+            explicit: false,
             min_gap: 1e-9,
             range: None,
         }),

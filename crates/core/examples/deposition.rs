@@ -43,6 +43,7 @@ fn main() -> colloidem_core::Result<()> {
             ..Default::default()
         }),
         lubrication: Some(LubricationSpec {
+            explicit: false,
             min_gap: 1e-9,
             range: None,
         }),

@@ -139,6 +139,27 @@ pub fn half_kick_is_finite(p: &mut ParticleSet, dt: f64) -> bool {
     s == 0.0
 }
 
+/// The explicit squeeze-film force F = −c (v_a − v_b)·n n on every lubricated pair, equal
+/// and opposite, added to the forces of the current evaluation (SPEC §2.6); stable only
+/// for dt < m*/c (SPEC §1.5, reported by the time-step bounds).
+pub fn explicit_lubrication(p: &mut ParticleSet, outputs: &[ParticleOutput]) {
+    for (a, out) in outputs.iter().enumerate() {
+        for lp in &out.lubricated {
+            let n = lp.normal;
+            let vb = if lp.other == usize::MAX {
+                Vec3::zeros()
+            } else {
+                p.v[lp.other]
+            };
+            let f = n * (-lp.coefficient * (p.v[a] - vb).dot(&n));
+            p.f[a] += f;
+            if lp.other != usize::MAX {
+                p.f[lp.other] -= f;
+            }
+        }
+    }
+}
+
 /// The implicit (exact-exponential) lubrication update over a time `h` (half a step,
 /// the h of [`LubricatedPair::decay`], e^{−ch/m*}), the velocities having just received
 /// the kick of the other forces over `h`; pairs taken in particle order (the owner, the

@@ -49,6 +49,12 @@ pub struct LubricationSpec {
     pub min_gap: f64,
     /// Gap beyond which it is off, m (default a/2 of the smallest particle).
     pub range: Option<f64>,
+    /// Integrate the damper explicitly, as a force in the force loop (what granular codes
+    /// and the original study do): then the step must stay below m*/c of the stiffest
+    /// pair (SPEC §1.5), which [`Simulation::suggest_timestep`] reports and the run
+    /// enforces. Default false: the exact implicit update of `integrate`.
+    #[serde(default)]
+    pub explicit: bool,
 }
 
 /// A wall with its material.
@@ -136,8 +142,11 @@ pub struct Simulation {
     /// Tangential springs of each particle's wall contacts, sorted by key.
     wall_springs: Vec<Vec<History>>,
     outputs: Vec<ParticleOutput>,
-    /// Some pair or wall model has lubrication.
+    /// Some pair or wall model has lubrication (integrated implicitly unless
+    /// `lubrication_explicit`).
     lubricated: bool,
+    /// The damper acts as an explicit force (LubricationSpec::explicit).
+    lubrication_explicit: bool,
     /// Largest overlap / radius of the last force evaluation.
     max_overlap_ratio: f64,
     hydro_radius: Vec<f64>,
@@ -445,6 +454,7 @@ impl Simulation {
             wall_springs: Vec::new(),
             outputs: Vec::new(),
             lubricated: false,
+            lubrication_explicit: false,
             max_overlap_ratio: 0.0,
             hydro_radius: Vec::new(),
             range,
@@ -460,6 +470,7 @@ impl Simulation {
             .iter()
             .chain(&sim.wall_models)
             .any(|m| m.lubrication.is_some());
+        sim.lubrication_explicit = sim.config.lubrication.is_some_and(|l| l.explicit);
         sim.fluid = sim
             .config
             .flow
@@ -517,7 +528,13 @@ impl Simulation {
                 })
             })
             .min_by(|a, b| (a.m_eff / a.stiffness).total_cmp(&(b.m_eff / b.stiffness)));
-        TimestepReport::new(rayleigh, hertz, lubrication, true, colloid)
+        TimestepReport::new(
+            rayleigh,
+            hertz,
+            lubrication,
+            !self.lubrication_explicit,
+            colloid,
+        )
     }
 
     /// The species of index `index`.
@@ -943,6 +960,9 @@ impl Simulation {
             }
             fluid.add_forces(&view, &mut p.f, &mut p.t);
         }
+        if self.lubricated && self.lubrication_explicit {
+            integrate::explicit_lubrication(&mut self.particles, &self.outputs);
+        }
         Ok(())
     }
 
@@ -955,8 +975,9 @@ impl Simulation {
             self.forces_valid = true;
         }
         let domain = self.config.domain;
+        let implicit = self.lubricated && !self.lubrication_explicit;
         for _ in 0..n {
-            if self.lubricated {
+            if implicit {
                 integrate::half_kick(&mut self.particles, dt);
                 integrate::lubricate(&mut self.particles, &self.outputs, 0.5 * dt);
                 integrate::drift(&mut self.particles, dt, &domain);
@@ -967,7 +988,7 @@ impl Simulation {
                 self.sort_for_locality()?;
             }
             self.compute_forces()?;
-            let finite = if self.lubricated {
+            let finite = if implicit {
                 integrate::half_kick(&mut self.particles, dt);
                 integrate::lubricate(&mut self.particles, &self.outputs, 0.5 * dt);
                 integrate::is_finite(&self.particles)
@@ -1134,6 +1155,7 @@ mod tests {
             domain: Domain::new(Vec3::zeros(), Vec3::new(l, l, l), [true; 3]).unwrap(),
             interactions: None,
             lubrication: lubricated.then_some(LubricationSpec {
+                explicit: false,
                 min_gap: 1e-9,
                 range: None,
             }),

@@ -145,6 +145,7 @@ fn implicit_lubrication_follows_squeeze_film_solution() {
     let mut cfg = config(0.6, vec![plane(0.6)], 1.0);
     cfg.species[0].material.mechanical.density = 2000.0;
     cfg.lubrication = Some(LubricationSpec {
+        explicit: false,
         min_gap: 1e-12,
         range: Some(1e-6),
     });
@@ -716,4 +717,59 @@ fn contact_only_wall_has_no_colloid_law_and_delete_ids_removes_exactly_those() {
     let ids = sim.add_particles(0, &x, None).unwrap();
     assert_eq!(sim.delete_ids(&[ids[1], ids[3], 999]), 2);
     assert_eq!(sim.particles().id, vec![ids[0], ids[2]]);
+}
+
+/// The explicit damper (the study's treatment) follows the same squeeze-film solution at a
+/// step below its bound m*/c, and a step above that bound is refused with the bound.
+#[test]
+fn explicit_lubrication_follows_squeeze_film_below_its_bound_and_refuses_above() {
+    let d0 = 200e-9;
+    let mut cfg = config(0.6, vec![plane(0.6)], 1.0);
+    cfg.species[0].material.mechanical.density = 2000.0;
+    cfg.lubrication = Some(LubricationSpec {
+        min_gap: d0 / 25.0,
+        range: Some(1e-6),
+        explicit: true,
+    });
+    let g = 9.81e4;
+    cfg.gravity = Vec3::new(0.0, 0.0, -g);
+    let eta = cfg.medium.resolve().unwrap().viscosity;
+    let rho_f = cfg.medium.resolve().unwrap().density;
+    let volume = 4.0 / 3.0 * std::f64::consts::PI * A.powi(3);
+    let (m, force) = (2000.0 * volume, (2000.0 - rho_f) * volume * g);
+    // the stiffest damper is the one held at the minimum gap: m*/c there
+    let bound = m / (6.0 * std::f64::consts::PI * eta * A * A / (d0 / 25.0));
+    cfg.dt = 3.0 * bound;
+    let err = Simulation::new(cfg.clone())
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(err.contains("Lubrication"), "{err}");
+    let report = {
+        let mut probe = cfg.clone();
+        probe.dt = 1e-15;
+        Simulation::new(probe)
+            .unwrap()
+            .suggest_timestep(0.01)
+            .unwrap()
+    };
+    let lub = report.explicit_lubrication.unwrap();
+    assert!((lub / bound - 1.0).abs() < 1e-9, "{lub:e} vs {bound:e}");
+    assert!(err.contains(&format!("{:e}", report.stable)), "{err}");
+    cfg.dt = 0.2 * bound;
+    cfg.allow_unstable_dt = true; // above the contact bounds; no contact occurs
+    let mut sim = Simulation::new(cfg).unwrap();
+    sim.add_particles(0, &[Vec3::new(0.0, 0.0, A + d0)], None)
+        .unwrap();
+    let tau = 6.0 * std::f64::consts::PI * eta * A * A / force;
+    for k in 1..=3 {
+        sim.run_until(k as f64 * tau).unwrap();
+        let gap = sim.particles().x[0].z - A;
+        let expected = d0 * (-sim.time() / tau).exp();
+        assert!(
+            (gap / expected - 1.0).abs() < 0.02,
+            "t = {:e}: gap {gap:e}, expected {expected:e}",
+            sim.time()
+        );
+    }
 }
