@@ -23,7 +23,14 @@ from typing import Any
 import numpy as np
 
 import colloidem as cd
-from colloidem.studies import blocked_throats, polystyrene, stable_dt, throats, write_summary
+from colloidem.studies import (
+    blocked_throats,
+    coupling_every,
+    polystyrene,
+    stable_dt,
+    throats,
+    write_summary,
+)
 from colloidem.sweep import Parameter
 
 PARAMETERS = {
@@ -84,7 +91,10 @@ def run_one(
             seed=1,
             fluid_cell=DIAMETER,
             coupling=cd.Coupling(
-                every=20, smoothing_length=5e-6, drag="gidaspow", voidage="divided"
+                every=coupling_every(dt, DIAMETER, 1000.0, water.viscosity),
+                smoothing_length=5e-6,
+                drag="gidaspow",
+                voidage="divided",
             ),
             events=cd.Events(every=200),
         )

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 import colloidem as cd
-from colloidem.studies import polystyrene, stable_dt, write_summary
+from colloidem.studies import coupling_every, polystyrene, stable_dt, write_summary
 from colloidem.sweep import Parameter
 
 PARAMETERS = {
@@ -75,7 +75,11 @@ def filtration(out: Path, quick: bool, p: dict[str, float]) -> list[Path]:
             dt=dt,
             seed=2,
             fluid_cell=5e-6,
-            coupling=cd.Coupling(every=20, smoothing_length=5e-6, drag="gidaspow"),
+            coupling=cd.Coupling(
+                every=coupling_every(dt, DIAMETER, 1000.0, water.viscosity),
+                smoothing_length=5e-6,
+                drag="gidaspow",
+            ),
             events=cd.Events(every=200),
         )
 
@@ -107,10 +111,16 @@ def filtration(out: Path, quick: bool, p: dict[str, float]) -> list[Path]:
 
 def backwash(state: Path, out: Path, scales: tuple[float, float], quick: bool) -> dict[str, Any]:
     """Backwashes one clog state with the given (pp, pw) scales."""
+    stored = cd.open(state).config
+    dt, water = stored["dt"], cd.Water.from_config(stored["medium"])
     sim = cd.Simulation.from_checkpoint(
         state,
         fluid_cell=5e-6,
-        coupling=cd.Coupling(every=20, smoothing_length=5e-6, drag="gidaspow"),
+        coupling=cd.Coupling(
+            every=coupling_every(dt, DIAMETER, 1000.0, water.viscosity),
+            smoothing_length=5e-6,
+            drag="gidaspow",
+        ),
         interactions=_interactions(*scales),
     )
     bw = cd.Backwash(cd.Backwash.STUDY_STEPS, time_scale=0.05 if quick else 1.0)

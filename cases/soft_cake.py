@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 import colloidem as cd
-from colloidem.studies import cake_resistance, polystyrene, stable_dt, write_summary
+from colloidem.studies import cake_resistance, coupling_every, polystyrene, stable_dt, write_summary
 from colloidem.sweep import Parameter
 
 PARAMETERS = {
@@ -106,13 +106,6 @@ def run_one(
         membrane_resistance=R_M,
         feed_height=20e-6 if quick else 40e-6,
     )
-    coupling = cd.Coupling(
-        every=20,
-        drag="gidaspow",
-        voidage="divided",
-        smoothing_length=DIAMETER,
-        min_voidage=0.1 if kind == "gel" else 0.05,
-    )
 
     def build(dt: float) -> cd.Simulation:
         return cd.Simulation(
@@ -122,7 +115,13 @@ def run_one(
             dt=dt,
             seed=4,
             fluid_cell=DIAMETER,
-            coupling=coupling,
+            coupling=cd.Coupling(
+                every=coupling_every(dt, DIAMETER, 1000.0, water.viscosity),
+                drag="gidaspow",
+                voidage="divided",
+                smoothing_length=DIAMETER,
+                min_voidage=0.1 if kind == "gel" else 0.05,
+            ),
         )
 
     speed = tmp / (water.viscosity * R_M)

@@ -62,6 +62,13 @@ def stable_dt(build: Callable[[float], Simulation], speed: float, fraction: floa
     return fraction * float(probe.suggest_timestep(speed=speed)["stable"])
 
 
+def coupling_every(dt: float, diameter: float, density: float, viscosity: float) -> int:
+    """DEM steps per fluid step so that the held fluid field lasts half the particle
+    relaxation time τ_p = ρ d² / (18 η) (the pre-flight bound is τ_p)."""
+    tau = density * diameter**2 / (18.0 * viscosity)
+    return max(1, int(0.5 * tau / dt))
+
+
 def throats(geom: Geometry) -> list[Region]:
     """The throats of a built geometry: per pillar row the gaps between pillars across y
     (microchannel arrays; a straight array's channels run its full length), or the pore."""
