@@ -20,6 +20,10 @@ pub struct CouplingView<'a> {
     pub w: &'a [Vec3],
     /// Hydrodynamic radii, m.
     pub hydrodynamic_radius: &'a [f64],
+    /// Masses, kg.
+    pub mass: &'a [f64],
+    /// DEM step, s.
+    pub dt: f64,
     /// Viscosity of the medium, Pa s.
     pub viscosity: f64,
 }
@@ -398,6 +402,8 @@ mod tests {
             v: &v,
             w: &w,
             hydrodynamic_radius: &a,
+            mass: &[1e-14],
+            dt: 1e-9,
             viscosity: 1e-3,
         };
         let (mut force, mut torque) = ([Vec3::zeros()], [Vec3::zeros()]);

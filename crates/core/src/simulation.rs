@@ -953,6 +953,8 @@ impl Simulation {
                 v: &p.v,
                 w: &p.w,
                 hydrodynamic_radius: &self.hydro_radius,
+                mass: &p.mass,
+                dt: self.config.dt,
                 viscosity: self.water.viscosity,
             };
             if self.steps % fluid.interval().max(1) == 0 {

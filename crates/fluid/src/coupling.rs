@@ -213,8 +213,19 @@ impl CoupledFluid {
     }
 
     /// Raw drag coefficient β (N s/m) of particle `i` with stencil `st`, from the drag
-    /// law at its interpolated voidage and the slip against the reference velocity.
+    /// law at its interpolated voidage and the slip against the reference velocity,
+    /// capped at m/Δt: the DEM kicks the drag explicitly, and a particle whose drag
+    /// relaxation time m/β is shorter than a step (dense cells at the minimum voidage)
+    /// would overshoot; with the cap it relaxes to the fluid velocity within one step,
+    /// which is what the uncapped law does physically over that step. The fluid gets the
+    /// same capped β, so momentum still balances.
     fn raw_coefficient(&self, view: &CouplingView<'_>, i: usize, st: &Stencil) -> f64 {
+        self.law_coefficient(view, i, st)
+            .min(view.mass[i] / view.dt)
+    }
+
+    /// β (N s/m) of the drag law alone.
+    fn law_coefficient(&self, view: &CouplingView<'_>, i: usize, st: &Stencil) -> f64 {
         let u_f = st.interpolate_vec(&self.u_ref);
         let eps = st
             .interpolate(&self.eps)
@@ -512,5 +523,45 @@ mod tests {
         };
         let c = CoupledFluid::new(solver, coupling, 1e-9, 1000.0).unwrap();
         assert_eq!(c.interval(), 625);
+    }
+
+    /// A particle whose drag relaxation time m/β is below the DEM step gets β = m/Δt
+    /// (relaxes within one step, no overshoot); a heavy one keeps the law's β.
+    #[test]
+    fn drag_coefficient_is_capped_at_mass_over_step() {
+        let solver = FluidSolver::new(config(None), &[]).unwrap();
+        let coupling = CouplingConfig {
+            every: 1,
+            drag: DragLaw::Stokes,
+            voidage: VoidageMethod::Centre,
+            min_voidage: 0.1,
+            smoothing_length: None,
+            self_induced_correction: false,
+        };
+        let c = CoupledFluid::new(solver, coupling, 1e-6, 1000.0).unwrap();
+        let (x, v, w, a) = (
+            [Vec3::new(20e-6, 10e-6, 5e-6)],
+            [Vec3::zeros()],
+            [Vec3::zeros()],
+            [1e-6],
+        );
+        let stokes = 6.0 * PI * 1e-3 * 1e-6;
+        for (mass, expected) in [(1e-12, stokes), (1e-15, 1e-15 / 1e-6)] {
+            let view = CouplingView {
+                x: &x,
+                v: &v,
+                w: &w,
+                hydrodynamic_radius: &a,
+                mass: &[mass],
+                dt: 1e-6,
+                viscosity: 1e-3,
+            };
+            let st = Stencil::new(c.solver.grid(), &x[0]);
+            let beta = c.raw_coefficient(&view, 0, &st);
+            assert!(
+                (beta / expected - 1.0).abs() < 1e-12,
+                "{beta:e} vs {expected:e}"
+            );
+        }
     }
 }

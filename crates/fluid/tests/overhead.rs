@@ -53,6 +53,8 @@ fn coupling_overhead_against_the_dem_step() {
         v: &p.v,
         w: &p.w,
         hydrodynamic_radius: &a,
+        mass: &p.mass,
+        dt: sim.config().dt,
         viscosity: sim.water().viscosity,
     };
     let (eta, rho_f, dt) = (sim.water().viscosity, sim.water().density, sim.config().dt);
@@ -77,6 +79,8 @@ fn coupling_overhead_against_the_dem_step() {
         v: &[],
         w: &[],
         hydrodynamic_radius: &[],
+        mass: &[],
+        dt,
         viscosity: eta,
     };
     let t0 = Instant::now();
