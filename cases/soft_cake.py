@@ -120,7 +120,11 @@ def run_one(
                 drag="gidaspow",
                 voidage="divided",
                 smoothing_length=DIAMETER,
-                min_voidage=0.1 if kind == "gel" else 0.05,
+                # gels: SPEC §5's 0.1 (permeable); hard spheres: 0.2, below the voidage
+                # of any sphere packing (FCC 0.26) averaged over a cell — with cells of one
+                # diameter lower values are resolution artefacts, and at 300 mbar one
+                # drove the fluid unstable (open issue)
+                min_voidage=0.1 if kind == "gel" else 0.2,
             ),
         )
 
