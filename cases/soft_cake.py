@@ -12,8 +12,10 @@ to the membrane, flux and cake resistance over time, the TMP–flux curve, and
 ``cake_resistance`` and ``membrane_resistance`` (1/m), ``coordination_mean``,
 ``coordination_profile`` and ``contact_distance_profile`` ([[z, value], ...]); for the
 pressure-step runs the same ``before`` and ``after``.
-``--quick``: a 20 µm cell, 100 kPa gels and hard spheres at 100 and 300 mbar, 3 ms
-filtrations, steps compressed 50×.
+``--quick``: a 20 µm cell, 100 kPa gels and hard spheres at 10 and 100 mbar, 3 ms
+filtrations, steps compressed 50× in time and to a third in pressure. (At 300 mbar the 20 µm quick cell's cakes blow up —
+an open problem: the bottom gels get crushed past their core, and a hard cake did the
+same before its voidage was clamped at 0.2.)
 """
 
 from __future__ import annotations
@@ -141,7 +143,11 @@ def run_one(
     result["file"] = str(out / f"{name}.h5")
     if steps is not None:
         schedule = cd.PressureSteps.DENSE if steps == "dense" else cd.PressureSteps.LOOSE
-        ps = cd.PressureSteps(schedule, time_scale=0.02 if quick else 1.0)
+        # quick: the steps at a third of the study's pressures (300 → 100 mbar), see above
+        scale = 1 / 3 if quick else 1.0
+        ps = cd.PressureSteps(
+            [(t, scale * p) for t, p in schedule], time_scale=0.02 if quick else 1.0
+        )
         h5 = out / f"{name}_{steps}_steps.h5"
         sim.run(ps, output=cd.Output(h5, every=ps.duration / 20))
         result = {"before": result, "after": _cake_state(sim, geom), "file": str(h5)}
@@ -151,7 +157,7 @@ def run_one(
 def run(out: Path, quick: bool = False, **params: float) -> dict[str, Any]:
     p = {k: float(v.default) for k, v in PARAMETERS.items()} | params
     out.mkdir(parents=True, exist_ok=True)
-    tmps = [100 * MBAR, 300 * MBAR] if quick else [10 * MBAR, 100 * MBAR, 300 * MBAR]
+    tmps = [10 * MBAR, 100 * MBAR] if quick else [10 * MBAR, 100 * MBAR, 300 * MBAR]
     moduli = [100e3] if quick else [50e3, 100e3, 200e3]
     kinds = [("hard", 0.0)] + [("gel", e) for e in moduli]
     result: dict[str, Any] = {"parameters": p, "quick": quick}
@@ -170,7 +176,8 @@ def run(out: Path, quick: bool = False, **params: float) -> dict[str, Any]:
                 prof[:, 0] * 1e6, prof[:, 1], "o-", label=f"{label}, {tmps[-1] / MBAR:g} mbar"
             )
     steps_kinds = [("hard", 0.0), ("gel", moduli[len(moduli) // 2])]
-    for steps, tmp0 in (("dense", 300 * MBAR), ("loose", 10 * MBAR if not quick else 100 * MBAR)):
+    top = 100 * MBAR if quick else 300 * MBAR
+    for steps, tmp0 in (("dense", top), ("loose", 10 * MBAR)):
         for kind, e in steps_kinds:
             label = "hard" if kind == "hard" else f"gel {e / 1e3:g} kPa"
             result[f"{label} {steps} steps"] = run_one(out, kind, e, tmp0, quick, p, steps=steps)
