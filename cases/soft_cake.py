@@ -14,8 +14,8 @@ to the membrane, flux and cake resistance over time, the TMP–flux curve, and
 pressure-step runs the same ``before`` and ``after``.
 ``--quick``: a 20 µm cell, 100 kPa gels and hard spheres at 10 and 100 mbar, 3 ms
 filtrations, steps compressed 50× in time and to a third in pressure. (At 300 mbar the
-20 µm quick cell's cakes blow up — an open problem: the bottom gels get crushed past their core, and a hard cake did the
-same before its voidage was clamped at 0.2.)
+20 µm quick cell's cakes blow up — an open problem: the bottom gels get crushed past
+their core, and a hard cake did the same before its voidage was clamped at 0.2.)
 """
 
 from __future__ import annotations
