@@ -13,7 +13,8 @@ to the membrane, flux and cake resistance over time, the TMP–flux curve, and
 ``coordination_profile`` and ``contact_distance_profile`` ([[z, value], ...]); for the
 pressure-step runs the same ``before`` and ``after``.
 ``--quick``: a 20 µm cell, 100 kPa gels and hard spheres at 10 and 100 mbar, 3 ms
-filtrations, steps compressed 50× in time and to a third in pressure. (At 300 mbar the
+filtrations, steps (hard cake only) compressed 50× in time and to a third in pressure.
+(At 300 mbar the
 20 µm quick cell's cakes blow up — an open problem: the bottom gels get crushed past
 their core, and a hard cake did the same before its voidage was clamped at 0.2.)
 """
@@ -175,7 +176,8 @@ def run(out: Path, quick: bool = False, **params: float) -> dict[str, Any]:
             ax_prof.plot(
                 prof[:, 0] * 1e6, prof[:, 1], "o-", label=f"{label}, {tmps[-1] / MBAR:g} mbar"
             )
-    steps_kinds = [("hard", 0.0), ("gel", moduli[len(moduli) // 2])]
+    # quick: the gel cake blows up in the pressure steps of the 20 µm cell (open problem)
+    steps_kinds = [("hard", 0.0)] + ([] if quick else [("gel", moduli[len(moduli) // 2])])
     top = 100 * MBAR if quick else 300 * MBAR
     for steps, tmp0 in (("dense", top), ("loose", 10 * MBAR)):
         for kind, e in steps_kinds:
