@@ -119,14 +119,13 @@ def run_one(
             seed=4,
             fluid_cell=DIAMETER,
             coupling=cd.Coupling(
-                every=coupling_every(dt, DIAMETER, 1000.0, water.viscosity),
+                every=coupling_every(dt, DIAMETER, 1000.0, water.viscosity, dense=True),
                 drag="gidaspow",
                 voidage="divided",
                 smoothing_length=DIAMETER,
                 # gels: SPEC §5's 0.1 (permeable); hard spheres: 0.2, below the voidage
-                # of any sphere packing (FCC 0.26) averaged over a cell — with cells of one
-                # diameter lower values are resolution artefacts, and at 300 mbar one
-                # drove the fluid unstable (open issue)
+                # of any sphere packing (FCC 0.26) averaged over a cell (with cells of one
+                # diameter lower values are resolution artefacts)
                 min_voidage=0.1 if kind == "gel" else 0.2,
             ),
         )

@@ -62,10 +62,22 @@ def stable_dt(build: Callable[[float], Simulation], speed: float, fraction: floa
     return fraction * float(probe.suggest_timestep(speed=speed)["stable"])
 
 
-def coupling_every(dt: float, diameter: float, density: float, viscosity: float) -> int:
+#: Voidage of a random close packing: a cake's.
+CAKE_VOIDAGE = 0.36
+
+
+def coupling_every(
+    dt: float, diameter: float, density: float, viscosity: float, *, dense: bool = False
+) -> int:
     """DEM steps per fluid step so that the held fluid field lasts half the particle
-    relaxation time τ_p = ρ d² / (18 η) (the pre-flight bound is τ_p)."""
+    relaxation time τ_p = ρ d² / (18 η) (the pre-flight bound is τ_p). ``dense``: half
+    the relaxation time in a packed cake, τ_p divided by the Ergun/Stokes drag ratio
+    150 (1 − ε) / (18 ε) at ε = :data:`CAKE_VOIDAGE` (≈ 15): a longer interval drove
+    the pressure-driven cake filtration unstable (measured: stable at ≈ 2 τ_cake per
+    fluid step, blown up at 7 τ_cake)."""
     tau = density * diameter**2 / (18.0 * viscosity)
+    if dense:
+        tau /= max(1.0, 150.0 * (1.0 - CAKE_VOIDAGE) / (18.0 * CAKE_VOIDAGE))
     return max(1, int(0.5 * tau / dt))
 
 

@@ -1,0 +1,71 @@
+"""The four study cases at their quick sizes (SPEC §9): each runs end to end through the
+case machinery, writes its summary with the keys the studies issue fixes, and shows the
+direction of the findings a quick size can reach. What a quick size cannot reach (a
+passage blocked within 5 ms, backwash differences with two attached particles) is listed
+in docs/validation.md and left to the full-size runs (``pytest -m slow`` runs those)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+import colloidem as cd
+
+CASES = Path(__file__).resolve().parent.parent / "cases"
+
+
+def quick(name: str, tmp_path: Path) -> dict[str, Any]:
+    return cd.sweep.run_case(CASES / f"{name}.py", tmp_path / name, quick=True)
+
+
+def test_temperature_quick(tmp_path: Path) -> None:
+    s = quick("temperature", tmp_path)
+    aps, cps = s["APS-PDMS 50 mM"], s["CPS-PA 10 mM"]
+    for system in (aps, cps):
+        for r in system.values():
+            assert isinstance(r["deposited"], int) and isinstance(r["clogged"], bool)
+    # SPEC §9.3: the APS–PDMS barrier grows at 80 °C; the CPS–PA barrier vanishes
+    assert aps["80"]["barrier_kT_pw"] > aps["20"]["barrier_kT_pw"] > 0
+    assert cps["20"]["barrier_kT_pw"] > 100 and cps["80"]["barrier_kT_pw"] == 0
+    assert (tmp_path / "temperature" / "profiles.png").exists()
+
+
+def test_pore_backwash_quick(tmp_path: Path) -> None:
+    s = quick("pore_backwash", tmp_path)
+    holds = [4.5e-3, 22.5e-3, 45e-3, 90e-3, 225e-3, 450e-3]
+    assert set(s["variants"]) == {"reference", "pp_x0.5", "pp_x0.1", "pw_x0.5", "pw_x0.1"}
+    for variant in s["variants"].values():
+        r = variant["state1"]
+        assert r["velocity"] == pytest.approx(holds)
+        assert all(0.0 <= e <= 1.0 for e in r["efficiency"])
+        assert 0 <= r["attached_final"] <= r["attached_initial"]
+        # the efficiency never falls: what left does not come back attached in this count
+        assert r["efficiency"] == sorted(r["efficiency"])
+    assert (tmp_path / "pore_backwash" / "backwash_efficiency.png").exists()
+
+
+def test_clogging_topologies_quick(tmp_path: Path) -> None:
+    s = quick("clogging_topologies", tmp_path)
+    for topology in cd.geometry.TOPOLOGIES:
+        r = s[topology]
+        assert r["blocked_passages"] + r["open_passages"] == (2 if topology == "straight" else 4)
+        assert abs(sum(r["coordination_histogram"]) - 1.0) < 1e-12
+        assert set(r["events"]) >= {"attach_primary", "attach_secondary", "cluster_break"}
+        assert r["n_attached"] > 0  # the feed deposits within 5 ms
+    # the deposit inside the connected array raises its resistance (window means, SPEC §8)
+    assert s["connected"]["pressure_drop_final"] > s["connected"]["pressure_drop_initial"]
+
+
+def test_soft_cake_quick(tmp_path: Path) -> None:
+    s = quick("soft_cake", tmp_path)
+    hard = s["hard"]
+    for r in hard.values():
+        assert r["membrane_resistance"] == 2.4e9 and 0 < r["solid_fraction"] < 0.74
+    # SPEC §9.4: the hard cake's flux is linear in TMP (within 10 %)
+    ratio = hard["100 mbar"]["flux"] / hard["10 mbar"]["flux"]
+    assert ratio == pytest.approx(10.0, rel=0.10)
+    gel = s["gel 100 kPa"]["100 mbar"]
+    assert gel["coordination_profile"] and gel["contact_distance_profile"]
+    assert set(s["hard dense steps"]) >= {"before", "after"}
