@@ -51,9 +51,12 @@ def _species(kind: str, shell_young: float) -> cd.Species:
     return cd.Species("gel", material=polystyrene("aps", young=1e6, poisson=0.3), microgel=gel)
 
 
-def _cake_state(sim: cd.Simulation, geom: cd.geometry.Geometry) -> dict[str, Any]:
-    """Cake structure and hydraulics of the current state (SPEC §8)."""
-    obs = sim.fluid_observables() or {}
+def _cake_state(sim: cd.Simulation, geom: cd.geometry.Geometry, h5: Path) -> dict[str, Any]:
+    """Cake structure of the current state and its hydraulics over the run's last
+    protocol window (SPEC §8: time-averaged pressure drop and flux; an instantaneous
+    reading carries the projection's transients)."""
+    table = cd.open(h5).protocol
+    obs = {k: float(table[k][-1]) for k in ("pressure_drop", "superficial_velocity")}
     eta = sim.medium.viscosity
     z_m = geom.parameters["membrane_surface"]
     x, a = sim.positions, sim.radii
@@ -139,7 +142,7 @@ def run_one(
         pressure=tmp, feed_fraction=p["feed_fraction"], duration=duration, prefill=True
     )
     sim.run(filt, output=cd.Output(out / f"{name}.h5", every=duration / 10))
-    result = _cake_state(sim, geom)
+    result = _cake_state(sim, geom, out / f"{name}.h5")
     result["file"] = str(out / f"{name}.h5")
     if steps is not None:
         schedule = cd.PressureSteps.DENSE if steps == "dense" else cd.PressureSteps.LOOSE
@@ -150,7 +153,7 @@ def run_one(
         )
         h5 = out / f"{name}_{steps}_steps.h5"
         sim.run(ps, output=cd.Output(h5, every=ps.duration / 20))
-        result = {"before": result, "after": _cake_state(sim, geom), "file": str(h5)}
+        result = {"before": result, "after": _cake_state(sim, geom, h5), "file": str(h5)}
     return result
 
 
