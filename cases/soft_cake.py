@@ -193,6 +193,7 @@ def run(out: Path, quick: bool = False, **params: float) -> dict[str, Any]:
     ax_prof.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(out / "tmp_flux_and_profiles.png", dpi=120)
+    plt.close(fig)
     return write_summary(out, result)
 
 

@@ -137,6 +137,8 @@ def run(out: Path, quick: bool = False, **params: float) -> dict[str, Any]:
     ax_dep.legend(fontsize=8)
     fig_dep.tight_layout()
     fig_dep.savefig(out / "deposition.png", dpi=120)
+    plt.close(fig)
+    plt.close(fig_dep)
     return write_summary(out, result)
 
 

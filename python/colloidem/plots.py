@@ -30,8 +30,11 @@ def _plt() -> Any:
 
 
 def _save(fig: Figure, path: str | None) -> Figure:
+    """Saves to ``path`` if given and then releases the figure from pyplot (scripts draw
+    hundreds); the returned figure can still be saved again."""
     if path is not None:
         fig.savefig(path, dpi=130)
+        _plt().close(fig)
     return fig
 
 
