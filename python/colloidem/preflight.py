@@ -72,7 +72,13 @@ class Report:
         return self.table()
 
 
-def _radius(species: dict[str, object]) -> float:
+def relaxation_time(density: float, diameter: float, viscosity: float) -> float:
+    """Stokes relaxation time of a sphere, τ_p = m / (6π η a) = ρ d² / (18 η), s."""
+    return density * diameter**2 / (18.0 * viscosity)
+
+
+def species_radius(species: dict[str, object]) -> float:
+    """Radius (m) of a species as the core stores it (hard sphere, or microgel shell)."""
     body = species["body"]
     assert isinstance(body, dict)
     if "hard" in body:
@@ -137,8 +143,7 @@ def check(sim: Simulation, protocol: Protocol | None = None) -> Report:
         t_fluid = every * dt
         eta = sim.medium.viscosity
         tau = min(
-            _density(s) * (4 / 3 * math.pi * _radius(s) ** 3) / (6 * math.pi * eta * _radius(s))
-            for s in sim.config["species"]
+            relaxation_time(_density(s), 2 * species_radius(s), eta) for s in sim.config["species"]
         )
         checks.append(
             Check(
@@ -157,9 +162,9 @@ def check(sim: Simulation, protocol: Protocol | None = None) -> Report:
         cfl = speed * t_fluid / cell
         checks.append(Check("fluid CFL number", cfl, MAX_CFL, "1", cfl <= MAX_CFL))
         v_cell = cell**3
-        v_p = max(4 / 3 * math.pi * _radius(s) ** 3 for s in sim.config["species"])
+        v_p = max(4 / 3 * math.pi * species_radius(s) ** 3 for s in sim.config["species"])
         ratio = v_cell / v_p
-        d = 2 * max(_radius(s) for s in sim.config["species"])
+        d = 2 * max(species_radius(s) for s in sim.config["species"])
         if coupling.voidage == "centre":
             limit, ok, note = MIN_RATIO_CENTRE, ratio >= MIN_RATIO_CENTRE, "centre method"
         else:

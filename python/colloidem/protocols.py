@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Any, ClassVar
 import numpy as np
 
 from ._validate import finite
+from .preflight import species_radius
 
 if TYPE_CHECKING:
     from .simulation import Simulation, _Session
@@ -243,9 +244,7 @@ class Filtration(Protocol):
             return 0
         lo, hi = (np.asarray(c, dtype=float) for c in (region or geom.feed_region))
         k = sim._species_index(self._species)
-        d = sim.config["species"][k]
-        body = d["body"]
-        a = body["hard"]["radius"] if "hard" in body else 0.5 * body["microgel"]["shell_diameter"]
+        a = species_radius(sim.config["species"][k])
         volume = float(np.prod(hi - lo))
         target = round(self.feed_fraction * volume / (4.0 / 3.0 * math.pi * a**3))
         x = sim.positions

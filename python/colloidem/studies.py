@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 
 from . import materials
 from .materials import Material
+from .preflight import relaxation_time
 
 if TYPE_CHECKING:
     from .geometry import Geometry, Region
@@ -75,7 +76,7 @@ def coupling_every(
     150 (1 − ε) / (18 ε) at ε = :data:`CAKE_VOIDAGE` (≈ 15): a longer interval drove
     the pressure-driven cake filtration unstable (measured: stable at ≈ 2 τ_cake per
     fluid step, blown up at 7 τ_cake)."""
-    tau = density * diameter**2 / (18.0 * viscosity)
+    tau = relaxation_time(density, diameter, viscosity)
     if dense:
         tau /= max(1.0, 150.0 * (1.0 - CAKE_VOIDAGE) / (18.0 * CAKE_VOIDAGE))
     return max(1, int(0.5 * tau / dt))
