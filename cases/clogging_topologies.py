@@ -25,7 +25,7 @@ import numpy as np
 import colloidem as cd
 from colloidem.studies import (
     blocked_throats,
-    coupling_every,
+    coupling,
     polystyrene,
     stable_dt,
     throats,
@@ -90,12 +90,7 @@ def run_one(
             dt=dt,
             seed=1,
             fluid_cell=DIAMETER,
-            coupling=cd.Coupling(
-                every=coupling_every(dt, DIAMETER, 1000.0, water.viscosity),
-                smoothing_length=5e-6,
-                drag="gidaspow",
-                voidage="divided",
-            ),
+            coupling=coupling(dt, DIAMETER, water.viscosity, cell=DIAMETER),
             events=cd.Events(every=200),
         )
 

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 import colloidem as cd
-from colloidem.studies import coupling_every, polystyrene, stable_dt, write_summary
+from colloidem.studies import coupling, polystyrene, stable_dt, write_summary
 from colloidem.sweep import Parameter
 
 PARAMETERS = {
@@ -75,11 +75,7 @@ def filtration(out: Path, quick: bool, p: dict[str, float]) -> list[Path]:
             dt=dt,
             seed=2,
             fluid_cell=5e-6,
-            coupling=cd.Coupling(
-                every=coupling_every(dt, DIAMETER, 1000.0, water.viscosity),
-                smoothing_length=5e-6,
-                drag="gidaspow",
-            ),
+            coupling=coupling(dt, DIAMETER, water.viscosity, cell=5e-6),
             events=cd.Events(every=200),
         )
 
@@ -116,11 +112,7 @@ def backwash(state: Path, out: Path, scales: tuple[float, float], quick: bool) -
     sim = cd.Simulation.from_checkpoint(
         state,
         fluid_cell=5e-6,
-        coupling=cd.Coupling(
-            every=coupling_every(dt, DIAMETER, 1000.0, water.viscosity),
-            smoothing_length=5e-6,
-            drag="gidaspow",
-        ),
+        coupling=coupling(dt, DIAMETER, water.viscosity, cell=5e-6),
         interactions=_interactions(*scales),
     )
     bw = cd.Backwash(cd.Backwash.STUDY_STEPS, time_scale=0.05 if quick else 1.0)

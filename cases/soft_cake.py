@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 import colloidem as cd
-from colloidem.studies import cake_resistance, coupling_every, polystyrene, stable_dt, write_summary
+from colloidem.studies import cake_resistance, coupling, polystyrene, stable_dt, write_summary
 from colloidem.sweep import Parameter
 
 PARAMETERS = {
@@ -121,14 +121,15 @@ def run_one(
             dt=dt,
             seed=4,
             fluid_cell=DIAMETER,
-            coupling=cd.Coupling(
-                every=coupling_every(dt, DIAMETER, 1000.0, water.viscosity, dense=True),
-                drag="gidaspow",
-                voidage="divided",
-                smoothing_length=DIAMETER,
-                # gels: SPEC §5's 0.1 (permeable); hard spheres: 0.2, below the voidage
-                # of any sphere packing (FCC 0.26) averaged over a cell (with cells of one
-                # diameter lower values are resolution artefacts)
+            # gels: SPEC §5's 0.1 (permeable); hard spheres: 0.2, below the voidage of any
+            # sphere packing (FCC 0.26) averaged over a cell (with cells of one diameter
+            # lower values are resolution artefacts)
+            coupling=coupling(
+                dt,
+                DIAMETER,
+                water.viscosity,
+                cell=DIAMETER,
+                dense=True,
                 min_voidage=0.1 if kind == "gel" else 0.2,
             ),
         )

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 import colloidem as cd
-from colloidem.studies import blocked_throats, coupling_every, polystyrene, stable_dt, write_summary
+from colloidem.studies import blocked_throats, coupling, polystyrene, stable_dt, write_summary
 from colloidem.sweep import Parameter
 
 PARAMETERS = {
@@ -63,11 +63,7 @@ def run_one(
             dt=dt,
             seed=3,
             fluid_cell=5e-6,
-            coupling=cd.Coupling(
-                every=coupling_every(dt, DIAMETER, 1000.0, water.viscosity),
-                smoothing_length=5e-6,
-                drag="gidaspow",
-            ),
+            coupling=coupling(dt, DIAMETER, water.viscosity, cell=5e-6),
             events=cd.Events(every=200),
         )
 

@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import materials
+from .fluid import Coupling
 from .materials import Material
 from .preflight import relaxation_time
 
@@ -80,6 +81,27 @@ def coupling_every(
     if dense:
         tau /= max(1.0, 150.0 * (1.0 - CAKE_VOIDAGE) / (18.0 * CAKE_VOIDAGE))
     return max(1, int(0.5 * tau / dt))
+
+
+def coupling(
+    dt: float,
+    diameter: float,
+    viscosity: float,
+    cell: float,
+    *,
+    density: float = 1000.0,
+    dense: bool = False,
+    min_voidage: float = 0.1,
+) -> Coupling:
+    """The studies' coupling: Gidaspow drag, divided voidage smoothed over one ``cell``
+    (m), a fluid step every :func:`coupling_every` DEM steps of ``dt`` (s)."""
+    return Coupling(
+        every=coupling_every(dt, diameter, density, viscosity, dense=dense),
+        drag="gidaspow",
+        voidage="divided",
+        smoothing_length=cell,
+        min_voidage=min_voidage,
+    )
 
 
 def throats(geom: Geometry) -> list[Region]:
