@@ -1,8 +1,12 @@
 //! A transient step allocates nothing (DESIGN "no allocation in the step"): a counting
 //! global allocator around repeated coupled steps (particle fields set every step, so
 //! the operators and multigrid hierarchies are rebuilt each time), serial and parallel.
+//! Only allocations made on the measuring pool's own threads count: the test harness
+//! (e.g. its "running for over 60 seconds" notice on a loaded machine) allocates on
+//! other threads while the window is open, and that is not the solver's doing.
 
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use colloidem_core::Vec3;
@@ -14,10 +18,19 @@ struct Counting;
 static COUNT: AtomicUsize = AtomicUsize::new(0);
 static ON: AtomicBool = AtomicBool::new(false);
 
+thread_local! {
+    /// Set on the worker threads of the pool under measurement.
+    static MEASURED: Cell<bool> = const { Cell::new(false) };
+}
+
+fn measured_thread() -> bool {
+    MEASURED.try_with(Cell::get).unwrap_or(false)
+}
+
 // SAFETY: forwards to the system allocator, only counting.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if ON.load(Ordering::Relaxed) {
+        if ON.load(Ordering::Relaxed) && measured_thread() {
             COUNT.fetch_add(1, Ordering::Relaxed);
         }
         // SAFETY: same contract as the caller's.
@@ -64,6 +77,7 @@ fn coupled_steps_do_not_allocate() {
             .num_threads(threads)
             .build()
             .unwrap();
+        pool.broadcast(|_| MEASURED.set(true));
         pool.install(|| {
             let mut s = solver(cells);
             let n = s.grid().len();
@@ -83,6 +97,7 @@ fn coupled_steps_do_not_allocate() {
             }
             ON.store(false, Ordering::SeqCst);
         });
+        pool.broadcast(|_| MEASURED.set(false));
         let count = COUNT.swap(0, Ordering::SeqCst);
         eprintln!("{cells:?} on {threads} thread(s): {count} allocations in 3 steps");
         assert_eq!(count, 0, "{cells:?}");
