@@ -39,8 +39,9 @@ use serde::{Deserialize, Serialize};
 use crate::drag::{DragLaw, pressure_gradient_force};
 use crate::interpolate::{Stencil, deposit, deposit_vec};
 use crate::self_induced::{MAX_BETA_G, SelfInduced};
+use crate::smoothing::Smoother;
 use crate::solver::{Boundary, FluidConfig, FluidSolver};
-use crate::voidage::{VoidageMethod, smooth, smooth_vec, solid_volume, voidage_from_solid};
+use crate::voidage::{VoidageMethod, solid_volume, voidage_from_solid};
 
 /// Coupling settings (Python `cd.Coupling`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -103,6 +104,8 @@ pub struct CoupledFluid {
     dt_dem: f64,
     density: f64,
     correction: Option<SelfInduced>,
+    /// The conservative smoothing over `config.smoothing_length` (None: off).
+    smoother: Option<Smoother>,
     // per-cell scratch
     solid: Vec<f64>,
     eps: Vec<f64>,
@@ -158,7 +161,12 @@ impl CoupledFluid {
         } else {
             None
         };
+        let smoother = match config.smoothing_length {
+            Some(l) => Some(Smoother::new(&grid, l, solver.solid())?),
+            None => None,
+        };
         let mut s = Self {
+            smoother,
             config,
             dt_dem,
             density: Check::new("fluid density", "kg/m^3", density).positive()?,
@@ -205,8 +213,8 @@ impl CoupledFluid {
     /// u_seen = S u and ∇p of the solver's current state.
     fn hold_fluid_fields(&mut self) -> Result<()> {
         self.u_seen.copy_from_slice(self.solver.cell_velocity());
-        if let Some(l) = self.config.smoothing_length {
-            smooth_vec(self.solver.grid(), &mut self.u_seen, l, self.solver.solid())?;
+        if let Some(s) = &mut self.smoother {
+            s.smooth_vec(&mut self.u_seen)?;
         }
         self.solver.pressure_gradient_into(&mut self.grad_p);
         Ok(())
@@ -273,16 +281,15 @@ impl CoupledFluid {
     /// β-weighted particle velocity, smoothed if set.
     fn deposit_exchange(&mut self, view: &CouplingView<'_>) -> Result<()> {
         let grid = self.solver.grid();
-        let blocked = self.solver.solid();
         deposit(grid, view.x, &self.beta, &mut self.exchange);
         self.scratch_beta_v.clear();
         self.scratch_beta_v
             .extend(view.v.iter().zip(&self.beta).map(|(v, b)| v * *b));
         deposit_vec(grid, view.x, &self.scratch_beta_v, &mut self.momentum);
-        if let Some(l) = self.config.smoothing_length {
+        if let Some(s) = &mut self.smoother {
             // conservative: Σ β and Σ β u_p are unchanged
-            smooth(grid, &mut self.exchange, l, blocked)?;
-            smooth_vec(grid, &mut self.momentum, l, blocked)?;
+            s.smooth(&mut self.exchange)?;
+            s.smooth_vec(&mut self.momentum)?;
         }
         let v_cell = grid.cell_volume();
         for c in 0..grid.len() {
@@ -308,8 +315,8 @@ impl FluidCoupling for CoupledFluid {
             view.hydrodynamic_radius,
             &mut self.solid,
         )?;
-        if let Some(l) = self.config.smoothing_length {
-            smooth(&grid, &mut self.solid, l, self.solver.solid())?;
+        if let Some(s) = &mut self.smoother {
+            s.smooth(&mut self.solid)?;
         }
         self.dropped_volume =
             voidage_from_solid(&grid, &self.solid, self.config.min_voidage, &mut self.eps)?;

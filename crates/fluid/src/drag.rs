@@ -218,8 +218,9 @@ mod tests {
     use super::*;
     use crate::grid::Grid;
     use crate::interpolate::trilinear;
+    use crate::smoothing::smooth;
     use crate::voidage::tests::Rng;
-    use crate::voidage::{VoidageMethod, smooth, solid_volume, sphere_volume, voidage_from_solid};
+    use crate::voidage::{VoidageMethod, solid_volume, sphere_volume, voidage_from_solid};
 
     // a 5 µm particle in water: Re = ρ d w/η = 5 w (w in m/s)
     const D: f64 = 5e-6;

@@ -8,6 +8,7 @@ pub mod drag;
 pub mod grid;
 pub mod interpolate;
 pub mod self_induced;
+pub mod smoothing;
 pub mod solver;
 pub mod voidage;
 
