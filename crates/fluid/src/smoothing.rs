@@ -1,21 +1,31 @@
 //! Conservative smoothing of cell fields (SPEC §5): one implicit step of the diffusion
 //! ∂ξ/∂t = ∇·(λ²/Δt ∇ξ) over a pseudo time Δt, i.e. the solve
 //!
-//! (I − λ² ∇²_h) ξ_new = ξ_old
+//! A ξ_new = ξ_old,  A = I − λ² ∇²_h,
 //!
 //! with the 7-point Laplacian, zero flux through bounded faces and through the faces of
-//! blocked (wall) cells, which keep their value. The operator's column sums are one, so
-//! Σ ξ V_cell is unchanged; the solve is conjugate gradients started from ξ_old, which
-//! keeps Σ ξ exactly in exact arithmetic at every iteration (Σ r_k = 0), in floating point
-//! to round-off (≈ 1e-15 relative). ξ stays non-negative where it was (the operator is an
-//! M-matrix) and constants are kept. λ ≈ d_p spreads a particle over about its own size.
+//! blocked (wall) cells, which keep their value. λ ≈ d_p spreads a particle over about
+//! its own size.
 //!
-//! The coupling smooths up to eight fields per exchange (solid volume, exchange
-//! coefficient, the three components of the exchange momentum and of the velocity the
-//! particles see) with one fixed operator, so [`Smoother`] precomputes the operator (one
-//! byte per cell: which of its six faces are open), keeps its scratch (no allocation per
-//! solve) and solves the three components of a vector field in lockstep, sharing the
-//! stencil work. [`smooth`] and [`smooth_vec`] are the one-off forms.
+//! The solve is Chebyshev iteration (Saad, *Iterative Methods for Sparse Linear
+//! Systems*, 2nd ed., Alg. 12.1) on the spectrum of A, which lies in [1, β] with β ≤ 1 +
+//! 2 max_c Σ_faces λ²/h² (Gershgorin), started from ξ₀ = ξ_old and run for a fixed number
+//! of steps N chosen so that the relative residual is below [`SMOOTH_TOLERANCE`] for any
+//! field. Because N and the step coefficients do not depend on the field, the result is
+//! P_N(A) ξ_old with one fixed polynomial P_N, so the discrete smoothing operator
+//! S = P_N(A) is
+//! - **symmetric** (A is): Σ_c (S a)_c b_c = Σ_c a_c (S b)_c, which the coupling's
+//!   momentum balance needs (deposition smoothed by S, the velocity the particles see
+//!   smoothed by S), to round-off whatever the residual;
+//! - **conservative**: A's column sums are one, r₀ = (I − A) ξ_old sums to zero and so
+//!   does every step, so Σ ξ V_cell is kept to round-off (≈ 1e-15 relative);
+//! - constant-preserving, and the same for any thread count (no reductions at all).
+//!
+//! Each step is one pass over the cells (residual, step and update fused, the iterate
+//! double-buffered). [`Smoother`] precomputes the operator (one byte per cell: which of
+//! its six faces are open), keeps its buffers (no allocation per solve) and smooths the
+//! three components of a vector field in lockstep; [`smooth`] and [`smooth_vec`] are
+//! the one-off forms.
 
 use colloidem_core::Vec3;
 use colloidem_core::error::{Check, Error, Result};
@@ -28,10 +38,13 @@ use crate::grid::Grid;
 const CELL_CHUNK: usize = 4096;
 
 /// Cells from which the smoothing runs in parallel.
-const PARALLEL_CELLS: usize = 8 * CELL_CHUNK;
+const PARALLEL_CELLS: usize = 2 * CELL_CHUNK;
 
-/// Relative residual ‖r‖/‖b‖ at which the solve stops, per component (the integral is
-/// kept whatever the residual).
+/// Most Chebyshev steps of one smoothing (a smoothing length of about 40 cells).
+const MAX_STEPS: usize = 2000;
+
+/// Bound on the relative residual ‖A ξ_new − ξ_old‖/‖ξ_old‖ of every smoothing (the
+/// integral and the symmetry are kept whatever the residual).
 const SMOOTH_TOLERANCE: f64 = 1e-10;
 
 /// Conservative smoothing of the cell field `field` over `length` λ (m, ≥ 0; 0 is a
@@ -56,37 +69,43 @@ pub struct Smoother {
     open: Vec<u8>,
     /// Per face mask: the six face weights λ²/h_a² of the open faces and the diagonal.
     weights: [[f64; 7]; 64],
-    /// Cells per block of the reductions (whole k-rows).
+    /// Cells per block of the parallel passes (whole k-rows).
     block: usize,
+    /// Centre θ = (β + 1)/2 and half-width δ = (β − 1)/2 of the spectrum bound [1, β].
+    centre: f64,
+    half_width: f64,
+    /// Chebyshev steps per solve.
+    steps: usize,
     scalar: Scratch<1>,
     vector: Scratch<3>,
 }
 
-/// Conjugate-gradient vectors for `M` fields solved in lockstep.
+/// A block of the next iterate and of the step.
+type BlockPair<'a, const M: usize> = (&'a mut [[f64; M]], &'a mut [[f64; M]]);
+
+/// Chebyshev vectors for `M` fields solved in lockstep: the right-hand side, the
+/// iterate and its next value, and the step.
 struct Scratch<const M: usize> {
+    b: Vec<[f64; M]>,
     x: Vec<[f64; M]>,
-    r: Vec<[f64; M]>,
-    p: Vec<[f64; M]>,
-    ap: Vec<[f64; M]>,
-    partial: Vec<[f64; M]>,
+    next: Vec<[f64; M]>,
+    d: Vec<[f64; M]>,
 }
 
 impl<const M: usize> Scratch<M> {
     fn new() -> Self {
         Self {
+            b: Vec::new(),
             x: Vec::new(),
-            r: Vec::new(),
-            p: Vec::new(),
-            ap: Vec::new(),
-            partial: Vec::new(),
+            next: Vec::new(),
+            d: Vec::new(),
         }
     }
 
-    fn resize(&mut self, cells: usize, blocks: usize) {
-        for v in [&mut self.x, &mut self.r, &mut self.p, &mut self.ap] {
+    fn resize(&mut self, cells: usize) {
+        for v in [&mut self.b, &mut self.x, &mut self.next, &mut self.d] {
             v.resize(cells, [0.0; M]);
         }
-        self.partial.resize(blocks, [0.0; M]);
     }
 }
 
@@ -131,7 +150,32 @@ impl Smoother {
                 }
                 mask
             })
-            .collect();
+            .collect::<Vec<u8>>();
+        // spectrum of A within [1, β], β by Gershgorin: 1 + twice the open-face weights
+        let beta = open
+            .iter()
+            .map(|&m| 2.0 * weights[usize::from(m)][6] - 1.0)
+            .fold(1.0, f64::max);
+        let (centre, half_width) = (0.5 * (beta + 1.0), 0.5 * (beta - 1.0));
+        // ‖r_N‖ ≤ 2 ρ^N ‖r₀‖, ρ = (√κ − 1)/(√κ + 1), κ = β, and ‖r₀‖ = ‖(I − A) b‖ ≤
+        // (β − 1) ‖b‖
+        let root = beta.sqrt();
+        let rho = (root - 1.0) / (root + 1.0);
+        let steps = if rho > 0.0 {
+            ((2.0 * (beta - 1.0) / SMOOTH_TOLERANCE).ln() / -rho.ln()).ceil() as usize
+        } else {
+            0
+        };
+        if steps > MAX_STEPS {
+            return Err(Error::Invalid {
+                parameter: "smoothing length".into(),
+                reason: format!(
+                    "{length:e} m is {:.1} cells: its smoothing would take {steps} Chebyshev \
+                     steps (at most {MAX_STEPS}); use a smoothing length of a few cells at most",
+                    length / h.min()
+                ),
+            });
+        }
         let nz = grid.cells[2];
         Ok(Self {
             cells: grid.cells,
@@ -139,6 +183,9 @@ impl Smoother {
             open,
             weights,
             block: CELL_CHUNK.div_ceil(nz) * nz,
+            centre,
+            half_width,
+            steps,
             scalar: Scratch::new(),
             vector: Scratch::new(),
         })
@@ -151,16 +198,16 @@ impl Smoother {
             return Ok(());
         }
         let mut scratch = std::mem::replace(&mut self.scalar, Scratch::new());
-        scratch.resize(field.len(), self.open.len().div_ceil(self.block));
-        for (x, f) in scratch.x.iter_mut().zip(field.iter()) {
-            *x = [*f];
+        scratch.resize(field.len());
+        for (b, f) in scratch.b.iter_mut().zip(field.iter()) {
+            *b = [*f];
         }
-        let result = self.solve(&mut scratch);
+        self.solve(&mut scratch);
         for (f, x) in field.iter_mut().zip(&scratch.x) {
             *f = x[0];
         }
         self.scalar = scratch;
-        result
+        Ok(())
     }
 
     /// Smooths the vector cell field `field` in place, the components in lockstep.
@@ -170,16 +217,16 @@ impl Smoother {
             return Ok(());
         }
         let mut scratch = std::mem::replace(&mut self.vector, Scratch::new());
-        scratch.resize(field.len(), self.open.len().div_ceil(self.block));
-        for (x, f) in scratch.x.iter_mut().zip(field.iter()) {
-            *x = [f.x, f.y, f.z];
+        scratch.resize(field.len());
+        for (b, f) in scratch.b.iter_mut().zip(field.iter()) {
+            *b = [f.x, f.y, f.z];
         }
-        let result = self.solve(&mut scratch);
+        self.solve(&mut scratch);
         for (f, x) in field.iter_mut().zip(&scratch.x) {
             *f = Vec3::new(x[0], x[1], x[2]);
         }
         self.vector = scratch;
-        result
+        Ok(())
     }
 
     fn check(&self, len: usize) -> Result<()> {
@@ -193,100 +240,44 @@ impl Smoother {
         }
     }
 
-    /// Solves A x = b for the `M` columns of `s.x` (b in, x out) by conjugate gradients
-    /// from x₀ = b, each column with its own step lengths; stops when every column's
-    /// relative residual is below [`SMOOTH_TOLERANCE`].
-    fn solve<const M: usize>(&self, s: &mut Scratch<M>) -> Result<()> {
-        let b_norm2 = self.reduce(&mut s.partial, |range, _| {
-            let mut acc = [0.0; M];
-            for v in &s.x[range] {
-                for m in 0..M {
-                    acc[m] += v[m] * v[m];
-                }
-            }
-            acc
-        });
-        let target = b_norm2.map(|b| SMOOTH_TOLERANCE * SMOOTH_TOLERANCE * b);
-        let done = |rr: &[f64; M]| (0..M).all(|m| rr[m] <= target[m]);
-        self.apply(&s.x, &mut s.ap, &mut s.partial);
-        for ((r, b), a) in s.r.iter_mut().zip(&s.x).zip(&s.ap) {
-            *r = std::array::from_fn(|m| b[m] - a[m]);
+    /// ξ = P_N(A) b for the `M` columns of `s.b` into `s.x`: N Chebyshev steps from
+    /// x₀ = b, each one fused pass: r_k = b − A x_k, d_k = ρ_k ρ_{k−1} d_{k−1} + (2ρ_k/δ)
+    /// r_k (d₀ = r₀/θ), x_{k+1} = x_k + d_k, with ρ₀ = δ/θ and ρ_k = 1/(2θ/δ − ρ_{k−1}).
+    fn solve<const M: usize>(&self, s: &mut Scratch<M>) {
+        s.x.copy_from_slice(&s.b);
+        let (theta, delta) = (self.centre, self.half_width);
+        let mut rho_old = delta / theta;
+        for k in 0..self.steps {
+            let (keep, push) = if k == 0 {
+                (0.0, 1.0 / theta)
+            } else {
+                let rho = 1.0 / (2.0 * theta / delta - rho_old);
+                let coefficients = (rho * rho_old, 2.0 * rho / delta);
+                rho_old = rho;
+                coefficients
+            };
+            self.step(&s.b, &s.x, &mut s.next, &mut s.d, keep, push);
+            std::mem::swap(&mut s.x, &mut s.next);
         }
-        s.p.copy_from_slice(&s.r);
-        let mut rr = self.norms(&s.r, &mut s.partial);
-        let max_iterations = 10 * self.open.len() + 100;
-        let mut iterations = 0;
-        while !done(&rr) {
-            if iterations == max_iterations {
-                let worst = (0..M)
-                    .map(|m| (rr[m] / b_norm2[m]).sqrt())
-                    .fold(0.0, f64::max);
-                return Err(Error::Invalid {
-                    parameter: "smoothing length".into(),
-                    reason: format!(
-                        "the smoothing solve did not converge in {max_iterations} iterations \
-                         (residual {worst:e}); use a smoothing length of a few cells at most"
-                    ),
-                });
-            }
-            let pap = self.apply(&s.p, &mut s.ap, &mut s.partial);
-            // a converged column (r = 0) takes no further step
-            let alpha: [f64; M] =
-                std::array::from_fn(|m| if pap[m] > 0.0 { rr[m] / pap[m] } else { 0.0 });
-            let (x, r, p, ap) = (&mut s.x, &mut s.r, &s.p, &s.ap);
-            let rr_new = self.reduce_mut2(&mut s.partial, x, r, |xs, rs, o| {
-                let mut acc = [0.0; M];
-                for (q, (xv, rv)) in xs.iter_mut().zip(rs.iter_mut()).enumerate() {
-                    let (pv, av) = (&p[o + q], &ap[o + q]);
-                    for m in 0..M {
-                        xv[m] += alpha[m] * pv[m];
-                        rv[m] -= alpha[m] * av[m];
-                        acc[m] += rv[m] * rv[m];
-                    }
-                }
-                acc
-            });
-            let beta: [f64; M] =
-                std::array::from_fn(|m| if rr[m] > 0.0 { rr_new[m] / rr[m] } else { 0.0 });
-            rr = rr_new;
-            let r = &s.r;
-            self.for_blocks(&mut s.p, |ps, o| {
-                for (q, pv) in ps.iter_mut().enumerate() {
-                    for m in 0..M {
-                        pv[m] = r[o + q][m] + beta[m] * pv[m];
-                    }
-                }
-            });
-            iterations += 1;
-        }
-        Ok(())
     }
 
-    fn norms<const M: usize>(&self, v: &[[f64; M]], partial: &mut [[f64; M]]) -> [f64; M] {
-        self.reduce(partial, |range, _| {
-            let mut acc = [0.0; M];
-            for x in &v[range] {
-                for m in 0..M {
-                    acc[m] += x[m] * x[m];
-                }
-            }
-            acc
-        })
-    }
-
-    /// y = A x and the per-column x·A x. Closed faces have weight zero and an in-range
-    /// stand-in neighbour (the periodic image), so the loop has no branch per face.
-    fn apply<const M: usize>(
+    /// One Chebyshev step: d ← keep d + push (b − A x), next = x + d. Closed faces have
+    /// weight zero and an in-range stand-in neighbour (the periodic image), so the loop
+    /// has no branch per face.
+    fn step<const M: usize>(
         &self,
+        b: &[[f64; M]],
         x: &[[f64; M]],
-        y: &mut [[f64; M]],
-        partial: &mut [[f64; M]],
-    ) -> [f64; M] {
+        next: &mut [[f64; M]],
+        d: &mut [[f64; M]],
+        keep: f64,
+        push: f64,
+    ) {
         let [nx, ny, nz] = self.cells;
         let sx = ny * nz;
-        let blocks = |ys: &mut [[f64; M]], o: usize| {
-            let mut acc = [0.0; M];
-            for (q, y_row) in ys.chunks_mut(nz).enumerate() {
+        let block = |(q0, (next, d)): (usize, BlockPair<'_, M>)| {
+            let o = q0 * self.block;
+            for (q, (n_row, d_row)) in next.chunks_mut(nz).zip(d.chunks_mut(nz)).enumerate() {
                 let row = o / nz + q;
                 let (i, j, base) = (row / ny, row % ny, row * nz);
                 let xp = if i + 1 < nx {
@@ -309,123 +300,36 @@ impl Smoother {
                 } else {
                     base + (ny - 1) * nz
                 };
-                for (k, yv) in y_row.iter_mut().enumerate() {
+                for (k, (nv, dv)) in n_row.iter_mut().zip(d_row.iter_mut()).enumerate() {
                     let c = base + k;
                     let zp = if k + 1 < nz { c + 1 } else { base };
                     let zm = if k > 0 { c - 1 } else { base + nz - 1 };
-                    let nb = [xp + k, xm + k, yp + k, ym + k, zp, zm];
+                    let [e, f, g, h, u, v] =
+                        [xp + k, xm + k, yp + k, ym + k, zp, zm].map(|n| &x[n]);
                     let w = &self.weights[usize::from(self.open[c])];
-                    let [a, b, e, f, g, h] = nb.map(|d| &x[d]);
-                    // summed as a tree: a serial chain of six dependent subtractions
-                    // would bound the loop by the add latency
-                    let v: [f64; M] = std::array::from_fn(|m| {
-                        let xs = (w[0] * a[m] + w[1] * b[m]) + (w[2] * e[m] + w[3] * f[m]);
-                        w[6] * x[c][m] - (xs + (w[4] * g[m] + w[5] * h[m]))
-                    });
                     for m in 0..M {
-                        acc[m] += x[c][m] * v[m];
+                        // summed as a tree: a chain of six dependent subtractions would
+                        // bound the loop by the add latency
+                        let faces = (w[0] * e[m] + w[1] * f[m]) + (w[2] * g[m] + w[3] * h[m]);
+                        let ax = w[6] * x[c][m] - (faces + (w[4] * u[m] + w[5] * v[m]));
+                        dv[m] = keep * dv[m] + push * (b[c][m] - ax);
+                        nv[m] = x[c][m] + dv[m];
                     }
-                    *yv = v;
                 }
             }
-            acc
         };
-        self.reduce_mut(partial, y, blocks)
-    }
-
-    /// Σ over the blocks of `f(range, block)`, per block then over blocks in order.
-    fn reduce<const M: usize>(
-        &self,
-        partial: &mut [[f64; M]],
-        f: impl Fn(std::ops::Range<usize>, usize) -> [f64; M] + Sync,
-    ) -> [f64; M] {
-        let n = self.open.len();
-        let b = self.block;
-        let job = |(k, s): (usize, &mut [f64; M])| *s = f(k * b..((k + 1) * b).min(n), k);
-        if n >= PARALLEL_CELLS {
-            partial.par_iter_mut().enumerate().for_each(job);
+        if next.len() >= PARALLEL_CELLS {
+            next.par_chunks_mut(self.block)
+                .zip(d.par_chunks_mut(self.block))
+                .enumerate()
+                .for_each(block);
         } else {
-            partial.iter_mut().enumerate().for_each(job);
-        }
-        sum_in_order(partial)
-    }
-
-    /// [`Self::reduce`] over the blocks of `y`, which `f(block of y, offset)` writes.
-    fn reduce_mut<const M: usize>(
-        &self,
-        partial: &mut [[f64; M]],
-        y: &mut [[f64; M]],
-        f: impl Fn(&mut [[f64; M]], usize) -> [f64; M] + Sync,
-    ) -> [f64; M] {
-        let b = self.block;
-        let job = |(k, (ys, s)): (usize, (&mut [[f64; M]], &mut [f64; M]))| *s = f(ys, k * b);
-        if y.len() >= PARALLEL_CELLS {
-            y.par_chunks_mut(b)
-                .zip(partial.par_iter_mut())
+            next.chunks_mut(self.block)
+                .zip(d.chunks_mut(self.block))
                 .enumerate()
-                .for_each(job);
-        } else {
-            y.chunks_mut(b)
-                .zip(partial.iter_mut())
-                .enumerate()
-                .for_each(job);
-        }
-        sum_in_order(partial)
-    }
-
-    /// [`Self::reduce_mut`] over two fields written together.
-    fn reduce_mut2<const M: usize>(
-        &self,
-        partial: &mut [[f64; M]],
-        x: &mut [[f64; M]],
-        y: &mut [[f64; M]],
-        f: impl Fn(&mut [[f64; M]], &mut [[f64; M]], usize) -> [f64; M] + Sync,
-    ) -> [f64; M] {
-        let b = self.block;
-        type Blocks<'a, const M: usize> =
-            ((&'a mut [[f64; M]], &'a mut [[f64; M]]), &'a mut [f64; M]);
-        let job = |(k, ((xs, ys), s)): (usize, Blocks<'_, M>)| *s = f(xs, ys, k * b);
-        if x.len() >= PARALLEL_CELLS {
-            x.par_chunks_mut(b)
-                .zip(y.par_chunks_mut(b))
-                .zip(partial.par_iter_mut())
-                .enumerate()
-                .for_each(job);
-        } else {
-            x.chunks_mut(b)
-                .zip(y.chunks_mut(b))
-                .zip(partial.iter_mut())
-                .enumerate()
-                .for_each(job);
-        }
-        sum_in_order(partial)
-    }
-
-    /// `f(block of y, offset)` on every block.
-    fn for_blocks<const M: usize>(
-        &self,
-        y: &mut [[f64; M]],
-        f: impl Fn(&mut [[f64; M]], usize) + Sync,
-    ) {
-        let b = self.block;
-        if y.len() >= PARALLEL_CELLS {
-            y.par_chunks_mut(b)
-                .enumerate()
-                .for_each(|(k, ys)| f(ys, k * b));
-        } else {
-            y.chunks_mut(b).enumerate().for_each(|(k, ys)| f(ys, k * b));
+                .for_each(block);
         }
     }
-}
-
-/// Σ of the block sums in block order.
-fn sum_in_order<const M: usize>(partial: &[[f64; M]]) -> [f64; M] {
-    partial.iter().fold([0.0; M], |mut acc, s| {
-        for m in 0..M {
-            acc[m] += s[m];
-        }
-        acc
-    })
 }
 
 /// The neighbours of cell c = (i, j, k) through faces x+, x−, y+, y−, z+, z− (periodic
@@ -596,7 +500,7 @@ mod tests {
     }
 
     #[test]
-    fn vector_smoothing_matches_the_scalar_one_and_any_thread_count() {
+    fn vector_smoothing_is_the_scalar_one_for_any_thread_count() {
         // 40³ cells: above PARALLEL_CELLS, so the blocks run in parallel
         let g = Grid::new(
             Vec3::zeros(),
@@ -623,18 +527,53 @@ mod tests {
         };
         let serial = run(1);
         assert_eq!(serial, run(3));
-        // lockstep columns iterate until the slowest converges: the same solution to
-        // the solve's tolerance (1e-10 relative residual; κ ≈ 18 here)
+        // the same polynomial on each column: exactly the scalar smoothing
         for a in 0..3 {
             let mut f: Vec<f64> = before.iter().map(|v| v[a]).collect();
             smooth(&g, &mut f, 0.03, &blocked).unwrap();
-            let scale = f.iter().map(|v| v.abs()).fold(0.0, f64::max);
-            let diff = f
-                .iter()
-                .zip(&serial)
-                .map(|(s, v)| (s - v[a]).abs())
-                .fold(0.0, f64::max);
-            assert!(diff < 1e-9 * scale, "component {a}: {diff:e}");
+            assert!(
+                f.iter().zip(&serial).all(|(s, v)| *s == v[a]),
+                "component {a}"
+            );
         }
+    }
+
+    #[test]
+    fn smoothing_is_symmetric_and_meets_its_residual_bound_on_a_point_source() {
+        let g = mixed_grid();
+        let blocked = some_blocked(&g);
+        let mut rng = Rng(7);
+        let a: Vec<f64> = (0..g.len()).map(|_| rng.next()).collect();
+        let b: Vec<f64> = (0..g.len()).map(|_| rng.next() - 0.5).collect();
+        let (mut sa, mut sb) = (a.clone(), b.clone());
+        let mut s = Smoother::new(&g, 0.25, &blocked).unwrap();
+        s.smooth(&mut sa).unwrap();
+        s.smooth(&mut sb).unwrap();
+        let dot = |x: &[f64], y: &[f64]| x.iter().zip(y).map(|(p, q)| p * q).sum::<f64>();
+        let (ab, ba) = (dot(&sa, &b), dot(&a, &sb));
+        // round-off of sums over 400 cells
+        assert!(
+            (ab - ba).abs() < 1e-13 * ab.abs().max(ba.abs()),
+            "{ab} vs {ba}"
+        );
+        // a point source (a particle in one cell): the residual bound of the solve
+        let mut f = vec![0.0; g.len()];
+        let c = g.index(4, 4, 2);
+        assert!(!blocked[c]);
+        f[c] = 1.0;
+        let source = f.clone();
+        s.smooth(&mut f).unwrap();
+        let back = reference_apply(&g, 0.25, &blocked, &f);
+        let residual = back
+            .iter()
+            .zip(&source)
+            .map(|(x, y)| (x - y) * (x - y))
+            .sum::<f64>()
+            .sqrt();
+        assert!(residual <= SMOOTH_TOLERANCE, "{residual:e}");
+        assert!((f.iter().sum::<f64>() - 1.0).abs() < 1e-14);
+        // a smoothing over far more cells than the grid is refused, naming the length
+        let msg = Smoother::new(&g, 10.0, &[]).err().unwrap().to_string();
+        assert!(msg.contains("smoothing length"), "{msg}");
     }
 }

@@ -119,14 +119,14 @@ fn hindered_settling_sweep() {
 /// Momentum balance through the engine: at an exchange step the drag the particles get
 /// equals the exchange the fluid received, Σ β_i (u_i − v_i) = Σ_c K_c V_c (u_c − ⟨u_p⟩_c),
 /// and the forces the DEM integrates are exactly weight + drag + pressure-gradient force
-/// (contacts cancel pairwise). Tolerances: 1e-12 of the drag without smoothing
-/// (round-off of sums over ~10³ particles and cells); 1e-8 with it (the smoothing solve
-/// stops at a relative residual of 1e-10, and S is symmetric only to that accuracy).
+/// (contacts cancel pairwise). Tolerance: 1e-12 of the drag (round-off of sums over ~10³
+/// particles and cells), with and without smoothing: the smoothing is a fixed
+/// polynomial of a symmetric operator, so it is symmetric to round-off.
 #[test]
 fn exchange_balances_the_drag_on_the_particles() {
     let d = 10e-6;
     let h = 3.0 * d;
-    for (smoothing, tol) in [(None, 1e-12), (Some(h), 1e-8)] {
+    for (smoothing, tol) in [(None, 1e-12), (Some(h), 1e-12)] {
         let case = Case {
             d,
             cells: 6,
