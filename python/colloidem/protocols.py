@@ -10,6 +10,7 @@ its start), strictly increasing in t; a protocol is run by :meth:`Simulation.run
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any, ClassVar
@@ -89,6 +90,28 @@ class Protocol:
         """Largest mean fluid speed the stage imposes (m/s), for pre-flight checks."""
         raise NotImplementedError
 
+    #: Keys of :meth:`describe` set by running the stage, not by its parameters.
+    RUNTIME_KEYS: ClassVar[tuple[str, ...]] = ("start", "every", "attached_initial")
+
+    def signature(self) -> dict[str, Any]:
+        """The stage's parameters as JSON types: a resumed run's stages must match the
+        stored ones."""
+        sig = {k: v for k, v in self.describe().items() if k not in self.RUNTIME_KEYS}
+        sig["every"] = getattr(self, "_every", None)
+        result: dict[str, Any] = json.loads(json.dumps(sig))
+        return result
+
+    def state(self, sim: Simulation | None) -> dict[str, Any]:
+        """What the stage keeps beyond the simulation's state, for a checkpoint: its start
+        time (s), interval (s) and counts; with ``sim`` (the stage is running) also the
+        partial sums of its current averaging window."""
+        raise NotImplementedError
+
+    def restore(self, state: dict[str, Any]) -> None:
+        """Takes back a :meth:`state` to continue the stage (nothing is done to the
+        simulation: its state, fluid included, comes from the checkpoint)."""
+        raise NotImplementedError
+
 
 class Chain(Protocol):
     """Stages run one after another in one run and one output file."""
@@ -133,6 +156,22 @@ class _Window:
 
     def start(self, sim: Simulation) -> None:
         self.last = sim.fluid_observables()
+
+    #: The fluid's running sums a window is the difference of.
+    SUMS: ClassVar[tuple[str, ...]] = ("steps", "pressure_drop_sum", "superficial_velocity_sum")
+
+    def partial(self, sim: Simulation) -> dict[str, float]:
+        """The sums over the fluid steps of the window so far."""
+        obs, prev = sim.fluid_observables() or {}, self.last or {}
+        return {k: obs.get(k, 0.0) - prev.get(k, 0.0) for k in self.SUMS}
+
+    @classmethod
+    def resumed(cls, partial: dict[str, float] | None) -> _Window:
+        """The window continued on a restored fluid, whose running sums restart at 0: its
+        ``last`` is minus the partial sums, so the next row averages the whole window."""
+        w = cls()
+        w.last = {k: -float(v) for k, v in (partial or {}).items()}
+        return w
 
     def row(self, sim: Simulation) -> dict[str, tuple[float, str]]:
         obs = sim.fluid_observables() or {}
@@ -276,6 +315,19 @@ class Filtration(Protocol):
             assert self.pressure is not None
             row["pressure_setpoint"] = (value_at(self.pressure, t), "Pa")
         session.record("protocol", row)
+
+    def state(self, sim: Simulation | None) -> dict[str, Any]:
+        return {
+            "t0": self.t0,
+            "every": self.every,
+            "species": getattr(self, "_species", None),
+            "window": None if sim is None else self._window.partial(sim),
+        }
+
+    def restore(self, state: dict[str, Any]) -> None:
+        self.t0, self.every = float(state["t0"]), float(state["every"])
+        self._species = state["species"]
+        self._window = _Window.resumed(state["window"])
 
     def describe(self) -> dict[str, Any]:
         return {
@@ -442,6 +494,20 @@ class Backwash(Protocol):
                 **self._window.row(sim),
             },
         )
+
+    def state(self, sim: Simulation | None) -> dict[str, Any]:
+        return {
+            "t0": self.t0,
+            "every": self.every,
+            "n0": self.n0,
+            "history": self.history,
+            "window": None if sim is None else self._window.partial(sim),
+        }
+
+    def restore(self, state: dict[str, Any]) -> None:
+        self.t0, self.every, self.n0 = float(state["t0"]), float(state["every"]), int(state["n0"])
+        self.history = [(float(t), float(u), int(n), float(e)) for t, u, n, e in state["history"]]
+        self._window = _Window.resumed(state["window"])
 
     def describe(self) -> dict[str, Any]:
         return {

@@ -32,6 +32,12 @@ class Run:
     frame_names: list[str]
     frame_times: NDArray[np.float64]
     has_checkpoint: bool
+    #: Start times of the protocol stages begun (column ``start``, s).
+    protocol_stages: dict[str, NDArray[np.float64]]
+    #: Simulated time of the checkpoint, s (None without one).
+    checkpoint_time: float | None
+    #: Whether the run reached its end (None: the file cannot tell, e.g. no checkpoint).
+    finished: bool | None
 
     def frame(self, k: int) -> dict[str, Any]:
         """Frame ``k`` (negative counts from the end): ``time``, ``step`` and the
@@ -84,6 +90,8 @@ class Run:
         lines.append(
             f"  frames: {len(self.frame_names)} over {self.duration:.4g} s; "
             f"checkpoint: {'yes' if self.has_checkpoint else 'no'}"
+            + ("" if self.checkpoint_time is None else f" at {self.checkpoint_time:.4g} s")
+            + {True: "; finished", False: "; unfinished (resumable)", None: ""}[self.finished]
         )
         for group, table in (("series", self.series), ("protocol", self.protocol)):
             if table:
@@ -125,6 +133,8 @@ def open(path: str | os.PathLike[str]) -> Run:  # noqa: A001 - mirrors h5py/buil
         config = json.loads(f["config"][()])
         run = json.loads(f["run"][()]) if "run" in f else {}
         attrs = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
+        ckpt = f.get("checkpoint")
+        session = json.loads(ckpt.attrs["session"]) if ckpt and "session" in ckpt.attrs else None
         names = sorted(f["frames"].keys()) if "frames" in f else []
         times = np.array([float(f["frames"][n].attrs["time"]) for n in names])
         return Run(
@@ -136,5 +146,8 @@ def open(path: str | os.PathLike[str]) -> Run:  # noqa: A001 - mirrors h5py/buil
             protocol=_table(f, "protocol"),
             frame_names=names,
             frame_times=times,
-            has_checkpoint="checkpoint" in f,
+            has_checkpoint=ckpt is not None,
+            protocol_stages=_table(f, "protocol_stages"),
+            checkpoint_time=None if ckpt is None else float(ckpt.attrs["time"]),
+            finished=None if session is None else bool(session["finished"]),
         )

@@ -142,14 +142,77 @@ class Lubrication:
 @dataclass(frozen=True)
 class Output:
     """HDF5 output: a frame every ``every`` seconds of simulated time, a checkpoint every
-    ``checkpoint_every`` seconds (default: at the end, and when interrupted), and the
-    coupled fluid's fields with the first frame at or after every ``fluid_every`` seconds
-    (None: no fluid frames)."""
+    ``checkpoint_every`` seconds (default: at the start, at the end, and when
+    interrupted), and the coupled fluid's fields with the first frame at or after every
+    ``fluid_every`` seconds (None: no fluid frames).
+
+    ``resume=True`` with an existing file continues it: the simulation takes the state of
+    the file's last checkpoint, whatever was written after that checkpoint is dropped, and
+    frames, series, ``/protocol`` rows and events are appended from there (a finished run
+    is left as it is). The file must have been written by the same configuration and
+    protocol; without a file the run starts as usual."""
 
     path: str | os.PathLike[str]
     every: float
     checkpoint_every: float | None = None
     fluid_every: float | None = None
+    resume: bool = False
+
+
+class _Stopped(Exception):
+    """Raised inside a run when it reaches its ``stop_at`` time."""
+
+
+def _without_fluid(config: dict[str, Any]) -> dict[str, Any]:
+    return {k: v for k, v in config.items() if k != "fluid"}
+
+
+def _coupling_from_config(c: dict[str, Any]) -> Coupling:
+    """The :class:`Coupling` of its stored configuration (:meth:`Coupling.to_config`)."""
+    voidage = c["voidage"]
+    return Coupling(
+        every=None if c["every"] == 0 else int(c["every"]),
+        drag=c["drag"],
+        voidage="centre" if voidage == "centre" else "divided",
+        markers=29 if voidage == "centre" else int(voidage["divided"]["markers"]),
+        min_voidage=float(c["min_voidage"]),
+        smoothing_length=c["smoothing_length"],
+        self_induced_correction=bool(c["self_induced_correction"]),
+    )
+
+
+def stored_session(path: str | os.PathLike[str]) -> dict[str, Any]:
+    """What a run stored with its last checkpoint to be continued (stage, protocol state,
+    output cadence; see :class:`Output`); a ValueError names the file and what is missing
+    when it cannot be continued."""
+    import h5py
+
+    path = os.fspath(path)
+    if not os.path.exists(path):
+        raise ValueError(f"{path} cannot be continued: no such file")
+    try:
+        f = h5py.File(path, "r")
+    except OSError as e:
+        raise ValueError(f"{path} cannot be continued: not a readable HDF5 file ({e})") from e
+    with f:
+        if "config" not in f:
+            raise ValueError(f"{path} cannot be continued: not a colloidem run file (no /config)")
+        ckpt = f.get("checkpoint")
+        if ckpt is None and "layout" in getattr(f.get("checkpoint_next"), "attrs", {}):
+            ckpt = f["checkpoint_next"]  # killed while renaming a complete checkpoint
+        if ckpt is None:
+            raise ValueError(
+                f"{path} cannot be continued: it holds no /checkpoint "
+                "(the run was killed before its first one)"
+            )
+        if "session" not in ckpt.attrs:
+            raise ValueError(
+                f"{path} cannot be continued: its /checkpoint holds no session record "
+                "(written by Simulation.step or a colloidem without resume support)"
+            )
+        session: dict[str, Any] = json.loads(ckpt.attrs["session"])
+        session["config"] = json.loads(f["config"][()])
+    return session
 
 
 class Simulation:
@@ -272,14 +335,58 @@ class Simulation:
         obj.medium = Water.from_config(obj.config["medium"])
         with h5py.File(path, "r") as f:
             run = json.loads(f["run"][()]) if "run" in f else {}
+            ckpt_attrs = set(f["checkpoint"].attrs) if "checkpoint" in f else set()
         obj.run_info = {"restarted_from": os.fspath(path)}
         obj.geometry = None
         if "geometry" in run:
             obj.geometry = geometry_from_config(run, obj.config["walls"])
             obj.run_info["geometry"] = run["geometry"]
+        stored = obj.config.get("fluid")
+        if stored is not None:  # the fluid is restored: so is what the file says of it
+            obj.run_info["fluid"], obj.run_info["coupling"] = stored["fluid"], stored["coupling"]
+        session = stored_session(path) if "session" in ckpt_attrs else {}
+        if fluid_cell is None:
+            fluid_cell = session.get("fluid_cell")
         obj.fluid_cell = None if fluid_cell is None else finite("fluid_cell", fluid_cell, "m")
+        if coupling is None and session.get("coupling") is not None:
+            coupling = _coupling_from_config(session["coupling"])
+        elif coupling is None and stored is not None:
+            coupling = _coupling_from_config(stored["coupling"])
         obj.coupling = coupling or Coupling()
         return obj
+
+    @classmethod
+    def resume(
+        cls,
+        path: str | os.PathLike[str],
+        protocol: float | Protocol,
+        *,
+        output_every: float | None = None,
+        fluid_cell: float | None = None,
+        coupling: Coupling | None = None,
+        progress: bool | None = None,
+        force: bool = False,
+        stop_at: float | None = None,
+    ) -> Simulation:
+        """Continues the run of the file ``path`` from its last checkpoint through
+        ``protocol`` (the same protocol, or end time s, the run was started with: the
+        stage that was running continues with its remaining duration, the later ones
+        follow), appending to the same file with its frame and checkpoint cadence
+        (``output_every`` s changes the frame interval). The fluid and coupling come from
+        the file unless ``fluid_cell`` (m) or ``coupling`` are given for the stages still
+        to begin. A finished run resumes to a no-op. Returns the simulation at the end."""
+        session = stored_session(path)
+        out = session["output"]
+        sim = cls.from_checkpoint(path, fluid_cell=fluid_cell, coupling=coupling)
+        output = Output(
+            path,
+            every=out["every"] if output_every is None else output_every,
+            checkpoint_every=out["checkpoint_every"],
+            fluid_every=out["fluid_every"],
+            resume=True,
+        )
+        sim.run(protocol, output, progress, force=force, stop_at=stop_at)
+        return sim
 
     def _species_index(self, species: str | int) -> int:
         if isinstance(species, int):
@@ -365,6 +472,7 @@ class Simulation:
         progress: bool | None = None,
         *,
         force: bool = False,
+        stop_at: float | None = None,
     ) -> None:
         """Runs to simulated time ``until`` (s), or through a protocol
         (:class:`colloidem.Filtration`, :class:`colloidem.Backwash`,
@@ -372,7 +480,9 @@ class Simulation:
         ``output``. A protocol is checked first (:func:`colloidem.preflight`; ``force=True``
         runs it despite a refused check). A progress line shows on a terminal
         (``progress=None``: when stderr is a terminal). Ctrl-C stops at once and leaves the
-        file complete: the frames so far plus a checkpoint."""
+        file complete: the frames so far plus a checkpoint; so does reaching ``stop_at``
+        (s of simulated time, e.g. to split a long run over sessions), without an error.
+        ``Output(..., resume=True)`` continues the run of an existing file instead."""
         from .protocols import Protocol
 
         session = _Session(self, output, progress)
@@ -380,19 +490,33 @@ class Simulation:
             from .preflight import preflight
 
             preflight(self, until, force=force)
-            stages = until.stages()
+            session.stages = until.stages()
         else:
-            end = finite("until", until, "s")
-            stages = []
+            session.until = finite("until", until, "s")
+        if stop_at is not None:
+            session.stop_at = finite("stop_at", stop_at, "s")
+        stages = session.stages
         session.open()
+        if session.finished:  # a finished run resumed: nothing to do
+            session.close()
+            return
         try:
             if not stages:
-                session.advance(end)
-            for stage in stages:
-                stage.begin(self)
-                self.run_info.setdefault("protocols", []).append(stage.describe())
-                session.write_run_info()
-                session.advance(self.time + stage.duration, stage)
+                session.advance(session.until)
+            for k in range(session.stage, len(stages)):
+                stage = stages[k]
+                if not session.begun:
+                    session.stage = k
+                    stage.begin(self)
+                    self.run_info.setdefault("protocols", []).append(stage.describe())
+                    session.write_run_info()
+                    session.next_hook = self.time + stage.every
+                    session.begun = True
+                session.advance(stage.t0 + stage.duration, stage)
+                session.begun = False
+            session.stage, session.begun = len(stages), False
+            session.finished = session.completed = True
+        except _Stopped:
             session.completed = True
         except KeyboardInterrupt:
             session.completed = True  # the state is sound: keep it as the checkpoint
@@ -468,17 +592,30 @@ class Simulation:
 
 class _Session:
     """One call of :meth:`Simulation.run`: the output file, frame and checkpoint cadence,
-    the protocol's interval hook and the progress line."""
+    the protocol's interval hook, the progress line, and what a checkpoint records to
+    continue the run (:meth:`state`) or takes back from the file (:meth:`open`)."""
 
     def __init__(self, sim: Simulation, output: Output | None, progress: bool | None) -> None:
         self.sim = sim
         self.output = output
         self.show = sys.stderr.isatty() if progress is None else progress
         self.completed = False
+        self.finished = False
+        self.stages: list[Protocol] = []
+        self.until: float | None = None
+        self.stop_at = float("inf")
+        #: The stage running (or next to begin), and whether it has begun.
+        self.stage = 0
+        self.begun = False
         self.last_frame = -1
         self.next_frame = float("inf")
         self.next_ckpt = float("inf")
         self.next_fluid = float("inf")
+        self.next_hook = float("inf")
+
+    def plan(self) -> dict[str, Any]:
+        """What the run is: its stages' parameters, or its end time."""
+        return {"stages": [s.signature() for s in self.stages], "until": self.until}
 
     def open(self) -> None:
         out = self.output
@@ -487,10 +624,18 @@ class _Session:
         every = finite("every", out.every, "s")
         if every <= 0:
             raise ValueError(f"every = {every} s is out of range: valid is > 0 s")
+        if out.checkpoint_every is not None:
+            ce = finite("checkpoint_every", out.checkpoint_every, "s")
+            if ce <= 0:
+                raise ValueError(f"checkpoint_every = {ce} s is out of range: valid is > 0 s")
         if out.fluid_every is not None:
             fluid_every = finite("fluid_every", out.fluid_every, "s")
             if fluid_every <= 0:
                 raise ValueError(f"fluid_every = {fluid_every} s is out of range: valid is > 0 s")
+        if out.resume and os.path.exists(out.path):
+            self.resume()
+            return
+        if out.fluid_every is not None:
             if "fluid" not in self.sim.config:
                 raise ValueError("fluid_every: the simulation has no fluid")
             self.next_fluid = self.sim.time
@@ -499,6 +644,79 @@ class _Session:
         self.next_frame = self.sim.time + every
         if out.checkpoint_every:
             self.next_ckpt = self.sim.time + finite("checkpoint_every", out.checkpoint_every, "s")
+        self.write_checkpoint()  # a run killed from now on can be continued
+
+    def resume(self) -> None:
+        """Continues the output's file: checks it was written by this configuration and
+        plan, takes the simulation to its checkpoint, truncates the file to it and
+        restores the cadence and the protocol's state."""
+        assert self.output is not None
+        path = os.fspath(self.output.path)
+        stored = stored_session(path)
+        sim = self.sim
+        mine, theirs = json.loads(sim._sim.config_json()), stored["config"]
+        if _without_fluid(mine) != _without_fluid(theirs):
+            keys = sorted(
+                k for k in (set(mine) | set(theirs)) - {"fluid"} if mine.get(k) != theirs.get(k)
+            )
+            raise ValueError(
+                f"{path} cannot be continued: it was written by a different configuration "
+                f"(differs in {', '.join(keys)})"
+            )
+        plan = self.plan()
+        if stored["plan"] != plan:
+            had = [s.get("kind") for s in stored["plan"]["stages"]] or stored["plan"]["until"]
+            given = [s.get("kind") for s in plan["stages"]] or plan["until"]
+            raise ValueError(
+                f"{path} cannot be continued: it was written by a different protocol "
+                f"(stored {had}, given {given}; the stages and their parameters must match)"
+            )
+        sim._sim.load_checkpoint(path)
+        sim.config = json.loads(sim._sim.config_json())
+        sim.run_info = stored["run_info"]
+        sim._sim.reopen_output(path, json.dumps(sim.run_info))
+        state = stored
+        for stage, st in zip(self.stages, state["stages_state"], strict=False):
+            stage.restore(st)
+        self.stage, self.begun, self.finished = state["stage"], state["begun"], state["finished"]
+        self.last_frame = state["last_frame"]
+        self.next_frame, self.next_ckpt = state["next_frame"], state["next_ckpt"]
+        self.next_fluid, self.next_hook = state["next_fluid"], state["next_hook"]
+        if self.output.every != state["output"]["every"]:  # a new frame interval from now
+            self.next_frame = min(self.next_frame, sim.time + self.output.every)
+
+    def state(self) -> dict[str, Any]:
+        """What the checkpoint records to continue this run."""
+        out = self.output
+        assert out is not None
+        running = self.stages[: self.stage + 1] if self.begun else self.stages[: self.stage]
+        return {
+            "version": 1,
+            "plan": self.plan(),
+            "stage": self.stage,
+            "begun": self.begun,
+            "finished": self.finished,
+            "stages_state": [
+                s.state(self.sim if self.begun and k == self.stage else None)
+                for k, s in enumerate(running)
+            ],
+            "last_frame": self.last_frame,
+            "next_frame": self.next_frame,
+            "next_ckpt": self.next_ckpt,
+            "next_fluid": self.next_fluid,
+            "next_hook": self.next_hook,
+            "run_info": self.sim.run_info,
+            "fluid_cell": self.sim.fluid_cell,
+            "coupling": self.sim.coupling.to_config(),
+            "output": {
+                "every": out.every,
+                "checkpoint_every": out.checkpoint_every,
+                "fluid_every": out.fluid_every,
+            },
+        }
+
+    def write_checkpoint(self) -> None:
+        self.sim._sim.write_checkpoint(json.dumps(self.state()))
 
     def write_frame(self) -> None:
         """Writes a frame, with the fluid's fields if due."""
@@ -532,19 +750,22 @@ class _Session:
     def advance(self, until: float, hook: Any = None) -> None:
         sim, out = self.sim, self.output
         start_t, start_wall = sim.time, _time.monotonic()
-        next_hook = sim.time + hook.every if hook is not None else float("inf")
+        if hook is None:
+            self.next_hook = float("inf")
         while sim.time < until - 0.5 * sim.dt:
-            target = min(until, self.next_frame, self.next_ckpt, next_hook)
+            if sim.time >= self.stop_at - 0.5 * sim.dt:
+                raise _Stopped
+            target = min(until, self.next_frame, self.next_ckpt, self.next_hook, self.stop_at)
             sim._sim.run_steps(max(1, round((target - sim.time) / sim.dt)))
-            if hook is not None and sim.time >= next_hook - 0.5 * sim.dt:
+            if hook is not None and sim.time >= self.next_hook - 0.5 * sim.dt:
                 hook.on_interval(sim, self)
-                next_hook += hook.every
+                self.next_hook += hook.every
             if out is not None and sim.time >= self.next_frame - 0.5 * sim.dt:
                 self.write_frame()
                 self.next_frame += out.every
             if out is not None and sim.time >= self.next_ckpt - 0.5 * sim.dt:
-                sim._sim.write_checkpoint()
                 self.next_ckpt += out.checkpoint_every or float("inf")
+                self.write_checkpoint()
             if self.show:
                 done = (sim.time - start_t) / max(until - start_t, 1e-300)
                 rate = (sim.time - start_t) / max(_time.monotonic() - start_wall, 1e-9)
@@ -564,5 +785,5 @@ class _Session:
         if self.completed:  # a blown-up state is not checkpointed; its frames stay
             if self.sim.steps != self.last_frame:
                 self.write_frame()
-            self.sim._sim.write_checkpoint()
+            self.write_checkpoint()
         self.sim._sim.close_output()

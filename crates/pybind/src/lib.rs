@@ -174,6 +174,36 @@ fn array3<'py>(py: Python<'py>, v: &[Vec3]) -> Bound<'py, PyArray2<f64>> {
 /// Steps between checks for Ctrl-C while the GIL is released.
 const SIGNAL_CHECK_STEPS: u64 = 200;
 
+/// The simulation of a file's `/checkpoint` (its fluid rebuilt and restored when the
+/// run had one) and its configuration as JSON; `interactions` (JSON) replaces the stored
+/// colloid forces.
+fn restore(path: &std::path::Path, interactions: Option<&str>) -> PyResult<(Simulation, String)> {
+    let (config_json, state) = read_checkpoint(path).map_err(py_err)?;
+    // a coupled run stores its fluid beside the DEM configuration
+    let mut value: serde_json::Value = parse("stored configuration", &config_json)?;
+    let fluid = value.as_object_mut().and_then(|o| o.remove("fluid"));
+    let mut cfg: SimulationConfig = serde_json::from_value(value)
+        .map_err(|e| PyValueError::new_err(format!("invalid stored configuration: {e}")))?;
+    let config_json = match interactions {
+        Some(json) => {
+            cfg.interactions = parse("interactions", json)?;
+            let mut v =
+                serde_json::to_value(&cfg).map_err(|e| PyValueError::new_err(e.to_string()))?;
+            if let (Some(o), Some(f)) = (v.as_object_mut(), &fluid) {
+                o.insert("fluid".into(), f.clone());
+            }
+            to_json(&v)?
+        }
+        None => config_json,
+    };
+    let fluid_state = state.fluid.clone();
+    let mut sim = Simulation::from_checkpoint(cfg, state).map_err(py_err)?;
+    if let (Some(entry), Some(fluid_state)) = (fluid, fluid_state) {
+        fluid::restore(&mut sim, entry, &fluid_state)?;
+    }
+    Ok((sim, config_json))
+}
+
 /// A DEM simulation (see `colloidem.Simulation` for the Python face).
 #[pyclass(name = "Simulation", module = "colloidem._core")]
 struct PySimulation {
@@ -203,35 +233,27 @@ impl PySimulation {
     #[staticmethod]
     #[pyo3(signature = (path, interactions=None))]
     fn from_checkpoint(path: PathBuf, interactions: Option<&str>) -> PyResult<Self> {
-        let (config_json, state) = read_checkpoint(&path).map_err(py_err)?;
-        // a coupled run stores its fluid beside the DEM configuration
-        let mut value: serde_json::Value = parse("stored configuration", &config_json)?;
-        let fluid = value.as_object_mut().and_then(|o| o.remove("fluid"));
-        let mut cfg: SimulationConfig = serde_json::from_value(value)
-            .map_err(|e| PyValueError::new_err(format!("invalid stored configuration: {e}")))?;
-        let config_json = match interactions {
-            Some(json) => {
-                cfg.interactions = parse("interactions", json)?;
-                let mut v =
-                    serde_json::to_value(&cfg).map_err(|e| PyValueError::new_err(e.to_string()))?;
-                if let (Some(o), Some(f)) = (v.as_object_mut(), &fluid) {
-                    o.insert("fluid".into(), f.clone());
-                }
-                to_json(&v)?
-            }
-            None => config_json,
-        };
-        let fluid_state = state.fluid.clone();
-        let mut sim = Simulation::from_checkpoint(cfg, state).map_err(py_err)?;
-        if let (Some(entry), Some(fluid_state)) = (fluid, fluid_state) {
-            fluid::restore(&mut sim, entry, &fluid_state)?;
-        }
+        let (sim, config_json) = restore(&path, interactions)?;
         Ok(Self {
             sim,
             config_json,
             writer: None,
             events_written: 0,
         })
+    }
+
+    /// Replaces this simulation's state by the `/checkpoint` of `path` (with the
+    /// configuration and fluid stored with it): the state a resumed run continues from.
+    fn load_checkpoint(&mut self, path: PathBuf) -> PyResult<()> {
+        if self.writer.is_some() {
+            return Err(PyValueError::new_err(
+                "an output is open: close it before loading a checkpoint",
+            ));
+        }
+        let (sim, config_json) = restore(&path, None)?;
+        self.sim = sim;
+        self.config_json = config_json;
+        Ok(())
     }
 
     fn config_json(&self) -> String {
@@ -338,6 +360,21 @@ impl PySimulation {
         Ok(())
     }
 
+    /// Re-opens the run file `path` to continue it from its checkpoint (see
+    /// `RunWriter::reopen`: what was written after the checkpoint is dropped); `run`
+    /// (JSON) replaces `/run`. Returns the session text stored with the checkpoint.
+    #[pyo3(signature = (path, run=None))]
+    fn reopen_output(&mut self, path: PathBuf, run: Option<&str>) -> PyResult<Option<String>> {
+        let (mut writer, session) = RunWriter::reopen(&path).map_err(py_err)?;
+        if let Some(run) = run {
+            writer.write_text("run", run).map_err(py_err)?;
+        }
+        // events up to the checkpoint are in the file; the detector continues from there
+        self.events_written = self.sim.events().map_or(0, |e| e.events().len());
+        self.writer = Some(writer);
+        Ok(session)
+    }
+
     /// Appends a row `{column: value}` with `units` `{column: unit}` to the table
     /// `group` of the open output (e.g. `/protocol`); rewrites `/run` if `run` is given.
     #[pyo3(signature = (group, names, units, values, run=None))]
@@ -423,13 +460,17 @@ impl PySimulation {
             .map_err(py_err)
     }
 
-    fn write_checkpoint(&mut self) -> PyResult<()> {
+    /// Writes the checkpoint, with the current configuration and `session` (JSON: what
+    /// a resumed run needs beyond the simulation's state).
+    #[pyo3(signature = (session=None))]
+    fn write_checkpoint(&mut self, session: Option<&str>) -> PyResult<()> {
         let w = self
             .writer
             .as_mut()
             .ok_or_else(|| PyValueError::new_err("no output is open"))?;
         analysis::flush_events(w, &self.sim, &mut self.events_written)?;
-        w.write_checkpoint(&self.sim.checkpoint()).map_err(py_err)
+        w.write_resumable_checkpoint(&self.sim.checkpoint(), Some(&self.config_json), session)
+            .map_err(py_err)
     }
 
     fn close_output(&mut self) {

@@ -3,6 +3,13 @@
 //! latest `/checkpoint`. Every call flushes before it returns, so a killed run leaves a
 //! readable file holding every frame written so far. An XDMF sidecar (`<file>.xdmf`) is
 //! rewritten with each frame so ParaView shows the particles over time.
+//!
+//! Resuming: every checkpoint records the length of every appended table (`layout`), the
+//! configuration of that moment (`config`, with an attached fluid) and the caller's
+//! `session` text; [`RunWriter::reopen`] truncates the file back to that record (frames,
+//! rows and events written after the checkpoint are dropped) and appends from there. A
+//! checkpoint is written beside the old one and renamed over it, so a run killed while
+//! writing one keeps the previous checkpoint.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -95,6 +102,54 @@ fn write_vec3(g: &Group, name: &str, v: &[Vec3], unit: &str) -> hdf5::Result<()>
     unit_attr(&ds, unit)
 }
 
+/// Group a new checkpoint is written to before it replaces `/checkpoint`.
+const NEXT_CHECKPOINT: &str = "checkpoint_next";
+
+fn text_attr(loc: &hdf5::Location, name: &str, text: &str) -> hdf5::Result<()> {
+    let value: VarLenUnicode = text.parse().map_err(|_| "text attribute with a NUL byte")?;
+    loc.new_attr::<VarLenUnicode>()
+        .create(name)?
+        .write_scalar(&value)
+}
+
+fn read_text_attr(loc: &hdf5::Location, name: &str) -> hdf5::Result<Option<String>> {
+    if !loc.attr_names()?.iter().any(|n| n == name) {
+        return Ok(None);
+    }
+    let value: VarLenUnicode = loc.attr(name)?.read_scalar()?;
+    Ok(Some(value.as_str().to_string()))
+}
+
+/// The appended (chunked, one-dimensional) datasets of the root groups other than the
+/// frames and checkpoints, as (group, dataset name, dataset).
+fn tables(file: &File) -> hdf5::Result<Vec<(String, String, Dataset)>> {
+    let mut out = Vec::new();
+    for name in file.member_names()? {
+        if matches!(name.as_str(), "frames" | "checkpoint" | NEXT_CHECKPOINT) {
+            continue;
+        }
+        let Ok(g) = file.group(&name) else {
+            continue; // a root dataset (/config, /run)
+        };
+        for member in g.member_names()? {
+            if let Ok(ds) = g.dataset(&member)
+                && ds.is_chunked()
+                && ds.ndim() == 1
+            {
+                out.push((name.clone(), member, ds));
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// What a checkpoint records of the file around it: frames and table lengths.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct Layout {
+    frames: usize,
+    tables: std::collections::BTreeMap<String, usize>,
+}
+
 fn unit_attr(ds: &Dataset, unit: &str) -> hdf5::Result<()> {
     let u: VarLenUnicode = unit.parse().unwrap_or_default();
     ds.new_attr::<VarLenUnicode>()
@@ -132,6 +187,124 @@ impl RunWriter {
             fluid_series: Vec::new(),
             fluid_frames: Vec::new(),
         })
+    }
+
+    /// Re-opens a run file to continue it from its `/checkpoint`: frames, table rows and
+    /// events written after the checkpoint are dropped (the file then describes exactly
+    /// the checkpointed state), the XDMF sidecar is rewritten, and the session text stored
+    /// with the checkpoint is returned. Refused when the file holds no checkpoint, or one
+    /// written before checkpoints recorded the file's layout.
+    pub fn reopen(path: &Path) -> Result<(Self, Option<String>)> {
+        let refuse = |what: &str| Error::Invalid {
+            parameter: "resume".into(),
+            reason: format!("{} cannot be continued: {what}", path.display()),
+        };
+        if !path.exists() {
+            return Err(refuse("no such file"));
+        }
+        let file = File::open_rw(path).map_err(err(path))?;
+        let e = err(path);
+        let has_layout = |g: &str| -> bool {
+            file.group(g)
+                .and_then(|g| g.attr_names())
+                .is_ok_and(|names| names.iter().any(|n| n == "layout"))
+        };
+        // killed between removing the old checkpoint and renaming the new one: keep the
+        // new one; killed while writing the new one: drop it
+        if file.link_exists(NEXT_CHECKPOINT) {
+            if !file.link_exists("checkpoint") && has_layout(NEXT_CHECKPOINT) {
+                file.relink(NEXT_CHECKPOINT, "checkpoint").map_err(&e)?;
+            } else {
+                file.unlink(NEXT_CHECKPOINT).map_err(&e)?;
+            }
+        }
+        if !file.link_exists("checkpoint") {
+            return Err(refuse(
+                "it holds no /checkpoint (the run was killed before its first one)",
+            ));
+        }
+        if !has_layout("checkpoint") {
+            return Err(refuse(
+                "its /checkpoint does not record the file's frames and tables (written \
+                 without resume support, e.g. by an older colloidem)",
+            ));
+        }
+        let g = file.group("checkpoint").map_err(&e)?;
+        let layout_text = read_text_attr(&g, "layout")
+            .map_err(&e)?
+            .unwrap_or_default();
+        let layout: Layout = serde_json::from_str(&layout_text)
+            .map_err(|_| refuse("its checkpoint's layout record is unreadable"))?;
+        let session = read_text_attr(&g, "session").map_err(&e)?;
+        let (frames, fluid_frames) = (|| -> hdf5::Result<_> {
+            for (group, name, ds) in tables(&file)? {
+                match layout.tables.get(&format!("{group}/{name}")) {
+                    Some(&n) if ds.shape()[0] > n => ds.resize(n)?,
+                    Some(_) => {}
+                    None => file.group(&group)?.unlink(&name)?,
+                }
+            }
+            for name in file.member_names()? {
+                if let Ok(g) = file.group(&name)
+                    && !matches!(name.as_str(), "frames" | "checkpoint" | "series" | "events")
+                    && g.member_names()?.is_empty()
+                {
+                    file.unlink(&name)?; // a table begun after the checkpoint
+                }
+            }
+            let fg = file.group("frames")?;
+            let mut names = fg.member_names()?;
+            names.sort();
+            let mut frames = Vec::new();
+            let mut fluid_frames = Vec::new();
+            for (k, name) in names.into_iter().enumerate() {
+                if k >= layout.frames {
+                    fg.unlink(&name)?;
+                    continue;
+                }
+                let frame = fg.group(&name)?;
+                let time: f64 = frame.attr("time")?.read_scalar()?;
+                let n = frame.dataset("particles/id")?.shape()[0];
+                if frame.link_exists("fluid") {
+                    let fl = frame.group("fluid")?;
+                    let time: f64 = fl.attr("time")?.read_scalar()?;
+                    let v3 = |a: &str| -> hdf5::Result<Vec3> {
+                        let v: Vec<f64> = fl.attr(a)?.read_raw()?;
+                        Ok(Vec3::new(v[0], v[1], v[2]))
+                    };
+                    let c: Vec<u64> = fl.attr("cells")?.read_raw()?;
+                    let cells = [c[0] as usize, c[1] as usize, c[2] as usize];
+                    fluid_frames.push((time, name.clone(), cells, v3("origin")?, v3("spacing")?));
+                }
+                frames.push((time, n, name));
+            }
+            file.flush()?;
+            Ok((frames, fluid_frames))
+        })()
+        .map_err(&e)?;
+        if frames.len() != layout.frames {
+            return Err(refuse("frames recorded by its checkpoint are missing"));
+        }
+        let open = |names: &[(&str, &str)]| -> hdf5::Result<Vec<Dataset>> {
+            let sg = file.group("series")?;
+            names.iter().map(|(n, _)| sg.dataset(n)).collect()
+        };
+        let series = open(&SERIES).map_err(&e)?;
+        let fluid_series = if file.link_exists("series/fluid_time") {
+            open(&FLUID_SERIES).map_err(&e)?
+        } else {
+            Vec::new()
+        };
+        let writer = Self {
+            path: path.to_path_buf(),
+            file,
+            series,
+            frames,
+            fluid_series,
+            fluid_frames,
+        };
+        writer.write_xdmf()?;
+        Ok((writer, session))
     }
 
     /// The file's path.
@@ -367,11 +540,38 @@ impl RunWriter {
 
     /// Replaces `/checkpoint` with `state`.
     pub fn write_checkpoint(&mut self, state: &Checkpoint) -> Result<()> {
+        self.write_resumable_checkpoint(state, None, None)
+    }
+
+    /// Replaces `/checkpoint` with `state`, recording with it the configuration of this
+    /// moment (`config`, JSON: read back instead of `/config` on a restart, so a fluid
+    /// attached after the file was created is restored), the caller's `session` text
+    /// (what [`RunWriter::reopen`] returns) and the file's layout. The new checkpoint is
+    /// written completely before it replaces the old one.
+    pub fn write_resumable_checkpoint(
+        &mut self,
+        state: &Checkpoint,
+        config: Option<&str>,
+        session: Option<&str>,
+    ) -> Result<()> {
         (|| -> hdf5::Result<()> {
-            if self.file.link_exists("checkpoint") {
-                self.file.unlink("checkpoint")?;
+            if self.file.link_exists(NEXT_CHECKPOINT) {
+                self.file.unlink(NEXT_CHECKPOINT)?;
             }
-            let g = self.file.create_group("checkpoint")?;
+            let layout = Layout {
+                frames: self.frames.len(),
+                tables: tables(&self.file)?
+                    .into_iter()
+                    .map(|(g, n, ds)| (format!("{g}/{n}"), ds.shape()[0]))
+                    .collect(),
+            };
+            let g = self.file.create_group(NEXT_CHECKPOINT)?;
+            if let Some(config) = config {
+                text_attr(&g, "config", config)?;
+            }
+            if let Some(session) = session {
+                text_attr(&g, "session", session)?;
+            }
             g.new_attr::<f64>()
                 .create("time")?
                 .write_scalar(&state.time)?;
@@ -434,6 +634,13 @@ impl RunWriter {
                         .create(name.as_str())?;
                 }
             }
+            let layout = serde_json::to_string(&layout).map_err(|e| e.to_string())?;
+            text_attr(&g, "layout", &layout)?; // last: marks the checkpoint complete
+            self.file.flush()?;
+            if self.file.link_exists("checkpoint") {
+                self.file.unlink("checkpoint")?;
+            }
+            self.file.relink(NEXT_CHECKPOINT, "checkpoint")?;
             self.file.flush()
         })()
         .map_err(err(&self.path))
@@ -487,11 +694,23 @@ impl RunWriter {
     }
 }
 
-/// Reads `/config` and `/checkpoint` of a run file.
+/// Reads `/checkpoint` of a run file and the configuration it was written with (its own
+/// `config`, else `/config`).
 pub fn read_checkpoint(path: &Path) -> Result<(String, Checkpoint)> {
     let e = err(path);
     let file = File::open(path).map_err(&e)?;
-    if !file.link_exists("checkpoint") {
+    // killed between removing the old checkpoint and renaming a complete new one
+    let name = if !file.link_exists("checkpoint")
+        && file
+            .group(NEXT_CHECKPOINT)
+            .and_then(|g| g.attr_names())
+            .is_ok_and(|n| n.iter().any(|n| n == "layout"))
+    {
+        NEXT_CHECKPOINT
+    } else {
+        "checkpoint"
+    };
+    if !file.link_exists(name) {
         return Err(Error::Invalid {
             parameter: "checkpoint".into(),
             reason: format!(
@@ -501,8 +720,16 @@ pub fn read_checkpoint(path: &Path) -> Result<(String, Checkpoint)> {
         });
     }
     (|| -> hdf5::Result<(String, Checkpoint)> {
-        let config: VarLenUnicode = file.dataset("config")?.read_scalar()?;
-        let g = file.group("checkpoint")?;
+        let g = file.group(name)?;
+        // the configuration when the checkpoint was written (with a fluid attached since)
+        let config = match read_text_attr(&g, "config")? {
+            Some(config) => config,
+            None => file
+                .dataset("config")?
+                .read_scalar::<VarLenUnicode>()?
+                .as_str()
+                .to_string(),
+        };
         let vec3 = |name: &str| -> hdf5::Result<Vec<Vec3>> {
             Ok(unflat(&g.dataset(name)?.read_2d::<f64>()?))
         };
@@ -545,7 +772,7 @@ pub fn read_checkpoint(path: &Path) -> Result<(String, Checkpoint)> {
             None
         };
         Ok((
-            config.as_str().to_string(),
+            config,
             Checkpoint {
                 time: g.attr("time")?.read_scalar()?,
                 steps: g.attr("steps")?.read_scalar()?,
@@ -629,5 +856,83 @@ mod tests {
         assert!(xdmf.contains("Dimensions=\"5 4 3\""), "{xdmf}");
         let _ = std::fs::remove_file(&p);
         let _ = std::fs::remove_file(p.with_extension("xdmf"));
+    }
+
+    fn empty_state(time: f64, steps: u64) -> Checkpoint {
+        Checkpoint {
+            time,
+            steps,
+            particles: ParticleSet::default(),
+            histories: vec![],
+            rng: "{}".into(),
+            fluid: None,
+            events: None,
+        }
+    }
+
+    fn row(time: f64, step: u64) -> SeriesRow {
+        SeriesRow {
+            time,
+            step,
+            n_particles: 0,
+            n_contacts: 0,
+            kinetic_energy: 0.0,
+            max_speed: 0.0,
+        }
+    }
+
+    /// Re-opening truncates the file to its checkpoint: the frame, series and table rows
+    /// written after it, and a table begun after it, are gone; the session text and the
+    /// checkpoint's configuration come back; the next frame is numbered after the kept
+    /// ones and the XDMF lists exactly those.
+    #[test]
+    fn reopen_truncates_to_the_checkpoint_and_appends() {
+        let p = path("reopen");
+        let mut w = RunWriter::create(&p, "{\"a\": 1}").unwrap();
+        let ps = ParticleSet::default();
+        for k in 0..2 {
+            w.write_frame(k as f64, k, &ps, &[]).unwrap();
+            w.append_series(&row(k as f64, k)).unwrap();
+            w.append_row("protocol", &[("time", "s", k as f64)])
+                .unwrap();
+        }
+        w.write_resumable_checkpoint(&empty_state(1.0, 1), Some("{\"b\": 2}"), Some("S"))
+            .unwrap();
+        w.write_frame(2.0, 2, &ps, &[]).unwrap();
+        w.append_series(&row(2.0, 2)).unwrap();
+        w.append_row("protocol", &[("time", "s", 2.0)]).unwrap();
+        w.append_row("late", &[("x", "1", 5.0)]).unwrap();
+        drop(w);
+
+        let (mut w, session) = RunWriter::reopen(&p).unwrap();
+        assert_eq!(session.as_deref(), Some("S"));
+        let (config, state) = read_checkpoint(&p).unwrap();
+        assert_eq!((config.as_str(), state.steps), ("{\"b\": 2}", 1));
+        w.write_frame(3.0, 3, &ps, &[]).unwrap();
+        w.append_series(&row(3.0, 3)).unwrap();
+        drop(w);
+        let f = File::open(&p).unwrap();
+        assert_eq!(
+            f.group("frames").unwrap().member_names().unwrap(),
+            ["000000", "000001", "000002"]
+        );
+        let t: Vec<f64> = f.dataset("series/time").unwrap().read_raw().unwrap();
+        assert_eq!(t, [0.0, 1.0, 3.0]);
+        let rows: Vec<f64> = f.dataset("protocol/time").unwrap().read_raw().unwrap();
+        assert_eq!(rows, [0.0, 1.0]);
+        assert!(!f.link_exists("late"));
+        let xdmf = std::fs::read_to_string(p.with_extension("xdmf")).unwrap();
+        assert_eq!(xdmf.matches("GridType=\"Uniform\"").count(), 3);
+        drop(f);
+
+        // a file without a checkpoint is refused, naming the file and what is missing
+        let q = path("nockpt");
+        drop(RunWriter::create(&q, "{}").unwrap());
+        let e = RunWriter::reopen(&q).err().unwrap().to_string();
+        assert!(e.contains("nockpt") && e.contains("no /checkpoint"), "{e}");
+        for f in [&p, &q] {
+            let _ = std::fs::remove_file(f);
+            let _ = std::fs::remove_file(f.with_extension("xdmf"));
+        }
     }
 }

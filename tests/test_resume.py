@@ -1,0 +1,214 @@
+"""Resumable long runs: a run stopped (or killed) part way continues from its file to the
+same trajectory and the same protocol table as the run done in one go."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+
+import colloidem as cd
+from colloidem import studies
+
+D = 5e-6
+PDMS = cd.materials.get("pdms").with_(zeta=-23e-3, young=8.7e6)
+ROOT = Path(__file__).resolve().parents[1]
+
+#: Protocol columns that are window means of the fluid's running sums: the resumed run's
+#: fluid restarts its sums at 0 and the window adds the stored partial sums back, so these
+#: agree to the rounding of a difference of sums over the whole run (≈ 1e-16 × the number
+#: of fluid steps in the run over those in the window, a few hundred here), not bit for bit.
+WINDOW_MEANS = ("pressure_drop", "superficial_velocity")
+
+
+def pore_sim() -> cd.Simulation:
+    geom = cd.geometry.single_pore(
+        15e-6, 30e-6, 20e-6, wall=PDMS, pitch=35e-6, upstream=30e-6, downstream=15e-6
+    )
+    return cd.Simulation(
+        geometry=geom,
+        medium=cd.Water(celsius=20, millimolar=100),
+        species=[cd.Species("ps", diameter=D, material=studies.polystyrene("aps", zeta=-37e-3))],
+        interactions=cd.DLVO(closest_approach=0.4e-9, hamaker_pp=1.4e-20, hamaker_pw=1.4e-20),
+        dt=2e-8,
+        seed=1,
+        fluid_cell=5e-6,
+        coupling=cd.Coupling(every=40, smoothing_length=5e-6),
+        events=cd.Events(every=200),
+    )
+
+
+def filtration() -> cd.Filtration:
+    return cd.Filtration(velocity=30e-3, feed_fraction=0.1, duration=1.2e-3, every=1e-4)
+
+
+def assert_same_state(a: cd.Simulation, b: cd.Simulation) -> None:
+    """Bit for bit: the resumed run steps from the restored state exactly as the other."""
+    assert a.steps == b.steps and a.time == b.time
+    np.testing.assert_array_equal(a.ids, b.ids)
+    np.testing.assert_array_equal(a.positions, b.positions)
+    np.testing.assert_array_equal(a.velocities, b.velocities)
+    np.testing.assert_array_equal(a.angular_velocities, b.angular_velocities)
+
+
+def assert_same_rows(a: Path, b: Path) -> None:
+    ta, tb = cd.open(a).protocol, cd.open(b).protocol
+    assert sorted(ta) == sorted(tb)
+    for key in ta:
+        if key in WINDOW_MEANS:
+            np.testing.assert_allclose(ta[key], tb[key], rtol=1e-12, err_msg=key)
+        else:
+            np.testing.assert_array_equal(ta[key], tb[key], err_msg=key)
+
+
+def test_stopped_coupled_filtration_resumes_to_the_same_run(tmp_path: Path) -> None:
+    whole = pore_sim()
+    whole.run(filtration(), output=cd.Output(tmp_path / "whole.h5", every=3e-4))
+
+    part = tmp_path / "part.h5"
+    # stop between records, frames and checkpoints: the window's partial sums are stored
+    pore_sim().run(
+        filtration(),
+        output=cd.Output(part, every=3e-4, checkpoint_every=2e-4),
+        stop_at=0.55e-3,
+    )
+    stopped = cd.open(part)
+    assert stopped.finished is False and stopped.checkpoint_time == pytest.approx(0.55e-3)
+    resumed = cd.Simulation.resume(part, filtration())
+    assert "fluid" in resumed.config  # continued coupled, with the stored fluid
+    assert_same_state(resumed, whole)
+    assert_same_rows(part, tmp_path / "whole.h5")
+    run = cd.open(part)
+    assert run.finished is True
+    assert list(run.protocol_stages["start"]) == [0.0]
+    assert [p["kind"] for p in run.run["protocols"]] == ["filtration"]
+    # frames continue the numbering; the one written at the stop is kept
+    assert run.frame_names == [f"{k:06d}" for k in range(len(run.frame_names))]
+    assert len(run.frame_names) == len(cd.open(tmp_path / "whole.h5").frame_names) + 1
+    np.testing.assert_array_equal(run.frame(-1)["position"], whole.positions)
+    xdmf = (tmp_path / "part.xdmf").read_text()
+    assert xdmf.count('GridType="Uniform"') == len(run.frame_names)
+    # the events of the two sessions are the events of the one
+    np.testing.assert_array_equal(run.events()["step"], whole.events()["step"])
+    # a finished run resumes to a no-op
+    again = cd.Simulation.resume(part, filtration())
+    assert_same_state(again, whole)
+    assert len(cd.open(part).protocol["time"]) == len(run.protocol["time"])
+
+
+def test_stopped_backwash_resumes_to_the_same_efficiencies(tmp_path: Path) -> None:
+    def protocol() -> tuple[cd.Protocol, cd.Backwash]:
+        wash = cd.Backwash([(0, 0), (2e-4, 30e-3), (5e-4, 30e-3), (6e-4, 60e-3)], every=1e-4)
+        filt = cd.Filtration(velocity=30e-3, feed_fraction=0.1, duration=0.8e-3, every=1e-4)
+        return filt + wash, wash
+
+    whole = pore_sim()
+    chain, wash_whole = protocol()
+    whole.run(chain, output=cd.Output(tmp_path / "whole.h5", every=4e-4))
+
+    part = tmp_path / "part.h5"
+    chain, _ = protocol()
+    # stopped in the backwash, after its start deleted the loose particles
+    pore_sim().run(chain, output=cd.Output(part, every=4e-4), stop_at=1.05e-3)
+    chain, wash = protocol()
+    resumed = cd.Simulation.resume(part, chain)
+    assert_same_state(resumed, whole)
+    assert_same_rows(part, tmp_path / "whole.h5")
+    assert wash.n0 == wash_whole.n0 > 0  # the initial attached set came from the file
+    assert wash.history == wash_whole.history
+    assert wash.efficiency_by_step() == wash_whole.efficiency_by_step()
+    assert [p["kind"] for p in cd.open(part).run["protocols"]] == ["filtration", "backwash"]
+
+
+KILL_SCRIPT = """
+import sys
+sys.path.insert(0, {tests!r})
+import colloidem as cd
+from test_resume import filtration, pore_sim
+
+sim = pore_sim()
+proto = cd.Filtration(velocity=30e-3, feed_fraction=0.1, duration=1.0, every=1e-4)
+print("started", flush=True)
+sim.run(proto, output=cd.Output({path!r}, every=2e-4, checkpoint_every=1e-4), progress=False)
+"""
+
+
+def test_killed_run_leaves_a_file_that_reads_and_resumes(tmp_path: Path) -> None:
+    path = tmp_path / "killed.h5"
+    script = KILL_SCRIPT.format(tests=str(ROOT / "tests"), path=str(path))
+    proc = subprocess.Popen(
+        [sys.executable, "-c", script], stdout=subprocess.PIPE, text=True, cwd=ROOT
+    )
+    try:
+        assert proc.stdout is not None and proc.stdout.readline().strip() == "started"
+        deadline = time.monotonic() + 45
+        while time.monotonic() < deadline:  # until a checkpoint after the start is in
+            time.sleep(0.5)
+            try:
+                with h5py.File(path, "r", locking=False) as f:
+                    if json.loads(f["checkpoint"].attrs["session"])["begun"]:
+                        break
+            except (OSError, KeyError):
+                continue
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == -signal.SIGKILL
+    run = cd.open(path)
+    assert len(run.frame_names) >= 1 and run.has_checkpoint and run.finished is False
+    proto = cd.Filtration(velocity=30e-3, feed_fraction=0.1, duration=1.0, every=1e-4)
+    t_ckpt = run.checkpoint_time
+    assert t_ckpt > 0
+    sim = cd.Simulation.resume(path, proto, stop_at=t_ckpt + 2e-4)
+    assert sim.time == pytest.approx(t_ckpt + 2e-4)
+    after = cd.open(path)
+    # rows after the checkpoint were dropped, then appended again: times strictly increase
+    assert np.all(np.diff(after.protocol["time"]) > 0)
+    assert np.all(np.diff(after.series["time"]) > 0)
+    assert after.protocol["time"][-1] == pytest.approx(t_ckpt + 2e-4)
+
+
+def test_resume_refuses_a_file_without_checkpoint_or_with_another_protocol(
+    tmp_path: Path,
+) -> None:
+    bare = tmp_path / "bare.h5"
+    with h5py.File(bare, "w") as h:
+        h["config"] = json.dumps({})
+    with pytest.raises(ValueError, match=r"bare\.h5 cannot be continued: it holds no /checkpoint"):
+        cd.Simulation.resume(bare, filtration())
+    with pytest.raises(ValueError, match="no such file"):
+        cd.Simulation.resume(tmp_path / "missing.h5", filtration())
+
+    path = tmp_path / "f.h5"
+    pore_sim().run(filtration(), output=cd.Output(path, every=3e-4), stop_at=2e-4)
+    other = cd.Filtration(velocity=20e-3, feed_fraction=0.1, duration=1.2e-3, every=1e-4)
+    with pytest.raises(ValueError, match=r"f\.h5 cannot be continued: .*different protocol"):
+        cd.Simulation.resume(path, other)
+    with pytest.raises(ValueError, match="different protocol"):
+        cd.Simulation.resume(path, filtration() + cd.Backwash([(0, 0), (1e-4, 1e-3)]))
+    wet = cd.Simulation(
+        geometry=pore_sim().geometry,
+        medium=cd.Water(celsius=30, millimolar=100),
+        species=[cd.Species("ps", diameter=D, material=studies.polystyrene("aps", zeta=-37e-3))],
+        dt=2e-8,
+        seed=1,
+        fluid_cell=5e-6,
+        coupling=cd.Coupling(every=40, smoothing_length=5e-6),
+    )
+    with pytest.raises(ValueError, match="different configuration.*medium"):
+        wet.run(filtration(), output=cd.Output(path, every=3e-4, resume=True))
+    # a checkpoint without a session record (an older file) is refused
+    with h5py.File(path, "a") as f:
+        del f["checkpoint"].attrs["session"]
+    with pytest.raises(ValueError, match="no session record"):
+        cd.Simulation.resume(path, filtration())
