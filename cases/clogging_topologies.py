@@ -26,6 +26,7 @@ import colloidem as cd
 from colloidem.studies import (
     blocked_throats,
     coupling,
+    output,
     polystyrene,
     stable_dt,
     throats,
@@ -105,7 +106,7 @@ def run_one(
             duration=duration,
             prefill=True,
         ),
-        output=cd.Output(h5, every=duration / frames),
+        output=output(h5, every=duration / frames),
     )
     g = sim.contacts()
     x, a = sim.positions, sim.radii

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 import colloidem as cd
-from colloidem.studies import coupling, polystyrene, stable_dt, write_summary
+from colloidem.studies import coupling, output, polystyrene, stable_dt, write_summary
 from colloidem.sweep import Parameter
 
 PARAMETERS = {
@@ -98,7 +98,7 @@ def filtration(out: Path, quick: bool, p: dict[str, float]) -> list[Path]:
                 duration=duration,
                 prefill=k == 0,
             ),
-            output=cd.Output(f, every=duration / 8),
+            output=output(f, every=duration / 8),
         )
         files.append(f)
         t_prev = t
@@ -116,7 +116,7 @@ def backwash(state: Path, out: Path, scales: tuple[float, float], quick: bool) -
         interactions=_interactions(*scales),
     )
     bw = cd.Backwash(cd.Backwash.STUDY_STEPS, time_scale=0.05 if quick else 1.0)
-    sim.run(bw, output=cd.Output(out, every=bw.duration / 30))
+    sim.run(bw, output=output(out, every=bw.duration / 30))
     steps = bw.efficiency_by_step()
     return {
         "velocity": [s["velocity"] for s in steps],

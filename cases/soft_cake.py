@@ -27,7 +27,14 @@ from typing import Any
 import numpy as np
 
 import colloidem as cd
-from colloidem.studies import cake_resistance, coupling, polystyrene, stable_dt, write_summary
+from colloidem.studies import (
+    cake_resistance,
+    coupling,
+    output,
+    polystyrene,
+    stable_dt,
+    write_summary,
+)
 from colloidem.sweep import Parameter
 
 PARAMETERS = {
@@ -142,7 +149,7 @@ def run_one(
     filt = cd.Filtration(
         pressure=tmp, feed_fraction=p["feed_fraction"], duration=duration, prefill=True
     )
-    sim.run(filt, output=cd.Output(out / f"{name}.h5", every=duration / 10))
+    sim.run(filt, output=output(out / f"{name}.h5", every=duration / 10))
     result = _cake_state(sim, geom, out / f"{name}.h5")
     result["file"] = str(out / f"{name}.h5")
     if steps is not None:
@@ -153,7 +160,7 @@ def run_one(
             [(t, scale * p) for t, p in schedule], time_scale=0.02 if quick else 1.0
         )
         h5 = out / f"{name}_{steps}_steps.h5"
-        sim.run(ps, output=cd.Output(h5, every=ps.duration / 20))
+        sim.run(ps, output=output(h5, every=ps.duration / 20))
         result = {"before": result, "after": _cake_state(sim, geom, h5), "file": str(h5)}
     return result
 

@@ -18,7 +18,14 @@ from typing import Any
 import numpy as np
 
 import colloidem as cd
-from colloidem.studies import blocked_throats, coupling, polystyrene, stable_dt, write_summary
+from colloidem.studies import (
+    blocked_throats,
+    coupling,
+    output,
+    polystyrene,
+    stable_dt,
+    write_summary,
+)
 from colloidem.sweep import Parameter
 
 PARAMETERS = {
@@ -78,7 +85,7 @@ def run_one(
             duration=duration,
             prefill=True,
         ),
-        output=cd.Output(h5, every=duration / 10),
+        output=output(h5, every=duration / 10),
     )
     g = sim.contacts()
     cd.plots.snapshot(

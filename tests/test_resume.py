@@ -169,8 +169,8 @@ def test_killed_run_leaves_a_file_that_reads_and_resumes(tmp_path: Path) -> None
     proto = cd.Filtration(velocity=30e-3, feed_fraction=0.1, duration=1.0, every=1e-4)
     t_ckpt = run.checkpoint_time
     assert t_ckpt > 0
-    sim = cd.Simulation.resume(path, proto, stop_at=t_ckpt + 2e-4)
-    assert sim.time == pytest.approx(t_ckpt + 2e-4)
+    sim = cd.Simulation.resume(path, proto, stop_at=t_ckpt + 2.5e-4)
+    assert sim.time == pytest.approx(t_ckpt + 2.5e-4)
     after = cd.open(path)
     # rows after the checkpoint were dropped, then appended again: times strictly increase
     assert np.all(np.diff(after.protocol["time"]) > 0)
@@ -212,3 +212,46 @@ def test_resume_refuses_a_file_without_checkpoint_or_with_another_protocol(
         del f["checkpoint"].attrs["session"]
     with pytest.raises(ValueError, match="no session record"):
         cd.Simulation.resume(path, filtration())
+
+
+CASE = ROOT / "tests" / "resume_case.py"
+
+
+def test_a_killed_case_resumes_from_the_command_line(tmp_path: Path) -> None:
+    straight = cd.sweep.run_case(CASE, tmp_path / "straight")
+    out = tmp_path / "killed"
+    proc = subprocess.Popen(
+        [sys.executable, str(CASE), "--out", str(out)], stdout=subprocess.PIPE, text=True, cwd=ROOT
+    )
+    h5 = out / "filtration.h5"
+    try:
+        assert proc.stdout is not None and proc.stdout.readline().strip() == "started"
+        deadline = time.monotonic() + 45
+        while time.monotonic() < deadline:  # until a checkpoint 3 records in
+            time.sleep(0.2)
+            try:
+                with h5py.File(h5, "r", locking=False) as f:
+                    if f["checkpoint"].attrs["time"] >= 3e-4:
+                        break
+            except (OSError, KeyError):
+                continue
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert not (out / "summary.json").exists()  # killed before the end
+    r = subprocess.run(
+        [sys.executable, "-m", "colloidem.cli", "run", str(CASE), "--out", str(out), "--resume"],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
+    assert r.returncode == 0, r.stderr
+    assert json.loads((out / "summary.json").read_text()) == straight
+    # a finished run is skipped: its file keeps its rows
+    again = cd.sweep.run_case(CASE, out, resume=True)
+    assert again == straight
+    # without --resume the run starts again from scratch (and writes the same)
+    assert cd.sweep.run_case(CASE, out) == straight

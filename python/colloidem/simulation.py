@@ -748,24 +748,31 @@ class _Session:
             )
 
     def advance(self, until: float, hook: Any = None) -> None:
+        """Steps to ``until`` (s) with the hook's interval, frames and checkpoints. A
+        checkpoint (and a stop) comes right after the steps, before the hook and frame due
+        at the same time: the hook inserts and deletes particles, whose forces the core
+        recomputes at the next step, a pending state the checkpoint does not hold; a
+        resumed run does the pending hook and frame first."""
         sim, out = self.sim, self.output
         start_t, start_wall = sim.time, _time.monotonic()
         if hook is None:
             self.next_hook = float("inf")
-        while sim.time < until - 0.5 * sim.dt:
-            if sim.time >= self.stop_at - 0.5 * sim.dt:
-                raise _Stopped
-            target = min(until, self.next_frame, self.next_ckpt, self.next_hook, self.stop_at)
-            sim._sim.run_steps(max(1, round((target - sim.time) / sim.dt)))
+        while True:
             if hook is not None and sim.time >= self.next_hook - 0.5 * sim.dt:
                 hook.on_interval(sim, self)
                 self.next_hook += hook.every
             if out is not None and sim.time >= self.next_frame - 0.5 * sim.dt:
                 self.write_frame()
                 self.next_frame += out.every
+            if sim.time >= until - 0.5 * sim.dt:
+                break
+            target = min(until, self.next_frame, self.next_ckpt, self.next_hook, self.stop_at)
+            sim._sim.run_steps(max(1, round((target - sim.time) / sim.dt)))
             if out is not None and sim.time >= self.next_ckpt - 0.5 * sim.dt:
                 self.next_ckpt += out.checkpoint_every or float("inf")
                 self.write_checkpoint()
+            if sim.time >= self.stop_at - 0.5 * sim.dt:
+                raise _Stopped
             if self.show:
                 done = (sim.time - start_t) / max(until - start_t, 1e-300)
                 rate = (sim.time - start_t) / max(_time.monotonic() - start_wall, 1e-9)

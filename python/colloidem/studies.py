@@ -2,6 +2,10 @@
 materials, a step from the stability bounds, the passages ("throats") of a geometry and
 whether deposits block them, and the summary file.
 
+Long runs: every case writes its runs through :func:`output`, which checkpoints with every
+frame and, when the case runs with ``--resume`` (:data:`RESUME`), continues each run whose
+file exists and is unfinished and skips each finished one.
+
 A throat is the narrowest open channel between two neighbouring pillars of a row (or the
 pore itself); it is **blocked** when, at some cross-section along it, particles cover at
 least :data:`BLOCKED_AREA_FRACTION` of its open area (circle cuts of the spheres with the
@@ -12,7 +16,9 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from collections.abc import Callable
+from contextvars import ContextVar
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -23,10 +29,24 @@ from . import materials
 from .fluid import Coupling
 from .materials import Material
 from .preflight import relaxation_time
+from .simulation import Output
 
 if TYPE_CHECKING:
     from .geometry import Geometry, Region
     from .simulation import Simulation
+
+#: Whether the cases' runs continue their existing files (set by ``colloidem run CASE.py
+#: --resume`` and ``python cases/X.py --resume`` through :func:`colloidem.sweep.run_case`).
+RESUME: ContextVar[bool] = ContextVar("colloidem_studies_resume", default=False)
+
+
+def output(path: str | os.PathLike[str], every: float, **kw: Any) -> Output:
+    """The cases' run output: a frame and a checkpoint every ``every`` s (a killed run
+    loses at most one interval), continuing the file's run with :data:`RESUME` (a finished
+    one is left as it is: its run is a no-op that takes the simulation to its end state);
+    ``kw`` as for :class:`colloidem.Output`."""
+    return Output(path, every=every, checkpoint_every=every, resume=RESUME.get(), **kw)
+
 
 #: Area fraction of a throat's cross-section covered by particles above which it is blocked.
 BLOCKED_AREA_FRACTION = 0.5

@@ -32,6 +32,9 @@ from typing import Any
 from .parameters import Parameter, Value, resolve
 
 POINT_FILE = "point.h5"
+RESUME_HELP = (
+    "continue the runs whose files in the output folder are unfinished, skip finished ones"
+)
 SUMMARY_FILE = "summary.json"
 # Cases imported by this process (a Dask worker runs many points of one case), by path,
 # with the file's (mtime, size) when imported: an edited file is imported again.
@@ -171,19 +174,28 @@ def run_case(
     out: str | os.PathLike[str],
     quick: bool = False,
     params: Mapping[str, Any] | None = None,
+    resume: bool = False,
 ) -> dict[str, Any]:
     """Runs one point of a case into ``out`` and returns its summary.
 
     ``params`` maps parameter names to numbers (in the parameter's unit) or text with a
     unit (``"0.01M"``); missing ones take their defaults. Writes ``summary.json`` (if the
     case did not) and ``point.h5``. A ValueError names a bad parameter before the case
-    runs.
+    runs. ``resume=True``: the case's runs written through
+    :func:`colloidem.studies.output` continue their files in ``out`` (finished ones are
+    skipped, unfinished ones continue from their last checkpoint).
     """
+    from ..studies import RESUME
+
     case = path if isinstance(path, Case) else load_case(path)
     values = case.resolve(params or {})
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
-    summary = case.function(folder, quick=quick, **values)
+    token = RESUME.set(bool(resume))
+    try:
+        summary = case.function(folder, quick=quick, **values)
+    finally:
+        RESUME.reset(token)
     text = _json(summary, case.name)
     js = folder / SUMMARY_FILE
     if js.exists():
@@ -200,7 +212,7 @@ def run_case(
 
 def case_main(path: str | os.PathLike[str], argv: Sequence[str] | None = None) -> None:
     """Command line of a case script: ``python cases/X.py [--quick] [--out DIR]
-    [--set NAME=VALUE ...]``; exits 2 with a message on bad input."""
+    [--set NAME=VALUE ...] [--resume]``; exits 2 with a message on bad input."""
     prog = Path(path).name
     try:
         case = load_case(path)
@@ -218,6 +230,7 @@ def case_main(path: str | os.PathLike[str], argv: Sequence[str] | None = None) -
     )
     ap.add_argument("--out", default=f"out/{case.name}", help="output folder")
     ap.add_argument("--quick", action="store_true", help="the quick size (minutes; tests)")
+    ap.add_argument("--resume", action="store_true", help=RESUME_HELP)
     ap.add_argument(
         "--set",
         action="append",
@@ -237,5 +250,5 @@ def case_main(path: str | os.PathLike[str], argv: Sequence[str] | None = None) -
     except ValueError as e:
         print(f"{prog}: error: {e}", file=sys.stderr)
         raise SystemExit(2) from None
-    run_case(case, args.out, quick=args.quick, params=given)
+    run_case(case, args.out, quick=args.quick, params=given, resume=args.resume)
     print(f"wrote {args.out}")
