@@ -81,6 +81,13 @@ def test_stopped_coupled_filtration_resumes_to_the_same_run(tmp_path: Path) -> N
     )
     stopped = cd.open(part)
     assert stopped.finished is False and stopped.checkpoint_time == pytest.approx(0.55e-3)
+    assert "unfinished (resumable)" in stopped.info()
+    # a restart restores the fluid attached by the protocol, and its cell and coupling
+    restarted = cd.Simulation.from_checkpoint(part)
+    assert restarted.fluid_cell == 5e-6
+    assert restarted.coupling == cd.Coupling(every=40, smoothing_length=5e-6)
+    obs = restarted.fluid_observables()
+    assert obs is not None and obs["superficial_velocity"] == pytest.approx(30e-3, rel=1e-3)
     resumed = cd.Simulation.resume(part, filtration())
     assert "fluid" in resumed.config  # continued coupled, with the stored fluid
     assert_same_state(resumed, whole)
