@@ -316,9 +316,11 @@ class Simulation:
         interactions: XDLVO | None | Literal["stored"] = "stored",
     ) -> Simulation:
         """Continues a run from the ``/checkpoint`` of an output file (its geometry too,
-        if the run had one). ``fluid_cell`` and ``coupling`` set up the fluid a following
-        protocol attaches (e.g. a backwash from a saved clog); ``interactions`` replaces
-        the stored colloid forces (e.g. adhesion scaled by 0.5 for a backwash variant)."""
+        if the run had one, and the fluid coupled when the checkpoint was written, with
+        its state). ``fluid_cell`` and ``coupling`` set up the fluid a following protocol
+        attaches (e.g. a backwash from a saved clog; default: those of the run);
+        ``interactions`` replaces the stored colloid forces (e.g. adhesion scaled by 0.5
+        for a backwash variant)."""
         import h5py
 
         from .geometry import geometry_from_config
@@ -501,7 +503,7 @@ class Simulation:
             session.close()
             return
         try:
-            if not stages:
+            if session.until is not None:
                 session.advance(session.until)
             for k in range(session.stage, len(stages)):
                 stage = stages[k]
