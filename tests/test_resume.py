@@ -108,6 +108,11 @@ def test_stopped_coupled_filtration_resumes_to_the_same_run(tmp_path: Path) -> N
     again = cd.Simulation.resume(part, filtration())
     assert_same_state(again, whole)
     assert len(cd.open(part).protocol["time"]) == len(run.protocol["time"])
+    # its end state continues as the run's own (the last record inserted feed, whose
+    # forces the next step computes): what follows from it is the same as well
+    whole.run(whole.time + 1e-4)
+    again.run(again.time + 1e-4)
+    assert_same_state(again, whole)
 
 
 def test_stopped_backwash_resumes_to_the_same_efficiencies(tmp_path: Path) -> None:

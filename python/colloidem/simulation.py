@@ -285,6 +285,7 @@ class Simulation:
             "events": None if events is None else events.to_config(),
         }
         self._sim = _core.Simulation(json.dumps(self.config))
+        self._changed_at = -1
         if fluid is not None:
             if flow is not None:
                 raise ValueError("give either a prescribed flow or a fluid, not both")
@@ -350,6 +351,9 @@ class Simulation:
         if fluid_cell is None:
             fluid_cell = session.get("fluid_cell")
         obj.fluid_cell = None if fluid_cell is None else finite("fluid_cell", fluid_cell, "m")
+        obj._changed_at = -1
+        if session.get("forces_pending"):
+            obj._restore_forces_pending()
         if coupling is None and session.get("coupling") is not None:
             coupling = _coupling_from_config(session["coupling"])
         elif coupling is None and stored is not None:
@@ -409,9 +413,11 @@ class Simulation:
             if velocities is None
             else np.ascontiguousarray(velocities, dtype=np.float64).reshape(-1, 3)
         )
-        return np.asarray(
+        ids = np.asarray(
             self._sim.add_particles(self._species_index(species), x, v), dtype=np.uint64
         )
+        self._changed_at = self.steps
+        return ids
 
     def insert_random(
         self,
@@ -427,7 +433,7 @@ class Simulation:
         ``count`` of them or enough to reach ``volume_fraction`` in it (seeded RNG)."""
         if (volume_fraction is None) == (count is None):
             raise ValueError("give exactly one of volume_fraction or count")
-        return np.asarray(
+        ids = np.asarray(
             self._sim.insert_random(
                 self._species_index(species),
                 [float(x) for x in lo],
@@ -440,14 +446,35 @@ class Simulation:
             ),
             dtype=np.uint64,
         )
+        self._changed_at = self.steps  # the core's insertion invalidates forces, even of none
+        return ids
 
     def delete_in(self, lo: Sequence[float], hi: Sequence[float]) -> int:
         """Deletes the particles whose centre is inside [lo, hi] (m); returns how many."""
-        return int(self._sim.delete_in([float(x) for x in lo], [float(x) for x in hi]))
+        removed = int(self._sim.delete_in([float(x) for x in lo], [float(x) for x in hi]))
+        if removed:
+            self._changed_at = self.steps
+        return removed
 
     def delete_ids(self, ids: Any) -> int:
         """Deletes the particles with these ids; returns how many were removed."""
-        return int(self._sim.delete_ids([int(i) for i in np.asarray(ids).ravel()]))
+        removed = int(self._sim.delete_ids([int(i) for i in np.asarray(ids).ravel()]))
+        if removed:
+            self._changed_at = self.steps
+        return removed
+
+    @property
+    def _forces_pending(self) -> bool:
+        """Particles were added or deleted since the last step: the core recomputes the
+        forces at the next step (a state its checkpoint does not hold)."""
+        return self._changed_at == self.steps
+
+    def _restore_forces_pending(self) -> None:
+        """Puts a restored state back into :attr:`_forces_pending` (adding no particle marks
+        the forces for recomputation, and the fluid's particles as changed, which they were
+        already), so it continues as the run it was checkpointed from."""
+        self._sim.add_particles(0, np.empty((0, 3)), None)
+        self._changed_at = self.steps
 
     def fluid_observables(self) -> dict[str, float] | None:
         """``pressure_drop`` (Pa), ``superficial_velocity`` (m/s) and ``mean_voidage`` of
@@ -508,12 +535,12 @@ class Simulation:
             for k in range(session.stage, len(stages)):
                 stage = stages[k]
                 if not session.begun:
-                    session.stage = k
+                    session.stage, session.busy = k, True
                     stage.begin(self)
                     self.run_info.setdefault("protocols", []).append(stage.describe())
                     session.write_run_info()
                     session.next_hook = self.time + stage.every
-                    session.begun = True
+                    session.begun, session.busy = True, False
                 session.advance(stage.t0 + stage.duration, stage)
                 session.begun = False
             session.stage, session.begun = len(stages), False
@@ -609,6 +636,9 @@ class _Session:
         #: The stage running (or next to begin), and whether it has begun.
         self.stage = 0
         self.begun = False
+        #: Inside a stage's begin or interval hook: an interrupt there leaves a state
+        #: between two bookkeeping points, which is not checkpointed.
+        self.busy = False
         self.last_frame = -1
         self.next_frame = float("inf")
         self.next_ckpt = float("inf")
@@ -675,6 +705,9 @@ class _Session:
             )
         sim._sim.load_checkpoint(path)
         sim.config = json.loads(sim._sim.config_json())
+        sim._changed_at = -1
+        if stored.get("forces_pending"):
+            sim._restore_forces_pending()
         sim.run_info = stored["run_info"]
         sim._sim.reopen_output(path, json.dumps(sim.run_info))
         state = stored
@@ -702,6 +735,7 @@ class _Session:
                 s.state(self.sim if self.begun and k == self.stage else None)
                 for k, s in enumerate(running)
             ],
+            "forces_pending": self.sim._forces_pending,
             "last_frame": self.last_frame,
             "next_frame": self.next_frame,
             "next_ckpt": self.next_ckpt,
@@ -761,8 +795,10 @@ class _Session:
             self.next_hook = float("inf")
         while True:
             if hook is not None and sim.time >= self.next_hook - 0.5 * sim.dt:
+                self.busy = True
                 hook.on_interval(sim, self)
                 self.next_hook += hook.every
+                self.busy = False
             if out is not None and sim.time >= self.next_frame - 0.5 * sim.dt:
                 self.write_frame()
                 self.next_frame += out.every
@@ -791,7 +827,9 @@ class _Session:
     def close(self) -> None:
         if self.output is None:
             return
-        if self.completed:  # a blown-up state is not checkpointed; its frames stay
+        # a blown-up state is not checkpointed (its frames stay), nor one interrupted
+        # half-way through a stage's bookkeeping: the previous checkpoint stands
+        if self.completed and not self.busy:
             if self.sim.steps != self.last_frame:
                 self.write_frame()
             self.write_checkpoint()
