@@ -925,6 +925,17 @@ mod tests {
         assert_eq!(xdmf.matches("GridType=\"Uniform\"").count(), 3);
         drop(f);
 
+        // killed between removing the old checkpoint and renaming the new one: the
+        // complete new one is read and, on re-opening, renamed into place
+        File::open_rw(&p)
+            .unwrap()
+            .relink("checkpoint", NEXT_CHECKPOINT)
+            .unwrap();
+        assert_eq!(read_checkpoint(&p).unwrap().1.steps, 1);
+        let (_, session) = RunWriter::reopen(&p).unwrap();
+        assert_eq!(session.as_deref(), Some("S"));
+        assert!(File::open(&p).unwrap().link_exists("checkpoint"));
+
         // a file without a checkpoint is refused, naming the file and what is missing
         let q = path("nockpt");
         drop(RunWriter::create(&q, "{}").unwrap());
