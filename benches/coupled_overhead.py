@@ -11,7 +11,7 @@ seconds of this process (immune to other jobs' time-slicing):
 
 Overhead per DEM step = coupled − dem − fluid / every: voidage, smoothing, drag,
 interpolation and deposition. Run: ``RAYON_NUM_THREADS=1 python benches/coupled_overhead.py``
-(``--steps N`` to change the DEM steps timed per case).
+(``--steps N``: DEM steps timed per case, at least ten exchanges; ``--cases``).
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ import json
 import math
 import os
 import sys
+import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -31,6 +32,7 @@ from colloidem.studies import coupling, polystyrene, stable_dt
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "cases"))
 import clogging_topologies as clog  # noqa: E402
+import pore_backwash as pore  # noqa: E402
 
 
 def cpu_per_step(step: Callable[[int], None], steps: int) -> float:
@@ -39,55 +41,69 @@ def cpu_per_step(step: Callable[[int], None], steps: int) -> float:
     return (time.process_time() - t) / steps
 
 
-def clogging(
-    variant: str,
-) -> tuple[cd.Simulation, cd.Simulation, cd.geometry.Geometry, cd.Water, float, int]:
-    """The full-size staggered chip of study 1 prefilled with the 5 vol % feed: the
-    coupled simulation, the same particles without the fluid, the geometry, the medium,
-    the DEM step (s) and the coupling interval."""
-    v = clog.VARIANTS[variant]
-    water = cd.Water(celsius=20, millimolar=100)
+Case = tuple[cd.Simulation, cd.Simulation, cd.geometry.Geometry, cd.Water, float, int, float]
+
+
+def study_case(name: str) -> Case:
+    """A study's full-size simulation prefilled with its feed: the coupled simulation,
+    the same particles without the fluid, the geometry, the medium, the DEM step (s),
+    the coupling interval and the inlet velocity (m/s). ``name``: ``clogging`` (study 1,
+    staggered chip, DLVO), ``clogging_lubrication`` (with lubrication), ``pore`` (study
+    2, single pore, xDLVO + lubrication)."""
+    d = clog.DIAMETER
     ps = polystyrene("aps", zeta=-37e-3)
     pdms = cd.materials.get("pdms").with_(zeta=-23e-3, young=8.7e6)
-    geom = cd.geometry.microchannel_array(
-        "staggered", wall=pdms, rows=6, passages=4, depth=50e-6, feed_length=80e-6
-    )
-    d = clog.DIAMETER
-    lub = v.get("lubrication")
+    water = cd.Water(celsius=20, millimolar=100)
+    if name.startswith("clogging"):
+        v = clog.VARIANTS["lubrication" if name.endswith("lubrication") else "base"]
+        geom = cd.geometry.microchannel_array(
+            "staggered", wall=pdms, rows=6, passages=4, depth=50e-6, feed_length=80e-6
+        )
+        interactions: cd.DLVO | cd.XDLVO = clog._interactions(v)
+        lub = v.get("lubrication")
+        velocity, feed, d = 4.5e-3, 0.05, clog.DIAMETER
+    else:
+        geom = pore._geometry(quick=False)
+        interactions, lub = pore._interactions(1.0, 1.0), 10e-9
+        velocity, feed, d = 4.5e-3, 0.05, pore.DIAMETER
 
-    def build(dt: float, fluid: bool = True) -> cd.Simulation:
+    def build(dt: float) -> cd.Simulation:
         return cd.Simulation(
             geometry=geom,
             medium=water,
             species=[cd.Species("ps", diameter=d, material=ps)],
-            interactions=clog._interactions(v),
+            interactions=interactions,
             lubrication=None if lub is None else cd.Lubrication(min_gap=lub),
             dt=dt,
             seed=1,
-            fluid_cell=d if fluid else None,
-            coupling=coupling(dt, d, water.viscosity, cell=d) if fluid else None,
+            fluid_cell=5e-6,
+            coupling=coupling(dt, d, water.viscosity, cell=5e-6),
         )
 
-    dt = stable_dt(build, speed=10 * 4.5e-3)
+    dt = stable_dt(build, speed=10 * velocity)
     sim = build(dt)
-    sim.run(
-        cd.Filtration(velocity=4.5e-3, feed_fraction=0.05, duration=2e-5, prefill=True),
-        force=True,
-    )
-    dem = build(dt, fluid=False)
-    dem.add_particles("ps", sim.positions, sim.velocities)
-    every = coupling(dt, d, water.viscosity, cell=d).every
-    return sim, dem, geom, water, dt, every
+    with tempfile.TemporaryDirectory() as tmp:
+        h5 = Path(tmp) / "prefill.h5"
+        sim.run(
+            cd.Filtration(velocity=velocity, feed_fraction=feed, duration=2e-5, prefill=True),
+            output=cd.Output(h5, every=2e-5),
+            force=True,
+        )
+        # the same state without the fluid (adhered pairs overlap beyond what
+        # add_particles accepts, so through the checkpoint)
+        dem = cd.Simulation.from_checkpoint(h5)
+    every = coupling(dt, d, water.viscosity, cell=5e-6).every
+    return sim, dem, geom, water, dt, every, velocity
 
 
-def measure(name: str, variant: str, steps: int) -> dict[str, Any]:
-    sim, dem, geom, water, dt, every = clogging(variant)
+def measure(name: str, steps: int) -> dict[str, Any]:
+    sim, dem, geom, water, dt, every, velocity = study_case(name)
     steps = max(steps, 10 * every)
     sim.step(every)
     dem.step(1)
     t_coupled = cpu_per_step(sim.step, steps)
     t_dem = cpu_per_step(dem.step, steps)
-    fluid = geom.fluid(water, clog.DIAMETER, velocity=4.5e-3)
+    fluid = geom.fluid(water, 5e-6, velocity=velocity)
     fluid.step(every * dt)
     reps = max(3, steps // every)
     t = time.process_time()
@@ -98,7 +114,7 @@ def measure(name: str, variant: str, steps: int) -> dict[str, Any]:
     return {
         "case": name,
         "particles": len(sim),
-        "cells": math.prod(geom.fluid_grid(clog.DIAMETER).cells),
+        "cells": math.prod(geom.fluid_grid(5e-6).cells),
         "dt": dt,
         "every": every,
         "steps": steps,
@@ -115,10 +131,10 @@ def measure(name: str, variant: str, steps: int) -> dict[str, Any]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=2000)
+    ap.add_argument("--cases", nargs="+", default=["clogging", "clogging_lubrication", "pore"])
     args = ap.parse_args()
-    cases = [("clogging, base (DLVO)", "base"), ("clogging, lubrication", "lubrication")]
-    for name, variant in cases:
-        r = measure(name, variant, args.steps)
+    for name in args.cases:
+        r = measure(name, args.steps)
         print(json.dumps(r))
         print(
             f"{name}: {r['particles']} particles, {r['cells']} cells, every {r['every']}: "

@@ -22,9 +22,9 @@
 //! particles between exchanges are harmless). Momentum balance: deposition is the
 //! adjoint of interpolation and S is symmetric, so Σ_c (S b)_c u_c = Σ_c b_c (S u)_c and
 //! Σ_i β_i (u_seen,i − u_p,i) equals the exchange Σ_c K_c V_c (u_c − ⟨u_p⟩_c) the fluid
-//! received (to round-off without smoothing, to the smoothing solve's tolerance 1e-10
-//! with it) at the exchange step, for every drag law: β_i is evaluated from the same
-//! held fields in both places.
+//! received, to round-off with and without smoothing (S is a fixed polynomial of a
+//! symmetric operator, [`crate::smoothing`]), at the exchange step, for every drag law:
+//! β_i is evaluated from the same held fields in both places.
 
 use std::f64::consts::PI;
 

@@ -43,9 +43,12 @@ const PARALLEL_CELLS: usize = 2 * CELL_CHUNK;
 /// Most Chebyshev steps of one smoothing (a smoothing length of about 40 cells).
 const MAX_STEPS: usize = 2000;
 
-/// Bound on the relative residual ‖A ξ_new − ξ_old‖/‖ξ_old‖ of every smoothing (the
-/// integral and the symmetry are kept whatever the residual).
-const SMOOTH_TOLERANCE: f64 = 1e-10;
+/// Bound on the relative residual ‖A ξ_new − ξ_old‖/‖ξ_old‖ of every smoothing. The
+/// integral and the symmetry are exact whatever the residual, so this only sets how
+/// closely the filter follows the exact implicit diffusion: to 1e-6, far below any
+/// modelling difference (30 steps at λ = h instead of 46 for 1e-10; a particle's
+/// smoothed volume then has no negative lobes, measured on the study grid).
+const SMOOTH_TOLERANCE: f64 = 1e-6;
 
 /// Conservative smoothing of the cell field `field` over `length` λ (m, ≥ 0; 0 is a
 /// no-op), `blocked` cells (length `grid.len()`, or empty for none) excluded.
@@ -452,14 +455,12 @@ mod tests {
                     assert_eq!(f[c], before[c]);
                 }
             }
-            // and it solves (I − λ²∇²) ξ_new = ξ_old
+            // and it solves (I − λ²∇²) ξ_new = ξ_old to the bound on ‖r‖/‖ξ_old‖
             let back = reference_apply(&g, 0.25, mask, &f);
-            let residual = back
-                .iter()
-                .zip(&before)
-                .map(|(a, b)| (a - b).abs())
-                .fold(0.0, f64::max);
-            assert!(residual < 1e-9, "{residual}");
+            let norm = |v: &mut dyn Iterator<Item = f64>| v.map(|x| x * x).sum::<f64>().sqrt();
+            let residual = norm(&mut back.iter().zip(&before).map(|(a, b)| a - b))
+                / norm(&mut before.iter().copied());
+            assert!(residual <= SMOOTH_TOLERANCE, "{residual:e}");
         }
         let mut constant = vec![0.3; g.len()];
         smooth(&g, &mut constant, 0.25, &blocked).unwrap();
