@@ -17,10 +17,13 @@
 //!    without it), and the pressure gradient are held.
 //!
 //! At every DEM step ([`FluidCoupling::add_forces`]) a particle feels the drag of the
-//! held fields at its current position and velocity, F = β_i (u_seen,i − u_p) − V_p ∇p_i
-//! (recomputed per step from the grid fields, so insertion, deletion and reordering of
-//! particles between exchanges are harmless). Momentum balance: deposition is the
-//! adjoint of interpolation and S is symmetric, so Σ_c (S b)_c u_c = Σ_c b_c (S u)_c and
+//! held fields at its current velocity, F = β_i (u_seen,i − u_p) − V_p ∇p_i, with β_i,
+//! u_seen,i and ∇p_i taken at the exchange ([`Held`]) as long as the particle stays
+//! within [`HELD_REACH`] of a cell from where it was then (the held fields do not change
+//! between exchanges, so this only drops the interpolation's motion over the interval);
+//! a particle that moved further, or was inserted, or whose index changed (reordering,
+//! deletion), gets them interpolated afresh at its current position. Momentum balance:
+//! deposition is the adjoint of interpolation and S is symmetric, so Σ_c (S b)_c u_c = Σ_c b_c (S u)_c and
 //! Σ_i β_i (u_seen,i − u_p,i) equals the exchange Σ_c K_c V_c (u_c − ⟨u_p⟩_c) the fluid
 //! received, to round-off with and without smoothing (S is a fixed polynomial of a
 //! symmetric operator, [`crate::smoothing`]), at the exchange step, for every drag law:
@@ -64,6 +67,47 @@ pub struct CouplingConfig {
     /// its range (β g up to 2) and are refused with it.
     #[serde(default)]
     pub self_induced_correction: bool,
+}
+
+/// Distance (in cell sizes) a particle may move from where it was at the exchange and
+/// still feel the drag held for it then (1 % of a cell: the trilinear interpolation of
+/// the held fields changes by at most that fraction of a cell's difference).
+pub const HELD_REACH: f64 = 0.01;
+
+/// The drag on one particle held from the exchange: where it was, its drag coefficient,
+/// the fluid velocity it sees and its pressure-gradient force.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Held {
+    x: Vec3,
+    /// β (N s/m).
+    beta: f64,
+    /// u_seen at x (m/s).
+    u_seen: Vec3,
+    /// −V_p ∇p at x (N).
+    pressure: Vec3,
+}
+
+impl Held {
+    /// Values per particle in the checkpoint.
+    const LEN: usize = 10;
+
+    fn drag(&self, v: &Vec3) -> Vec3 {
+        self.beta * (self.u_seen - v)
+    }
+
+    fn to_values(self) -> [f64; Self::LEN] {
+        let (x, u, p) = (self.x, self.u_seen, self.pressure);
+        [x.x, x.y, x.z, self.beta, u.x, u.y, u.z, p.x, p.y, p.z]
+    }
+
+    fn from_values(v: &[f64]) -> Self {
+        Self {
+            x: Vec3::new(v[0], v[1], v[2]),
+            beta: v[3],
+            u_seen: Vec3::new(v[4], v[5], v[6]),
+            pressure: Vec3::new(v[7], v[8], v[9]),
+        }
+    }
 }
 
 /// Particles per parallel task of the per-particle loops (each particle is independent,
@@ -123,6 +167,10 @@ pub struct CoupledFluid {
     k_raw: Vec<f64>,
     // per particle, at the exchange
     beta: Vec<f64>,
+    /// The drag held for each particle index (empty after insertion or deletion).
+    held: Vec<Held>,
+    /// Squared reach of the held drag, m².
+    reach2: f64,
     scratch_beta_v: Vec<Vec3>,
     balance: Option<ExchangeBalance>,
     dropped_volume: f64,
@@ -181,6 +229,11 @@ impl CoupledFluid {
             u_ref: vec![Vec3::zeros(); n],
             k_raw: vec![0.0; n],
             beta: Vec::new(),
+            held: Vec::new(),
+            reach2: {
+                let h = grid.spacing();
+                (HELD_REACH * h.x.min(h.y).min(h.z)).powi(2)
+            },
             scratch_beta_v: Vec::new(),
             balance: None,
             dropped_volume: 0.0,
@@ -263,18 +316,28 @@ impl CoupledFluid {
         }
     }
 
-    /// Drag and pressure-gradient force (N) on particle `i` from the held fields.
-    fn particle_force(&self, view: &CouplingView<'_>, i: usize) -> (Vec3, Vec3) {
-        let x = &view.x[i];
-        let st = Stencil::new(self.solver.grid(), x);
+    /// The drag of particle `i` from the held fields at its current position.
+    fn held_at(&self, view: &CouplingView<'_>, i: usize) -> Held {
+        let x = view.x[i];
+        let st = Stencil::new(self.solver.grid(), &x);
         let a = view.hydrodynamic_radius[i];
         let (beta, _) = self.coefficient(view, i, &st);
-        let drag = beta * (st.interpolate_vec(&self.u_seen) - view.v[i]);
         let grad_p = st.interpolate_vec(&self.grad_p);
-        (
-            drag,
-            pressure_gradient_force(4.0 / 3.0 * PI * a.powi(3), &grad_p),
-        )
+        Held {
+            x,
+            beta,
+            u_seen: st.interpolate_vec(&self.u_seen),
+            pressure: pressure_gradient_force(4.0 / 3.0 * PI * a.powi(3), &grad_p),
+        }
+    }
+
+    /// The drag held for particle `i` if it is still within reach of where it was at
+    /// the exchange, else the drag at its current position.
+    fn held_for(&self, view: &CouplingView<'_>, i: usize) -> Held {
+        match self.held.get(i) {
+            Some(h) if (h.x - view.x[i]).norm_squared() <= self.reach2 => *h,
+            _ => self.held_at(view, i),
+        }
     }
 
     /// Deposits `self.beta` (and β u_p) into K (kg m⁻³ s⁻¹, into `self.exchange`) and the
@@ -372,16 +435,16 @@ impl FluidCoupling for CoupledFluid {
         let exchange = (0..grid.len())
             .map(|c| (u[c] - self.particle_velocity[c]) * (self.exchange[c] * v_cell))
             .sum();
-        let forces: Vec<(Vec3, Vec3)> = (0..n)
+        self.held = (0..n)
             .into_par_iter()
             .with_min_len(PARTICLES_PER_TASK)
-            .map(|i| self.particle_force(view, i))
+            .map(|i| self.held_at(view, i))
             .collect();
         // summed in particle order: the same for any thread count
         let (mut drag, mut pressure_force) = (Vec3::zeros(), Vec3::zeros());
-        for (d, p) in forces {
-            drag += d;
-            pressure_force += p;
+        for (h, v) in self.held.iter().zip(view.v) {
+            drag += h.drag(v);
+            pressure_force += h.pressure;
         }
         self.balance = Some(ExchangeBalance {
             exchange,
@@ -399,8 +462,8 @@ impl FluidCoupling for CoupledFluid {
             .with_min_len(PARTICLES_PER_TASK)
             .for_each(|(i, (f, t))| {
                 let a = view.hydrodynamic_radius[i];
-                let (drag, pressure) = self.particle_force(view, i);
-                *f += drag + pressure;
+                let h = self.held_for(view, i);
+                *f += h.drag(&view.v[i]) + h.pressure;
                 *t -= 8.0 * PI * view.viscosity * a.powi(3) * view.w[i];
             });
     }
@@ -428,6 +491,11 @@ impl FluidCoupling for CoupledFluid {
             "coupling.particles_changed",
             vec![f64::from(u8::from(self.particles_changed))],
         );
+        out.push("coupling.held_count", vec![self.held.len() as f64]);
+        out.push(
+            "coupling.held",
+            self.held.iter().flat_map(|h| h.to_values()).collect(),
+        );
         Some(out)
     }
 
@@ -441,11 +509,21 @@ impl FluidCoupling for CoupledFluid {
             *v = Vec3::new(c[0], c[1], c[2]);
         }
         self.particles_changed = state.get("coupling.particles_changed", 1)?[0] != 0.0;
+        // (checkpoints from before the held drag have none: it is then recomputed)
+        self.held = match state.get("coupling.held_count", 1) {
+            Ok(count) => state
+                .get("coupling.held", Held::LEN * count[0] as usize)?
+                .chunks_exact(Held::LEN)
+                .map(Held::from_values)
+                .collect(),
+            Err(_) => Vec::new(),
+        };
         self.hold_fluid_fields()
     }
 
     fn particles_changed(&mut self) {
         self.particles_changed = true;
+        self.held.clear();
     }
 
     fn fields(&self) -> Option<FluidFields<'_>> {
@@ -570,5 +648,99 @@ mod tests {
                 "{beta:e} vs {expected:e}"
             );
         }
+    }
+
+    /// Between exchanges a particle keeps the drag held for it while it stays within
+    /// reach of where it was; beyond, or after insertion/deletion, it gets the drag at its
+    /// current position. The field varies along z (no-slip walls), so the two differ.
+    #[test]
+    fn held_drag_follows_the_particle_only_within_reach() {
+        let grid = Grid::new(
+            Vec3::zeros(),
+            Vec3::new(40e-6, 20e-6, 10e-6),
+            [8, 4, 4],
+            [false, true, false],
+        )
+        .unwrap();
+        let cfg = FluidConfig::new(grid, 1e-3, 1000.0)
+            .with_boundary(Boundary::PressureOutlet {
+                face: Face::XPlus,
+                pressure: 0.0,
+            })
+            .with_boundary(Boundary::VelocityInlet {
+                face: Face::XMinus,
+                velocity: Schedule::new(vec![0.0], vec![1e-3]).unwrap(),
+            });
+        let coupling = CouplingConfig {
+            every: 1,
+            drag: DragLaw::Stokes,
+            voidage: VoidageMethod::Centre,
+            min_voidage: 0.1,
+            smoothing_length: None,
+            self_induced_correction: false,
+        };
+        let mut c =
+            CoupledFluid::new(FluidSolver::new(cfg, &[]).unwrap(), coupling, 1e-6, 1000.0).unwrap();
+        let mut x = vec![Vec3::new(20e-6, 10e-6, 2e-6), Vec3::new(12e-6, 8e-6, 3e-6)];
+        let (v, w, a, m) = (
+            [Vec3::zeros(); 2],
+            [Vec3::zeros(); 2],
+            [1e-6; 2],
+            [1e-12; 2],
+        );
+        let view = |c: &CoupledFluid, x: &[Vec3]| -> [Vec3; 2] {
+            let view = CouplingView {
+                x,
+                v: &v,
+                w: &w,
+                hydrodynamic_radius: &a,
+                mass: &m,
+                dt: 1e-6,
+                viscosity: 1e-3,
+            };
+            let (mut f, mut t) = (vec![Vec3::zeros(); 2], vec![Vec3::zeros(); 2]);
+            c.add_forces(&view, &mut f, &mut t);
+            [f[0], f[1]]
+        };
+        {
+            let v0 = CouplingView {
+                x: &x,
+                v: &v,
+                w: &w,
+                hydrodynamic_radius: &a,
+                mass: &m,
+                dt: 1e-6,
+                viscosity: 1e-3,
+            };
+            c.exchange(&v0, 0.0).unwrap();
+        }
+        let at_exchange = view(&c, &x);
+        let b = c.last_balance().unwrap();
+        // the forces of the exchange step are the ones balanced (summed in another order)
+        let total = b.drag + b.pressure_force;
+        assert!((at_exchange[0] + at_exchange[1] - total).norm() < 1e-14 * total.norm());
+        let reach = HELD_REACH * 2.5e-6;
+        x[0].z += 0.5 * reach;
+        x[1].z += 0.5e-6;
+        let moved = view(&c, &x);
+        assert_eq!(moved[0], at_exchange[0]);
+        assert!((moved[1] - at_exchange[1]).norm() > 1e-3 * at_exchange[1].norm());
+        let fresh = |c: &CoupledFluid, x: &[Vec3], i: usize| {
+            let view = CouplingView {
+                x,
+                v: &v,
+                w: &w,
+                hydrodynamic_radius: &a,
+                mass: &m,
+                dt: 1e-6,
+                viscosity: 1e-3,
+            };
+            let h = c.held_at(&view, i);
+            h.drag(&v[i]) + h.pressure
+        };
+        assert_eq!(moved[1], fresh(&c, &x, 1));
+        c.particles_changed();
+        assert_eq!(view(&c, &x)[0], fresh(&c, &x, 0));
+        assert_ne!(view(&c, &x)[0], at_exchange[0]);
     }
 }
