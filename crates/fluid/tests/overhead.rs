@@ -63,6 +63,8 @@ fn coupling_overhead_against_the_dem_step() {
     let mut bare = fluid(&case, f, eta, rho_f, dt);
     let (mut force, mut torque) = (vec![Vec3::zeros(); n], vec![Vec3::zeros(); n]);
     let reps = 10;
+    // after an exchange, as in a run: the drag held for each particle
+    coupled.exchange(&view, 0.0).unwrap();
     let t0 = Instant::now();
     for _ in 0..reps {
         coupled.add_forces(&view, &mut force, &mut torque);
