@@ -318,13 +318,17 @@ impl CoupledFluid {
 
     /// The drag of particle `i` from the held fields at its current position.
     fn held_at(&self, view: &CouplingView<'_>, i: usize) -> Held {
-        let x = view.x[i];
-        let st = Stencil::new(self.solver.grid(), &x);
-        let a = view.hydrodynamic_radius[i];
+        let st = Stencil::new(self.solver.grid(), &view.x[i]);
         let (beta, _) = self.coefficient(view, i, &st);
+        self.held_with(view, i, &st, beta)
+    }
+
+    /// The drag of particle `i` with stencil `st` and coefficient `beta` (N s/m).
+    fn held_with(&self, view: &CouplingView<'_>, i: usize, st: &Stencil, beta: f64) -> Held {
+        let a = view.hydrodynamic_radius[i];
         let grad_p = st.interpolate_vec(&self.grad_p);
         Held {
-            x,
+            x: view.x[i],
             beta,
             u_seen: st.interpolate_vec(&self.u_seen),
             pressure: pressure_gradient_force(4.0 / 3.0 * PI * a.powi(3), &grad_p),
@@ -435,10 +439,11 @@ impl FluidCoupling for CoupledFluid {
         let exchange = (0..grid.len())
             .map(|c| (u[c] - self.particle_velocity[c]) * (self.exchange[c] * v_cell))
             .sum();
+        // the coefficients exchanged: the same inputs (u_ref, ε, K_raw) as after the step
         self.held = (0..n)
             .into_par_iter()
             .with_min_len(PARTICLES_PER_TASK)
-            .map(|i| self.held_at(view, i))
+            .map(|i| self.held_with(view, i, &Stencil::new(grid, &view.x[i]), self.beta[i]))
             .collect();
         // summed in particle order: the same for any thread count
         let (mut drag, mut pressure_force) = (Vec3::zeros(), Vec3::zeros());
