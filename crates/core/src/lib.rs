@@ -39,6 +39,7 @@ pub mod interactions;
 pub mod io;
 pub mod materials;
 pub mod neighbor;
+pub mod overlap;
 pub mod particles;
 pub mod profile;
 pub mod properties;

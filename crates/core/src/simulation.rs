@@ -18,6 +18,7 @@ use crate::integrate;
 use crate::interactions::InteractionSpec;
 use crate::materials::Material;
 use crate::neighbor::NeighborList;
+use crate::overlap::CentreHash;
 use crate::particles::ParticleSet;
 use crate::properties::{Water, WaterConfig};
 use crate::species::{Body, Species};
@@ -596,32 +597,22 @@ impl Simulation {
                 });
             }
         }
-        // overlap check against existing and new particles (O(N·M), insertion is rare)
-        let existing: Vec<(Vec3, f64)> = self
-            .particles
-            .x
-            .iter()
-            .cloned()
-            .zip(self.particles.radius.iter().cloned())
-            .collect();
+        // overlap check against existing and new particles
+        let largest = self.particles.radius.iter().fold(a, |m, r| m.max(*r));
+        let mut hash = CentreHash::new(&domain, largest);
+        for (x, r) in self.particles.x.iter().zip(&self.particles.radius) {
+            hash.insert(*x, *r);
+        }
         for (k, x) in positions.iter().enumerate() {
-            let others = existing
-                .iter()
-                .cloned()
-                .chain(positions[..k].iter().map(|y| (*y, a)));
-            for (y, b) in others {
-                let gap = domain.minimum_image(y - x).norm() - a - b;
-                if gap < -OVERLAP_TOLERANCE * a.min(b) {
-                    return Err(Error::Invalid {
-                        parameter: "positions".into(),
-                        reason: format!(
-                            "particle {k} overlaps another by {:e} m (tolerance {:e} m)",
-                            -gap,
-                            OVERLAP_TOLERANCE * a.min(b)
-                        ),
-                    });
-                }
+            if let Some((overlap, allowed)) = hash.first_overlap(x, a, OVERLAP_TOLERANCE) {
+                return Err(Error::Invalid {
+                    parameter: "positions".into(),
+                    reason: format!(
+                        "particle {k} overlaps another by {overlap:e} m (tolerance {allowed:e} m)"
+                    ),
+                });
             }
+            hash.insert(*x, a);
         }
         self.springs.stash(&self.neighbors, &self.particles.id);
         self.neighbors.invalidate();
