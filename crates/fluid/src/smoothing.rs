@@ -33,8 +33,7 @@ use rayon::prelude::*;
 
 use crate::grid::Grid;
 
-/// Cells per block of the parallel loops and reductions (rounded up to whole k-rows);
-/// fixed, so the sums are the same for any thread count.
+/// Cells per block of the parallel passes (rounded up to whole k-rows).
 const CELL_CHUNK: usize = 4096;
 
 /// Cells from which the smoothing runs in parallel.
@@ -62,7 +61,7 @@ pub fn smooth_vec(grid: &Grid, field: &mut [Vec3], length: f64, blocked: &[bool]
 }
 
 /// The operator A = I − λ² ∇²_h of one grid, length and set of blocked cells, with the
-/// scratch of its conjugate-gradient solves.
+/// buffers of its Chebyshev solves.
 pub struct Smoother {
     cells: [usize; 3],
     /// Zero length: smoothing is the identity.
