@@ -21,13 +21,6 @@ D = 5e-6
 PDMS = cd.materials.get("pdms").with_(zeta=-23e-3, young=8.7e6)
 ROOT = Path(__file__).resolve().parents[1]
 
-#: Protocol columns that are window means of the fluid's running sums: the resumed run's
-#: fluid restarts its sums at 0 and the window adds the stored partial sums back, so these
-#: agree to the rounding of a difference of sums over the whole run (≈ 1e-16 × the number
-#: of fluid steps in the run over those in the window, a few hundred here), not bit for bit.
-WINDOW_MEANS = ("pressure_drop", "superficial_velocity")
-
-
 def pore_sim() -> cd.Simulation:
     geom = cd.geometry.single_pore(
         15e-6, 30e-6, 20e-6, wall=PDMS, pitch=35e-6, upstream=30e-6, downstream=15e-6
@@ -61,11 +54,9 @@ def assert_same_state(a: cd.Simulation, b: cd.Simulation) -> None:
 def assert_same_rows(a: Path, b: Path) -> None:
     ta, tb = cd.open(a).protocol, cd.open(b).protocol
     assert sorted(ta) == sorted(tb)
+    # bit for bit, the window means too: the fluid's running sums are in the checkpoint
     for key in ta:
-        if key in WINDOW_MEANS:
-            np.testing.assert_allclose(ta[key], tb[key], rtol=1e-12, err_msg=key)
-        else:
-            np.testing.assert_array_equal(ta[key], tb[key], err_msg=key)
+        np.testing.assert_array_equal(ta[key], tb[key], err_msg=key)
 
 
 def test_stopped_coupled_filtration_resumes_to_the_same_run(tmp_path: Path) -> None:

@@ -157,20 +157,12 @@ class _Window:
     def start(self, sim: Simulation) -> None:
         self.last = sim.fluid_observables()
 
-    #: The fluid's running sums a window is the difference of.
-    SUMS: ClassVar[tuple[str, ...]] = ("steps", "pressure_drop_sum", "superficial_velocity_sum")
-
-    def partial(self, sim: Simulation) -> dict[str, float]:
-        """The sums over the fluid steps of the window so far."""
-        obs, prev = sim.fluid_observables() or {}, self.last or {}
-        return {k: obs.get(k, 0.0) - prev.get(k, 0.0) for k in self.SUMS}
-
     @classmethod
-    def resumed(cls, partial: dict[str, float] | None) -> _Window:
-        """The window continued on a restored fluid, whose running sums restart at 0: its
-        ``last`` is minus the partial sums, so the next row averages the whole window."""
+    def resumed(cls, start: dict[str, float] | None) -> _Window:
+        """The window continued on a restored fluid (whose running sums are restored with
+        it): ``start`` is the sums at the window's start, as :meth:`start` read them."""
         w = cls()
-        w.last = {k: -float(v) for k, v in (partial or {}).items()}
+        w.last = None if start is None else {k: float(v) for k, v in start.items()}
         return w
 
     def row(self, sim: Simulation) -> dict[str, tuple[float, str]]:
@@ -321,7 +313,7 @@ class Filtration(Protocol):
             "t0": self.t0,
             "every": self.every,
             "species": getattr(self, "_species", None),
-            "window": None if sim is None else self._window.partial(sim),
+            "window": None if sim is None else self._window.last,
         }
 
     def restore(self, state: dict[str, Any]) -> None:
@@ -501,7 +493,7 @@ class Backwash(Protocol):
             "every": self.every,
             "n0": self.n0,
             "history": self.history,
-            "window": None if sim is None else self._window.partial(sim),
+            "window": None if sim is None else self._window.last,
         }
 
     def restore(self, state: dict[str, Any]) -> None:

@@ -496,6 +496,10 @@ impl FluidCoupling for CoupledFluid {
             "coupling.particles_changed",
             vec![f64::from(u8::from(self.particles_changed))],
         );
+        out.push(
+            "coupling.window",
+            vec![self.window.0 as f64, self.window.1, self.window.2],
+        );
         out.push("coupling.held_count", vec![self.held.len() as f64]);
         out.push(
             "coupling.held",
@@ -514,7 +518,11 @@ impl FluidCoupling for CoupledFluid {
             *v = Vec3::new(c[0], c[1], c[2]);
         }
         self.particles_changed = state.get("coupling.particles_changed", 1)?[0] != 0.0;
-        // (checkpoints from before the held drag have none: it is then recomputed)
+        // (checkpoints from before the running sums and the held drag have none: the
+        // sums then restart and the drag is recomputed)
+        if let Ok(w) = state.get("coupling.window", 3) {
+            self.window = (w[0] as u64, w[1], w[2]);
+        }
         self.held = match state.get("coupling.held_count", 1) {
             Ok(count) => state
                 .get("coupling.held", Held::LEN * count[0] as usize)?
