@@ -21,6 +21,7 @@ D = 5e-6
 PDMS = cd.materials.get("pdms").with_(zeta=-23e-3, young=8.7e6)
 ROOT = Path(__file__).resolve().parents[1]
 
+
 def pore_sim() -> cd.Simulation:
     geom = cd.geometry.single_pore(
         15e-6, 30e-6, 20e-6, wall=PDMS, pitch=35e-6, upstream=30e-6, downstream=15e-6
