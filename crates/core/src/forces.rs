@@ -13,10 +13,10 @@ use rayon::prelude::*;
 use crate::Vec3;
 use crate::colloid::lubrication::Lubrication;
 use crate::colloid::table::ForceTable;
-use crate::contact::hertz::{HertzPair, NormalForce};
+use crate::contact::hertz::HertzPair;
+use crate::contact::kernel::{ContactForces, ContactKernel, Normal};
 use crate::contact::multi_hertz::MultiHertz;
-use crate::contact::rolling::{default_regularisation, rolling_torque};
-use crate::contact::tangential::{contact_velocity, tangential_force};
+use crate::contact::tangential::contact_velocity;
 use crate::domain::Domain;
 use crate::neighbor::NeighborList;
 use crate::particles::ParticleSet;
@@ -36,9 +36,29 @@ pub struct PairModel {
     pub colloid: Option<ForceTable>,
     /// Squeeze-film damper (None: off).
     pub lubrication: Option<Lubrication>,
+    /// The constants of `hertz` for the contact loop.
+    kernel: ContactKernel,
 }
 
 impl PairModel {
+    /// The model of a pair kind whose bodies have the effective moment of inertia
+    /// I* = I_a I_b/(I_a + I_b) (`inertia_eff`, kg m²; I_a for a wall).
+    pub fn new(
+        hertz: HertzPair,
+        multi_hertz: Option<MultiHertz>,
+        colloid: Option<ForceTable>,
+        lubrication: Option<Lubrication>,
+        inertia_eff: f64,
+    ) -> Self {
+        Self {
+            kernel: ContactKernel::new(&hertz, inertia_eff),
+            hertz,
+            multi_hertz,
+            colloid,
+            lubrication,
+        }
+    }
+
     /// Largest gap at which the pair interacts, m.
     pub fn range(&self) -> f64 {
         let c = self.colloid.as_ref().map_or(0.0, |t| t.cutoff());
@@ -269,7 +289,7 @@ fn multi_hertz_contact(
     contact_distance: f64,
     overlap: f64,
     approach: f64,
-) -> (NormalForce, (f64, f64)) {
+) -> Normal {
     let h = &model.hertz;
     let r = contact_distance - overlap;
     let elastic = mh.force(r);
@@ -277,24 +297,18 @@ fn multi_hertz_contact(
     let gamma = -2.0 * (5.0f64 / 6.0).sqrt() * h.beta * (stiffness * h.m_eff).sqrt();
     let k_t = stiffness * 4.0 * h.g_eff / h.y_eff;
     let gamma_t = -2.0 * (5.0f64 / 6.0).sqrt() * h.beta * (k_t * h.m_eff).sqrt();
-    let damping = gamma * approach;
-    let normal = NormalForce {
-        total: elastic + damping,
+    Normal {
+        total: elastic + gamma * approach,
         elastic,
-        damping,
-        stiffness: if overlap > 0.0 {
-            elastic / overlap
-        } else {
-            0.0
-        },
-        gamma,
-    };
-    (normal, (k_t, gamma_t))
+        k_t,
+        gamma_t,
+    }
 }
 
-/// Contact of two bodies seen from body `a` (canonical order).
+/// Contact of two bodies seen from body `a` (canonical order): unit normal `n` from a to
+/// b, `gap` < 0, velocities, angular velocities, radii (b: ∞ for a wall), spring `xi`.
 #[allow(clippy::too_many_arguments)]
-#[inline]
+#[inline(always)]
 fn contact_force(
     model: &PairModel,
     n: &Vec3,
@@ -302,13 +316,9 @@ fn contact_force(
     (va, vb): (&Vec3, &Vec3),
     (wa, wb): (&Vec3, &Vec3),
     (ra, rb): (f64, f64),
-    (ia, ib): (f64, f64),
     xi: &mut Vec3,
     dt: f64,
-) -> (Vec3, Vec3, Vec3) {
-    // centre distance at touching shells: a_a + a_b, or a for a wall
-    let contact_distance = if rb.is_finite() { ra + rb } else { ra };
-    // returns (force on a, tangential force on a, rolling torque on a)
+) -> ContactForces {
     let overlap = -gap;
     let arm_a = ra - 0.5 * overlap;
     let arm_b = if rb.is_finite() {
@@ -317,21 +327,17 @@ fn contact_force(
         0.0
     };
     let (approach, v_t) = contact_velocity(va, vb, wa, wb, arm_a, arm_b, n);
-    let (normal, (k_t, gamma_t)) = match &model.multi_hertz {
-        None => model.hertz.normal_and_tangential(overlap, approach),
-        Some(mh) => multi_hertz_contact(model, mh, contact_distance, overlap, approach),
+    let normal = match &model.multi_hertz {
+        None => model.kernel.hertz(overlap, approach),
+        Some(mh) => {
+            // centre distance at touching shells: a_a + a_b, or a for a wall
+            let contact_distance = if rb.is_finite() { ra + rb } else { ra };
+            multi_hertz_contact(model, mh, contact_distance, overlap, approach)
+        }
     };
-    let cap = model.hertz.friction * normal.total.max(0.0);
-    let f_t = tangential_force(xi, n, &v_t, k_t, gamma_t, cap, dt);
-    let (mu_r, r_eff) = (model.hertz.rolling_friction, model.hertz.r_eff);
-    let inertia = if ib.is_finite() {
-        ia * ib / (ia + ib)
-    } else {
-        ia
-    };
-    let w_reg = default_regularisation(mu_r, normal.elastic, r_eff, inertia, dt);
-    let m_r = rolling_torque(&(wa - wb), n, mu_r, normal.elastic, r_eff, w_reg);
-    (-normal.total * n + f_t, f_t, m_r)
+    model
+        .kernel
+        .friction(&normal, n, &v_t, &(wa - wb), xi, dt)
 }
 
 fn find_keyed(springs: &[KeyedSpring], key: (u64, u64)) -> Vec3 {
@@ -356,14 +362,15 @@ fn pair_forces(
 ) -> Option<PairOutput> {
     let d = ctx.domain.minimum_image(p.x[j] - p.x[i]);
     let r2 = d.norm_squared();
+    let (radius_i, radius_j) = (p.radius[i], p.radius[j]);
     // cheap rejection of the skin entries, with a margin so that the exact test decides
-    let reach = p.radius[i] + p.radius[j] + ctx.range;
+    let reach = radius_i + radius_j + ctx.range;
     if r2 > reach * reach * (1.0 + 1e-9) {
         *xi = Vec3::zeros();
         return None;
     }
     let r = r2.sqrt();
-    let gap = r - p.radius[i] - p.radius[j];
+    let gap = r - radius_i - radius_j;
     let (si, sj) = (p.species[i] as usize, p.species[j] as usize);
     let (lo, hi) = if si <= sj { (si, sj) } else { (sj, si) };
     let model = &ctx.pair_models[lo * ctx.n_species + hi];
@@ -371,11 +378,13 @@ fn pair_forces(
         *xi = Vec3::zeros();
         return None;
     }
+    // unit normal from i to j, one division
+    let n_ij = d * (1.0 / r);
     // canonical frame: a = lower id
     let i_is_a = p.id[i] < p.id[j];
     let (a, b) = if i_is_a { (i, j) } else { (j, i) };
-    let n_ab = if i_is_a { d / r } else { -d / r };
     let sign = if i_is_a { 1.0 } else { -1.0 };
+    let n_ab = sign * n_ij;
     let mut f_a = Vec3::zeros();
     if let Some(table) = &model.colloid {
         f_a -= table.force(gap) * n_ab;
@@ -386,23 +395,23 @@ fn pair_forces(
             None => *xi,
             Some(list) => find_keyed(list, pair_key(p.id[i], p.id[j])),
         };
-        let (f_c, f_t, m_r) = contact_force(
+        let c = contact_force(
             model,
             &n_ab,
             gap,
             (&p.v[a], &p.v[b]),
             (&p.w[a], &p.w[b]),
             (p.radius[a], p.radius[b]),
-            (p.inertia[a], p.inertia[b]),
             &mut spring,
             ctx.dt,
         );
         *xi = spring;
-        f_a += f_c;
+        f_a += c.force;
         // torque on k: arm_k n_ab × F_t,a + sign_k M_r,a (SPEC §1.2–1.3)
-        let m = n_ab.cross(&f_t);
-        out.torque_first = (p.radius[i] + 0.5 * gap) * m + sign * m_r;
-        out.torque_second = (p.radius[j] + 0.5 * gap) * m + (-sign) * m_r;
+        let m = n_ab.cross(&c.tangential);
+        let m_r = sign * c.rolling;
+        out.torque_first = (radius_i + 0.5 * gap) * m + m_r;
+        out.torque_second = (radius_j + 0.5 * gap) * m - m_r;
         out.overlap = -gap;
     } else {
         *xi = Vec3::zeros();
@@ -412,7 +421,7 @@ fn pair_forces(
     {
         lubricated.push(LubricatedPair::new(
             j,
-            d / r,
+            n_ij,
             lub.coefficient(gap),
             (p.mass[i], p.mass[j]),
             ctx.dt,
@@ -451,21 +460,20 @@ fn wall_and_body_forces(
                 let key = wall_key(w, k);
                 let mut xi = find(&out.wall_previous, key);
                 let zero = Vec3::zeros();
-                let (f_c, f_t, m_r) = contact_force(
+                let c = contact_force(
                     model,
                     &n,
                     gap,
                     (&p.v[i], &zero),
                     (&p.w[i], &zero),
                     (p.radius[i], f64::INFINITY),
-                    (p.inertia[i], f64::INFINITY),
                     &mut xi,
                     ctx.dt,
                 );
-                *force += f_c;
+                *force += c.force;
                 // keys grow with (wall, contact): the list stays sorted
                 springs.push(History { key, xi });
-                *torque += (p.radius[i] + 0.5 * gap) * n.cross(&f_t) + m_r;
+                *torque += (p.radius[i] + 0.5 * gap) * n.cross(&c.tangential) + c.rolling;
             }
             if let Some(lub) = &model.lubrication
                 && gap <= lub.range()

@@ -243,12 +243,18 @@ fn pair_model(
             });
         }
     };
-    Ok(PairModel {
+    // I* = I_a I_b/(I_a + I_b) (the rolling law's regularisation, SPEC §1.3); I_a at a wall
+    let inertia_eff = match b {
+        Some(b) => a.inertia() * b.inertia() / (a.inertia() + b.inertia()),
+        None => a.inertia(),
+    };
+    Ok(PairModel::new(
         hertz,
         multi_hertz,
         colloid,
         lubrication,
-    })
+        inertia_eff,
+    ))
 }
 
 /// Stiffness (N/m) that bounds an explicit step for a colloid law: the largest

@@ -2,6 +2,7 @@
 //! spring with Coulomb cap, rolling friction, and the multi-Hertz law of soft microgels.
 
 pub mod hertz;
+pub mod kernel;
 pub mod multi_hertz;
 pub mod rolling;
 pub mod tangential;

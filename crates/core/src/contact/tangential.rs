@@ -67,22 +67,25 @@ pub fn tangential_force(
     cap: f64,
     dt: f64,
 ) -> Vec3 {
-    let length = xi.norm();
+    // 1. project and rescale to the previous length: one √ of the squared-length ratio
+    let length2 = xi.norm_squared();
     let in_plane = *xi - xi.dot(normal) * normal;
-    let in_plane_length = in_plane.norm();
-    *xi = if in_plane_length > 0.0 {
-        in_plane * (length / in_plane_length)
+    let in_plane2 = in_plane.norm_squared();
+    let rescale = if in_plane2 > 0.0 {
+        (length2 / in_plane2).sqrt()
     } else {
-        Vec3::zeros()
+        0.0
     };
-    *xi += v_t * dt;
+    // 2., 3.
+    *xi = in_plane * rescale + v_t * dt;
     let force = -k_t * *xi - gamma_t * v_t;
-    let magnitude = force.norm();
-    if magnitude <= cap {
+    // 4. compared squared: the √ only for a sliding contact
+    let magnitude2 = force.norm_squared();
+    if magnitude2 <= cap * cap {
         return force;
     }
-    let capped = force * (cap / magnitude);
-    *xi = -(capped + gamma_t * v_t) / k_t;
+    let capped = force * (cap / magnitude2.sqrt());
+    *xi = (capped + gamma_t * v_t) * (-1.0 / k_t);
     capped
 }
 
