@@ -60,6 +60,7 @@ impl PairModel {
     }
 
     /// Largest gap at which the pair interacts, m.
+    #[inline]
     pub fn range(&self) -> f64 {
         let c = self.colloid.as_ref().map_or(0.0, |t| t.cutoff());
         let l = self.lubrication.as_ref().map_or(0.0, |l| l.range());
@@ -98,6 +99,8 @@ pub struct LubricatedPair {
     /// Decay e^{−c h/m*} of the relative normal velocity over h = dt/2 (computed here, in
     /// the parallel loop, once for the two half-step sweeps that use this pair).
     pub decay: f64,
+    /// Relaxation time m*/c of the damper, s (the quasi-steady speed is a m*/c).
+    pub relaxation: f64,
 }
 
 impl LubricatedPair {
@@ -120,21 +123,35 @@ impl LubricatedPair {
             inv_mass,
             m_eff,
             decay: (-x).exp(),
+            relaxation: m_eff / coefficient,
         }
     }
 }
+
+/// Particles per block of the lubrication sweep ([`crate::integrate::lubricate`]): a pair
+/// whose two particles lie in the same block of consecutive indices (or a wall pair) is
+/// swept with its block, the blocks in parallel; the pairs across blocks after them. A
+/// fixed number, so the sweep order — and the result — is the same for any thread count.
+pub const LUBRICATION_BLOCK: usize = 1024;
 
 /// Per-particle outputs of the loop.
 #[derive(Clone, Debug, Default)]
 pub struct ParticleOutput {
     /// Lubricated pairs with a larger index (owned by the lower index; normal from this
-    /// particle to the partner) and walls, for the implicit update.
+    /// particle to the partner; ascending partner index) and walls, for the implicit update.
     pub lubricated: Vec<LubricatedPair>,
+    /// `lubricated[..split]`: the pairs within this particle's [`LUBRICATION_BLOCK`];
+    /// `lubricated[split..pairs]` those across blocks; `lubricated[pairs..]` the walls.
+    lubricated_split: (usize, usize),
     /// Number of contacts (overlap > 0).
     pub contacts: u32,
     /// Largest overlap of this particle's contacts as a fraction of its radius (a state
     /// far beyond elastic contact means the step is too large).
     pub max_overlap_ratio: f64,
+    /// Largest overlap of this particle's contacts, m (the ratio's numerator: dividing
+    /// once at the end gives the same ratio, division by a positive radius being
+    /// monotonic).
+    max_overlap: f64,
     /// The wall springs of the previous step while the new ones are computed.
     wall_previous: Vec<History>,
     /// Scratch buffer of the wall queries.
@@ -142,13 +159,47 @@ pub struct ParticleOutput {
 }
 
 impl ParticleOutput {
-    /// Counts a contact of overlap `overlap` (m; none when ≤ 0) of a particle of radius `radius`.
+    /// Counts a contact of overlap `overlap` (m; none when ≤ 0).
     #[inline(always)]
-    fn record(&mut self, overlap: f64, radius: f64) {
+    fn record(&mut self, overlap: f64) {
         if overlap > 0.0 {
             self.contacts += 1;
-            self.max_overlap_ratio = self.max_overlap_ratio.max(overlap / radius);
+            self.max_overlap = self.max_overlap.max(overlap);
         }
+    }
+
+    /// Marks the end of the particle pairs of `lubricated` (the walls come next) of
+    /// particle `i`, and where its pairs leave its block.
+    fn split_lubricated(&mut self, i: usize) {
+        let block_end = (i / LUBRICATION_BLOCK + 1) * LUBRICATION_BLOCK;
+        let split = self.lubricated.partition_point(|lp| lp.other < block_end);
+        self.lubricated_split = (split, self.lubricated.len());
+    }
+
+    /// The lubricated pairs swept with this particle's block: its pairs within the block,
+    /// then its walls (see [`LUBRICATION_BLOCK`]).
+    pub(crate) fn lubricated_in_block(&self) -> impl Iterator<Item = &LubricatedPair> {
+        let (split, pairs) = self.lubricated_split;
+        self.lubricated[..split].iter().chain(&self.lubricated[pairs..])
+    }
+
+    /// The lubricated pairs across blocks, swept after all blocks.
+    pub(crate) fn lubricated_across_blocks(&self) -> &[LubricatedPair] {
+        let (split, pairs) = self.lubricated_split;
+        &self.lubricated[split..pairs]
+    }
+
+    /// Starts the counts of an evaluation.
+    fn reset(&mut self) {
+        self.contacts = 0;
+        self.max_overlap = 0.0;
+    }
+
+    /// Sets [`Self::max_overlap_ratio`] once every contact of a particle of radius
+    /// `radius` is recorded, and returns it.
+    fn finish(&mut self, radius: f64) -> f64 {
+        self.max_overlap_ratio = self.max_overlap / radius;
+        self.max_overlap_ratio
     }
 }
 
@@ -347,6 +398,117 @@ fn find_keyed(springs: &[KeyedSpring], key: (u64, u64)) -> Vec3 {
     }
 }
 
+/// What the pair loop needs of the box and the interaction reach, set once per evaluation.
+#[derive(Clone, Copy, Debug)]
+struct Near {
+    /// Box length along each periodic axis, 0 along the others.
+    length: [f64; 3],
+    /// Half of it, ∞ along non-periodic axes.
+    half: [f64; 3],
+    /// (2 a_max + largest range)² with a margin of 1e-9 relative, m²: no pair beyond
+    /// interacts.
+    reach2: f64,
+}
+
+impl Near {
+    fn new(ctx: &ForceContext<'_>, p: &ParticleSet) -> Self {
+        let (lo, hi, periodic) = (ctx.domain.lo, ctx.domain.hi, ctx.domain.periodic);
+        let length = std::array::from_fn(|k| if periodic[k] { hi[k] - lo[k] } else { 0.0 });
+        let half = std::array::from_fn(|k| {
+            if periodic[k] {
+                0.5 * (hi[k] - lo[k])
+            } else {
+                f64::INFINITY
+            }
+        });
+        let a_max = p.radius.iter().copied().fold(0.0, f64::max);
+        let reach = 2.0 * a_max + ctx.range;
+        Self {
+            length,
+            half,
+            reach2: reach * reach * (1.0 + 1e-9),
+        }
+    }
+
+    /// The nearest periodic image of the separation `d` of two wrapped positions (each
+    /// component within one box length): the same values as [`Domain::minimum_image`],
+    /// with one branch-free shift per axis (x − L·1, x − L·0 = x and x − L·(−1) = x + L
+    /// are exact).
+    #[inline(always)]
+    fn image(&self, mut d: Vec3) -> Vec3 {
+        for k in 0..3 {
+            let shift = f64::from(u8::from(d[k] > self.half[k])) - f64::from(u8::from(d[k] < -self.half[k]));
+            d[k] -= self.length[k] * shift;
+        }
+        d
+    }
+}
+
+/// Unit normal from i to j, gap (m) and model of the pair (i, j); None when the pair is
+/// out of range (as every force of it: the one test of [`compute`] and
+/// [`lubricated_pairs`]).
+#[inline(always)]
+fn pair_geometry<'c>(
+    (i, j): (usize, usize),
+    p: &ParticleSet,
+    ctx: &ForceContext<'c>,
+    near: &Near,
+) -> Option<(Vec3, f64, &'c PairModel)> {
+    let d = near.image(p.x[j] - p.x[i]);
+    let r2 = d.norm_squared();
+    // cheap rejection of the skin entries (positions only), the exact test decides below
+    if r2 > near.reach2 {
+        return None;
+    }
+    let r = r2.sqrt();
+    let gap = r - p.radius[i] - p.radius[j];
+    let (si, sj) = (p.species[i] as usize, p.species[j] as usize);
+    let (lo, hi) = if si <= sj { (si, sj) } else { (sj, si) };
+    let model = &ctx.pair_models[lo * ctx.n_species + hi];
+    if gap > model.range() || r == 0.0 {
+        return None;
+    }
+    // one division
+    Some((d * (1.0 / r), gap, model))
+}
+
+/// The lubricated pair (i, j) at unit normal `n_ij` and gap `gap`, if in range.
+#[inline(always)]
+fn lubricated_pair(
+    (i, j): (usize, usize),
+    p: &ParticleSet,
+    model: &PairModel,
+    (n_ij, gap): (Vec3, f64),
+    dt: f64,
+) -> Option<LubricatedPair> {
+    let lub = model.lubrication.as_ref()?;
+    (gap <= lub.range()).then(|| {
+        LubricatedPair::new(
+            j,
+            n_ij,
+            lub.coefficient(gap),
+            (p.mass[i], p.mass[j]),
+            dt,
+        )
+    })
+}
+
+/// The lubricated pair of particle `i` with a wall contact `c` in range of `model`.
+#[inline(always)]
+fn lubricated_wall(i: usize, p: &ParticleSet, model: &PairModel, c: &WallContact, dt: f64) -> Option<LubricatedPair> {
+    let lub = model.lubrication.as_ref()?;
+    let gap = c.distance - p.radius[i];
+    (gap <= lub.range()).then(|| {
+        LubricatedPair::new(
+            usize::MAX,
+            c.normal,
+            lub.coefficient(gap),
+            (p.mass[i], f64::INFINITY),
+            dt,
+        )
+    })
+}
+
 /// Evaluates the pair (i, j > i) of the half list: contact (in the canonical frame of the
 /// lower id, so that the spring is frame-independent) and colloid forces, with the spring
 /// `xi` of its slot updated in place (or taken from `pending` on new lists), and the
@@ -356,30 +518,15 @@ fn pair_forces(
     (i, j): (usize, usize),
     p: &ParticleSet,
     ctx: &ForceContext<'_>,
+    near: &Near,
     xi: &mut Vec3,
     pending: Option<&[KeyedSpring]>,
     lubricated: &mut Vec<LubricatedPair>,
 ) -> Option<PairOutput> {
-    let d = ctx.domain.minimum_image(p.x[j] - p.x[i]);
-    let r2 = d.norm_squared();
-    let (radius_i, radius_j) = (p.radius[i], p.radius[j]);
-    // cheap rejection of the skin entries, with a margin so that the exact test decides
-    let reach = radius_i + radius_j + ctx.range;
-    if r2 > reach * reach * (1.0 + 1e-9) {
+    let Some((n_ij, gap, model)) = pair_geometry((i, j), p, ctx, near) else {
         *xi = Vec3::zeros();
         return None;
-    }
-    let r = r2.sqrt();
-    let gap = r - radius_i - radius_j;
-    let (si, sj) = (p.species[i] as usize, p.species[j] as usize);
-    let (lo, hi) = if si <= sj { (si, sj) } else { (sj, si) };
-    let model = &ctx.pair_models[lo * ctx.n_species + hi];
-    if gap > model.range() || r == 0.0 {
-        *xi = Vec3::zeros();
-        return None;
-    }
-    // unit normal from i to j, one division
-    let n_ij = d * (1.0 / r);
+    };
     // canonical frame: a = lower id
     let i_is_a = p.id[i] < p.id[j];
     let (a, b) = if i_is_a { (i, j) } else { (j, i) };
@@ -410,22 +557,14 @@ fn pair_forces(
         // torque on k: arm_k n_ab × F_t,a + sign_k M_r,a (SPEC §1.2–1.3)
         let m = n_ab.cross(&c.tangential);
         let m_r = sign * c.rolling;
-        out.torque_first = (radius_i + 0.5 * gap) * m + m_r;
-        out.torque_second = (radius_j + 0.5 * gap) * m - m_r;
+        out.torque_first = (p.radius[i] + 0.5 * gap) * m + m_r;
+        out.torque_second = (p.radius[j] + 0.5 * gap) * m - m_r;
         out.overlap = -gap;
     } else {
         *xi = Vec3::zeros();
     }
-    if let Some(lub) = &model.lubrication
-        && gap <= lub.range()
-    {
-        lubricated.push(LubricatedPair::new(
-            j,
-            n_ij,
-            lub.coefficient(gap),
-            (p.mass[i], p.mass[j]),
-            ctx.dt,
-        ));
+    if let Some(lp) = lubricated_pair((i, j), p, model, (n_ij, gap), ctx.dt) {
+        lubricated.push(lp);
     }
     out.force = sign * f_a;
     Some(out)
@@ -456,7 +595,7 @@ fn wall_and_body_forces(
             }
             if gap < 0.0 {
                 out.contacts += 1;
-                out.max_overlap_ratio = out.max_overlap_ratio.max(-gap / p.radius[i]);
+                out.max_overlap = out.max_overlap.max(-gap);
                 let key = wall_key(w, k);
                 let mut xi = find(&out.wall_previous, key);
                 let zero = Vec3::zeros();
@@ -475,16 +614,8 @@ fn wall_and_body_forces(
                 springs.push(History { key, xi });
                 *torque += (p.radius[i] + 0.5 * gap) * n.cross(&c.tangential) + c.rolling;
             }
-            if let Some(lub) = &model.lubrication
-                && gap <= lub.range()
-            {
-                out.lubricated.push(LubricatedPair::new(
-                    usize::MAX,
-                    n,
-                    lub.coefficient(gap),
-                    (p.mass[i], f64::INFINITY),
-                    ctx.dt,
-                ));
+            if let Some(lp) = lubricated_wall(i, p, model, c, ctx.dt) {
+                out.lubricated.push(lp);
             }
         }
     }
@@ -504,7 +635,7 @@ const CHUNK: usize = 256;
 fn pairs_into_slots(
     (lo, hi): (usize, usize),
     p: &ParticleSet,
-    ctx: &ForceContext<'_>,
+    (ctx, near): (&ForceContext<'_>, &Near),
     pending: Option<&[KeyedSpring]>,
     xi: &mut [Vec3],
     slots: &mut [PairOutput],
@@ -522,12 +653,14 @@ fn pairs_into_slots(
                     (i, j as usize),
                     p,
                     ctx,
+                    near,
                     &mut xi[s],
                     pending,
                     &mut out.lubricated,
                 )
                 .unwrap_or_default();
             }
+            out.split_lubricated(i);
         }
         return;
     }
@@ -537,8 +670,8 @@ fn pairs_into_slots(
     let (slots_lo, slots_hi) = slots.split_at_mut(cut);
     let (out_lo, out_hi) = outputs.split_at_mut(mid - lo);
     rayon::join(
-        || pairs_into_slots((lo, mid), p, ctx, pending, xi_lo, slots_lo, out_lo),
-        || pairs_into_slots((mid, hi), p, ctx, pending, xi_hi, slots_hi, out_hi),
+        || pairs_into_slots((lo, mid), p, (ctx, near), pending, xi_lo, slots_lo, out_lo),
+        || pairs_into_slots((mid, hi), p, (ctx, near), pending, xi_hi, slots_hi, out_hi),
     );
 }
 
@@ -581,12 +714,13 @@ pub fn compute(
     let mut f = std::mem::take(&mut p.f);
     let mut t = std::mem::take(&mut p.t);
     let state: &ParticleSet = p;
+    let near = Near::new(ctx, state);
     let worst = if n >= PARALLEL_THRESHOLD && rayon::current_num_threads() > 1 {
         buffer.resize(nslots, PairOutput::default());
         pairs_into_slots(
             (0, n),
             state,
-            ctx,
+            (ctx, &near),
             pending_ref,
             &mut xi[..nslots],
             &mut buffer[..nslots],
@@ -601,32 +735,29 @@ pub fn compute(
             .with_min_len(CHUNK)
             .map(|(i, (((fi, ti), out), walls))| {
                 let (mut force, mut torque) = (Vec3::zeros(), Vec3::zeros());
-                out.contacts = 0;
-                out.max_overlap_ratio = 0.0;
-                let radius = state.radius[i];
+                out.reset();
                 for &s in ctx.neighbors.lower_neighbors(i).1 {
                     let po = &slots[s as usize];
                     force -= po.force;
                     torque += po.torque_second;
-                    out.record(po.overlap, radius);
+                    out.record(po.overlap);
                 }
                 for po in &slots[half[i] as usize..half[i + 1] as usize] {
                     force += po.force;
                     torque += po.torque_first;
-                    out.record(po.overlap, radius);
+                    out.record(po.overlap);
                 }
                 wall_and_body_forces(i, state, ctx, out, walls, (&mut force, &mut torque));
                 *fi = force;
                 *ti = torque;
-                out.max_overlap_ratio
+                out.finish(state.radius[i])
             })
             .reduce(|| 0.0, f64::max)
     } else {
         for ((fi, ti), out) in f.iter_mut().zip(t.iter_mut()).zip(outputs.iter_mut()) {
             *fi = Vec3::zeros();
             *ti = Vec3::zeros();
-            out.contacts = 0;
-            out.max_overlap_ratio = 0.0;
+            out.reset();
         }
         let mut worst = 0.0f64;
         for i in 0..n {
@@ -636,18 +767,26 @@ pub fn compute(
             for (k, &j) in ctx.neighbors.upper_neighbors(i).iter().enumerate() {
                 let j = j as usize;
                 let s = first + k;
-                if let Some(po) =
-                    pair_forces((i, j), state, ctx, &mut xi[s], pending_ref, &mut lubricated)
+                if let Some(po) = pair_forces(
+                    (i, j),
+                    state,
+                    ctx,
+                    &near,
+                    &mut xi[s],
+                    pending_ref,
+                    &mut lubricated,
+                )
                 {
                     f[i] += po.force;
                     t[i] += po.torque_first;
                     f[j] -= po.force;
                     t[j] += po.torque_second;
-                    outputs[i].record(po.overlap, state.radius[i]);
-                    outputs[j].record(po.overlap, state.radius[j]);
+                    outputs[i].record(po.overlap);
+                    outputs[j].record(po.overlap);
                 }
             }
             outputs[i].lubricated = lubricated;
+            outputs[i].split_lubricated(i);
             let (mut force, mut torque) = (f[i], t[i]);
             wall_and_body_forces(
                 i,
@@ -660,7 +799,7 @@ pub fn compute(
             f[i] = force;
             t[i] = torque;
             // particle i has all its contributions now
-            worst = worst.max(outputs[i].max_overlap_ratio);
+            worst = worst.max(outputs[i].finish(state.radius[i]));
         }
         worst
     };
@@ -671,4 +810,35 @@ pub fn compute(
     p.f = f;
     p.t = t;
     worst
+}
+
+/// Recomputes the lubricated pairs of every particle into `outputs` exactly as the last
+/// [`compute`] at the same positions listed them (same pairs, order, values and blocks),
+/// without evaluating any force: after a restart, for the first implicit lubrication
+/// sweep, which uses the pairs of the force evaluation that precedes the checkpoint.
+pub fn lubricated_pairs(p: &ParticleSet, ctx: &ForceContext<'_>, outputs: &mut [ParticleOutput]) {
+    let near = Near::new(ctx, p);
+    for (i, out) in outputs.iter_mut().enumerate().take(p.len()) {
+        out.lubricated.clear();
+        for &j in ctx.neighbors.upper_neighbors(i) {
+            let j = j as usize;
+            if let Some((n_ij, gap, model)) = pair_geometry((i, j), p, ctx, &near)
+                && let Some(lp) = lubricated_pair((i, j), p, model, (n_ij, gap), ctx.dt)
+            {
+                out.lubricated.push(lp);
+            }
+        }
+        out.split_lubricated(i);
+        let si = p.species[i] as usize;
+        for (w, wall) in ctx.walls.iter().enumerate() {
+            let model = &ctx.wall_models[si * ctx.walls.len() + w];
+            let reach = p.radius[i] + model.range().max(0.0);
+            wall.contacts(&p.x[i], reach, &mut out.wall_scratch);
+            for c in &out.wall_scratch {
+                if let Some(lp) = lubricated_wall(i, p, model, c, ctx.dt) {
+                    out.lubricated.push(lp);
+                }
+            }
+        }
+    }
 }

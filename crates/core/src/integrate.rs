@@ -16,7 +16,7 @@ use rayon::prelude::*;
 
 use crate::Vec3;
 use crate::domain::Domain;
-use crate::forces::ParticleOutput;
+use crate::forces::{LUBRICATION_BLOCK, LubricatedPair, ParticleOutput};
 use crate::particles::ParticleSet;
 
 /// Particle count from which the kick and drift passes run in parallel (when the pool
@@ -160,34 +160,77 @@ pub fn explicit_lubrication(p: &mut ParticleSet, outputs: &[ParticleOutput]) {
     }
 }
 
-/// The implicit (exact-exponential) lubrication update over a time `h` (half a step,
-/// the h of [`LubricatedPair::decay`], e^{−ch/m*}), the velocities having just received
-/// the kick of the other forces over `h`; pairs taken in particle order (the owner, the
-/// lower index) then in the order the force loop listed them (deterministic).
+/// The implicit (exact-exponential) update of one lubricated pair over a time `h` (half a
+/// step, the h of [`LubricatedPair::decay`]), the velocities having just received the kick
+/// of the other forces over `h`: the relative normal velocity u goes from u₀ (before that
+/// kick) to a m*/c + (u₀ − a m*/c) e^{−ch/m*} by an equal and opposite impulse. `a` and
+/// `b` index `v`, `f` (b = None: a wall).
+#[inline(always)]
+fn relax_pair(v: &mut [Vec3], f: &[Vec3], (a, b): (usize, Option<usize>), lp: &LubricatedPair, h: f64) {
+    let n = lp.normal;
+    let (inv_a, inv_b) = lp.inv_mass;
+    let (vb, fb) = match b {
+        Some(b) => (v[b], f[b]),
+        None => (Vec3::zeros(), Vec3::zeros()),
+    };
+    let m_eff = lp.m_eff;
+    let u_now = (v[a] - vb).dot(&n);
+    let accel = (f[a] * inv_a - fb * inv_b).dot(&n);
+    // velocity before the kick of the other forces over h
+    let u0 = u_now - accel * h;
+    let steady = accel * lp.relaxation;
+    let u_new = steady + (u0 - steady) * lp.decay;
+    let impulse = m_eff * (u_new - u_now);
+    v[a] += n * (impulse * inv_a);
+    if let Some(b) = b {
+        v[b] -= n * (impulse * inv_b);
+    }
+}
+
+/// The lubricated pairs of the particles `outputs` (indices from `first`) that
+/// [`ParticleOutput::lubricated_in_block`] gives, on the velocities `v` and forces `f` of
+/// those particles.
+fn sweep_block(first: usize, v: &mut [Vec3], f: &[Vec3], outputs: &[ParticleOutput], h: f64) {
+    for (a, out) in outputs.iter().enumerate() {
+        for lp in out.lubricated_in_block() {
+            let b = (lp.other != usize::MAX).then(|| lp.other - first);
+            relax_pair(v, f, (a, b), lp, h);
+        }
+    }
+}
+
+/// The implicit (exact-exponential) lubrication update of every lubricated pair over a
+/// time `h` ([`relax_pair`]), swept Gauss–Seidel in a fixed order: block by block of
+/// [`LUBRICATION_BLOCK`] particles (within a block: owner — the lower index — in index
+/// order, then its pairs in the order the force loop listed them, walls last), the blocks
+/// in parallel above the threshold since they share no particle, then the pairs across
+/// blocks in owner order. The order depends only on the particle indices, so the result
+/// is bit-identical for any thread count; every pair's impulse is equal and opposite, so
+/// momentum is conserved exactly.
 ///
 /// [`LubricatedPair::decay`]: crate::forces::LubricatedPair::decay
 pub fn lubricate(p: &mut ParticleSet, outputs: &[ParticleOutput], h: f64) {
-    for (a, out) in outputs.iter().enumerate() {
-        for lp in &out.lubricated {
-            let n = lp.normal;
-            let (inv_a, inv_b) = lp.inv_mass;
-            let (vb, fb) = if lp.other == usize::MAX {
-                (Vec3::zeros(), Vec3::zeros())
-            } else {
-                (p.v[lp.other], p.f[lp.other])
-            };
-            let m_eff = lp.m_eff;
-            let u_now = (p.v[a] - vb).dot(&n);
-            let accel = (p.f[a] * inv_a - fb * inv_b).dot(&n);
-            // velocity before the kick of the other forces over h
-            let u0 = u_now - accel * h;
-            let steady = accel * m_eff / lp.coefficient;
-            let u_new = steady + (u0 - steady) * lp.decay;
-            let impulse = m_eff * (u_new - u_now);
-            p.v[a] += n * (impulse * inv_a);
-            if lp.other != usize::MAX {
-                p.v[lp.other] -= n * (impulse * inv_b);
-            }
+    let n = p.len();
+    let (v, f) = (&mut p.v, &p.f);
+    if parallel(n) {
+        v.par_chunks_mut(LUBRICATION_BLOCK)
+            .zip(f.par_chunks(LUBRICATION_BLOCK))
+            .zip(outputs[..n].par_chunks(LUBRICATION_BLOCK))
+            .enumerate()
+            .for_each(|(k, ((v, f), out))| sweep_block(k * LUBRICATION_BLOCK, v, f, out, h));
+    } else {
+        for (k, ((v, f), out)) in v
+            .chunks_mut(LUBRICATION_BLOCK)
+            .zip(f.chunks(LUBRICATION_BLOCK))
+            .zip(outputs[..n].chunks(LUBRICATION_BLOCK))
+            .enumerate()
+        {
+            sweep_block(k * LUBRICATION_BLOCK, v, f, out, h);
+        }
+    }
+    for (a, out) in outputs[..n].iter().enumerate() {
+        for lp in out.lubricated_across_blocks() {
+            relax_pair(v, f, (a, Some(lp.other)), lp, h);
         }
     }
 }

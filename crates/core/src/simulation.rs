@@ -853,7 +853,36 @@ impl Simulation {
         if let (Some(detector), Some(events)) = (sim.events.as_mut(), state.events) {
             detector.restore(events);
         }
+        if sim.lubricated {
+            sim.restore_lubricated_pairs()?;
+        }
         Ok(sim)
+    }
+
+    /// The lubricated pairs of the force evaluation that preceded the checkpoint (the
+    /// first implicit half-step sweep uses them), recomputed from the positions: they
+    /// depend on nothing else, so the restart continues bit-identically.
+    fn restore_lubricated_pairs(&mut self) -> Result<()> {
+        self.neighbors.build(
+            &self.config.domain,
+            &self.particles.x,
+            &self.particles.radius,
+            self.range,
+        )?;
+        let ctx = ForceContext {
+            domain: &self.config.domain,
+            neighbors: &self.neighbors,
+            pair_models: &self.pair_models,
+            wall_models: &self.wall_models,
+            walls: &self.walls,
+            n_species: self.config.species.len(),
+            range: self.range,
+            dt: self.config.dt,
+            gravity: self.config.gravity,
+            fluid_density: self.water.density,
+        };
+        forces::lubricated_pairs(&self.particles, &ctx, &mut self.outputs);
+        Ok(())
     }
 
     /// Couples a fluid (e.g. the finite-volume solver of `colloidem-fluid`), replacing the

@@ -567,6 +567,24 @@ fn damped_contact_durations_match_liggghts() {
 /// reordering ends bit-identical to the uninterrupted one, for 1 and 2 threads.
 #[test]
 fn restart_and_threads_identical_across_reordering() {
+    restart_and_threads_identical(5, false);
+}
+
+/// The same with xDLVO colloid forces and implicit lubrication on, in a bed of 8192
+/// particles: above the parallel thresholds of the lubrication sweep (several blocks of
+/// `forces::LUBRICATION_BLOCK`, pairs across blocks), so the 2-thread restarted run
+/// sweeps in parallel; the restart recomputes the lubricated pairs of the checkpoint's
+/// force evaluation for its first half-step sweep. (≈ 20 s in release mode.)
+#[test]
+fn lubricated_colloid_restart_and_threads_identical() {
+    restart_and_threads_identical(8, true);
+}
+
+/// Restart == uninterrupted and 1 thread == 2 threads (bit-identical state) for a
+/// 32 × 32 × `layers` bed, with colloid forces and lubrication if `colloid`.
+fn restart_and_threads_identical(layers: usize, colloid: bool) {
+    use colloidem_core::forces::LUBRICATION_BLOCK;
+    use colloidem_core::integrate;
     use colloidem_core::simulation::{SORT_EVERY, SORT_MIN_PARTICLES};
     let build = || {
         let mut cfg = config(0.6, vec![plane(0.6)], 2e-10);
@@ -577,12 +595,25 @@ fn restart_and_threads_identical_across_reordering() {
         )
         .unwrap();
         cfg.gravity = Vec3::new(0.0, 0.0, -9.81e5);
+        if colloid {
+            cfg.interactions = Some(colloidem_core::interactions::InteractionSpec {
+                hamaker_pp: Some(1.4e-20),
+                hamaker_pw: Some(0.6e-20),
+                ..Default::default()
+            });
+            cfg.lubrication = Some(LubricationSpec {
+                explicit: false,
+                min_gap: 1e-9,
+                range: None,
+            });
+            cfg.allow_unstable_dt = true; // the colloid bound; a short test run
+        }
         let mut sim = Simulation::new(cfg.clone()).unwrap();
         let s = 2.0 * A * 1.1;
         let mut x = Vec::new();
         for i in 0..32 {
             for j in 0..32 {
-                for k in 0..5 {
+                for k in 0..layers {
                     // reversed order so that the Morton sort really permutes
                     x.push(Vec3::new(
                         (31 - i) as f64 * s * 1.05 + A,
@@ -634,6 +665,10 @@ fn restart_and_threads_identical_across_reordering() {
     let straight = pool(1).install(|| {
         let (_, mut sim) = build();
         assert!(sim.particles().len() >= SORT_MIN_PARTICLES);
+        if colloid {
+            // the parallel sweep over several blocks is what the 2-thread run checks
+            assert!(sim.particles().len() >= integrate::PARALLEL_THRESHOLD.max(4 * LUBRICATION_BLOCK));
+        }
         sim.step(total).unwrap();
         snapshot(&sim)
     });
