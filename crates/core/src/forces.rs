@@ -176,11 +176,11 @@ impl ParticleOutput {
         self.lubricated_split = (split, self.lubricated.len());
     }
 
-    /// The lubricated pairs swept with this particle's block: its pairs within the block,
-    /// then its walls (see [`LUBRICATION_BLOCK`]).
-    pub(crate) fn lubricated_in_block(&self) -> impl Iterator<Item = &LubricatedPair> {
+    /// The lubricated pairs swept with this particle's block (see [`LUBRICATION_BLOCK`]):
+    /// its pairs within the block, then its walls.
+    pub(crate) fn lubricated_in_block(&self) -> (&[LubricatedPair], &[LubricatedPair]) {
         let (split, pairs) = self.lubricated_split;
-        self.lubricated[..split].iter().chain(&self.lubricated[pairs..])
+        (&self.lubricated[..split], &self.lubricated[pairs..])
     }
 
     /// The lubricated pairs across blocks, swept after all blocks.

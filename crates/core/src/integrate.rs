@@ -163,28 +163,39 @@ pub fn explicit_lubrication(p: &mut ParticleSet, outputs: &[ParticleOutput]) {
 /// The implicit (exact-exponential) update of one lubricated pair over a time `h` (half a
 /// step, the h of [`LubricatedPair::decay`]), the velocities having just received the kick
 /// of the other forces over `h`: the relative normal velocity u goes from u₀ (before that
-/// kick) to a m*/c + (u₀ − a m*/c) e^{−ch/m*} by an equal and opposite impulse. `a` and
-/// `b` index `v`, `f` (b = None: a wall).
+/// kick) to a m*/c + (u₀ − a m*/c) e^{−ch/m*}, with a the relative normal acceleration
+/// (`accel`) and u the current relative normal velocity (`u_now`). Returns the impulse
+/// m* (u_new − u_now) on the first body along the normal (−that on the second).
 #[inline(always)]
-fn relax_pair(v: &mut [Vec3], f: &[Vec3], (a, b): (usize, Option<usize>), lp: &LubricatedPair, h: f64) {
-    let n = lp.normal;
-    let (inv_a, inv_b) = lp.inv_mass;
-    let (vb, fb) = match b {
-        Some(b) => (v[b], f[b]),
-        None => (Vec3::zeros(), Vec3::zeros()),
-    };
-    let m_eff = lp.m_eff;
-    let u_now = (v[a] - vb).dot(&n);
-    let accel = (f[a] * inv_a - fb * inv_b).dot(&n);
+fn lubrication_impulse(lp: &LubricatedPair, u_now: f64, accel: f64, h: f64) -> f64 {
     // velocity before the kick of the other forces over h
     let u0 = u_now - accel * h;
     let steady = accel * lp.relaxation;
     let u_new = steady + (u0 - steady) * lp.decay;
-    let impulse = m_eff * (u_new - u_now);
+    lp.m_eff * (u_new - u_now)
+}
+
+/// [`lubrication_impulse`] of the pair of particles `a`, `b` (indices of `v`, `f`).
+#[inline(always)]
+fn relax_pair(v: &mut [Vec3], f: &[Vec3], (a, b): (usize, usize), lp: &LubricatedPair, h: f64) {
+    let n = lp.normal;
+    let (inv_a, inv_b) = lp.inv_mass;
+    let u_now = (v[a] - v[b]).dot(&n);
+    let accel = (f[a] * inv_a - f[b] * inv_b).dot(&n);
+    let impulse = lubrication_impulse(lp, u_now, accel, h);
     v[a] += n * (impulse * inv_a);
-    if let Some(b) = b {
-        v[b] -= n * (impulse * inv_b);
-    }
+    v[b] -= n * (impulse * inv_b);
+}
+
+/// [`lubrication_impulse`] of particle `a` (index of `v`, `f`) with a wall.
+#[inline(always)]
+fn relax_wall(v: &mut [Vec3], f: &[Vec3], a: usize, lp: &LubricatedPair, h: f64) {
+    let n = lp.normal;
+    let inv_a = lp.inv_mass.0;
+    let u_now = v[a].dot(&n);
+    let accel = (f[a] * inv_a).dot(&n);
+    let impulse = lubrication_impulse(lp, u_now, accel, h);
+    v[a] += n * (impulse * inv_a);
 }
 
 /// The lubricated pairs of the particles `outputs` (indices from `first`) that
@@ -192,9 +203,12 @@ fn relax_pair(v: &mut [Vec3], f: &[Vec3], (a, b): (usize, Option<usize>), lp: &L
 /// those particles.
 fn sweep_block(first: usize, v: &mut [Vec3], f: &[Vec3], outputs: &[ParticleOutput], h: f64) {
     for (a, out) in outputs.iter().enumerate() {
-        for lp in out.lubricated_in_block() {
-            let b = (lp.other != usize::MAX).then(|| lp.other - first);
-            relax_pair(v, f, (a, b), lp, h);
+        let (pairs, walls) = out.lubricated_in_block();
+        for lp in pairs {
+            relax_pair(v, f, (a, lp.other - first), lp, h);
+        }
+        for lp in walls {
+            relax_wall(v, f, a, lp, h);
         }
     }
 }
@@ -230,7 +244,7 @@ pub fn lubricate(p: &mut ParticleSet, outputs: &[ParticleOutput], h: f64) {
     }
     for (a, out) in outputs[..n].iter().enumerate() {
         for lp in out.lubricated_across_blocks() {
-            relax_pair(v, f, (a, Some(lp.other)), lp, h);
+            relax_pair(v, f, (a, lp.other), lp, h);
         }
     }
 }
