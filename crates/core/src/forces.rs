@@ -247,6 +247,28 @@ pub struct PairSprings {
     pending: Vec<KeyedSpring>,
     /// Per-pair results of the parallel pass, slot-aligned with the half list.
     buffer: Vec<PairOutput>,
+    /// Per-particle contact counts of the serial pass (compact: scattered to both partners).
+    tally: Vec<Tally>,
+}
+
+/// Contacts of a particle counted by the serial pass.
+#[derive(Clone, Copy, Debug, Default)]
+struct Tally {
+    /// Number of contacts.
+    contacts: u32,
+    /// Largest overlap, m.
+    max_overlap: f64,
+}
+
+impl Tally {
+    /// Counts a contact of overlap `overlap` (m; none when ≤ 0).
+    #[inline(always)]
+    fn record(&mut self, overlap: f64) {
+        if overlap > 0.0 {
+            self.contacts += 1;
+            self.max_overlap = self.max_overlap.max(overlap);
+        }
+    }
 }
 
 fn pair_key(a: u64, b: u64) -> (u64, u64) {
@@ -704,6 +726,7 @@ pub fn compute(
         layout,
         pending,
         buffer,
+        tally,
     } = springs;
     let fresh = *layout != Some(ctx.neighbors.generation());
     if fresh {
@@ -754,11 +777,10 @@ pub fn compute(
             })
             .reduce(|| 0.0, f64::max)
     } else {
-        for ((fi, ti), out) in f.iter_mut().zip(t.iter_mut()).zip(outputs.iter_mut()) {
-            *fi = Vec3::zeros();
-            *ti = Vec3::zeros();
-            out.reset();
-        }
+        f.fill(Vec3::zeros());
+        t.fill(Vec3::zeros());
+        tally.clear();
+        tally.resize(n, Tally::default());
         let mut worst = 0.0f64;
         for i in 0..n {
             let first = half[i] as usize;
@@ -781,12 +803,15 @@ pub fn compute(
                     t[i] += po.torque_first;
                     f[j] -= po.force;
                     t[j] += po.torque_second;
-                    outputs[i].record(po.overlap);
-                    outputs[j].record(po.overlap);
+                    tally[i].record(po.overlap);
+                    tally[j].record(po.overlap);
                 }
             }
-            outputs[i].lubricated = lubricated;
-            outputs[i].split_lubricated(i);
+            let out = &mut outputs[i];
+            out.lubricated = lubricated;
+            out.split_lubricated(i);
+            out.contacts = tally[i].contacts;
+            out.max_overlap = tally[i].max_overlap;
             let (mut force, mut torque) = (f[i], t[i]);
             wall_and_body_forces(
                 i,
