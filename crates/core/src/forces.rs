@@ -245,8 +245,12 @@ pub struct PairSprings {
     layout: Option<u64>,
     /// Springs waiting for the next lists, sorted by (lower id, higher id).
     pending: Vec<KeyedSpring>,
-    /// Per-pair results of the parallel pass, slot-aligned with the half list.
+    /// Per-pair results of the parallel pass, slot-aligned with the half list (valid
+    /// where `active`).
     buffer: Vec<PairOutput>,
+    /// Whether the pair of a slot is in range in the parallel pass (a compact array, so
+    /// that the many skin entries cost one byte each instead of a zero [`PairOutput`]).
+    active: Vec<bool>,
     /// Per-particle contact counts of the serial pass (compact: scattered to both partners).
     tally: Vec<Tally>,
 }
@@ -660,7 +664,7 @@ fn pairs_into_slots(
     (ctx, near): (&ForceContext<'_>, &Near),
     pending: Option<&[KeyedSpring]>,
     xi: &mut [Vec3],
-    slots: &mut [PairOutput],
+    (slots, active): (&mut [PairOutput], &mut [bool]),
     outputs: &mut [ParticleOutput],
 ) {
     let half = ctx.neighbors.half_offsets();
@@ -671,7 +675,7 @@ fn pairs_into_slots(
             let first = half[i] as usize - base;
             for (k, &j) in ctx.neighbors.upper_neighbors(i).iter().enumerate() {
                 let s = first + k;
-                slots[s] = pair_forces(
+                let pair = pair_forces(
                     (i, j as usize),
                     p,
                     ctx,
@@ -679,8 +683,11 @@ fn pairs_into_slots(
                     &mut xi[s],
                     pending,
                     &mut out.lubricated,
-                )
-                .unwrap_or_default();
+                );
+                active[s] = pair.is_some();
+                if let Some(po) = pair {
+                    slots[s] = po;
+                }
             }
             out.split_lubricated(i);
         }
@@ -690,10 +697,11 @@ fn pairs_into_slots(
     let cut = (half[mid] - half[lo]) as usize;
     let (xi_lo, xi_hi) = xi.split_at_mut(cut);
     let (slots_lo, slots_hi) = slots.split_at_mut(cut);
+    let (active_lo, active_hi) = active.split_at_mut(cut);
     let (out_lo, out_hi) = outputs.split_at_mut(mid - lo);
     rayon::join(
-        || pairs_into_slots((lo, mid), p, (ctx, near), pending, xi_lo, slots_lo, out_lo),
-        || pairs_into_slots((mid, hi), p, (ctx, near), pending, xi_hi, slots_hi, out_hi),
+        || pairs_into_slots((lo, mid), p, (ctx, near), pending, xi_lo, (slots_lo, active_lo), out_lo),
+        || pairs_into_slots((mid, hi), p, (ctx, near), pending, xi_hi, (slots_hi, active_hi), out_hi),
     );
 }
 
@@ -707,7 +715,7 @@ fn pairs_into_slots(
 /// (scattering each pair to both partners while sweeping the particles in index order) or
 /// in parallel (phase A: each pair into its slot; phase B: each particle gathers its
 /// slots): the forces are bit-identical for any thread count. A pair out of range
-/// contributes nothing (an exact zero, which leaves the sums unchanged).
+/// contributes nothing: both loops skip it.
 ///
 /// Returns the largest [`ParticleOutput::max_overlap_ratio`].
 pub fn compute(
@@ -726,6 +734,7 @@ pub fn compute(
         layout,
         pending,
         buffer,
+        active,
         tally,
     } = springs;
     let fresh = *layout != Some(ctx.neighbors.generation());
@@ -740,16 +749,17 @@ pub fn compute(
     let near = Near::new(ctx, state);
     let worst = if n >= PARALLEL_THRESHOLD && rayon::current_num_threads() > 1 {
         buffer.resize(nslots, PairOutput::default());
+        active.resize(nslots, false);
         pairs_into_slots(
             (0, n),
             state,
             (ctx, &near),
             pending_ref,
             &mut xi[..nslots],
-            &mut buffer[..nslots],
+            (&mut buffer[..nslots], &mut active[..nslots]),
             outputs,
         );
-        let slots: &[PairOutput] = buffer;
+        let (slots, active): (&[PairOutput], &[bool]) = (buffer, active);
         f.par_iter_mut()
             .zip(t.par_iter_mut())
             .zip(outputs.par_iter_mut())
@@ -760,12 +770,21 @@ pub fn compute(
                 let (mut force, mut torque) = (Vec3::zeros(), Vec3::zeros());
                 out.reset();
                 for &s in ctx.neighbors.lower_neighbors(i).1 {
-                    let po = &slots[s as usize];
+                    let s = s as usize;
+                    if !active[s] {
+                        continue;
+                    }
+                    let po = &slots[s];
                     force -= po.force;
                     torque += po.torque_second;
                     out.record(po.overlap);
                 }
-                for po in &slots[half[i] as usize..half[i + 1] as usize] {
+                let upper = half[i] as usize..half[i + 1] as usize;
+                for (po, _) in slots[upper.clone()]
+                    .iter()
+                    .zip(&active[upper])
+                    .filter(|(_, a)| **a)
+                {
                     force += po.force;
                     torque += po.torque_first;
                     out.record(po.overlap);
