@@ -470,6 +470,16 @@ impl Near {
     }
 }
 
+/// Zeroes the spring of a pair out of contact, writing only when it is not zero yet (most
+/// slots are skin entries, whose springs are zero: not dirtying their cache lines saves
+/// the memory traffic of writing them back).
+#[inline(always)]
+fn release(xi: &mut Vec3) {
+    if *xi != Vec3::zeros() {
+        *xi = Vec3::zeros();
+    }
+}
+
 /// Unit normal from i to j, gap (m) and model of the pair (i, j); None when the pair is
 /// out of range (as every force of it: the one test of [`compute`] and
 /// [`lubricated_pairs`]).
@@ -550,7 +560,7 @@ fn pair_forces(
     lubricated: &mut Vec<LubricatedPair>,
 ) -> Option<PairOutput> {
     let Some((n_ij, gap, model)) = pair_geometry((i, j), p, ctx, near) else {
-        *xi = Vec3::zeros();
+        release(xi);
         return None;
     };
     // canonical frame: a = lower id
@@ -587,7 +597,7 @@ fn pair_forces(
         out.torque_second = (p.radius[j] + 0.5 * gap) * m - m_r;
         out.overlap = -gap;
     } else {
-        *xi = Vec3::zeros();
+        release(xi);
     }
     if let Some(lp) = lubricated_pair((i, j), p, model, (n_ij, gap), ctx.dt) {
         lubricated.push(lp);

@@ -75,11 +75,29 @@ where
     }
 }
 
+/// [`Domain::wrap`] of a position, with the remainder (a libm `fmod`) only for the
+/// coordinates outside the box: inside, (x − lo) mod L = x − lo exactly, so the result is
+/// the same lo + (x − lo).
+#[inline(always)]
+fn wrap(domain: &Domain, x: &mut Vec3) {
+    for k in 0..3 {
+        if domain.periodic[k] {
+            let (lo, length) = (domain.lo[k], domain.hi[k] - domain.lo[k]);
+            let from_lo = x[k] - lo;
+            x[k] = if (0.0..length).contains(&from_lo) {
+                lo + from_lo
+            } else {
+                lo + from_lo.rem_euclid(length)
+            };
+        }
+    }
+}
+
 /// Drift x += v dt, then positions wrapped into the box along periodic axes.
 pub fn drift(p: &mut ParticleSet, dt: f64, domain: &Domain) {
     for_each_particle(p, |x, v, _, _, _| {
         *x += *v * dt;
-        domain.wrap(x);
+        wrap(domain, x);
     });
 }
 
@@ -93,7 +111,7 @@ pub fn kick_drift(p: &mut ParticleSet, dt: f64, domain: &Domain) {
     for_each_particle(p, |x, v, w, ft, mi| {
         kick(v, w, ft, mi, dt);
         *x += *v * dt;
-        domain.wrap(x);
+        wrap(domain, x);
     });
 }
 
@@ -245,6 +263,42 @@ pub fn lubricate(p: &mut ParticleSet, outputs: &[ParticleOutput], h: f64) {
     for (a, out) in outputs[..n].iter().enumerate() {
         for lp in out.lubricated_across_blocks() {
             relax_pair(v, f, (a, lp.other), lp, h);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fast_wrap_equals_domain_wrap_bit_for_bit() {
+        let domain = Domain::new(
+            Vec3::new(-1.3e-5, 0.7e-5, 0.0),
+            Vec3::new(2.9e-5, 4.1e-5, 1.0e-5),
+            [true, true, false],
+        )
+        .unwrap();
+        let (lo, hi) = (domain.lo, domain.hi);
+        let l = hi - lo;
+        let mut values = vec![f64::NAN, f64::INFINITY, -f64::INFINITY, 0.0, -0.0];
+        for k in 0..3 {
+            for v in [lo[k], hi[k], lo[k] + l[k] * 0.5, lo[k] - 1e-9, hi[k] + 1e-9, hi[k] - 1e-21] {
+                // the neighbouring doubles (bit patterns ± 1) of the edges included
+                let (up, down) = (f64::from_bits(v.to_bits() + 1), f64::from_bits(v.to_bits() - 1));
+                values.extend([v, up, down, v - l[k], v + 3.0 * l[k]]);
+            }
+        }
+        for &a in &values {
+            for &b in &values[..8] {
+                let mut fast = Vec3::new(a, b, a);
+                let mut reference = fast;
+                wrap(&domain, &mut fast);
+                domain.wrap(&mut reference);
+                for k in 0..3 {
+                    assert_eq!(fast[k].to_bits(), reference[k].to_bits(), "{a} {b} axis {k}");
+                }
+            }
         }
     }
 }
