@@ -236,7 +236,8 @@ pub type KeyedSpring = (u64, u64, Vec3);
 /// rebuilt or the particles reordered, inserted or deleted, [`Self::stash`] first moves
 /// the non-zero springs to a list keyed by the ids of the two particles; the next force
 /// evaluation, on the new lists, picks each contact's spring from it (a merge by
-/// (id, id) across rebuilds).
+/// (id, id) across rebuilds). Also holds the other state that follows the lists: the
+/// buffers of the parallel pass and which particles are clear of every wall.
 #[derive(Clone, Debug, Default)]
 pub struct PairSprings {
     /// ξ per pair slot (frame of the lower id), m.
@@ -253,6 +254,53 @@ pub struct PairSprings {
     active: Vec<bool>,
     /// Per-particle contact counts of the serial pass (compact: scattered to both partners).
     tally: Vec<Tally>,
+    /// Which particles are out of reach of every wall, refreshed with the lists.
+    clearance: WallClearance,
+}
+
+/// Particles out of reach of every wall, so that the wall queries can be skipped: at a
+/// refresh, each particle's slack s = min over its wall contacts of (distance − reach)
+/// (reach = radius + the model's range; s = the skin when none is that close) and its
+/// position x₀. A particle with |x − x₀| < s is still out of reach of every wall, the
+/// distance to a fixed surface changing by at most the displacement (a wrap through a
+/// periodic side is a displacement of a box length: no skip).
+#[derive(Clone, Debug, Default)]
+struct WallClearance {
+    /// Positions at the refresh, m.
+    origin: Vec<Vec3>,
+    /// s² (0: never skip), m².
+    slack2: Vec<f64>,
+    /// Scratch buffer of the wall queries.
+    scratch: Vec<WallContact>,
+}
+
+impl WallClearance {
+    /// Recomputes the slacks of every particle (margin: `ctx.neighbors.skin()`).
+    fn refresh(&mut self, p: &ParticleSet, ctx: &ForceContext<'_>) {
+        let margin = ctx.neighbors.skin();
+        self.origin.clear();
+        self.origin.extend_from_slice(&p.x);
+        self.slack2.clear();
+        for i in 0..p.len() {
+            let si = p.species[i] as usize;
+            let mut slack = margin;
+            for (w, wall) in ctx.walls.iter().enumerate() {
+                let model = &ctx.wall_models[si * ctx.walls.len() + w];
+                let reach = p.radius[i] + model.range().max(0.0);
+                wall.contacts(&p.x[i], reach + margin, &mut self.scratch);
+                for c in &self.scratch {
+                    slack = slack.min(c.distance - reach);
+                }
+            }
+            self.slack2.push(if slack > 0.0 { slack * slack } else { 0.0 });
+        }
+    }
+
+    /// Whether particle `i` at `x` is out of reach of every wall.
+    #[inline(always)]
+    fn clear_of_walls(&self, i: usize, x: &Vec3) -> bool {
+        (x - self.origin[i]).norm_squared() < self.slack2[i]
+    }
 }
 
 /// Contacts of a particle counted by the serial pass.
@@ -615,6 +663,28 @@ fn wall_and_body_forces(
     out: &mut ParticleOutput,
     springs: &mut Vec<History>,
     (force, torque): (&mut Vec3, &mut Vec3),
+    clearance: &WallClearance,
+) {
+    if !ctx.walls.is_empty() && clearance.clear_of_walls(i, &p.x[i]) {
+        // no wall contact, hence no wall spring
+        springs.clear();
+    } else {
+        wall_forces(i, p, ctx, out, springs, (force, torque));
+    }
+    if ctx.gravity != Vec3::zeros() {
+        let volume = 4.0 / 3.0 * std::f64::consts::PI * p.radius[i].powi(3);
+        *force += (p.mass[i] - ctx.fluid_density * volume) * ctx.gravity;
+    }
+}
+
+/// The wall part of [`wall_and_body_forces`].
+fn wall_forces(
+    i: usize,
+    p: &ParticleSet,
+    ctx: &ForceContext<'_>,
+    out: &mut ParticleOutput,
+    springs: &mut Vec<History>,
+    (force, torque): (&mut Vec3, &mut Vec3),
 ) {
     std::mem::swap(springs, &mut out.wall_previous);
     springs.clear();
@@ -654,10 +724,6 @@ fn wall_and_body_forces(
                 out.lubricated.push(lp);
             }
         }
-    }
-    if ctx.gravity != Vec3::zeros() {
-        let volume = 4.0 / 3.0 * std::f64::consts::PI * p.radius[i].powi(3);
-        *force += (p.mass[i] - ctx.fluid_density * volume) * ctx.gravity;
     }
 }
 
@@ -746,6 +812,7 @@ pub fn compute(
         buffer,
         active,
         tally,
+        clearance,
     } = springs;
     let fresh = *layout != Some(ctx.neighbors.generation());
     if fresh {
@@ -757,6 +824,10 @@ pub fn compute(
     let mut t = std::mem::take(&mut p.t);
     let state: &ParticleSet = p;
     let near = Near::new(ctx, state);
+    if !ctx.walls.is_empty() && (fresh || clearance.origin.len() != n) {
+        clearance.refresh(state, ctx);
+    }
+    let clearance: &WallClearance = clearance;
     let worst = if n >= PARALLEL_THRESHOLD && rayon::current_num_threads() > 1 {
         buffer.resize(nslots, PairOutput::default());
         active.resize(nslots, false);
@@ -799,7 +870,15 @@ pub fn compute(
                     torque += po.torque_first;
                     out.record(po.overlap);
                 }
-                wall_and_body_forces(i, state, ctx, out, walls, (&mut force, &mut torque));
+                wall_and_body_forces(
+                    i,
+                    state,
+                    ctx,
+                    out,
+                    walls,
+                    (&mut force, &mut torque),
+                    clearance,
+                );
                 *fi = force;
                 *ti = torque;
                 out.finish(state.radius[i])
@@ -849,6 +928,7 @@ pub fn compute(
                 &mut outputs[i],
                 &mut wall_springs[i],
                 (&mut force, &mut torque),
+                clearance,
             );
             f[i] = force;
             t[i] = torque;

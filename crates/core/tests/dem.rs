@@ -808,3 +808,36 @@ fn explicit_lubrication_follows_squeeze_film_below_its_bound_and_refuses_above()
         );
     }
 }
+
+/// The force loop skips the wall queries of particles out of reach of every wall (until
+/// they have moved by their slack): a sphere launched at a plane wall from 5 skins away,
+/// and one flying parallel to it just out of reach, must still touch it exactly when
+/// free flight says — the first step with an overlap is the first whose end position
+/// overlaps — and the grazing one never.
+#[test]
+fn wall_contact_starts_exactly_after_a_long_approach() {
+    let dt = 1e-9;
+    let mut cfg = config(0.6, vec![plane(0.6)], dt);
+    cfg.skin = Some(0.1 * A);
+    let mut sim = Simulation::new(cfg).unwrap();
+    let (gap, speed) = (5.0 * 0.1 * A + 1e-10, 0.05);
+    let (x0, z_graze) = (A + gap, A + 0.05 * A);
+    sim.add_particles(
+        0,
+        &[Vec3::new(0.0, 0.0, x0), Vec3::new(-15e-6, 10e-6, z_graze)],
+        Some(&[Vec3::new(0.0, 0.0, -speed), Vec3::new(1.0, 0.0, 0.0)]),
+    )
+    .unwrap();
+    // free flight: z_n = x0 − n v dt; the first n with z_n < A (an overlap)
+    let expected = (gap / (speed * dt)).floor() as u64 + 1;
+    let mut first = None;
+    for n in 1..=expected + 5 {
+        sim.step(1).unwrap();
+        let counts = sim.contact_counts();
+        assert_eq!(counts[1], 0, "the grazing sphere touched at step {n}");
+        if first.is_none() && counts[0] > 0 {
+            first = Some(n);
+        }
+    }
+    assert_eq!(first, Some(expected));
+}
