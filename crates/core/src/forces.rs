@@ -292,7 +292,8 @@ impl WallClearance {
                     slack = slack.min(c.distance - reach);
                 }
             }
-            self.slack2.push(if slack > 0.0 { slack * slack } else { 0.0 });
+            self.slack2
+                .push(if slack > 0.0 { slack * slack } else { 0.0 });
         }
     }
 
@@ -460,9 +461,7 @@ fn contact_force(
             multi_hertz_contact(model, mh, contact_distance, overlap, approach)
         }
     };
-    model
-        .kernel
-        .friction(&normal, n, &v_t, &(wa - wb), xi, dt)
+    model.kernel.friction(&normal, n, &v_t, &(wa - wb), xi, dt)
 }
 
 fn find_keyed(springs: &[KeyedSpring], key: (u64, u64)) -> Vec3 {
@@ -511,7 +510,8 @@ impl Near {
     #[inline(always)]
     fn image(&self, mut d: Vec3) -> Vec3 {
         for k in 0..3 {
-            let shift = f64::from(u8::from(d[k] > self.half[k])) - f64::from(u8::from(d[k] < -self.half[k]));
+            let shift = f64::from(u8::from(d[k] > self.half[k]))
+                - f64::from(u8::from(d[k] < -self.half[k]));
             d[k] -= self.length[k] * shift;
         }
         d
@@ -566,20 +566,19 @@ fn lubricated_pair(
     dt: f64,
 ) -> Option<LubricatedPair> {
     let lub = model.lubrication.as_ref()?;
-    (gap <= lub.range()).then(|| {
-        LubricatedPair::new(
-            j,
-            n_ij,
-            lub.coefficient(gap),
-            (p.mass[i], p.mass[j]),
-            dt,
-        )
-    })
+    (gap <= lub.range())
+        .then(|| LubricatedPair::new(j, n_ij, lub.coefficient(gap), (p.mass[i], p.mass[j]), dt))
 }
 
 /// The lubricated pair of particle `i` with a wall contact `c` in range of `model`.
 #[inline(always)]
-fn lubricated_wall(i: usize, p: &ParticleSet, model: &PairModel, c: &WallContact, dt: f64) -> Option<LubricatedPair> {
+fn lubricated_wall(
+    i: usize,
+    p: &ParticleSet,
+    model: &PairModel,
+    c: &WallContact,
+    dt: f64,
+) -> Option<LubricatedPair> {
     let lub = model.lubrication.as_ref()?;
     let gap = c.distance - p.radius[i];
     (gap <= lub.range()).then(|| {
@@ -776,8 +775,28 @@ fn pairs_into_slots(
     let (active_lo, active_hi) = active.split_at_mut(cut);
     let (out_lo, out_hi) = outputs.split_at_mut(mid - lo);
     rayon::join(
-        || pairs_into_slots((lo, mid), p, (ctx, near), pending, xi_lo, (slots_lo, active_lo), out_lo),
-        || pairs_into_slots((mid, hi), p, (ctx, near), pending, xi_hi, (slots_hi, active_hi), out_hi),
+        || {
+            pairs_into_slots(
+                (lo, mid),
+                p,
+                (ctx, near),
+                pending,
+                xi_lo,
+                (slots_lo, active_lo),
+                out_lo,
+            )
+        },
+        || {
+            pairs_into_slots(
+                (mid, hi),
+                p,
+                (ctx, near),
+                pending,
+                xi_hi,
+                (slots_hi, active_hi),
+                out_hi,
+            )
+        },
     );
 }
 
@@ -905,8 +924,7 @@ pub fn compute(
                     &mut xi[s],
                     pending_ref,
                     &mut lubricated,
-                )
-                {
+                ) {
                     f[i] += po.force;
                     t[i] += po.torque_first;
                     f[j] -= po.force;

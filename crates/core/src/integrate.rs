@@ -283,9 +283,19 @@ mod tests {
         let l = hi - lo;
         let mut values = vec![f64::NAN, f64::INFINITY, -f64::INFINITY, 0.0, -0.0];
         for k in 0..3 {
-            for v in [lo[k], hi[k], lo[k] + l[k] * 0.5, lo[k] - 1e-9, hi[k] + 1e-9, hi[k] - 1e-21] {
+            for v in [
+                lo[k],
+                hi[k],
+                lo[k] + l[k] * 0.5,
+                lo[k] - 1e-9,
+                hi[k] + 1e-9,
+                hi[k] - 1e-21,
+            ] {
                 // the neighbouring doubles (bit patterns ± 1) of the edges included
-                let (up, down) = (f64::from_bits(v.to_bits() + 1), f64::from_bits(v.to_bits() - 1));
+                let (up, down) = (
+                    f64::from_bits(v.to_bits() + 1),
+                    f64::from_bits(v.to_bits() - 1),
+                );
                 values.extend([v, up, down, v - l[k], v + 3.0 * l[k]]);
             }
         }
@@ -296,7 +306,11 @@ mod tests {
                 wrap(&domain, &mut fast);
                 domain.wrap(&mut reference);
                 for k in 0..3 {
-                    assert_eq!(fast[k].to_bits(), reference[k].to_bits(), "{a} {b} axis {k}");
+                    assert_eq!(
+                        fast[k].to_bits(),
+                        reference[k].to_bits(),
+                        "{a} {b} axis {k}"
+                    );
                 }
             }
         }

@@ -667,7 +667,9 @@ fn restart_and_threads_identical(layers: usize, colloid: bool) {
         assert!(sim.particles().len() >= SORT_MIN_PARTICLES);
         if colloid {
             // the parallel sweep over several blocks is what the 2-thread run checks
-            assert!(sim.particles().len() >= integrate::PARALLEL_THRESHOLD.max(4 * LUBRICATION_BLOCK));
+            assert!(
+                sim.particles().len() >= integrate::PARALLEL_THRESHOLD.max(4 * LUBRICATION_BLOCK)
+            );
         }
         sim.step(total).unwrap();
         snapshot(&sim)

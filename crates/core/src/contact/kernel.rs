@@ -160,7 +160,8 @@ mod tests {
         let (k_t, gamma_t) = h.tangential_coefficients(overlap);
         let cap = h.friction * normal.total.max(0.0);
         let f_t = tangential_force(xi, n, v_t, k_t, gamma_t, cap, dt);
-        let w_reg = default_regularisation(h.rolling_friction, normal.elastic, h.r_eff, inertia, dt);
+        let w_reg =
+            default_regularisation(h.rolling_friction, normal.elastic, h.r_eff, inertia, dt);
         let m_r = rolling_torque(w_rel, n, h.rolling_friction, normal.elastic, h.r_eff, w_reg);
         ContactForces {
             force: -normal.total * n + f_t,
@@ -190,15 +191,52 @@ mod tests {
             // sticking, sliding (large v_t), slow rolling (below ω_reg), fast rolling,
             // a spring to re-project, and a receding contact in tension
             let cases = [
-                (1e-9, 1e-3, Vec3::new(1e-4, 0.0, -0.45e-4), Vec3::new(1.0, 2.0, 0.0), Vec3::zeros()),
-                (3e-8, -0.2, Vec3::new(0.8, 0.6, 0.0), Vec3::new(0.0, 1e-9, 0.0), Vec3::new(1e-10, 0.0, 0.0)),
-                (1e-9, 0.0, Vec3::zeros(), Vec3::new(1e-12, -2e-12, 0.5e-12), Vec3::new(0.0, 3e-11, 1e-11)),
-                (2e-9, 0.05, Vec3::new(-0.48, -0.36, 0.0), Vec3::new(3e4, 0.0, 1e4), Vec3::new(2e-11, 2e-11, 2e-11)),
-                (1e-11, -0.5, Vec3::new(0.48, 0.36, 0.0), Vec3::new(0.0, 0.0, 1e3), Vec3::zeros()),
+                (
+                    1e-9,
+                    1e-3,
+                    Vec3::new(1e-4, 0.0, -0.45e-4),
+                    Vec3::new(1.0, 2.0, 0.0),
+                    Vec3::zeros(),
+                ),
+                (
+                    3e-8,
+                    -0.2,
+                    Vec3::new(0.8, 0.6, 0.0),
+                    Vec3::new(0.0, 1e-9, 0.0),
+                    Vec3::new(1e-10, 0.0, 0.0),
+                ),
+                (
+                    1e-9,
+                    0.0,
+                    Vec3::zeros(),
+                    Vec3::new(1e-12, -2e-12, 0.5e-12),
+                    Vec3::new(0.0, 3e-11, 1e-11),
+                ),
+                (
+                    2e-9,
+                    0.05,
+                    Vec3::new(-0.48, -0.36, 0.0),
+                    Vec3::new(3e4, 0.0, 1e4),
+                    Vec3::new(2e-11, 2e-11, 2e-11),
+                ),
+                (
+                    1e-11,
+                    -0.5,
+                    Vec3::new(0.48, 0.36, 0.0),
+                    Vec3::new(0.0, 0.0, 1e3),
+                    Vec3::zeros(),
+                ),
             ];
             for (overlap, rate, v_t, w_rel, xi0) in cases {
                 let mut xi_ref = xi0;
-                let want = reference(&h, i_eff, (overlap, rate), (&n, &v_t, &w_rel), &mut xi_ref, dt);
+                let want = reference(
+                    &h,
+                    i_eff,
+                    (overlap, rate),
+                    (&n, &v_t, &w_rel),
+                    &mut xi_ref,
+                    dt,
+                );
                 let mut xi = xi0;
                 let normal = kernel.hertz(overlap, rate);
                 let got = kernel.friction(&normal, &n, &v_t, &w_rel, &mut xi, dt);
@@ -206,8 +244,16 @@ mod tests {
                 // in the order of a few roundings (one √ of √ρ instead of √(S m*), μ_r R*
                 // and 1/(½ I*) folded into constants).
                 let close = |a: Vec3, b: Vec3| (a - b).norm() <= 1e-13 * b.norm().max(1e-300);
-                assert!(close(got.force, want.force), "{:?} vs {:?}", got.force, want.force);
-                assert!(close(got.tangential, want.tangential), "{got:?} vs {want:?}");
+                assert!(
+                    close(got.force, want.force),
+                    "{:?} vs {:?}",
+                    got.force,
+                    want.force
+                );
+                assert!(
+                    close(got.tangential, want.tangential),
+                    "{got:?} vs {want:?}"
+                );
                 assert!(close(got.rolling, want.rolling), "{got:?} vs {want:?}");
                 assert!(close(xi, xi_ref), "{xi} vs {xi_ref}");
                 let hn = h.normal(overlap, rate);
@@ -227,7 +273,11 @@ mod tests {
         // k_n δ = 97.515847e-9 N, γ_n δ̇ = 4.9355672e-10 N, k_t = 103.80719 N/m,
         // γ_t = 4.1578380e-7 N s/m (tolerance 1e-7: the digits of the hand values).
         assert_relative_eq!(n.elastic, 97.515_847e-9, max_relative = 1e-7);
-        assert_relative_eq!(n.total, 97.515_847e-9 + 4.935_567_2e-10, max_relative = 1e-7);
+        assert_relative_eq!(
+            n.total,
+            97.515_847e-9 + 4.935_567_2e-10,
+            max_relative = 1e-7
+        );
         assert_relative_eq!(n.k_t, 103.807_19, max_relative = 1e-7);
         assert_relative_eq!(n.gamma_t, 4.157_838_0e-7, max_relative = 1e-7);
     }
