@@ -143,6 +143,10 @@ pub struct ParticleOutput {
     /// `lubricated[..split]`: the pairs within this particle's [`LUBRICATION_BLOCK`];
     /// `lubricated[split..pairs]` those across blocks; `lubricated[pairs..]` the walls.
     lubricated_split: (usize, usize),
+    /// On the first particle of each group of `CHUNK` particles: copies of the group's
+    /// lubricated pairs across blocks with their owners, in owner order (compact, so that
+    /// the serial cross-block sweep does not walk every particle's outputs again).
+    lubricated_cross: Vec<(usize, LubricatedPair)>,
     /// Number of contacts (overlap > 0).
     pub contacts: u32,
     /// Largest overlap of this particle's contacts as a fraction of its radius (a state
@@ -183,10 +187,10 @@ impl ParticleOutput {
         (&self.lubricated[..split], &self.lubricated[pairs..])
     }
 
-    /// The lubricated pairs across blocks, swept after all blocks.
-    pub(crate) fn lubricated_across_blocks(&self) -> &[LubricatedPair] {
+    /// Appends this particle's (`owner`) lubricated pairs across blocks to `cross`.
+    fn collect_cross(&self, owner: usize, cross: &mut Vec<(usize, LubricatedPair)>) {
         let (split, pairs) = self.lubricated_split;
-        &self.lubricated[split..pairs]
+        cross.extend(self.lubricated[split..pairs].iter().map(|lp| (owner, *lp)));
     }
 
     /// Starts the counts of an evaluation.
@@ -729,6 +733,17 @@ fn wall_forces(
 /// Particles per parallel task (fixed; results never depend on it).
 const CHUNK: usize = 256;
 
+/// Every lubricated pair across blocks of `outputs` (as [`compute`] or [`lubricated_pairs`]
+/// left them) with its owner, in owner order.
+pub(crate) fn lubricated_across_blocks(
+    outputs: &[ParticleOutput],
+) -> impl Iterator<Item = &(usize, LubricatedPair)> {
+    outputs
+        .iter()
+        .step_by(CHUNK)
+        .flat_map(|leader| &leader.lubricated_cross)
+}
+
 /// Phase A of the parallel loop over the particles `lo..hi` (their pair slots, outputs):
 /// every pair of the half list into its slot, split recursively into tasks of ≤ `CHUNK`
 /// particles.
@@ -745,6 +760,8 @@ fn pairs_into_slots(
     let half = ctx.neighbors.half_offsets();
     if hi - lo <= CHUNK {
         let base = half[lo] as usize;
+        let mut cross = std::mem::take(&mut outputs[0].lubricated_cross);
+        cross.clear();
         for (i, out) in (lo..hi).zip(outputs.iter_mut()) {
             out.lubricated.clear();
             let first = half[i] as usize - base;
@@ -765,7 +782,9 @@ fn pairs_into_slots(
                 }
             }
             out.split_lubricated(i);
+            out.collect_cross(i, &mut cross);
         }
+        outputs[0].lubricated_cross = cross;
         return;
     }
     let mid = lo + ((hi - lo) / 2).div_ceil(CHUNK) * CHUNK;
@@ -908,6 +927,7 @@ pub fn compute(
         t.fill(Vec3::zeros());
         tally.clear();
         tally.resize(n, Tally::default());
+        let mut cross = Vec::new();
         let mut worst = 0.0f64;
         for i in 0..n {
             let first = half[i] as usize;
@@ -936,6 +956,15 @@ pub fn compute(
             let out = &mut outputs[i];
             out.lubricated = lubricated;
             out.split_lubricated(i);
+            if i % CHUNK == 0 {
+                cross = std::mem::take(&mut out.lubricated_cross);
+                cross.clear();
+            }
+            out.collect_cross(i, &mut cross);
+            if (i + 1) % CHUNK == 0 || i + 1 == n {
+                outputs[i - i % CHUNK].lubricated_cross = std::mem::take(&mut cross);
+            }
+            let out = &mut outputs[i];
             out.contacts = tally[i].contacts;
             out.max_overlap = tally[i].max_overlap;
             let (mut force, mut torque) = (f[i], t[i]);
@@ -970,7 +999,10 @@ pub fn compute(
 /// sweep, which uses the pairs of the force evaluation that precedes the checkpoint.
 pub fn lubricated_pairs(p: &ParticleSet, ctx: &ForceContext<'_>, outputs: &mut [ParticleOutput]) {
     let near = Near::new(ctx, p);
-    for (i, out) in outputs.iter_mut().enumerate().take(p.len()) {
+    let n = p.len();
+    let mut cross = Vec::new();
+    for i in 0..n {
+        let out = &mut outputs[i];
         out.lubricated.clear();
         for &j in ctx.neighbors.upper_neighbors(i) {
             let j = j as usize;
@@ -981,6 +1013,11 @@ pub fn lubricated_pairs(p: &ParticleSet, ctx: &ForceContext<'_>, outputs: &mut [
             }
         }
         out.split_lubricated(i);
+        if i % CHUNK == 0 {
+            cross = std::mem::take(&mut out.lubricated_cross);
+            cross.clear();
+        }
+        out.collect_cross(i, &mut cross);
         let si = p.species[i] as usize;
         for (w, wall) in ctx.walls.iter().enumerate() {
             let model = &ctx.wall_models[si * ctx.walls.len() + w];
@@ -991,6 +1028,9 @@ pub fn lubricated_pairs(p: &ParticleSet, ctx: &ForceContext<'_>, outputs: &mut [
                     out.lubricated.push(lp);
                 }
             }
+        }
+        if (i + 1) % CHUNK == 0 || i + 1 == n {
+            outputs[i - i % CHUNK].lubricated_cross = std::mem::take(&mut cross);
         }
     }
 }

@@ -16,7 +16,7 @@ use rayon::prelude::*;
 
 use crate::Vec3;
 use crate::domain::Domain;
-use crate::forces::{LUBRICATION_BLOCK, LubricatedPair, ParticleOutput};
+use crate::forces::{LUBRICATION_BLOCK, LubricatedPair, ParticleOutput, lubricated_across_blocks};
 use crate::particles::ParticleSet;
 
 /// Particle count from which the kick and drift passes run in parallel (when the pool
@@ -260,10 +260,8 @@ pub fn lubricate(p: &mut ParticleSet, outputs: &[ParticleOutput], h: f64) {
             sweep_block(k * LUBRICATION_BLOCK, v, f, out, h);
         }
     }
-    for (a, out) in outputs[..n].iter().enumerate() {
-        for lp in out.lubricated_across_blocks() {
-            relax_pair(v, f, (a, lp.other), lp, h);
-        }
+    for (a, lp) in lubricated_across_blocks(&outputs[..n]) {
+        relax_pair(v, f, (*a, lp.other), lp, h);
     }
 }
 
