@@ -36,7 +36,8 @@ pub struct PairModel {
     pub colloid: Option<ForceTable>,
     /// Squeeze-film damper (None: off).
     pub lubrication: Option<Lubrication>,
-    /// The constants of `hertz` for the contact loop.
+    /// The constants of `hertz` for the contact loop, computed by [`Self::new`] (the loop
+    /// reads these, not `hertz`: build a changed model with [`Self::new`]).
     kernel: ContactKernel,
 }
 
