@@ -13,10 +13,10 @@ use rayon::prelude::*;
 use crate::Vec3;
 use crate::colloid::lubrication::Lubrication;
 use crate::colloid::table::ForceTable;
-use crate::contact::hertz::{HertzPair, NormalForce};
+use crate::contact::hertz::HertzPair;
+use crate::contact::kernel::{ContactForces, ContactKernel, Normal};
 use crate::contact::multi_hertz::MultiHertz;
-use crate::contact::rolling::{default_regularisation, rolling_torque};
-use crate::contact::tangential::{contact_velocity, tangential_force};
+use crate::contact::tangential::contact_velocity;
 use crate::domain::Domain;
 use crate::neighbor::NeighborList;
 use crate::particles::ParticleSet;
@@ -36,10 +36,32 @@ pub struct PairModel {
     pub colloid: Option<ForceTable>,
     /// Squeeze-film damper (None: off).
     pub lubrication: Option<Lubrication>,
+    /// The constants of `hertz` for the contact loop, computed by [`Self::new`] (the loop
+    /// reads these, not `hertz`: build a changed model with [`Self::new`]).
+    kernel: ContactKernel,
 }
 
 impl PairModel {
+    /// The model of a pair kind whose bodies have the effective moment of inertia
+    /// I* = I_a I_b/(I_a + I_b) (`inertia_eff`, kg m²; I_a for a wall).
+    pub fn new(
+        hertz: HertzPair,
+        multi_hertz: Option<MultiHertz>,
+        colloid: Option<ForceTable>,
+        lubrication: Option<Lubrication>,
+        inertia_eff: f64,
+    ) -> Self {
+        Self {
+            kernel: ContactKernel::new(&hertz, inertia_eff),
+            hertz,
+            multi_hertz,
+            colloid,
+            lubrication,
+        }
+    }
+
     /// Largest gap at which the pair interacts, m.
+    #[inline]
     pub fn range(&self) -> f64 {
         let c = self.colloid.as_ref().map_or(0.0, |t| t.cutoff());
         let l = self.lubrication.as_ref().map_or(0.0, |l| l.range());
@@ -78,6 +100,8 @@ pub struct LubricatedPair {
     /// Decay e^{−c h/m*} of the relative normal velocity over h = dt/2 (computed here, in
     /// the parallel loop, once for the two half-step sweeps that use this pair).
     pub decay: f64,
+    /// Relaxation time m*/c of the damper, s (the quasi-steady speed is a m*/c).
+    pub relaxation: f64,
 }
 
 impl LubricatedPair {
@@ -100,21 +124,39 @@ impl LubricatedPair {
             inv_mass,
             m_eff,
             decay: (-x).exp(),
+            relaxation: m_eff / coefficient,
         }
     }
 }
+
+/// Particles per block of the lubrication sweep ([`crate::integrate::lubricate`]): a pair
+/// whose two particles lie in the same block of consecutive indices (or a wall pair) is
+/// swept with its block, the blocks in parallel; the pairs across blocks after them. A
+/// fixed number, so the sweep order — and the result — is the same for any thread count.
+pub const LUBRICATION_BLOCK: usize = 1024;
 
 /// Per-particle outputs of the loop.
 #[derive(Clone, Debug, Default)]
 pub struct ParticleOutput {
     /// Lubricated pairs with a larger index (owned by the lower index; normal from this
-    /// particle to the partner) and walls, for the implicit update.
+    /// particle to the partner; ascending partner index) and walls, for the implicit update.
     pub lubricated: Vec<LubricatedPair>,
+    /// `lubricated[..split]`: the pairs within this particle's [`LUBRICATION_BLOCK`];
+    /// `lubricated[split..pairs]` those across blocks; `lubricated[pairs..]` the walls.
+    lubricated_split: (usize, usize),
+    /// On the first particle of each group of `CHUNK` particles: copies of the group's
+    /// lubricated pairs across blocks with their owners, in owner order (compact, so that
+    /// the serial cross-block sweep does not walk every particle's outputs again).
+    lubricated_cross: Vec<(usize, LubricatedPair)>,
     /// Number of contacts (overlap > 0).
     pub contacts: u32,
     /// Largest overlap of this particle's contacts as a fraction of its radius (a state
     /// far beyond elastic contact means the step is too large).
     pub max_overlap_ratio: f64,
+    /// Largest overlap of this particle's contacts, m (the ratio's numerator: dividing
+    /// once at the end gives the same ratio, division by a positive radius being
+    /// monotonic).
+    max_overlap: f64,
     /// The wall springs of the previous step while the new ones are computed.
     wall_previous: Vec<History>,
     /// Scratch buffer of the wall queries.
@@ -122,13 +164,47 @@ pub struct ParticleOutput {
 }
 
 impl ParticleOutput {
-    /// Counts a contact of overlap `overlap` (m; none when ≤ 0) of a particle of radius `radius`.
+    /// Counts a contact of overlap `overlap` (m; none when ≤ 0).
     #[inline(always)]
-    fn record(&mut self, overlap: f64, radius: f64) {
+    fn record(&mut self, overlap: f64) {
         if overlap > 0.0 {
             self.contacts += 1;
-            self.max_overlap_ratio = self.max_overlap_ratio.max(overlap / radius);
+            self.max_overlap = self.max_overlap.max(overlap);
         }
+    }
+
+    /// Marks the end of the particle pairs of `lubricated` (the walls come next) of
+    /// particle `i`, and where its pairs leave its block.
+    fn split_lubricated(&mut self, i: usize) {
+        let block_end = (i / LUBRICATION_BLOCK + 1) * LUBRICATION_BLOCK;
+        let split = self.lubricated.partition_point(|lp| lp.other < block_end);
+        self.lubricated_split = (split, self.lubricated.len());
+    }
+
+    /// The lubricated pairs swept with this particle's block (see [`LUBRICATION_BLOCK`]):
+    /// its pairs within the block, then its walls.
+    pub(crate) fn lubricated_in_block(&self) -> (&[LubricatedPair], &[LubricatedPair]) {
+        let (split, pairs) = self.lubricated_split;
+        (&self.lubricated[..split], &self.lubricated[pairs..])
+    }
+
+    /// Appends this particle's (`owner`) lubricated pairs across blocks to `cross`.
+    fn collect_cross(&self, owner: usize, cross: &mut Vec<(usize, LubricatedPair)>) {
+        let (split, pairs) = self.lubricated_split;
+        cross.extend(self.lubricated[split..pairs].iter().map(|lp| (owner, *lp)));
+    }
+
+    /// Starts the counts of an evaluation.
+    fn reset(&mut self) {
+        self.contacts = 0;
+        self.max_overlap = 0.0;
+    }
+
+    /// Sets [`Self::max_overlap_ratio`] once every contact of a particle of radius
+    /// `radius` is recorded, and returns it.
+    fn finish(&mut self, radius: f64) -> f64 {
+        self.max_overlap_ratio = self.max_overlap / radius;
+        self.max_overlap_ratio
     }
 }
 
@@ -165,7 +241,8 @@ pub type KeyedSpring = (u64, u64, Vec3);
 /// rebuilt or the particles reordered, inserted or deleted, [`Self::stash`] first moves
 /// the non-zero springs to a list keyed by the ids of the two particles; the next force
 /// evaluation, on the new lists, picks each contact's spring from it (a merge by
-/// (id, id) across rebuilds).
+/// (id, id) across rebuilds). Also holds the other state that follows the lists: the
+/// buffers of the parallel pass and which particles are clear of every wall.
 #[derive(Clone, Debug, Default)]
 pub struct PairSprings {
     /// ξ per pair slot (frame of the lower id), m.
@@ -174,8 +251,82 @@ pub struct PairSprings {
     layout: Option<u64>,
     /// Springs waiting for the next lists, sorted by (lower id, higher id).
     pending: Vec<KeyedSpring>,
-    /// Per-pair results of the parallel pass, slot-aligned with the half list.
+    /// Per-pair results of the parallel pass, slot-aligned with the half list (valid
+    /// where `active`).
     buffer: Vec<PairOutput>,
+    /// Whether the pair of a slot is in range in the parallel pass (a compact array, so
+    /// that the many skin entries cost one byte each instead of a zero [`PairOutput`]).
+    active: Vec<bool>,
+    /// Per-particle contact counts of the serial pass (compact: scattered to both partners).
+    tally: Vec<Tally>,
+    /// Which particles are out of reach of every wall, refreshed with the lists.
+    clearance: WallClearance,
+}
+
+/// Particles out of reach of every wall, so that the wall queries can be skipped: at a
+/// refresh, each particle's slack s = min over its wall contacts of (distance − reach)
+/// (reach = radius + the model's range; s = the skin when none is that close) and its
+/// position x₀. A particle with |x − x₀| < s is still out of reach of every wall, the
+/// distance to a fixed surface changing by at most the displacement (a wrap through a
+/// periodic side is a displacement of a box length: no skip).
+#[derive(Clone, Debug, Default)]
+struct WallClearance {
+    /// Positions at the refresh, m.
+    origin: Vec<Vec3>,
+    /// s² (0: never skip), m².
+    slack2: Vec<f64>,
+    /// Scratch buffer of the wall queries.
+    scratch: Vec<WallContact>,
+}
+
+impl WallClearance {
+    /// Recomputes the slacks of every particle (margin: `ctx.neighbors.skin()`).
+    fn refresh(&mut self, p: &ParticleSet, ctx: &ForceContext<'_>) {
+        let margin = ctx.neighbors.skin();
+        self.origin.clear();
+        self.origin.extend_from_slice(&p.x);
+        self.slack2.clear();
+        for i in 0..p.len() {
+            let si = p.species[i] as usize;
+            let mut slack = margin;
+            for (w, wall) in ctx.walls.iter().enumerate() {
+                let model = &ctx.wall_models[si * ctx.walls.len() + w];
+                let reach = p.radius[i] + model.range().max(0.0);
+                wall.contacts(&p.x[i], reach + margin, &mut self.scratch);
+                for c in &self.scratch {
+                    slack = slack.min(c.distance - reach);
+                }
+            }
+            self.slack2
+                .push(if slack > 0.0 { slack * slack } else { 0.0 });
+        }
+    }
+
+    /// Whether particle `i` at `x` is out of reach of every wall.
+    #[inline(always)]
+    fn clear_of_walls(&self, i: usize, x: &Vec3) -> bool {
+        (x - self.origin[i]).norm_squared() < self.slack2[i]
+    }
+}
+
+/// Contacts of a particle counted by the serial pass.
+#[derive(Clone, Copy, Debug, Default)]
+struct Tally {
+    /// Number of contacts.
+    contacts: u32,
+    /// Largest overlap, m.
+    max_overlap: f64,
+}
+
+impl Tally {
+    /// Counts a contact of overlap `overlap` (m; none when ≤ 0).
+    #[inline(always)]
+    fn record(&mut self, overlap: f64) {
+        if overlap > 0.0 {
+            self.contacts += 1;
+            self.max_overlap = self.max_overlap.max(overlap);
+        }
+    }
 }
 
 fn pair_key(a: u64, b: u64) -> (u64, u64) {
@@ -269,7 +420,7 @@ fn multi_hertz_contact(
     contact_distance: f64,
     overlap: f64,
     approach: f64,
-) -> (NormalForce, (f64, f64)) {
+) -> Normal {
     let h = &model.hertz;
     let r = contact_distance - overlap;
     let elastic = mh.force(r);
@@ -277,24 +428,18 @@ fn multi_hertz_contact(
     let gamma = -2.0 * (5.0f64 / 6.0).sqrt() * h.beta * (stiffness * h.m_eff).sqrt();
     let k_t = stiffness * 4.0 * h.g_eff / h.y_eff;
     let gamma_t = -2.0 * (5.0f64 / 6.0).sqrt() * h.beta * (k_t * h.m_eff).sqrt();
-    let damping = gamma * approach;
-    let normal = NormalForce {
-        total: elastic + damping,
+    Normal {
+        total: elastic + gamma * approach,
         elastic,
-        damping,
-        stiffness: if overlap > 0.0 {
-            elastic / overlap
-        } else {
-            0.0
-        },
-        gamma,
-    };
-    (normal, (k_t, gamma_t))
+        k_t,
+        gamma_t,
+    }
 }
 
-/// Contact of two bodies seen from body `a` (canonical order).
+/// Contact of two bodies seen from body `a` (canonical order): unit normal `n` from a to
+/// b, `gap` < 0, velocities, angular velocities, radii (b: ∞ for a wall), spring `xi`.
 #[allow(clippy::too_many_arguments)]
-#[inline]
+#[inline(always)]
 fn contact_force(
     model: &PairModel,
     n: &Vec3,
@@ -302,13 +447,9 @@ fn contact_force(
     (va, vb): (&Vec3, &Vec3),
     (wa, wb): (&Vec3, &Vec3),
     (ra, rb): (f64, f64),
-    (ia, ib): (f64, f64),
     xi: &mut Vec3,
     dt: f64,
-) -> (Vec3, Vec3, Vec3) {
-    // centre distance at touching shells: a_a + a_b, or a for a wall
-    let contact_distance = if rb.is_finite() { ra + rb } else { ra };
-    // returns (force on a, tangential force on a, rolling torque on a)
+) -> ContactForces {
     let overlap = -gap;
     let arm_a = ra - 0.5 * overlap;
     let arm_b = if rb.is_finite() {
@@ -317,21 +458,15 @@ fn contact_force(
         0.0
     };
     let (approach, v_t) = contact_velocity(va, vb, wa, wb, arm_a, arm_b, n);
-    let (normal, (k_t, gamma_t)) = match &model.multi_hertz {
-        None => model.hertz.normal_and_tangential(overlap, approach),
-        Some(mh) => multi_hertz_contact(model, mh, contact_distance, overlap, approach),
+    let normal = match &model.multi_hertz {
+        None => model.kernel.hertz(overlap, approach),
+        Some(mh) => {
+            // centre distance at touching shells: a_a + a_b, or a for a wall
+            let contact_distance = if rb.is_finite() { ra + rb } else { ra };
+            multi_hertz_contact(model, mh, contact_distance, overlap, approach)
+        }
     };
-    let cap = model.hertz.friction * normal.total.max(0.0);
-    let f_t = tangential_force(xi, n, &v_t, k_t, gamma_t, cap, dt);
-    let (mu_r, r_eff) = (model.hertz.rolling_friction, model.hertz.r_eff);
-    let inertia = if ib.is_finite() {
-        ia * ib / (ia + ib)
-    } else {
-        ia
-    };
-    let w_reg = default_regularisation(mu_r, normal.elastic, r_eff, inertia, dt);
-    let m_r = rolling_torque(&(wa - wb), n, mu_r, normal.elastic, r_eff, w_reg);
-    (-normal.total * n + f_t, f_t, m_r)
+    model.kernel.friction(&normal, n, &v_t, &(wa - wb), xi, dt)
 }
 
 fn find_keyed(springs: &[KeyedSpring], key: (u64, u64)) -> Vec3 {
@@ -339,6 +474,127 @@ fn find_keyed(springs: &[KeyedSpring], key: (u64, u64)) -> Vec3 {
         Ok(k) => springs[k].2,
         Err(_) => Vec3::zeros(),
     }
+}
+
+/// What the pair loop needs of the box and the interaction reach, set once per evaluation.
+#[derive(Clone, Copy, Debug)]
+struct Near {
+    /// Box length along each periodic axis, 0 along the others.
+    length: [f64; 3],
+    /// Half of it, ∞ along non-periodic axes.
+    half: [f64; 3],
+    /// (2 a_max + largest range)² with a margin of 1e-9 relative, m²: no pair beyond
+    /// interacts.
+    reach2: f64,
+}
+
+impl Near {
+    fn new(ctx: &ForceContext<'_>, p: &ParticleSet) -> Self {
+        let (lo, hi, periodic) = (ctx.domain.lo, ctx.domain.hi, ctx.domain.periodic);
+        let length = std::array::from_fn(|k| if periodic[k] { hi[k] - lo[k] } else { 0.0 });
+        let half = std::array::from_fn(|k| {
+            if periodic[k] {
+                0.5 * (hi[k] - lo[k])
+            } else {
+                f64::INFINITY
+            }
+        });
+        let a_max = p.radius.iter().copied().fold(0.0, f64::max);
+        let reach = 2.0 * a_max + ctx.range;
+        Self {
+            length,
+            half,
+            reach2: reach * reach * (1.0 + 1e-9),
+        }
+    }
+
+    /// The nearest periodic image of the separation `d` of two wrapped positions (each
+    /// component within one box length): the same values as [`Domain::minimum_image`],
+    /// with one branch-free shift per axis (x − L·1, x − L·0 = x and x − L·(−1) = x + L
+    /// are exact).
+    #[inline(always)]
+    fn image(&self, mut d: Vec3) -> Vec3 {
+        for k in 0..3 {
+            let shift = f64::from(u8::from(d[k] > self.half[k]))
+                - f64::from(u8::from(d[k] < -self.half[k]));
+            d[k] -= self.length[k] * shift;
+        }
+        d
+    }
+}
+
+/// Zeroes the spring of a pair out of contact, writing only when it is not zero yet (most
+/// slots are skin entries, whose springs are zero: not dirtying their cache lines saves
+/// the memory traffic of writing them back).
+#[inline(always)]
+fn release(xi: &mut Vec3) {
+    if *xi != Vec3::zeros() {
+        *xi = Vec3::zeros();
+    }
+}
+
+/// Unit normal from i to j, gap (m) and model of the pair (i, j); None when the pair is
+/// out of range (as every force of it: the one test of [`compute`] and
+/// [`lubricated_pairs`]).
+#[inline(always)]
+fn pair_geometry<'c>(
+    (i, j): (usize, usize),
+    p: &ParticleSet,
+    ctx: &ForceContext<'c>,
+    near: &Near,
+) -> Option<(Vec3, f64, &'c PairModel)> {
+    let d = near.image(p.x[j] - p.x[i]);
+    let r2 = d.norm_squared();
+    // cheap rejection of the skin entries (positions only), the exact test decides below
+    if r2 > near.reach2 {
+        return None;
+    }
+    let r = r2.sqrt();
+    let gap = r - p.radius[i] - p.radius[j];
+    let (si, sj) = (p.species[i] as usize, p.species[j] as usize);
+    let (lo, hi) = if si <= sj { (si, sj) } else { (sj, si) };
+    let model = &ctx.pair_models[lo * ctx.n_species + hi];
+    if gap > model.range() || r == 0.0 {
+        return None;
+    }
+    // one division
+    Some((d * (1.0 / r), gap, model))
+}
+
+/// The lubricated pair (i, j) at unit normal `n_ij` and gap `gap`, if in range.
+#[inline(always)]
+fn lubricated_pair(
+    (i, j): (usize, usize),
+    p: &ParticleSet,
+    model: &PairModel,
+    (n_ij, gap): (Vec3, f64),
+    dt: f64,
+) -> Option<LubricatedPair> {
+    let lub = model.lubrication.as_ref()?;
+    (gap <= lub.range())
+        .then(|| LubricatedPair::new(j, n_ij, lub.coefficient(gap), (p.mass[i], p.mass[j]), dt))
+}
+
+/// The lubricated pair of particle `i` with a wall contact `c` in range of `model`.
+#[inline(always)]
+fn lubricated_wall(
+    i: usize,
+    p: &ParticleSet,
+    model: &PairModel,
+    c: &WallContact,
+    dt: f64,
+) -> Option<LubricatedPair> {
+    let lub = model.lubrication.as_ref()?;
+    let gap = c.distance - p.radius[i];
+    (gap <= lub.range()).then(|| {
+        LubricatedPair::new(
+            usize::MAX,
+            c.normal,
+            lub.coefficient(gap),
+            (p.mass[i], f64::INFINITY),
+            dt,
+        )
+    })
 }
 
 /// Evaluates the pair (i, j > i) of the half list: contact (in the canonical frame of the
@@ -350,32 +606,20 @@ fn pair_forces(
     (i, j): (usize, usize),
     p: &ParticleSet,
     ctx: &ForceContext<'_>,
+    near: &Near,
     xi: &mut Vec3,
     pending: Option<&[KeyedSpring]>,
     lubricated: &mut Vec<LubricatedPair>,
 ) -> Option<PairOutput> {
-    let d = ctx.domain.minimum_image(p.x[j] - p.x[i]);
-    let r2 = d.norm_squared();
-    // cheap rejection of the skin entries, with a margin so that the exact test decides
-    let reach = p.radius[i] + p.radius[j] + ctx.range;
-    if r2 > reach * reach * (1.0 + 1e-9) {
-        *xi = Vec3::zeros();
+    let Some((n_ij, gap, model)) = pair_geometry((i, j), p, ctx, near) else {
+        release(xi);
         return None;
-    }
-    let r = r2.sqrt();
-    let gap = r - p.radius[i] - p.radius[j];
-    let (si, sj) = (p.species[i] as usize, p.species[j] as usize);
-    let (lo, hi) = if si <= sj { (si, sj) } else { (sj, si) };
-    let model = &ctx.pair_models[lo * ctx.n_species + hi];
-    if gap > model.range() || r == 0.0 {
-        *xi = Vec3::zeros();
-        return None;
-    }
+    };
     // canonical frame: a = lower id
     let i_is_a = p.id[i] < p.id[j];
     let (a, b) = if i_is_a { (i, j) } else { (j, i) };
-    let n_ab = if i_is_a { d / r } else { -d / r };
     let sign = if i_is_a { 1.0 } else { -1.0 };
+    let n_ab = sign * n_ij;
     let mut f_a = Vec3::zeros();
     if let Some(table) = &model.colloid {
         f_a -= table.force(gap) * n_ab;
@@ -386,37 +630,29 @@ fn pair_forces(
             None => *xi,
             Some(list) => find_keyed(list, pair_key(p.id[i], p.id[j])),
         };
-        let (f_c, f_t, m_r) = contact_force(
+        let c = contact_force(
             model,
             &n_ab,
             gap,
             (&p.v[a], &p.v[b]),
             (&p.w[a], &p.w[b]),
             (p.radius[a], p.radius[b]),
-            (p.inertia[a], p.inertia[b]),
             &mut spring,
             ctx.dt,
         );
         *xi = spring;
-        f_a += f_c;
+        f_a += c.force;
         // torque on k: arm_k n_ab × F_t,a + sign_k M_r,a (SPEC §1.2–1.3)
-        let m = n_ab.cross(&f_t);
-        out.torque_first = (p.radius[i] + 0.5 * gap) * m + sign * m_r;
-        out.torque_second = (p.radius[j] + 0.5 * gap) * m + (-sign) * m_r;
+        let m = n_ab.cross(&c.tangential);
+        let m_r = sign * c.rolling;
+        out.torque_first = (p.radius[i] + 0.5 * gap) * m + m_r;
+        out.torque_second = (p.radius[j] + 0.5 * gap) * m - m_r;
         out.overlap = -gap;
     } else {
-        *xi = Vec3::zeros();
+        release(xi);
     }
-    if let Some(lub) = &model.lubrication
-        && gap <= lub.range()
-    {
-        lubricated.push(LubricatedPair::new(
-            j,
-            d / r,
-            lub.coefficient(gap),
-            (p.mass[i], p.mass[j]),
-            ctx.dt,
-        ));
+    if let Some(lp) = lubricated_pair((i, j), p, model, (n_ij, gap), ctx.dt) {
+        lubricated.push(lp);
     }
     out.force = sign * f_a;
     Some(out)
@@ -425,6 +661,28 @@ fn pair_forces(
 /// Adds the wall forces and torques of particle `i` (wall springs `springs`, replaced by
 /// this step's) and its buoyant weight to `force`, `torque`, one contribution at a time.
 fn wall_and_body_forces(
+    i: usize,
+    p: &ParticleSet,
+    ctx: &ForceContext<'_>,
+    out: &mut ParticleOutput,
+    springs: &mut Vec<History>,
+    (force, torque): (&mut Vec3, &mut Vec3),
+    clearance: &WallClearance,
+) {
+    if !ctx.walls.is_empty() && clearance.clear_of_walls(i, &p.x[i]) {
+        // no wall contact, hence no wall spring
+        springs.clear();
+    } else {
+        wall_forces(i, p, ctx, out, springs, (force, torque));
+    }
+    if ctx.gravity != Vec3::zeros() {
+        let volume = 4.0 / 3.0 * std::f64::consts::PI * p.radius[i].powi(3);
+        *force += (p.mass[i] - ctx.fluid_density * volume) * ctx.gravity;
+    }
+}
+
+/// The wall part of [`wall_and_body_forces`].
+fn wall_forces(
     i: usize,
     p: &ParticleSet,
     ctx: &ForceContext<'_>,
@@ -447,47 +705,45 @@ fn wall_and_body_forces(
             }
             if gap < 0.0 {
                 out.contacts += 1;
-                out.max_overlap_ratio = out.max_overlap_ratio.max(-gap / p.radius[i]);
+                out.max_overlap = out.max_overlap.max(-gap);
                 let key = wall_key(w, k);
                 let mut xi = find(&out.wall_previous, key);
                 let zero = Vec3::zeros();
-                let (f_c, f_t, m_r) = contact_force(
+                let c = contact_force(
                     model,
                     &n,
                     gap,
                     (&p.v[i], &zero),
                     (&p.w[i], &zero),
                     (p.radius[i], f64::INFINITY),
-                    (p.inertia[i], f64::INFINITY),
                     &mut xi,
                     ctx.dt,
                 );
-                *force += f_c;
+                *force += c.force;
                 // keys grow with (wall, contact): the list stays sorted
                 springs.push(History { key, xi });
-                *torque += (p.radius[i] + 0.5 * gap) * n.cross(&f_t) + m_r;
+                *torque += (p.radius[i] + 0.5 * gap) * n.cross(&c.tangential) + c.rolling;
             }
-            if let Some(lub) = &model.lubrication
-                && gap <= lub.range()
-            {
-                out.lubricated.push(LubricatedPair::new(
-                    usize::MAX,
-                    n,
-                    lub.coefficient(gap),
-                    (p.mass[i], f64::INFINITY),
-                    ctx.dt,
-                ));
+            if let Some(lp) = lubricated_wall(i, p, model, c, ctx.dt) {
+                out.lubricated.push(lp);
             }
         }
-    }
-    if ctx.gravity != Vec3::zeros() {
-        let volume = 4.0 / 3.0 * std::f64::consts::PI * p.radius[i].powi(3);
-        *force += (p.mass[i] - ctx.fluid_density * volume) * ctx.gravity;
     }
 }
 
 /// Particles per parallel task (fixed; results never depend on it).
 const CHUNK: usize = 256;
+
+/// Every lubricated pair across blocks of `outputs` (as [`compute`] or [`lubricated_pairs`]
+/// left them) with its owner, in owner order.
+pub(crate) fn lubricated_across_blocks(
+    outputs: &[ParticleOutput],
+) -> impl Iterator<Item = &(usize, LubricatedPair)> {
+    outputs
+        .iter()
+        .step_by(CHUNK)
+        .flat_map(|leader| &leader.lubricated_cross)
+}
 
 /// Phase A of the parallel loop over the particles `lo..hi` (their pair slots, outputs):
 /// every pair of the half list into its slot, split recursively into tasks of ≤ `CHUNK`
@@ -496,41 +752,71 @@ const CHUNK: usize = 256;
 fn pairs_into_slots(
     (lo, hi): (usize, usize),
     p: &ParticleSet,
-    ctx: &ForceContext<'_>,
+    (ctx, near): (&ForceContext<'_>, &Near),
     pending: Option<&[KeyedSpring]>,
     xi: &mut [Vec3],
-    slots: &mut [PairOutput],
+    (slots, active): (&mut [PairOutput], &mut [bool]),
     outputs: &mut [ParticleOutput],
 ) {
     let half = ctx.neighbors.half_offsets();
     if hi - lo <= CHUNK {
         let base = half[lo] as usize;
+        let mut cross = std::mem::take(&mut outputs[0].lubricated_cross);
+        cross.clear();
         for (i, out) in (lo..hi).zip(outputs.iter_mut()) {
             out.lubricated.clear();
             let first = half[i] as usize - base;
             for (k, &j) in ctx.neighbors.upper_neighbors(i).iter().enumerate() {
                 let s = first + k;
-                slots[s] = pair_forces(
+                let pair = pair_forces(
                     (i, j as usize),
                     p,
                     ctx,
+                    near,
                     &mut xi[s],
                     pending,
                     &mut out.lubricated,
-                )
-                .unwrap_or_default();
+                );
+                active[s] = pair.is_some();
+                if let Some(po) = pair {
+                    slots[s] = po;
+                }
             }
+            out.split_lubricated(i);
+            out.collect_cross(i, &mut cross);
         }
+        outputs[0].lubricated_cross = cross;
         return;
     }
     let mid = lo + ((hi - lo) / 2).div_ceil(CHUNK) * CHUNK;
     let cut = (half[mid] - half[lo]) as usize;
     let (xi_lo, xi_hi) = xi.split_at_mut(cut);
     let (slots_lo, slots_hi) = slots.split_at_mut(cut);
+    let (active_lo, active_hi) = active.split_at_mut(cut);
     let (out_lo, out_hi) = outputs.split_at_mut(mid - lo);
     rayon::join(
-        || pairs_into_slots((lo, mid), p, ctx, pending, xi_lo, slots_lo, out_lo),
-        || pairs_into_slots((mid, hi), p, ctx, pending, xi_hi, slots_hi, out_hi),
+        || {
+            pairs_into_slots(
+                (lo, mid),
+                p,
+                (ctx, near),
+                pending,
+                xi_lo,
+                (slots_lo, active_lo),
+                out_lo,
+            )
+        },
+        || {
+            pairs_into_slots(
+                (mid, hi),
+                p,
+                (ctx, near),
+                pending,
+                xi_hi,
+                (slots_hi, active_hi),
+                out_hi,
+            )
+        },
     );
 }
 
@@ -544,7 +830,7 @@ fn pairs_into_slots(
 /// (scattering each pair to both partners while sweeping the particles in index order) or
 /// in parallel (phase A: each pair into its slot; phase B: each particle gathers its
 /// slots): the forces are bit-identical for any thread count. A pair out of range
-/// contributes nothing (an exact zero, which leaves the sums unchanged).
+/// contributes nothing: both loops skip it.
 ///
 /// Returns the largest [`ParticleOutput::max_overlap_ratio`].
 pub fn compute(
@@ -563,6 +849,9 @@ pub fn compute(
         layout,
         pending,
         buffer,
+        active,
+        tally,
+        clearance,
     } = springs;
     let fresh = *layout != Some(ctx.neighbors.generation());
     if fresh {
@@ -573,18 +862,24 @@ pub fn compute(
     let mut f = std::mem::take(&mut p.f);
     let mut t = std::mem::take(&mut p.t);
     let state: &ParticleSet = p;
+    let near = Near::new(ctx, state);
+    if !ctx.walls.is_empty() && (fresh || clearance.origin.len() != n) {
+        clearance.refresh(state, ctx);
+    }
+    let clearance: &WallClearance = clearance;
     let worst = if n >= PARALLEL_THRESHOLD && rayon::current_num_threads() > 1 {
         buffer.resize(nslots, PairOutput::default());
+        active.resize(nslots, false);
         pairs_into_slots(
             (0, n),
             state,
-            ctx,
+            (ctx, &near),
             pending_ref,
             &mut xi[..nslots],
-            &mut buffer[..nslots],
+            (&mut buffer[..nslots], &mut active[..nslots]),
             outputs,
         );
-        let slots: &[PairOutput] = buffer;
+        let (slots, active): (&[PairOutput], &[bool]) = (buffer, active);
         f.par_iter_mut()
             .zip(t.par_iter_mut())
             .zip(outputs.par_iter_mut())
@@ -593,33 +888,47 @@ pub fn compute(
             .with_min_len(CHUNK)
             .map(|(i, (((fi, ti), out), walls))| {
                 let (mut force, mut torque) = (Vec3::zeros(), Vec3::zeros());
-                out.contacts = 0;
-                out.max_overlap_ratio = 0.0;
-                let radius = state.radius[i];
+                out.reset();
                 for &s in ctx.neighbors.lower_neighbors(i).1 {
-                    let po = &slots[s as usize];
+                    let s = s as usize;
+                    if !active[s] {
+                        continue;
+                    }
+                    let po = &slots[s];
                     force -= po.force;
                     torque += po.torque_second;
-                    out.record(po.overlap, radius);
+                    out.record(po.overlap);
                 }
-                for po in &slots[half[i] as usize..half[i + 1] as usize] {
+                let upper = half[i] as usize..half[i + 1] as usize;
+                for (po, _) in slots[upper.clone()]
+                    .iter()
+                    .zip(&active[upper])
+                    .filter(|(_, a)| **a)
+                {
                     force += po.force;
                     torque += po.torque_first;
-                    out.record(po.overlap, radius);
+                    out.record(po.overlap);
                 }
-                wall_and_body_forces(i, state, ctx, out, walls, (&mut force, &mut torque));
+                wall_and_body_forces(
+                    i,
+                    state,
+                    ctx,
+                    out,
+                    walls,
+                    (&mut force, &mut torque),
+                    clearance,
+                );
                 *fi = force;
                 *ti = torque;
-                out.max_overlap_ratio
+                out.finish(state.radius[i])
             })
             .reduce(|| 0.0, f64::max)
     } else {
-        for ((fi, ti), out) in f.iter_mut().zip(t.iter_mut()).zip(outputs.iter_mut()) {
-            *fi = Vec3::zeros();
-            *ti = Vec3::zeros();
-            out.contacts = 0;
-            out.max_overlap_ratio = 0.0;
-        }
+        f.fill(Vec3::zeros());
+        t.fill(Vec3::zeros());
+        tally.clear();
+        tally.resize(n, Tally::default());
+        let mut cross = Vec::new();
         let mut worst = 0.0f64;
         for i in 0..n {
             let first = half[i] as usize;
@@ -628,18 +937,37 @@ pub fn compute(
             for (k, &j) in ctx.neighbors.upper_neighbors(i).iter().enumerate() {
                 let j = j as usize;
                 let s = first + k;
-                if let Some(po) =
-                    pair_forces((i, j), state, ctx, &mut xi[s], pending_ref, &mut lubricated)
-                {
+                if let Some(po) = pair_forces(
+                    (i, j),
+                    state,
+                    ctx,
+                    &near,
+                    &mut xi[s],
+                    pending_ref,
+                    &mut lubricated,
+                ) {
                     f[i] += po.force;
                     t[i] += po.torque_first;
                     f[j] -= po.force;
                     t[j] += po.torque_second;
-                    outputs[i].record(po.overlap, state.radius[i]);
-                    outputs[j].record(po.overlap, state.radius[j]);
+                    tally[i].record(po.overlap);
+                    tally[j].record(po.overlap);
                 }
             }
-            outputs[i].lubricated = lubricated;
+            let out = &mut outputs[i];
+            out.lubricated = lubricated;
+            out.split_lubricated(i);
+            if i % CHUNK == 0 {
+                cross = std::mem::take(&mut out.lubricated_cross);
+                cross.clear();
+            }
+            out.collect_cross(i, &mut cross);
+            if (i + 1) % CHUNK == 0 || i + 1 == n {
+                outputs[i - i % CHUNK].lubricated_cross = std::mem::take(&mut cross);
+            }
+            let out = &mut outputs[i];
+            out.contacts = tally[i].contacts;
+            out.max_overlap = tally[i].max_overlap;
             let (mut force, mut torque) = (f[i], t[i]);
             wall_and_body_forces(
                 i,
@@ -648,11 +976,12 @@ pub fn compute(
                 &mut outputs[i],
                 &mut wall_springs[i],
                 (&mut force, &mut torque),
+                clearance,
             );
             f[i] = force;
             t[i] = torque;
             // particle i has all its contributions now
-            worst = worst.max(outputs[i].max_overlap_ratio);
+            worst = worst.max(outputs[i].finish(state.radius[i]));
         }
         worst
     };
@@ -663,4 +992,46 @@ pub fn compute(
     p.f = f;
     p.t = t;
     worst
+}
+
+/// Recomputes the lubricated pairs of every particle into `outputs` exactly as the last
+/// [`compute`] at the same positions listed them (same pairs, order, values and blocks),
+/// without evaluating any force: after a restart, for the first implicit lubrication
+/// sweep, which uses the pairs of the force evaluation that precedes the checkpoint.
+pub fn lubricated_pairs(p: &ParticleSet, ctx: &ForceContext<'_>, outputs: &mut [ParticleOutput]) {
+    let near = Near::new(ctx, p);
+    let n = p.len();
+    let mut cross = Vec::new();
+    for i in 0..n {
+        let out = &mut outputs[i];
+        out.lubricated.clear();
+        for &j in ctx.neighbors.upper_neighbors(i) {
+            let j = j as usize;
+            if let Some((n_ij, gap, model)) = pair_geometry((i, j), p, ctx, &near)
+                && let Some(lp) = lubricated_pair((i, j), p, model, (n_ij, gap), ctx.dt)
+            {
+                out.lubricated.push(lp);
+            }
+        }
+        out.split_lubricated(i);
+        if i % CHUNK == 0 {
+            cross = std::mem::take(&mut out.lubricated_cross);
+            cross.clear();
+        }
+        out.collect_cross(i, &mut cross);
+        let si = p.species[i] as usize;
+        for (w, wall) in ctx.walls.iter().enumerate() {
+            let model = &ctx.wall_models[si * ctx.walls.len() + w];
+            let reach = p.radius[i] + model.range().max(0.0);
+            wall.contacts(&p.x[i], reach, &mut out.wall_scratch);
+            for c in &out.wall_scratch {
+                if let Some(lp) = lubricated_wall(i, p, model, c, ctx.dt) {
+                    out.lubricated.push(lp);
+                }
+            }
+        }
+        if (i + 1) % CHUNK == 0 || i + 1 == n {
+            outputs[i - i % CHUNK].lubricated_cross = std::mem::take(&mut cross);
+        }
+    }
 }

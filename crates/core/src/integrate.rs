@@ -16,7 +16,7 @@ use rayon::prelude::*;
 
 use crate::Vec3;
 use crate::domain::Domain;
-use crate::forces::ParticleOutput;
+use crate::forces::{LUBRICATION_BLOCK, LubricatedPair, ParticleOutput, lubricated_across_blocks};
 use crate::particles::ParticleSet;
 
 /// Particle count from which the kick and drift passes run in parallel (when the pool
@@ -75,11 +75,29 @@ where
     }
 }
 
+/// [`Domain::wrap`] of a position, with the remainder (a libm `fmod`) only for the
+/// coordinates outside the box: inside, (x − lo) mod L = x − lo exactly, so the result is
+/// the same lo + (x − lo).
+#[inline(always)]
+fn wrap(domain: &Domain, x: &mut Vec3) {
+    for k in 0..3 {
+        if domain.periodic[k] {
+            let (lo, length) = (domain.lo[k], domain.hi[k] - domain.lo[k]);
+            let from_lo = x[k] - lo;
+            x[k] = if (0.0..length).contains(&from_lo) {
+                lo + from_lo
+            } else {
+                lo + from_lo.rem_euclid(length)
+            };
+        }
+    }
+}
+
 /// Drift x += v dt, then positions wrapped into the box along periodic axes.
 pub fn drift(p: &mut ParticleSet, dt: f64, domain: &Domain) {
     for_each_particle(p, |x, v, _, _, _| {
         *x += *v * dt;
-        domain.wrap(x);
+        wrap(domain, x);
     });
 }
 
@@ -93,7 +111,7 @@ pub fn kick_drift(p: &mut ParticleSet, dt: f64, domain: &Domain) {
     for_each_particle(p, |x, v, w, ft, mi| {
         kick(v, w, ft, mi, dt);
         *x += *v * dt;
-        domain.wrap(x);
+        wrap(domain, x);
     });
 }
 
@@ -160,33 +178,138 @@ pub fn explicit_lubrication(p: &mut ParticleSet, outputs: &[ParticleOutput]) {
     }
 }
 
-/// The implicit (exact-exponential) lubrication update over a time `h` (half a step,
-/// the h of [`LubricatedPair::decay`], e^{−ch/m*}), the velocities having just received
-/// the kick of the other forces over `h`; pairs taken in particle order (the owner, the
-/// lower index) then in the order the force loop listed them (deterministic).
+/// The implicit (exact-exponential) update of one lubricated pair over a time `h` (half a
+/// step, the h of [`LubricatedPair::decay`]), the velocities having just received the kick
+/// of the other forces over `h`: the relative normal velocity u goes from u₀ (before that
+/// kick) to a m*/c + (u₀ − a m*/c) e^{−ch/m*}, with a the relative normal acceleration
+/// (`accel`) and u the current relative normal velocity (`u_now`). Returns the impulse
+/// m* (u_new − u_now) on the first body along the normal (−that on the second).
+#[inline(always)]
+fn lubrication_impulse(lp: &LubricatedPair, u_now: f64, accel: f64, h: f64) -> f64 {
+    // velocity before the kick of the other forces over h
+    let u0 = u_now - accel * h;
+    let steady = accel * lp.relaxation;
+    let u_new = steady + (u0 - steady) * lp.decay;
+    lp.m_eff * (u_new - u_now)
+}
+
+/// [`lubrication_impulse`] of the pair of particles `a`, `b` (indices of `v`, `f`).
+#[inline(always)]
+fn relax_pair(v: &mut [Vec3], f: &[Vec3], (a, b): (usize, usize), lp: &LubricatedPair, h: f64) {
+    let n = lp.normal;
+    let (inv_a, inv_b) = lp.inv_mass;
+    let u_now = (v[a] - v[b]).dot(&n);
+    let accel = (f[a] * inv_a - f[b] * inv_b).dot(&n);
+    let impulse = lubrication_impulse(lp, u_now, accel, h);
+    v[a] += n * (impulse * inv_a);
+    v[b] -= n * (impulse * inv_b);
+}
+
+/// [`lubrication_impulse`] of particle `a` (index of `v`, `f`) with a wall.
+#[inline(always)]
+fn relax_wall(v: &mut [Vec3], f: &[Vec3], a: usize, lp: &LubricatedPair, h: f64) {
+    let n = lp.normal;
+    let inv_a = lp.inv_mass.0;
+    let u_now = v[a].dot(&n);
+    let accel = (f[a] * inv_a).dot(&n);
+    let impulse = lubrication_impulse(lp, u_now, accel, h);
+    v[a] += n * (impulse * inv_a);
+}
+
+/// The lubricated pairs of the particles `outputs` (indices from `first`) that
+/// [`ParticleOutput::lubricated_in_block`] gives, on the velocities `v` and forces `f` of
+/// those particles.
+fn sweep_block(first: usize, v: &mut [Vec3], f: &[Vec3], outputs: &[ParticleOutput], h: f64) {
+    for (a, out) in outputs.iter().enumerate() {
+        let (pairs, walls) = out.lubricated_in_block();
+        for lp in pairs {
+            relax_pair(v, f, (a, lp.other - first), lp, h);
+        }
+        for lp in walls {
+            relax_wall(v, f, a, lp, h);
+        }
+    }
+}
+
+/// The implicit (exact-exponential) lubrication update of every lubricated pair over a
+/// time `h` (see `relax_pair`), swept Gauss–Seidel in a fixed order: block by block of
+/// [`LUBRICATION_BLOCK`] particles (within a block: owner — the lower index — in index
+/// order, then its pairs in the order the force loop listed them, walls last), the blocks
+/// in parallel above the threshold since they share no particle, then the pairs across
+/// blocks in owner order. The order depends only on the particle indices, so the result
+/// is bit-identical for any thread count; every pair's impulse is equal and opposite, so
+/// momentum is conserved exactly.
 ///
 /// [`LubricatedPair::decay`]: crate::forces::LubricatedPair::decay
 pub fn lubricate(p: &mut ParticleSet, outputs: &[ParticleOutput], h: f64) {
-    for (a, out) in outputs.iter().enumerate() {
-        for lp in &out.lubricated {
-            let n = lp.normal;
-            let (inv_a, inv_b) = lp.inv_mass;
-            let (vb, fb) = if lp.other == usize::MAX {
-                (Vec3::zeros(), Vec3::zeros())
-            } else {
-                (p.v[lp.other], p.f[lp.other])
-            };
-            let m_eff = lp.m_eff;
-            let u_now = (p.v[a] - vb).dot(&n);
-            let accel = (p.f[a] * inv_a - fb * inv_b).dot(&n);
-            // velocity before the kick of the other forces over h
-            let u0 = u_now - accel * h;
-            let steady = accel * m_eff / lp.coefficient;
-            let u_new = steady + (u0 - steady) * lp.decay;
-            let impulse = m_eff * (u_new - u_now);
-            p.v[a] += n * (impulse * inv_a);
-            if lp.other != usize::MAX {
-                p.v[lp.other] -= n * (impulse * inv_b);
+    let n = p.len();
+    let (v, f) = (&mut p.v, &p.f);
+    if parallel(n) {
+        v.par_chunks_mut(LUBRICATION_BLOCK)
+            .zip(f.par_chunks(LUBRICATION_BLOCK))
+            .zip(outputs[..n].par_chunks(LUBRICATION_BLOCK))
+            .enumerate()
+            .for_each(|(k, ((v, f), out))| sweep_block(k * LUBRICATION_BLOCK, v, f, out, h));
+    } else {
+        for (k, ((v, f), out)) in v
+            .chunks_mut(LUBRICATION_BLOCK)
+            .zip(f.chunks(LUBRICATION_BLOCK))
+            .zip(outputs[..n].chunks(LUBRICATION_BLOCK))
+            .enumerate()
+        {
+            sweep_block(k * LUBRICATION_BLOCK, v, f, out, h);
+        }
+    }
+    for (a, lp) in lubricated_across_blocks(&outputs[..n]) {
+        relax_pair(v, f, (*a, lp.other), lp, h);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fast_wrap_equals_domain_wrap_bit_for_bit() {
+        let domain = Domain::new(
+            Vec3::new(-1.3e-5, 0.7e-5, 0.0),
+            Vec3::new(2.9e-5, 4.1e-5, 1.0e-5),
+            [true, true, false],
+        )
+        .unwrap();
+        let (lo, hi) = (domain.lo, domain.hi);
+        let l = hi - lo;
+        let mut values = vec![f64::NAN, f64::INFINITY, -f64::INFINITY, 0.0, -0.0];
+        for k in 0..3 {
+            for v in [
+                lo[k],
+                hi[k],
+                lo[k] + l[k] * 0.5,
+                lo[k] - 1e-9,
+                hi[k] + 1e-9,
+                hi[k] - 1e-21,
+            ] {
+                // the neighbouring doubles (bit patterns ± 1) of the edges included
+                let (up, down) = (
+                    f64::from_bits(v.to_bits() + 1),
+                    f64::from_bits(v.to_bits() - 1),
+                );
+                values.extend([v, up, down, v - l[k], v + 3.0 * l[k]]);
+            }
+        }
+        for &a in &values {
+            for &b in &values[..8] {
+                let mut fast = Vec3::new(a, b, a);
+                let mut reference = fast;
+                wrap(&domain, &mut fast);
+                domain.wrap(&mut reference);
+                for k in 0..3 {
+                    assert_eq!(
+                        fast[k].to_bits(),
+                        reference[k].to_bits(),
+                        "{a} {b} axis {k}"
+                    );
+                }
             }
         }
     }

@@ -244,12 +244,18 @@ fn pair_model(
             });
         }
     };
-    Ok(PairModel {
+    // I* = I_a I_b/(I_a + I_b) (the rolling law's regularisation, SPEC §1.3); I_a at a wall
+    let inertia_eff = match b {
+        Some(b) => a.inertia() * b.inertia() / (a.inertia() + b.inertia()),
+        None => a.inertia(),
+    };
+    Ok(PairModel::new(
         hertz,
         multi_hertz,
         colloid,
         lubrication,
-    })
+        inertia_eff,
+    ))
 }
 
 /// Stiffness (N/m) that bounds an explicit step for a colloid law: the largest
@@ -838,7 +844,36 @@ impl Simulation {
         if let (Some(detector), Some(events)) = (sim.events.as_mut(), state.events) {
             detector.restore(events);
         }
+        if sim.lubricated {
+            sim.restore_lubricated_pairs()?;
+        }
         Ok(sim)
+    }
+
+    /// The lubricated pairs of the force evaluation that preceded the checkpoint (the
+    /// first implicit half-step sweep uses them), recomputed from the positions: they
+    /// depend on nothing else, so the restart continues bit-identically.
+    fn restore_lubricated_pairs(&mut self) -> Result<()> {
+        self.neighbors.build(
+            &self.config.domain,
+            &self.particles.x,
+            &self.particles.radius,
+            self.range,
+        )?;
+        let ctx = ForceContext {
+            domain: &self.config.domain,
+            neighbors: &self.neighbors,
+            pair_models: &self.pair_models,
+            wall_models: &self.wall_models,
+            walls: &self.walls,
+            n_species: self.config.species.len(),
+            range: self.range,
+            dt: self.config.dt,
+            gravity: self.config.gravity,
+            fluid_density: self.water.density,
+        };
+        forces::lubricated_pairs(&self.particles, &ctx, &mut self.outputs);
+        Ok(())
     }
 
     /// Couples a fluid (e.g. the finite-volume solver of `colloidem-fluid`), replacing the
