@@ -20,12 +20,15 @@ import argparse
 import json
 import math
 import os
+import shutil
 import sys
 import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
+
+import h5py
 
 import colloidem as cd
 from colloidem.studies import coupling, polystyrene, stable_dt
@@ -90,8 +93,16 @@ def study_case(name: str) -> Case:
             force=True,
         )
         # the same state without the fluid (adhered pairs overlap beyond what
-        # add_particles accepts, so through the checkpoint)
-        dem = cd.Simulation.from_checkpoint(h5)
+        # add_particles accepts, so through a copy of the checkpoint without its fluid)
+        bare = Path(tmp) / "dem.h5"
+        shutil.copy(h5, bare)
+        with h5py.File(bare, "r+") as f:
+            ckpt = f["checkpoint"]
+            config = json.loads(ckpt.attrs["config"])
+            config.pop("fluid", None)
+            ckpt.attrs["config"] = json.dumps(config)
+            del ckpt["fluid"]
+        dem = cd.Simulation.from_checkpoint(bare)
     every = coupling(dt, d, water.viscosity, cell=5e-6).every
     return sim, dem, geom, water, dt, every, velocity
 
