@@ -6,6 +6,18 @@ use colloidem_core::Vec3;
 use colloidem_core::error::{Check, Error, Result};
 use serde::{Deserialize, Serialize};
 
+/// A cell field of `len` values for a grid of `cells` cells, or an error naming `what`.
+pub(crate) fn check_cells(cells: usize, len: usize, what: &str) -> Result<()> {
+    if len == cells {
+        Ok(())
+    } else {
+        Err(Error::Invalid {
+            parameter: what.into(),
+            reason: format!("{len} values for a grid of {cells} cells"),
+        })
+    }
+}
+
 /// A uniform Cartesian grid.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -31,7 +31,7 @@ use colloidem_core::Vec3;
 use colloidem_core::error::{Check, Error, Result};
 use rayon::prelude::*;
 
-use crate::grid::Grid;
+use crate::grid::{Grid, check_cells};
 
 /// Cells per block of the parallel passes (rounded up to whole k-rows).
 const CELL_CHUNK: usize = 4096;
@@ -116,7 +116,7 @@ impl Smoother {
     pub fn new(grid: &Grid, length: f64, blocked: &[bool]) -> Result<Self> {
         let length = Check::new("smoothing length", "m", length).non_negative()?;
         if !blocked.is_empty() {
-            check_cells(grid, blocked.len(), "blocked cells")?;
+            check_cells(grid.len(), blocked.len(), "blocked cells")?;
         }
         let h = grid.spacing();
         let coefficient = [0, 1, 2].map(|a| length * length / (h[a] * h[a]));
@@ -195,7 +195,7 @@ impl Smoother {
 
     /// Smooths the cell field `field` in place.
     pub fn smooth(&mut self, field: &mut [f64]) -> Result<()> {
-        self.check(field.len())?;
+        check_cells(self.open.len(), field.len(), "smoothed field")?;
         if self.identity {
             return Ok(());
         }
@@ -214,7 +214,7 @@ impl Smoother {
 
     /// Smooths the vector cell field `field` in place, the components in lockstep.
     pub fn smooth_vec(&mut self, field: &mut [Vec3]) -> Result<()> {
-        self.check(field.len())?;
+        check_cells(self.open.len(), field.len(), "smoothed field")?;
         if self.identity {
             return Ok(());
         }
@@ -229,17 +229,6 @@ impl Smoother {
         }
         self.vector = scratch;
         Ok(())
-    }
-
-    fn check(&self, len: usize) -> Result<()> {
-        if len == self.open.len() {
-            Ok(())
-        } else {
-            Err(Error::Invalid {
-                parameter: "smoothed field".into(),
-                reason: format!("{len} values for a grid of {} cells", self.open.len()),
-            })
-        }
     }
 
     /// ξ = P_N(A) b for the `M` columns of `s.b` into `s.x`: N Chebyshev steps from
@@ -358,17 +347,6 @@ fn neighbours(
         };
     }
     out
-}
-
-fn check_cells(grid: &Grid, len: usize, what: &str) -> Result<()> {
-    if len == grid.len() {
-        Ok(())
-    } else {
-        Err(Error::Invalid {
-            parameter: what.into(),
-            reason: format!("{len} values for a grid of {} cells", grid.len()),
-        })
-    }
 }
 
 #[cfg(test)]

@@ -19,7 +19,7 @@ use nalgebra::{Rotation3, Vector3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::grid::Grid;
+use crate::grid::{Grid, check_cells};
 
 /// How a sphere's volume is apportioned to the cells.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -244,7 +244,7 @@ pub fn solid_volume(
             reason: format!("{} radii for {} positions", r.len(), x.len()),
         });
     }
-    check_cells(grid, solid.len(), "solid volume field")?;
+    check_cells(grid.len(), solid.len(), "solid volume field")?;
     for (xi, &ri) in x.iter().zip(r) {
         for a in 0..3 {
             Check::new("particle position", "m", xi[a]).finite()?;
@@ -334,8 +334,8 @@ pub fn voidage_from_solid(
     out: &mut [f64],
 ) -> Result<f64> {
     let eps_min = Check::new("minimum voidage", "1", min_voidage).between_open(0.0, 1.0)?;
-    check_cells(grid, solid.len(), "solid volume field")?;
-    check_cells(grid, out.len(), "voidage field")?;
+    check_cells(grid.len(), solid.len(), "solid volume field")?;
+    check_cells(grid.len(), out.len(), "voidage field")?;
     let v_cell = grid.cell_volume();
     let mut removed = 0.0;
     for (e, &s) in out.iter_mut().zip(solid) {
@@ -346,17 +346,6 @@ pub fn voidage_from_solid(
         *e = eps.clamp(eps_min, 1.0);
     }
     Ok(removed)
-}
-
-fn check_cells(grid: &Grid, len: usize, what: &str) -> Result<()> {
-    if len == grid.len() {
-        Ok(())
-    } else {
-        Err(Error::Invalid {
-            parameter: what.into(),
-            reason: format!("{len} values for a grid of {} cells", grid.len()),
-        })
-    }
 }
 
 #[cfg(test)]
