@@ -63,6 +63,13 @@ pub fn smooth_vec(grid: &Grid, field: &mut [Vec3], length: f64, blocked: &[bool]
 /// The operator A = I − λ² ∇²_h of one grid, length and set of blocked cells, with the
 /// buffers of its Chebyshev solves.
 pub struct Smoother {
+    op: Operator,
+    scalar: Scratch<1>,
+    vector: Scratch<3>,
+}
+
+/// The precomputed operator and its Chebyshev schedule.
+struct Operator {
     cells: [usize; 3],
     /// Zero length: smoothing is the identity.
     identity: bool,
@@ -78,8 +85,6 @@ pub struct Smoother {
     half_width: f64,
     /// Chebyshev steps per solve.
     steps: usize,
-    scalar: Scratch<1>,
-    vector: Scratch<3>,
 }
 
 /// A block of the next iterate and of the step.
@@ -180,14 +185,16 @@ impl Smoother {
         }
         let nz = grid.cells[2];
         Ok(Self {
-            cells: grid.cells,
-            identity: length == 0.0,
-            open,
-            weights,
-            block: CELL_CHUNK.div_ceil(nz) * nz,
-            centre,
-            half_width,
-            steps,
+            op: Operator {
+                cells: grid.cells,
+                identity: length == 0.0,
+                open,
+                weights,
+                block: CELL_CHUNK.div_ceil(nz) * nz,
+                centre,
+                half_width,
+                steps,
+            },
             scalar: Scratch::new(),
             vector: Scratch::new(),
         })
@@ -195,39 +202,43 @@ impl Smoother {
 
     /// Smooths the cell field `field` in place.
     pub fn smooth(&mut self, field: &mut [f64]) -> Result<()> {
-        check_cells(self.open.len(), field.len(), "smoothed field")?;
-        if self.identity {
-            return Ok(());
-        }
-        let mut scratch = std::mem::replace(&mut self.scalar, Scratch::new());
-        scratch.resize(field.len());
-        for (b, f) in scratch.b.iter_mut().zip(field.iter()) {
-            *b = [*f];
-        }
-        self.solve(&mut scratch);
-        for (f, x) in field.iter_mut().zip(&scratch.x) {
-            *f = x[0];
-        }
-        self.scalar = scratch;
-        Ok(())
+        self.op
+            .smooth_field(&mut self.scalar, field, |f| [*f], |x| x[0])
     }
 
     /// Smooths the vector cell field `field` in place, the components in lockstep.
     pub fn smooth_vec(&mut self, field: &mut [Vec3]) -> Result<()> {
+        self.op.smooth_field(
+            &mut self.vector,
+            field,
+            |f| [f.x, f.y, f.z],
+            |x| Vec3::new(x[0], x[1], x[2]),
+        )
+    }
+}
+
+impl Operator {
+    /// Smooths `field` in place through the `M` columns of `s` (`load` and `store`
+    /// convert a cell's value).
+    fn smooth_field<T, const M: usize>(
+        &self,
+        s: &mut Scratch<M>,
+        field: &mut [T],
+        load: impl Fn(&T) -> [f64; M],
+        store: impl Fn(&[f64; M]) -> T,
+    ) -> Result<()> {
         check_cells(self.open.len(), field.len(), "smoothed field")?;
         if self.identity {
             return Ok(());
         }
-        let mut scratch = std::mem::replace(&mut self.vector, Scratch::new());
-        scratch.resize(field.len());
-        for (b, f) in scratch.b.iter_mut().zip(field.iter()) {
-            *b = [f.x, f.y, f.z];
+        s.resize(field.len());
+        for (b, f) in s.b.iter_mut().zip(field.iter()) {
+            *b = load(f);
         }
-        self.solve(&mut scratch);
-        for (f, x) in field.iter_mut().zip(&scratch.x) {
-            *f = Vec3::new(x[0], x[1], x[2]);
+        self.solve(s);
+        for (f, x) in field.iter_mut().zip(&s.x) {
+            *f = store(x);
         }
-        self.vector = scratch;
         Ok(())
     }
 
