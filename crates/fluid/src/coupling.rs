@@ -695,38 +695,30 @@ mod tests {
         let mut c =
             CoupledFluid::new(FluidSolver::new(cfg, &[]).unwrap(), coupling, 1e-6, 1000.0).unwrap();
         let mut x = vec![Vec3::new(20e-6, 10e-6, 2e-6), Vec3::new(12e-6, 8e-6, 3e-6)];
-        let (v, w, a, m) = (
-            [Vec3::zeros(); 2],
-            [Vec3::zeros(); 2],
-            [1e-6; 2],
-            [1e-12; 2],
-        );
-        let view = |c: &CoupledFluid, x: &[Vec3]| -> [Vec3; 2] {
-            let view = CouplingView {
+        let v = [Vec3::zeros(); 2];
+        /// Two particles at `x` with velocities `v` (spin, radii and masses in `rest`).
+        fn view_of<'a>(
+            x: &'a [Vec3],
+            v: &'a [Vec3],
+            rest: &'a ([Vec3; 2], [f64; 2], [f64; 2]),
+        ) -> CouplingView<'a> {
+            CouplingView {
                 x,
-                v: &v,
-                w: &w,
-                hydrodynamic_radius: &a,
-                mass: &m,
+                v,
+                w: &rest.0,
+                hydrodynamic_radius: &rest.1,
+                mass: &rest.2,
                 dt: 1e-6,
                 viscosity: 1e-3,
-            };
+            }
+        }
+        let rest = ([Vec3::zeros(); 2], [1e-6; 2], [1e-12; 2]);
+        let view = |c: &CoupledFluid, x: &[Vec3]| -> [Vec3; 2] {
             let (mut f, mut t) = (vec![Vec3::zeros(); 2], vec![Vec3::zeros(); 2]);
-            c.add_forces(&view, &mut f, &mut t);
+            c.add_forces(&view_of(x, &v, &rest), &mut f, &mut t);
             [f[0], f[1]]
         };
-        {
-            let v0 = CouplingView {
-                x: &x,
-                v: &v,
-                w: &w,
-                hydrodynamic_radius: &a,
-                mass: &m,
-                dt: 1e-6,
-                viscosity: 1e-3,
-            };
-            c.exchange(&v0, 0.0).unwrap();
-        }
+        c.exchange(&view_of(&x, &v, &rest), 0.0).unwrap();
         let at_exchange = view(&c, &x);
         let b = c.last_balance().unwrap();
         // the forces of the exchange step are the ones balanced (summed in another order)
@@ -739,16 +731,7 @@ mod tests {
         assert_eq!(moved[0], at_exchange[0]);
         assert!((moved[1] - at_exchange[1]).norm() > 1e-3 * at_exchange[1].norm());
         let fresh = |c: &CoupledFluid, x: &[Vec3], i: usize| {
-            let view = CouplingView {
-                x,
-                v: &v,
-                w: &w,
-                hydrodynamic_radius: &a,
-                mass: &m,
-                dt: 1e-6,
-                viscosity: 1e-3,
-            };
-            let h = c.held_at(&view, i);
+            let h = c.held_at(&view_of(x, &v, &rest), i);
             h.drag(&v[i]) + h.pressure
         };
         assert_eq!(moved[1], fresh(&c, &x, 1));
