@@ -148,15 +148,13 @@ pub struct ParticleOutput {
     /// lubricated pairs across blocks with their owners, in owner order (compact, so that
     /// the serial cross-block sweep does not walk every particle's outputs again).
     lubricated_cross: Vec<(usize, LubricatedPair)>,
-    /// Number of contacts (overlap > 0).
-    pub contacts: u32,
+    /// The contacts (overlap > 0) and the largest overlap, m (the ratio's numerator:
+    /// dividing once at the end gives the same ratio, division by a positive radius
+    /// being monotonic).
+    tally: Tally,
     /// Largest overlap of this particle's contacts as a fraction of its radius (a state
     /// far beyond elastic contact means the step is too large).
     pub max_overlap_ratio: f64,
-    /// Largest overlap of this particle's contacts, m (the ratio's numerator: dividing
-    /// once at the end gives the same ratio, division by a positive radius being
-    /// monotonic).
-    max_overlap: f64,
     /// The wall springs of the previous step while the new ones are computed.
     wall_previous: Vec<History>,
     /// Scratch buffer of the wall queries.
@@ -164,13 +162,15 @@ pub struct ParticleOutput {
 }
 
 impl ParticleOutput {
+    /// Number of contacts (overlap > 0) of the last evaluation.
+    pub fn contacts(&self) -> u32 {
+        self.tally.contacts
+    }
+
     /// Counts a contact of overlap `overlap` (m; none when ≤ 0).
     #[inline(always)]
     fn record(&mut self, overlap: f64) {
-        if overlap > 0.0 {
-            self.contacts += 1;
-            self.max_overlap = self.max_overlap.max(overlap);
-        }
+        self.tally.record(overlap);
     }
 
     /// Marks the end of the particle pairs of `lubricated` (the walls come next) of
@@ -196,14 +196,13 @@ impl ParticleOutput {
 
     /// Starts the counts of an evaluation.
     fn reset(&mut self) {
-        self.contacts = 0;
-        self.max_overlap = 0.0;
+        self.tally = Tally::default();
     }
 
     /// Sets [`Self::max_overlap_ratio`] once every contact of a particle of radius
     /// `radius` is recorded, and returns it.
     fn finish(&mut self, radius: f64) -> f64 {
-        self.max_overlap_ratio = self.max_overlap / radius;
+        self.max_overlap_ratio = self.tally.max_overlap / radius;
         self.max_overlap_ratio
     }
 }
@@ -309,7 +308,8 @@ impl WallClearance {
     }
 }
 
-/// Contacts of a particle counted by the serial pass.
+/// Contacts of a particle: counted in [`ParticleOutput`], and in a compact per-particle
+/// array by the serial pass.
 #[derive(Clone, Copy, Debug, Default)]
 struct Tally {
     /// Number of contacts.
@@ -704,8 +704,7 @@ fn wall_forces(
                 *force -= table.force(gap) * n;
             }
             if gap < 0.0 {
-                out.contacts += 1;
-                out.max_overlap = out.max_overlap.max(-gap);
+                out.tally.record(-gap);
                 let key = wall_key(w, k);
                 let mut xi = find(&out.wall_previous, key);
                 let zero = Vec3::zeros();
@@ -966,8 +965,7 @@ pub fn compute(
                 outputs[i - i % CHUNK].lubricated_cross = std::mem::take(&mut cross);
             }
             let out = &mut outputs[i];
-            out.contacts = tally[i].contacts;
-            out.max_overlap = tally[i].max_overlap;
+            out.tally = tally[i];
             let (mut force, mut torque) = (f[i], t[i]);
             wall_and_body_forces(
                 i,

@@ -1131,7 +1131,7 @@ impl Simulation {
 
     /// Contacts (overlaps) of each particle at the last force evaluation.
     pub fn contact_counts(&self) -> Vec<u32> {
-        self.outputs.iter().map(|o| o.contacts).collect()
+        self.outputs.iter().map(|o| o.contacts()).collect()
     }
 
     /// The pair model between species `a` and `b`.
