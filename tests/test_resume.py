@@ -8,6 +8,7 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import h5py
@@ -131,6 +132,32 @@ def test_stopped_backwash_resumes_to_the_same_efficiencies(tmp_path: Path) -> No
     assert [p["kind"] for p in cd.open(part).run["protocols"]] == ["filtration", "backwash"]
 
 
+def kill_when(
+    command: list[str], path: Path, ready: Callable[[h5py.File], bool], poll: float
+) -> None:
+    """Runs ``command`` (it prints "started" once it runs), waits (at most 45 s, polling
+    every ``poll`` s) until its output file ``path`` is ``ready`` and kills it with SIGKILL."""
+    proc = subprocess.Popen(command, stdout=subprocess.PIPE, text=True, cwd=ROOT)
+    try:
+        assert proc.stdout is not None and proc.stdout.readline().strip() == "started"
+        deadline = time.monotonic() + 45
+        while time.monotonic() < deadline:
+            time.sleep(poll)
+            try:
+                with h5py.File(path, "r", locking=False) as f:
+                    if ready(f):
+                        break
+            except (OSError, KeyError):
+                continue
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == -signal.SIGKILL
+
+
 KILL_SCRIPT = """
 import sys
 sys.path.insert(0, {tests!r})
@@ -147,27 +174,13 @@ sim.run(proto, output=cd.Output({path!r}, every=2e-4, checkpoint_every=1e-4), pr
 def test_killed_run_leaves_a_file_that_reads_and_resumes(tmp_path: Path) -> None:
     path = tmp_path / "killed.h5"
     script = KILL_SCRIPT.format(tests=str(ROOT / "tests"), path=str(path))
-    proc = subprocess.Popen(
-        [sys.executable, "-c", script], stdout=subprocess.PIPE, text=True, cwd=ROOT
+    # until a checkpoint after the start is in
+    kill_when(
+        [sys.executable, "-c", script],
+        path,
+        lambda f: json.loads(f["checkpoint"].attrs["session"])["begun"],
+        poll=0.5,
     )
-    try:
-        assert proc.stdout is not None and proc.stdout.readline().strip() == "started"
-        deadline = time.monotonic() + 45
-        while time.monotonic() < deadline:  # until a checkpoint after the start is in
-            time.sleep(0.5)
-            try:
-                with h5py.File(path, "r", locking=False) as f:
-                    if json.loads(f["checkpoint"].attrs["session"])["begun"]:
-                        break
-            except (OSError, KeyError):
-                continue
-        proc.send_signal(signal.SIGKILL)
-        proc.wait(timeout=30)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-    assert proc.returncode == -signal.SIGKILL
     run = cd.open(path)
     assert len(run.frame_names) >= 1 and run.has_checkpoint and run.finished is False
     proto = cd.Filtration(velocity=30e-3, feed_fraction=0.1, duration=1.0, every=1e-4)
@@ -224,27 +237,13 @@ CASE = ROOT / "tests" / "resume_case.py"
 def test_a_killed_case_resumes_from_the_command_line(tmp_path: Path) -> None:
     straight = cd.sweep.run_case(CASE, tmp_path / "straight")
     out = tmp_path / "killed"
-    proc = subprocess.Popen(
-        [sys.executable, str(CASE), "--out", str(out)], stdout=subprocess.PIPE, text=True, cwd=ROOT
+    # until a checkpoint 3 records in
+    kill_when(
+        [sys.executable, str(CASE), "--out", str(out)],
+        out / "filtration.h5",
+        lambda f: f["checkpoint"].attrs["time"] >= 3e-4,
+        poll=0.2,
     )
-    h5 = out / "filtration.h5"
-    try:
-        assert proc.stdout is not None and proc.stdout.readline().strip() == "started"
-        deadline = time.monotonic() + 45
-        while time.monotonic() < deadline:  # until a checkpoint 3 records in
-            time.sleep(0.2)
-            try:
-                with h5py.File(h5, "r", locking=False) as f:
-                    if f["checkpoint"].attrs["time"] >= 3e-4:
-                        break
-            except (OSError, KeyError):
-                continue
-        proc.send_signal(signal.SIGKILL)
-        proc.wait(timeout=30)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
     assert not (out / "summary.json").exists()  # killed before the end
     r = subprocess.run(
         [sys.executable, "-m", "colloidem.cli", "run", str(CASE), "--out", str(out), "--resume"],
