@@ -71,8 +71,6 @@ pub struct Smoother {
 /// The precomputed operator and its Chebyshev schedule.
 struct Operator {
     cells: [usize; 3],
-    /// Zero length: smoothing is the identity.
-    identity: bool,
     /// Per cell, bit f set when face f (x+, x−, y+, y−, z+, z−) is open: the neighbour
     /// exists, is not the cell itself and neither cell is blocked.
     open: Vec<u8>,
@@ -187,7 +185,6 @@ impl Smoother {
         Ok(Self {
             op: Operator {
                 cells: grid.cells,
-                identity: length == 0.0,
                 open,
                 weights,
                 block: CELL_CHUNK.div_ceil(nz) * nz,
@@ -228,7 +225,8 @@ impl Operator {
         store: impl Fn(&[f64; M]) -> T,
     ) -> Result<()> {
         check_cells(self.open.len(), field.len(), "smoothed field")?;
-        if self.identity {
+        // no step: A = I (zero length, or no open face), the smoothing is the identity
+        if self.steps == 0 {
             return Ok(());
         }
         s.resize(field.len());
