@@ -285,7 +285,6 @@ class Simulation:
             "events": None if events is None else events.to_config(),
         }
         self._sim = _core.Simulation(json.dumps(self.config))
-        self._changed_at = -1
         if fluid is not None:
             if flow is not None:
                 raise ValueError("give either a prescribed flow or a fluid, not both")
@@ -351,9 +350,6 @@ class Simulation:
         if fluid_cell is None:
             fluid_cell = session.get("fluid_cell")
         obj.fluid_cell = None if fluid_cell is None else finite("fluid_cell", fluid_cell, "m")
-        obj._changed_at = -1
-        if session.get("forces_pending"):
-            obj._restore_forces_pending()
         if coupling is None and session.get("coupling") is not None:
             coupling = _coupling_from_config(session["coupling"])
         elif coupling is None and stored is not None:
@@ -413,11 +409,9 @@ class Simulation:
             if velocities is None
             else np.ascontiguousarray(velocities, dtype=np.float64).reshape(-1, 3)
         )
-        ids = np.asarray(
+        return np.asarray(
             self._sim.add_particles(self._species_index(species), x, v), dtype=np.uint64
         )
-        self._changed_at = self.steps
-        return ids
 
     def insert_random(
         self,
@@ -433,7 +427,7 @@ class Simulation:
         ``count`` of them or enough to reach ``volume_fraction`` in it (seeded RNG)."""
         if (volume_fraction is None) == (count is None):
             raise ValueError("give exactly one of volume_fraction or count")
-        ids = np.asarray(
+        return np.asarray(
             self._sim.insert_random(
                 self._species_index(species),
                 [float(x) for x in lo],
@@ -446,35 +440,14 @@ class Simulation:
             ),
             dtype=np.uint64,
         )
-        self._changed_at = self.steps  # the core's insertion invalidates forces, even of none
-        return ids
 
     def delete_in(self, lo: Sequence[float], hi: Sequence[float]) -> int:
         """Deletes the particles whose centre is inside [lo, hi] (m); returns how many."""
-        removed = int(self._sim.delete_in([float(x) for x in lo], [float(x) for x in hi]))
-        if removed:
-            self._changed_at = self.steps
-        return removed
+        return int(self._sim.delete_in([float(x) for x in lo], [float(x) for x in hi]))
 
     def delete_ids(self, ids: Any) -> int:
         """Deletes the particles with these ids; returns how many were removed."""
-        removed = int(self._sim.delete_ids([int(i) for i in np.asarray(ids).ravel()]))
-        if removed:
-            self._changed_at = self.steps
-        return removed
-
-    @property
-    def _forces_pending(self) -> bool:
-        """Particles were added or deleted since the last step: the core recomputes the
-        forces at the next step (a state its checkpoint does not hold)."""
-        return self._changed_at == self.steps
-
-    def _restore_forces_pending(self) -> None:
-        """Puts a restored state back into :attr:`_forces_pending` (adding no particle marks
-        the forces for recomputation, and the fluid's particles as changed, which they were
-        already), so it continues as the run it was checkpointed from."""
-        self._sim.add_particles(0, np.empty((0, 3)), None)
-        self._changed_at = self.steps
+        return int(self._sim.delete_ids([int(i) for i in np.asarray(ids).ravel()]))
 
     def fluid_observables(self) -> dict[str, float] | None:
         """``pressure_drop`` (Pa), ``superficial_velocity`` (m/s) and ``mean_voidage`` of
@@ -705,9 +678,6 @@ class _Session:
             )
         sim._sim.load_checkpoint(path)
         sim.config = json.loads(sim._sim.config_json())
-        sim._changed_at = -1
-        if stored.get("forces_pending"):
-            sim._restore_forces_pending()
         sim.run_info = stored["run_info"]
         sim._sim.reopen_output(path, json.dumps(sim.run_info))
         state = stored
@@ -735,7 +705,6 @@ class _Session:
                 s.state(self.sim if self.begun and k == self.stage else None)
                 for k, s in enumerate(running)
             ],
-            "forces_pending": self.sim._forces_pending,
             "last_frame": self.last_frame,
             "next_frame": self.next_frame,
             "next_ckpt": self.next_ckpt,
@@ -786,9 +755,9 @@ class _Session:
     def advance(self, until: float, hook: Any = None) -> None:
         """Steps to ``until`` (s) with the hook's interval, frames and checkpoints. A
         checkpoint (and a stop) comes right after the steps, before the hook and frame due
-        at the same time: the hook inserts and deletes particles, whose forces the core
-        recomputes at the next step, a pending state the checkpoint does not hold; a
-        resumed run does the pending hook and frame first."""
+        at the same time, so that a checkpoint holds the state of a step just done (the
+        hook's insertions and deletions follow it); a resumed run does the pending hook
+        and frame first."""
         sim, out = self.sim, self.output
         start_t, start_wall = sim.time, _time.monotonic()
         if hook is None:

@@ -795,6 +795,7 @@ impl Simulation {
             rng: serde_json::to_string(&self.rng).unwrap_or_default(),
             fluid: self.fluid.as_ref().and_then(|f| f.state()),
             events: self.events.as_ref().map(|e| e.state().clone()),
+            forces_pending: !self.forces_valid,
         }
     }
 
@@ -840,7 +841,7 @@ impl Simulation {
         sim.outputs = vec![ParticleOutput::default(); n];
         sim.time = state.time;
         sim.steps = state.steps;
-        sim.forces_valid = true;
+        sim.forces_valid = !state.forces_pending;
         if let (Some(detector), Some(events)) = (sim.events.as_mut(), state.events) {
             detector.restore(events);
         }
@@ -1325,5 +1326,23 @@ mod tests {
         }
         let restored = Simulation::from_checkpoint(sim.config.clone(), ckpt.clone()).unwrap();
         assert_eq!(restored.checkpoint(), ckpt);
+    }
+
+    /// A checkpoint taken between a deletion and the next step (the stored forces still
+    /// hold the deleted particles' pushes) restarts to the uninterrupted trajectory: the
+    /// restored run recomputes the forces first, as the original does.
+    #[test]
+    fn checkpoint_with_forces_pending_restarts_to_the_same_trajectory() {
+        let mut sim = bed(6, 0.1 * A, false);
+        sim.step(50).unwrap();
+        let ids: Vec<u64> = sim.particles.id[..20].to_vec();
+        assert_eq!(sim.delete_ids(&ids), 20);
+        let ckpt = sim.checkpoint();
+        assert!(ckpt.forces_pending);
+        let mut restored = Simulation::from_checkpoint(sim.config.clone(), ckpt).unwrap();
+        sim.step(30).unwrap();
+        restored.step(30).unwrap();
+        assert!(!sim.checkpoint().forces_pending);
+        assert_eq!(restored.checkpoint(), sim.checkpoint());
     }
 }

@@ -21,4 +21,8 @@ pub struct Checkpoint {
     pub fluid: Option<FluidState>,
     /// State of the event detector, when events are on.
     pub events: Option<crate::analysis::events::EventState>,
+    /// The stored forces are stale: particles were inserted or deleted (or velocities,
+    /// the fluid or the state were set) after the last step, so the next step recomputes
+    /// them first, as the uninterrupted run does.
+    pub forces_pending: bool,
 }

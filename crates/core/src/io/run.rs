@@ -578,6 +578,9 @@ impl RunWriter {
             g.new_attr::<u64>()
                 .create("steps")?
                 .write_scalar(&state.steps)?;
+            g.new_attr::<u8>()
+                .create("forces_pending")?
+                .write_scalar(&u8::from(state.forces_pending))?;
             let p = &state.particles;
             g.new_attr::<u64>()
                 .create("next_id")?
@@ -781,6 +784,10 @@ pub fn read_checkpoint(path: &Path) -> Result<(String, Checkpoint)> {
                 rng: rng.as_str().to_string(),
                 fluid,
                 events: super::events::read_state(&g)?,
+                // (checkpoints from before the flag: forces valid, as they were restored)
+                forces_pending: g
+                    .attr("forces_pending")
+                    .is_ok_and(|a| a.read_scalar::<u8>().is_ok_and(|v| v != 0)),
             },
         ))
     })()
@@ -812,9 +819,11 @@ mod tests {
             rng: "{}".into(),
             fluid: Some(fluid.clone()),
             events: None,
+            forces_pending: true,
         };
         w.write_checkpoint(&state).unwrap();
         let (_, back) = read_checkpoint(&p).unwrap();
+        assert!(back.forces_pending);
         let back = back.fluid.unwrap();
         assert_eq!(back.get("solver.p", 3).unwrap(), &[1.5, -2.0, 3.25]);
         assert_eq!(back.get("coupling.eps", 4).unwrap(), &[0.9; 4]);
@@ -867,6 +876,7 @@ mod tests {
             rng: "{}".into(),
             fluid: None,
             events: None,
+            forces_pending: false,
         }
     }
 
