@@ -15,8 +15,8 @@ pressure-step runs the same ``before`` and ``after``.
 ``--quick``: a 20 µm cell, 100 kPa gels and hard spheres at 10 and 100 mbar, 3 ms
 filtrations, steps (hard cake only) compressed 50× in time and to a third in pressure.
 (At 300 mbar the
-20 µm quick cell's cakes blow up — an open problem: the bottom gels get crushed past
-their core, and a hard cake did the same before its voidage was clamped at 0.2.)
+20 µm quick cell's gel cakes blow up — an open problem: the bottom gels get crushed past
+their core, to half their radius; hard cakes run.)
 """
 
 from __future__ import annotations
@@ -136,7 +136,6 @@ def run_one(
                 DIAMETER,
                 water.viscosity,
                 cell=DIAMETER,
-                dense=True,
                 min_voidage=0.1 if kind == "gel" else 0.2,
             ),
         )

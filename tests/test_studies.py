@@ -7,7 +7,9 @@ in docs/validation.md and left to the full-size runs. The soft-cake quick run ta
 
 from __future__ import annotations
 
+import importlib.util
 from pathlib import Path
+from types import ModuleType
 from typing import Any
 
 import pytest
@@ -19,6 +21,28 @@ CASES = Path(__file__).resolve().parent.parent / "cases"
 
 def quick(name: str, tmp_path: Path) -> dict[str, Any]:
     return cd.sweep.run_case(CASES / f"{name}.py", tmp_path / name, quick=True)
+
+
+def case_module(name: str) -> ModuleType:
+    spec = importlib.util.spec_from_file_location(name, CASES / f"{name}.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_mobile_hard_cake_is_stable_at_half_the_relaxation_time(tmp_path: Path) -> None:
+    """A hard cake filtered at 300 mbar in the quick cell, a fluid step every τ_p/2 (the
+    studies' interval). Without the held pressure force's response to the particles'
+    velocity it blew up at 1.9 ms (the overlap check stopped it); a cake can only add
+    resistance, so the flux stays between zero and the clean membrane's Δp/(η R_M)."""
+    sc = case_module("soft_cake")
+    p = {k: float(v.default) for k, v in sc.PARAMETERS.items()} | {"duration": 2.5e-3}
+    tmp = 300 * sc.MBAR
+    r = sc.run_one(tmp_path, "hard", 0.0, tmp, True, p)
+    clean = tmp / (cd.Water(celsius=20, millimolar=100).viscosity * sc.R_M)
+    assert 0 < r["flux"] < clean
+    assert r["cake_resistance"] > 0 and 0.3 < r["solid_fraction"] < 0.74
 
 
 def test_temperature_quick(tmp_path: Path) -> None:

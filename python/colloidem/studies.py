@@ -84,22 +84,13 @@ def stable_dt(build: Callable[[float], Simulation], speed: float, fraction: floa
     return fraction * float(probe.suggest_timestep(speed=speed)["stable"])
 
 
-#: Voidage of a random close packing: a cake's.
-CAKE_VOIDAGE = 0.36
-
-
-def coupling_every(
-    dt: float, diameter: float, density: float, viscosity: float, *, dense: bool = False
-) -> int:
+def coupling_every(dt: float, diameter: float, density: float, viscosity: float) -> int:
     """DEM steps per fluid step so that the held fluid field lasts half the particle
-    relaxation time τ_p = ρ d² / (18 η) (the pre-flight bound is τ_p). ``dense``: half
-    the relaxation time in a packed cake, τ_p divided by the Ergun/Stokes drag ratio
-    150 (1 − ε) / (18 ε) at ε = :data:`CAKE_VOIDAGE` (≈ 15): a longer interval drove
-    the pressure-driven cake filtration unstable (measured: stable at ≈ 2 τ_cake per
-    fluid step, blown up at 7 τ_cake)."""
+    relaxation time τ_p = ρ d² / (18 η) (the pre-flight bound is τ_p). Dense mobile beds
+    too: between exchanges the held pressure-gradient force follows the particles'
+    velocity with the local exchange (``colloidem_fluid::coupling``, ``Held::pressure_at``),
+    without which a pressure-driven cake blew up at this interval (it needed τ_p/15)."""
     tau = relaxation_time(density, diameter, viscosity)
-    if dense:
-        tau /= max(1.0, 150.0 * (1.0 - CAKE_VOIDAGE) / (18.0 * CAKE_VOIDAGE))
     return max(1, int(0.5 * tau / dt))
 
 
@@ -110,13 +101,12 @@ def coupling(
     cell: float,
     *,
     density: float = 1000.0,
-    dense: bool = False,
     min_voidage: float = 0.1,
 ) -> Coupling:
     """The studies' coupling: Gidaspow drag, divided voidage smoothed over one ``cell``
     (m), a fluid step every :func:`coupling_every` DEM steps of ``dt`` (s)."""
     return Coupling(
-        every=coupling_every(dt, diameter, density, viscosity, dense=dense),
+        every=coupling_every(dt, diameter, density, viscosity),
         drag="gidaspow",
         voidage="divided",
         smoothing_length=cell,

@@ -17,10 +17,14 @@
 //!    without it), and the pressure gradient are held.
 //!
 //! At every DEM step ([`FluidCoupling::add_forces`]) a particle feels the drag of the
-//! held fields at its current velocity, F = β_i (u_seen,i − u_p) − V_p ∇p_i, with β_i,
-//! u_seen,i and ∇p_i taken at the exchange ([`Held`]) as long as the particle stays
-//! within [`HELD_REACH`] of a cell from where it was then (the held fields do not change
-//! between exchanges, so this only drops the interpolation's motion over the interval);
+//! held fields at its current velocity, F = β_i (u_seen,i − u_p) − V_p ∇p_i − r_i (u_p −
+//! u_p,i⁰), the last term the pressure force's response to the particle's velocity since
+//! the exchange, r_i = V_p K/ε (a dense cell's ε ∇p ≈ −K (u − ⟨u_p⟩); without it the
+//! held pressure force lags a mobile dense bed by an exchange and drives it unstable, see
+//! `Held::pressure_at`), with β_i, u_seen,i, ∇p_i and r_i taken at the exchange ([`Held`])
+//! as long as the particle stays within [`HELD_REACH`] of a cell from where it was then
+//! (the held fields do not change between exchanges, so this only drops the
+//! interpolation's motion over the interval);
 //! a particle that moved further, or was inserted, or whose index changed (reordering,
 //! deletion), gets them interpolated afresh at its current position. Momentum balance:
 //! deposition is the adjoint of interpolation and S is symmetric, so Σ_c (S b)_c u_c = Σ_c b_c (S u)_c and
@@ -75,7 +79,8 @@ pub struct CouplingConfig {
 pub const HELD_REACH: f64 = 0.01;
 
 /// The drag on one particle held from the exchange: where it was, its drag coefficient,
-/// the fluid velocity it sees and its pressure-gradient force.
+/// the fluid velocity it sees, its pressure-gradient force and how that force responds
+/// to the particle's velocity.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Held {
     x: Vec3,
@@ -83,21 +88,53 @@ struct Held {
     beta: f64,
     /// u_seen at x (m/s).
     u_seen: Vec3,
-    /// −V_p ∇p at x (N).
+    /// −V_p ∇p at x (N), at the exchange.
     pressure: Vec3,
+    /// Response r = V_p K/ε of the pressure-gradient force to the particle's velocity
+    /// (N s/m; see [`Held::pressure_at`]).
+    response: f64,
+    /// The particle's velocity at the exchange (m/s).
+    v0: Vec3,
 }
 
 impl Held {
     /// Values per particle in the checkpoint.
-    const LEN: usize = 10;
+    const LEN: usize = 14;
 
     fn drag(&self, v: &Vec3) -> Vec3 {
         self.beta * (self.u_seen - v)
     }
 
+    /// The pressure-gradient force at particle velocity `v`: −V_p ∇p ≈ −V_p ∇p_n −
+    /// r (v − v₀). In a cell where the exchange dominates the fluid's momentum balance,
+    /// ε ∇p ≈ −K (u − ⟨u_p⟩) (SPEC §5), so the pressure force follows the particles'
+    /// velocity with −V_p K/ε; the particle's own velocity stands in for its cell's
+    /// mean. Held fixed, the force would lag the particles by one exchange: per exchange
+    /// Δ a collective slip mode of a bed then changes by e^{−Δβ/m}(1 + c) − c with c =
+    /// r/β ≈ φ/ε, which grows without bound in a mobile dense bed (c > 1) once Δ ≫ m/β.
+    /// Zero at the exchange itself (v = v₀), so the momentum balance is untouched.
+    fn pressure_at(&self, v: &Vec3) -> Vec3 {
+        self.pressure - self.response * (v - self.v0)
+    }
+
     fn to_values(self) -> [f64; Self::LEN] {
-        let (x, u, p) = (self.x, self.u_seen, self.pressure);
-        [x.x, x.y, x.z, self.beta, u.x, u.y, u.z, p.x, p.y, p.z]
+        let (x, u, p, w) = (self.x, self.u_seen, self.pressure, self.v0);
+        [
+            x.x,
+            x.y,
+            x.z,
+            self.beta,
+            u.x,
+            u.y,
+            u.z,
+            p.x,
+            p.y,
+            p.z,
+            self.response,
+            w.x,
+            w.y,
+            w.z,
+        ]
     }
 
     fn from_values(v: &[f64]) -> Self {
@@ -106,6 +143,8 @@ impl Held {
             beta: v[3],
             u_seen: Vec3::new(v[4], v[5], v[6]),
             pressure: Vec3::new(v[7], v[8], v[9]),
+            response: v[10],
+            v0: Vec3::new(v[11], v[12], v[13]),
         }
     }
 }
@@ -316,31 +355,50 @@ impl CoupledFluid {
         }
     }
 
-    /// The drag of particle `i` from the held fields at its current position.
-    fn held_at(&self, view: &CouplingView<'_>, i: usize) -> Held {
+    /// The drag of particle `i` from the held fields at its current position, its
+    /// velocity at the exchange `v0`.
+    fn held_at(&self, view: &CouplingView<'_>, i: usize, v0: Vec3) -> Held {
         let st = Stencil::new(self.solver.grid(), &view.x[i]);
         let (beta, _) = self.coefficient(view, i, &st);
-        self.held_with(view, i, &st, beta)
+        self.held_with(view, i, &st, beta, v0)
     }
 
-    /// The drag of particle `i` with stencil `st` and coefficient `beta` (N s/m).
-    fn held_with(&self, view: &CouplingView<'_>, i: usize, st: &Stencil, beta: f64) -> Held {
-        let a = view.hydrodynamic_radius[i];
+    /// The drag of particle `i` with stencil `st`, coefficient `beta` (N s/m) and
+    /// velocity at the exchange `v0` (m/s). The pressure response r = V_p K/ε is capped
+    /// at m/Δt − β: the DEM kicks both explicitly (see [`Self::raw_coefficient`]).
+    fn held_with(
+        &self,
+        view: &CouplingView<'_>,
+        i: usize,
+        st: &Stencil,
+        beta: f64,
+        v0: Vec3,
+    ) -> Held {
+        let volume = 4.0 / 3.0 * PI * view.hydrodynamic_radius[i].powi(3);
         let grad_p = st.interpolate_vec(&self.grad_p);
+        let eps = st
+            .interpolate(&self.eps)
+            .clamp(self.config.min_voidage, 1.0);
+        let response = (volume * st.interpolate(&self.exchange) / eps)
+            .min((view.mass[i] / view.dt - beta).max(0.0));
         Held {
             x: view.x[i],
             beta,
             u_seen: st.interpolate_vec(&self.u_seen),
-            pressure: pressure_gradient_force(4.0 / 3.0 * PI * a.powi(3), &grad_p),
+            pressure: pressure_gradient_force(volume, &grad_p),
+            response,
+            v0,
         }
     }
 
     /// The drag held for particle `i` if it is still within reach of where it was at
-    /// the exchange, else the drag at its current position.
+    /// the exchange, else the drag at its current position (with the velocity it had at
+    /// the exchange, or its current one if it has none).
     fn held_for(&self, view: &CouplingView<'_>, i: usize) -> Held {
         match self.held.get(i) {
             Some(h) if (h.x - view.x[i]).norm_squared() <= self.reach2 => *h,
-            _ => self.held_at(view, i),
+            Some(h) => self.held_at(view, i, h.v0),
+            None => self.held_at(view, i, view.v[i]),
         }
     }
 
@@ -443,7 +501,10 @@ impl FluidCoupling for CoupledFluid {
         self.held = (0..n)
             .into_par_iter()
             .with_min_len(PARTICLES_PER_TASK)
-            .map(|i| self.held_with(view, i, &Stencil::new(grid, &view.x[i]), self.beta[i]))
+            .map(|i| {
+                let st = Stencil::new(grid, &view.x[i]);
+                self.held_with(view, i, &st, self.beta[i], view.v[i])
+            })
             .collect();
         // summed in particle order: the same for any thread count
         let (mut drag, mut pressure_force) = (Vec3::zeros(), Vec3::zeros());
@@ -468,7 +529,7 @@ impl FluidCoupling for CoupledFluid {
             .for_each(|(i, (f, t))| {
                 let a = view.hydrodynamic_radius[i];
                 let h = self.held_for(view, i);
-                *f += h.drag(&view.v[i]) + h.pressure;
+                *f += h.drag(&view.v[i]) + h.pressure_at(&view.v[i]);
                 *t -= 8.0 * PI * view.viscosity * a.powi(3) * view.w[i];
             });
     }
@@ -482,12 +543,14 @@ impl FluidCoupling for CoupledFluid {
     }
 
     /// The solver's state and the held fields that are not recomputed from it: the
-    /// voidage, the reference velocity of the drag coefficients and the screening field.
+    /// voidage, the reference velocity of the drag coefficients, the screening and the
+    /// exchange field.
     fn state(&self) -> Option<FluidState> {
         let mut out = FluidState::default();
         self.solver.save_state(&mut out);
         out.push("coupling.eps", self.eps.clone());
         out.push("coupling.k_raw", self.k_raw.clone());
+        out.push("coupling.exchange", self.exchange.clone());
         out.push(
             "coupling.u_ref",
             self.u_ref.iter().flat_map(|v| [v.x, v.y, v.z]).collect(),
@@ -513,6 +576,11 @@ impl FluidCoupling for CoupledFluid {
         self.solver.restore_state(state)?;
         self.eps.copy_from_slice(state.get("coupling.eps", n)?);
         self.k_raw.copy_from_slice(state.get("coupling.k_raw", n)?);
+        // (checkpoints from before the pressure response have no exchange field: the
+        // particles that move out of reach then get no response until the next exchange)
+        if let Ok(k) = state.get("coupling.exchange", n) {
+            self.exchange.copy_from_slice(k);
+        }
         let u = state.get("coupling.u_ref", 3 * n)?;
         for (v, c) in self.u_ref.iter_mut().zip(u.chunks_exact(3)) {
             *v = Vec3::new(c[0], c[1], c[2]);
@@ -523,9 +591,11 @@ impl FluidCoupling for CoupledFluid {
         if let Ok(w) = state.get("coupling.window", 3) {
             self.window = (w[0] as u64, w[1], w[2]);
         }
-        self.held = match state.get("coupling.held_count", 1) {
-            Ok(count) => state
-                .get("coupling.held", Held::LEN * count[0] as usize)?
+        self.held = match state
+            .get("coupling.held_count", 1)
+            .and_then(|count| state.get("coupling.held", Held::LEN * count[0] as usize))
+        {
+            Ok(values) => values
                 .chunks_exact(Held::LEN)
                 .map(Held::from_values)
                 .collect(),
@@ -663,6 +733,89 @@ mod tests {
         }
     }
 
+    /// Between exchanges the pressure-gradient force follows the particle's velocity with
+    /// the local exchange: F(v₀ + δ) − F(v₀) = −(β + V_p K/ε) δ. Hand-checked case: one
+    /// sphere (a = 2 µm, Stokes β = 6πηa) at the centre of a 5 µm cell, so that its
+    /// interpolation weights are that cell's alone: K = β/V_cell and, by the centre
+    /// method, ε = 1 − V_p/V_cell, so r = β (V_p/V_cell)/ε = 0.366 β. With m/Δt between
+    /// β and β + r the response is capped at m/Δt − β. Tolerance 1e-12 (round-off).
+    #[test]
+    fn pressure_force_responds_to_the_velocity_with_the_local_exchange() {
+        let grid = Grid::new(
+            Vec3::zeros(),
+            Vec3::new(20e-6, 10e-6, 10e-6),
+            [4, 2, 2],
+            [false, true, true],
+        )
+        .unwrap();
+        let cfg = FluidConfig::new(grid, 1e-3, 1000.0)
+            .with_boundary(Boundary::PressureOutlet {
+                face: Face::XPlus,
+                pressure: 0.0,
+            })
+            .with_boundary(Boundary::VelocityInlet {
+                face: Face::XMinus,
+                velocity: Schedule::new(vec![0.0], vec![1e-3]).unwrap(),
+            });
+        let coupling = CouplingConfig {
+            every: 1,
+            drag: DragLaw::Stokes,
+            voidage: VoidageMethod::Centre,
+            min_voidage: 0.1,
+            smoothing_length: None,
+            self_induced_correction: false,
+        };
+        let (a, rho) = (2e-6, 1000.0);
+        let volume = 4.0 / 3.0 * PI * a * a * a;
+        let mass = rho * volume;
+        let beta = 6.0 * PI * 1e-3 * a;
+        let cell = 125e-18;
+        let r = beta * (volume / cell) / (1.0 - volume / cell);
+        let x = [Vec3::new(7.5e-6, 2.5e-6, 2.5e-6)];
+        let (w, radius, m) = ([Vec3::zeros()], [a], [mass]);
+        for (dt, expected) in [(1e-9, r), (mass / (1.2 * beta), 0.2 * beta)] {
+            let mut c = CoupledFluid::new(
+                FluidSolver::new(cfg.clone(), &[]).unwrap(),
+                coupling.clone(),
+                dt,
+                1000.0,
+            )
+            .unwrap();
+            let force = |c: &CoupledFluid, v: Vec3| {
+                let (v, mut f, mut t) = ([v], vec![Vec3::zeros()], vec![Vec3::zeros()]);
+                let view = CouplingView {
+                    x: &x,
+                    v: &v,
+                    w: &w,
+                    hydrodynamic_radius: &radius,
+                    mass: &m,
+                    dt,
+                    viscosity: 1e-3,
+                };
+                c.add_forces(&view, &mut f, &mut t);
+                f[0]
+            };
+            let v0 = Vec3::new(1e-4, -2e-5, 3e-5);
+            let view = CouplingView {
+                x: &x,
+                v: &[v0],
+                w: &w,
+                hydrodynamic_radius: &radius,
+                mass: &m,
+                dt,
+                viscosity: 1e-3,
+            };
+            c.exchange(&view, 0.0).unwrap();
+            let delta = Vec3::new(-3e-4, 1e-4, 2e-4);
+            let change = force(&c, v0 + delta) - force(&c, v0);
+            let want = -(beta + expected) * delta;
+            assert!(
+                (change - want).norm() < 1e-12 * want.norm(),
+                "dt = {dt:e}: {change:?} vs {want:?}"
+            );
+        }
+    }
+
     /// Between exchanges a particle keeps the drag held for it while it stays within
     /// reach of where it was; beyond, or after insertion/deletion, it gets the drag at its
     /// current position. The field varies along z (no-slip walls), so the two differ.
@@ -731,8 +884,8 @@ mod tests {
         assert_eq!(moved[0], at_exchange[0]);
         assert!((moved[1] - at_exchange[1]).norm() > 1e-3 * at_exchange[1].norm());
         let fresh = |c: &CoupledFluid, x: &[Vec3], i: usize| {
-            let h = c.held_at(&view_of(x, &v, &rest), i);
-            h.drag(&v[i]) + h.pressure
+            let h = c.held_at(&view_of(x, &v, &rest), i, v[i]);
+            h.drag(&v[i]) + h.pressure_at(&v[i])
         };
         assert_eq!(moved[1], fresh(&c, &x, 1));
         c.particles_changed();
