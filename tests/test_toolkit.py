@@ -13,6 +13,7 @@ import pytest
 
 import colloidem as cd
 from colloidem import studies
+from colloidem.preflight import MAX_INTERVAL_RELAXATION
 from colloidem.protocols import schedule, value_at
 
 D = 5e-6
@@ -179,7 +180,8 @@ def test_preflight_refuses_a_coupling_interval_above_the_relaxation_time() -> No
     tau = 1000 * D**2 / (18 * sim.medium.viscosity)
     with pytest.raises(ValueError, match="coupling interval") as err:
         sim.run(proto)
-    assert f"{tau:.4g}" in str(err.value)  # the bound is in the message
+    bound = MAX_INTERVAL_RELAXATION * tau
+    assert f"{bound:.4g}" in str(err.value)  # the bound is in the message
     report = cd.preflight(sim, proto, force=True)
     assert not report.ok and "coupling interval" in report.table()
 

@@ -2,8 +2,9 @@
 
 - the DEM step against the contact (Rayleigh, Hertz collision), colloid-stiffness and, when
   lubrication is integrated explicitly, lubrication bounds (SPEC §1.5);
-- the coupling interval (fluid step = ``every`` × Δt) against the particle relaxation time
-  τ_p = m / (6π η a) — the held fluid field must not lag the particles' response — and
+- the coupling interval (fluid step = ``every`` × Δt) against 2.5 particle relaxation
+  times τ_p = m / (6π η a) — the held fluid field must not lag the particles' response by
+  more than the coupled validation covers — and
   the fluid CFL number u Δt_f / Δx ≤ 1 with u the mean speed in the narrowest opening;
 - the fluid cell to particle volume ratio for the voidage method: "divided" needs cells of
   at least one diameter (V_cell/V_p ≥ 6/π) unless the voidage is smoothed over ≥ d;
@@ -23,8 +24,10 @@ if TYPE_CHECKING:
     from .protocols import Protocol
     from .simulation import Simulation
 
-#: Largest coupling interval, in particle relaxation times.
-MAX_INTERVAL_RELAXATION = 1.0
+#: Largest coupling interval, in particle relaxation times: the largest the coupled
+#: validation runs at (single-sphere settling at 2.5 τ_p reaches Stokes within 5 %,
+#: ``crates/fluid/tests/settling.rs``).
+MAX_INTERVAL_RELAXATION = 2.5
 #: Largest fluid CFL number.
 MAX_CFL = 1.0
 #: Smallest cell/particle volume ratio of the centre method.

@@ -84,14 +84,21 @@ def stable_dt(build: Callable[[float], Simulation], speed: float, fraction: floa
     return fraction * float(probe.suggest_timestep(speed=speed)["stable"])
 
 
+#: Fluid step of the studies, in particle relaxation times τ_p.
+INTERVAL_RELAXATION = 2.0
+
+
 def coupling_every(dt: float, diameter: float, density: float, viscosity: float) -> int:
-    """DEM steps per fluid step so that the held fluid field lasts half the particle
-    relaxation time τ_p = ρ d² / (18 η) (the pre-flight bound is τ_p). Dense mobile beds
-    too: between exchanges the held pressure-gradient force follows the particles'
-    velocity with the local exchange (``colloidem_fluid::coupling``, ``Held::pressure_at``),
-    without which a pressure-driven cake blew up at this interval (it needed τ_p/15)."""
+    """DEM steps per fluid step so that the fluid steps every :data:`INTERVAL_RELAXATION`
+    particle relaxation times τ_p = ρ d² / (18 η), within the 2.5 τ_p at which the
+    coupling's settling validation runs (``crates/fluid/tests/settling.rs``: Stokes within
+    5 %) and the pre-flight bound. Between exchanges the particles feel the held drag at
+    their own velocity, and the held pressure-gradient force follows that velocity with the
+    local exchange (``colloidem_fluid::coupling``, ``Held::pressure_at``): without it a
+    pressure-driven cake blew up at τ_p/2 (it needed τ_p/15); with it the cake's flux is the
+    same at τ_p/15, τ_p/2, 1.5 τ_p and 3.5 τ_p (benches/RESULTS.md, "Coupling interval")."""
     tau = relaxation_time(density, diameter, viscosity)
-    return max(1, int(0.5 * tau / dt))
+    return max(1, int(INTERVAL_RELAXATION * tau / dt))
 
 
 def coupling(
