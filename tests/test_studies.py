@@ -2,8 +2,7 @@
 case machinery, writes its summary with the keys the studies issue fixes, and shows the
 direction of the findings a quick size can reach. What a quick size cannot reach (a
 passage blocked within 5 ms, backwash differences with two attached particles) is listed
-in docs/validation.md and left to the full-size runs. The soft-cake quick run takes about
-10 minutes here and is marked slow (``pytest -m slow``)."""
+in docs/validation.md and left to the full-size runs."""
 
 from __future__ import annotations
 
@@ -83,7 +82,6 @@ def test_clogging_topologies_quick(tmp_path: Path) -> None:
     assert s["connected"]["pressure_drop_final"] > s["connected"]["pressure_drop_initial"]
 
 
-@pytest.mark.slow  # ≈ 10 min on the 2-core machine: run by hand, pytest -m slow
 def test_soft_cake_quick(tmp_path: Path) -> None:
     s = quick("soft_cake", tmp_path)
     hard = s["hard"]
