@@ -7,7 +7,8 @@ lubrication (minimum gap 10 nm, as in study 2).
 Writes the force profiles per family (pp and pw), the deposition over time, a deposit
 picture per run, and ``summary.json``: per system and temperature ``barrier_kT_pp``,
 ``barrier_kT_pw``, ``deposited`` (attached particles at the end) and ``clogged``.
-``--quick``: a 60 µm pore for 4 ms.
+``--quick``: a 60 µm pore for 12 ms at a feed of at least 5 vol % (5× the study's, so that
+about 100 particles pass the pore in a minute).
 """
 
 from __future__ import annotations
@@ -31,13 +32,15 @@ from colloidem.sweep import Parameter
 PARAMETERS = {
     "velocity": Parameter(5e-3, "m/s", doc="mean inlet velocity"),
     "feed_fraction": Parameter(0.01, "1", doc="feed volume fraction"),
-    "duration": Parameter(30e-3, "s", doc="filtration time (quick: at most 4 ms)"),
+    "duration": Parameter(30e-3, "s", doc="filtration time (quick: at most 12 ms)"),
 }
 
 DIAMETER = 4.2e-6
 SYSTEMS = {"APS-PDMS 50 mM": ("aps", "pdms", 50.0), "CPS-PA 10 mM": ("cps", "pa", 10.0)}
 TEMPERATURES = (20.0, 80.0)
-QUICK_DURATION = 4e-3
+QUICK_DURATION = 12e-3
+#: Feed of the quick size (the study's 1 % brings about 10 particles to the quick pore).
+QUICK_FEED_FRACTION = 0.05
 
 
 def _barrier(p: cd.Profile) -> float:
@@ -81,7 +84,9 @@ def run_one(
     sim.run(
         cd.Filtration(
             velocity=p["velocity"],
-            feed_fraction=p["feed_fraction"],
+            feed_fraction=max(p["feed_fraction"], QUICK_FEED_FRACTION)
+            if quick
+            else p["feed_fraction"],
             duration=duration,
             prefill=True,
         ),

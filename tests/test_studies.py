@@ -53,6 +53,10 @@ def test_temperature_quick(tmp_path: Path) -> None:
     # SPEC §9.3: the APS–PDMS barrier grows at 80 °C; the CPS–PA barrier vanishes
     assert aps["80"]["barrier_kT_pw"] > aps["20"]["barrier_kT_pw"] > 0
     assert cps["20"]["barrier_kT_pw"] > 100 and cps["80"]["barrier_kT_pw"] == 0
+    # and deposition follows: CPS–PA deposits more at 80 °C, APS–PDMS less (measured at
+    # the quick size 65 vs 12 and 12 vs 36 attached; asserted with a factor 1.5)
+    assert cps["80"]["deposited"] > 1.5 * cps["20"]["deposited"]
+    assert aps["20"]["deposited"] > 1.5 * aps["80"]["deposited"]
     assert (tmp_path / "temperature" / "profiles.png").exists()
 
 
