@@ -31,9 +31,10 @@ use std::time::Instant;
 
 use colloidem_core::Vec3;
 use colloidem_core::domain::Domain;
+use colloidem_core::forces::FORCE_BLOCK;
 use colloidem_core::interactions::InteractionSpec;
 use colloidem_core::materials::{self, Material};
-use colloidem_core::neighbor::morton_order;
+use colloidem_core::neighbor::{NeighborList, morton_order};
 use colloidem_core::particles::ParticleSet;
 use colloidem_core::properties::{WaterConfig, ZetaModel};
 use colloidem_core::simulation::{LubricationSpec, Simulation, SimulationConfig, WallSpec};
@@ -245,6 +246,35 @@ fn reset_peak_rss() {
     let _ = std::fs::write("/proc/self/clear_refs", "5");
 }
 
+/// Share of the contact pairs (overlap > 0) of `p` whose two particles lie in different
+/// blocks of `block` consecutive indices, for each block size of `blocks` (the pairs that
+/// the parallel force loop passes through slots, see `forces::FORCE_BLOCK`).
+fn cross_block_shares(domain: &Domain, p: &ParticleSet, blocks: &[usize]) -> Vec<f64> {
+    let a_max = p.radius.iter().copied().fold(0.0, f64::max);
+    let mut lists = NeighborList::new(1e-3 * a_max).expect("skin");
+    lists
+        .build(domain, &p.x, &p.radius, 0.0)
+        .expect("neighbour lists");
+    let mut across = vec![0u64; blocks.len()];
+    let mut total = 0u64;
+    for i in 0..p.len() {
+        for &j in lists.upper_neighbors(i) {
+            let j = j as usize;
+            let d = domain.minimum_image(p.x[j] - p.x[i]);
+            if d.norm() < p.radius[i] + p.radius[j] {
+                total += 1;
+                for (c, &b) in across.iter_mut().zip(blocks) {
+                    *c += u64::from(i / b != j / b);
+                }
+            }
+        }
+    }
+    across
+        .iter()
+        .map(|&c| c as f64 / total.max(1) as f64)
+        .collect()
+}
+
 fn material(name: &str, zeta_mv: f64, density: f64, rolling_friction: f64) -> Material {
     let mut m = materials::get(name).expect("built-in material");
     m.zeta = ZetaModel::Fixed(zeta_mv * 1e-3);
@@ -378,6 +408,8 @@ fn main() {
     let psps = n as f64 * args.steps as f64 / wall_s;
     let engine_bytes = peak.saturating_sub(rss_base);
     let ke = sim.particles().kinetic_energy();
+    let blocks = [256, 512, 1024, 2048, 4096];
+    let shares = cross_block_shares(&domain, sim.particles(), &blocks);
     println!(
         "bench_bed: {n} particles ({}), {} steps, {threads} thread(s), skin {:e} m{}{}{}",
         args.data,
@@ -414,6 +446,15 @@ fn main() {
         timestep.limited_by
     );
     println!(
+        "  contact pairs across blocks of consecutive indices (the parallel loop's slots; FORCE_BLOCK = {FORCE_BLOCK}): {}",
+        blocks
+            .iter()
+            .zip(&shares)
+            .map(|(b, s)| format!("{b}: {:.1} %", 100.0 * s))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    println!(
         "  peak RSS {:.1} MB; engine memory (peak RSS − RSS before the engine) {:.1} MB = {:.0} B/particle",
         peak as f64 / 1e6,
         engine_bytes as f64 / 1e6,
@@ -421,7 +462,7 @@ fn main() {
     );
     println!(
         "RESULT tag={} n={n} steps={} threads={threads} colloid={} lubrication={} wall_s={wall_s:.4} psps={psps:.4e} steps_per_s={:.2} \
-         contacts_pair={:.4} contacts_all={:.4} peak_rss_mb={:.2} engine_mb={:.2} engine_b_per_particle={:.1} setup_s={setup_s:.3} cpu_s={cpu_s:.2}",
+         contacts_pair={:.4} contacts_all={:.4} peak_rss_mb={:.2} engine_mb={:.2} engine_b_per_particle={:.1} setup_s={setup_s:.3} cpu_s={cpu_s:.2} cross_block={:.4}",
         if args.tag.is_empty() { "-" } else { &args.tag },
         args.steps,
         args.colloid as u8,
@@ -432,5 +473,6 @@ fn main() {
         peak as f64 / 1e6,
         engine_bytes as f64 / 1e6,
         engine_bytes as f64 / n as f64,
+        shares[blocks.iter().position(|&b| b == FORCE_BLOCK).unwrap_or(0)],
     );
 }

@@ -8,8 +8,6 @@
 //! every particle sums its contributions in a fixed order, so the run is identical for
 //! any thread count (see [`compute`]; rayon-parallel above a size threshold).
 
-use rayon::prelude::*;
-
 use crate::Vec3;
 use crate::colloid::lubrication::Lubrication;
 use crate::colloid::table::ForceTable;
@@ -167,12 +165,6 @@ impl ParticleOutput {
         self.tally.contacts
     }
 
-    /// Counts a contact of overlap `overlap` (m; none when ≤ 0).
-    #[inline(always)]
-    fn record(&mut self, overlap: f64) {
-        self.tally.record(overlap);
-    }
-
     /// Marks the end of the particle pairs of `lubricated` (the walls come next) of
     /// particle `i`, and where its pairs leave its block.
     fn split_lubricated(&mut self, i: usize) {
@@ -192,11 +184,6 @@ impl ParticleOutput {
     fn collect_cross(&self, owner: usize, cross: &mut Vec<(usize, LubricatedPair)>) {
         let (split, pairs) = self.lubricated_split;
         cross.extend(self.lubricated[split..pairs].iter().map(|lp| (owner, *lp)));
-    }
-
-    /// Starts the counts of an evaluation.
-    fn reset(&mut self) {
-        self.tally = Tally::default();
     }
 
     /// Sets [`Self::max_overlap_ratio`] once every contact of a particle of radius
@@ -250,13 +237,13 @@ pub struct PairSprings {
     layout: Option<u64>,
     /// Springs waiting for the next lists, sorted by (lower id, higher id).
     pending: Vec<KeyedSpring>,
-    /// Per-pair results of the parallel pass, slot-aligned with the half list (valid
-    /// where `active`).
+    /// Per-pair results of the parallel loop's pairs across blocks ([`FORCE_BLOCK`]),
+    /// slot-aligned with the half list (valid for those pairs, where `active`).
     buffer: Vec<PairOutput>,
-    /// Whether the pair of a slot is in range in the parallel pass (a compact array, so
-    /// that the many skin entries cost one byte each instead of a zero [`PairOutput`]).
+    /// Whether the pair of a slot across blocks is in range (a compact array, so that the
+    /// many skin entries cost one byte each instead of a zero [`PairOutput`]).
     active: Vec<bool>,
-    /// Per-particle contact counts of the serial pass (compact: scattered to both partners).
+    /// Per-particle contact counts of the loop (compact: scattered to both partners).
     tally: Vec<Tally>,
     /// Which particles are out of reach of every wall, refreshed with the lists.
     clearance: WallClearance,
@@ -309,7 +296,7 @@ impl WallClearance {
 }
 
 /// Contacts of a particle: counted in [`ParticleOutput`], and in a compact per-particle
-/// array by the serial pass.
+/// array by the pair loop.
 #[derive(Clone, Copy, Debug, Default)]
 struct Tally {
     /// Number of contacts.
@@ -733,6 +720,16 @@ fn wall_forces(
 /// Particles per parallel task (fixed; results never depend on it).
 const CHUNK: usize = 256;
 
+/// Particles per block of the parallel pair loop (see [`compute`]): a pair whose two
+/// particles lie in the same block of consecutive indices is evaluated and scattered by
+/// the task of that block; only a pair across blocks goes through its slot. A fixed
+/// number (a multiple of `CHUNK`), so the result is the same for any thread count.
+/// Measured on the 10k bed in Morton order (`bench_bed`, which reports the share): larger
+/// blocks leave fewer pairs across blocks but fewer tasks to balance over the threads.
+pub const FORCE_BLOCK: usize = 1024;
+
+const _: () = assert!(FORCE_BLOCK % CHUNK == 0);
+
 /// Every lubricated pair across blocks of `outputs` (as [`compute`] or [`lubricated_pairs`]
 /// left them) with its owner, in owner order.
 pub(crate) fn lubricated_across_blocks(
@@ -744,92 +741,315 @@ pub(crate) fn lubricated_across_blocks(
         .flat_map(|leader| &leader.lubricated_cross)
 }
 
-/// Phase A of the parallel loop over the particles `lo..hi` (their pair slots, outputs):
-/// every pair of the half list into its slot, split recursively into tasks of ≤ `CHUNK`
-/// particles.
-#[allow(clippy::too_many_arguments)]
-fn pairs_into_slots(
+/// The mutable state of a range of particles and of their pair slots (the half list's,
+/// which follow the particles in index order), cut in two for two tasks.
+trait Split: Sized + Send {
+    /// The state of the first `particles` particles, whose pairs fill the first `slots`
+    /// slots, and that of the rest.
+    fn split_at(self, particles: usize, slots: usize) -> (Self, Self);
+}
+
+/// Runs `leaf` on ranges of `lo..hi` that start at multiples of `grain` and hold at most
+/// `grain` particles (`lo` a multiple of it), each with its part of `state`, as a tree of
+/// rayon tasks, and folds the results with `combine` (slot offsets `half`).
+fn in_tasks<S: Split, R: Send>(
     (lo, hi): (usize, usize),
+    grain: usize,
+    half: &[u32],
+    state: S,
+    leaf: &(impl Fn((usize, usize), S) -> R + Sync),
+    combine: fn(R, R) -> R,
+) -> R {
+    if hi - lo <= grain {
+        return leaf((lo, hi), state);
+    }
+    let mid = lo + ((hi - lo) / 2).div_ceil(grain) * grain;
+    let (first, second) = state.split_at(mid - lo, (half[mid] - half[lo]) as usize);
+    let (a, b) = rayon::join(
+        || in_tasks((lo, mid), grain, half, first, leaf, combine),
+        || in_tasks((mid, hi), grain, half, second, leaf, combine),
+    );
+    combine(a, b)
+}
+
+/// What the first phase of the parallel loop writes: springs, results and in-range flags
+/// of the pair slots, and the particles' outputs.
+struct CrossState<'a> {
+    xi: &'a mut [Vec3],
+    slots: &'a mut [PairOutput],
+    active: &'a mut [bool],
+    outputs: &'a mut [ParticleOutput],
+}
+
+impl Split for CrossState<'_> {
+    fn split_at(self, particles: usize, slots: usize) -> (Self, Self) {
+        let Self {
+            xi,
+            slots: results,
+            active,
+            outputs,
+        } = self;
+        let (xi, xi_rest) = xi.split_at_mut(slots);
+        let (results, results_rest) = results.split_at_mut(slots);
+        let (active, active_rest) = active.split_at_mut(slots);
+        let (outputs, outputs_rest) = outputs.split_at_mut(particles);
+        (
+            Self {
+                xi,
+                slots: results,
+                active,
+                outputs,
+            },
+            Self {
+                xi: xi_rest,
+                slots: results_rest,
+                active: active_rest,
+                outputs: outputs_rest,
+            },
+        )
+    }
+}
+
+/// What the evaluation of a block writes: forces, torques, contact tallies, outputs and
+/// wall springs of its particles, and the springs of their pair slots.
+struct BlockState<'a> {
+    f: &'a mut [Vec3],
+    t: &'a mut [Vec3],
+    tally: &'a mut [Tally],
+    outputs: &'a mut [ParticleOutput],
+    walls: &'a mut [Vec<History>],
+    xi: &'a mut [Vec3],
+}
+
+impl Split for BlockState<'_> {
+    fn split_at(self, particles: usize, slots: usize) -> (Self, Self) {
+        let Self {
+            f,
+            t,
+            tally,
+            outputs,
+            walls,
+            xi,
+        } = self;
+        let (f, f_rest) = f.split_at_mut(particles);
+        let (t, t_rest) = t.split_at_mut(particles);
+        let (tally, tally_rest) = tally.split_at_mut(particles);
+        let (outputs, outputs_rest) = outputs.split_at_mut(particles);
+        let (walls, walls_rest) = walls.split_at_mut(particles);
+        let (xi, xi_rest) = xi.split_at_mut(slots);
+        (
+            Self {
+                f,
+                t,
+                tally,
+                outputs,
+                walls,
+                xi,
+            },
+            Self {
+                f: f_rest,
+                t: t_rest,
+                tally: tally_rest,
+                outputs: outputs_rest,
+                walls: walls_rest,
+                xi: xi_rest,
+            },
+        )
+    }
+}
+
+/// The pairs across blocks, as the first phase of the parallel loop left them: result and
+/// in-range flag per pair slot (valid for those pairs only).
+#[derive(Clone, Copy)]
+struct Crossing<'a> {
+    slots: &'a [PairOutput],
+    active: &'a [bool],
+}
+
+/// First phase of the parallel loop, on the particles `lo..hi` (their slots and outputs in
+/// `state`): each pair whose partner lies in a later [`FORCE_BLOCK`] into its slot, and
+/// its lubricated pair into the owner's list (emptied first).
+fn pairs_across_blocks(
+    (lo, hi): (usize, usize),
+    state: CrossState<'_>,
     p: &ParticleSet,
     (ctx, near): (&ForceContext<'_>, &Near),
     pending: Option<&[KeyedSpring]>,
-    xi: &mut [Vec3],
-    (slots, active): (&mut [PairOutput], &mut [bool]),
-    outputs: &mut [ParticleOutput],
 ) {
     let half = ctx.neighbors.half_offsets();
-    if hi - lo <= CHUNK {
-        let base = half[lo] as usize;
-        let mut cross = std::mem::take(&mut outputs[0].lubricated_cross);
-        cross.clear();
-        for (i, out) in (lo..hi).zip(outputs.iter_mut()) {
-            out.lubricated.clear();
-            let first = half[i] as usize - base;
-            for (k, &j) in ctx.neighbors.upper_neighbors(i).iter().enumerate() {
-                let s = first + k;
-                let pair = pair_forces(
-                    (i, j as usize),
-                    p,
-                    ctx,
-                    near,
-                    &mut xi[s],
-                    pending,
-                    &mut out.lubricated,
-                );
-                active[s] = pair.is_some();
-                if let Some(po) = pair {
-                    slots[s] = po;
+    let base = half[lo] as usize;
+    for (i, out) in (lo..hi).zip(state.outputs.iter_mut()) {
+        out.lubricated.clear();
+        let block_end = (i / FORCE_BLOCK + 1) * FORCE_BLOCK;
+        let upper = ctx.neighbors.upper_neighbors(i);
+        let inside = upper.partition_point(|&j| (j as usize) < block_end);
+        let first = half[i] as usize - base;
+        for (k, &j) in upper.iter().enumerate().skip(inside) {
+            let s = first + k;
+            let pair = pair_forces(
+                (i, j as usize),
+                p,
+                ctx,
+                near,
+                &mut state.xi[s],
+                pending,
+                &mut out.lubricated,
+            );
+            state.active[s] = pair.is_some();
+            if let Some(po) = pair {
+                state.slots[s] = po;
+            }
+        }
+    }
+}
+
+/// Evaluates the block of particles `lo..hi` (its state in `state`): sweeping them in
+/// index order, each pair within the block is evaluated and scattered to both partners;
+/// a pair across blocks is taken from `crossing` — before the block's own pairs for a
+/// partner in an earlier block (whose owner comes first in index order), after them for a
+/// partner in a later one. Then each particle's walls and weight. `crossing` None: the
+/// serial loop, the block being every particle. Returns the largest
+/// [`ParticleOutput::max_overlap_ratio`] of the block.
+fn evaluate_block(
+    (lo, hi): (usize, usize),
+    state: BlockState<'_>,
+    p: &ParticleSet,
+    (ctx, near): (&ForceContext<'_>, &Near),
+    (pending, crossing): (Option<&[KeyedSpring]>, Option<Crossing<'_>>),
+    clearance: &WallClearance,
+) -> f64 {
+    let half = ctx.neighbors.half_offsets();
+    let base = half[lo] as usize;
+    let BlockState {
+        f,
+        t,
+        tally,
+        outputs,
+        walls,
+        xi,
+    } = state;
+    for (k, i) in (lo..hi).enumerate() {
+        let (mut force, mut torque, mut count) = (Vec3::zeros(), Vec3::zeros(), Tally::default());
+        if let Some(c) = crossing {
+            let (lower, lower_slots) = ctx.neighbors.lower_neighbors(i);
+            for (_, &s) in lower
+                .iter()
+                .zip(lower_slots)
+                .take_while(|&(&j, _)| (j as usize) < lo)
+            {
+                let s = s as usize;
+                if c.active[s] {
+                    let po = &c.slots[s];
+                    force -= po.force;
+                    torque += po.torque_second;
+                    count.record(po.overlap);
                 }
             }
-            out.split_lubricated(i);
-            out.collect_cross(i, &mut cross);
         }
-        outputs[0].lubricated_cross = cross;
-        return;
+        f[k] = force;
+        t[k] = torque;
+        tally[k] = count;
     }
-    let mid = lo + ((hi - lo) / 2).div_ceil(CHUNK) * CHUNK;
-    let cut = (half[mid] - half[lo]) as usize;
-    let (xi_lo, xi_hi) = xi.split_at_mut(cut);
-    let (slots_lo, slots_hi) = slots.split_at_mut(cut);
-    let (active_lo, active_hi) = active.split_at_mut(cut);
-    let (out_lo, out_hi) = outputs.split_at_mut(mid - lo);
-    rayon::join(
-        || {
-            pairs_into_slots(
-                (lo, mid),
+    let mut cross = Vec::new();
+    let mut worst = 0.0f64;
+    for (k, i) in (lo..hi).enumerate() {
+        let upper = ctx.neighbors.upper_neighbors(i);
+        let mut lubricated = std::mem::take(&mut outputs[k].lubricated);
+        // the first phase left the lubricated pairs across blocks there
+        let (inside, later) = match crossing {
+            Some(_) => (
+                upper.partition_point(|&j| (j as usize) < hi),
+                lubricated.len(),
+            ),
+            None => {
+                lubricated.clear();
+                (upper.len(), 0)
+            }
+        };
+        let first = half[i] as usize - base;
+        for (kk, &j) in upper[..inside].iter().enumerate() {
+            let j = j as usize;
+            if let Some(po) = pair_forces(
+                (i, j),
                 p,
-                (ctx, near),
+                ctx,
+                near,
+                &mut xi[first + kk],
                 pending,
-                xi_lo,
-                (slots_lo, active_lo),
-                out_lo,
-            )
-        },
-        || {
-            pairs_into_slots(
-                (mid, hi),
-                p,
-                (ctx, near),
-                pending,
-                xi_hi,
-                (slots_hi, active_hi),
-                out_hi,
-            )
-        },
-    );
+                &mut lubricated,
+            ) {
+                f[k] += po.force;
+                t[k] += po.torque_first;
+                f[j - lo] -= po.force;
+                t[j - lo] += po.torque_second;
+                tally[k].record(po.overlap);
+                tally[j - lo].record(po.overlap);
+            }
+        }
+        if let Some(c) = crossing {
+            let later_slots = half[i] as usize + inside..half[i + 1] as usize;
+            for (po, _) in c.slots[later_slots.clone()]
+                .iter()
+                .zip(&c.active[later_slots])
+                .filter(|(_, a)| **a)
+            {
+                f[k] += po.force;
+                t[k] += po.torque_first;
+                tally[k].record(po.overlap);
+            }
+            // ascending partner index: the pairs within the block first
+            if later > 0 {
+                lubricated.rotate_left(later);
+            }
+        }
+        let out = &mut outputs[k];
+        out.lubricated = lubricated;
+        out.split_lubricated(i);
+        // `lo` is a multiple of CHUNK: k and i start the same groups
+        if k % CHUNK == 0 {
+            cross = std::mem::take(&mut out.lubricated_cross);
+            cross.clear();
+        }
+        out.collect_cross(i, &mut cross);
+        if (k + 1) % CHUNK == 0 || i + 1 == hi {
+            outputs[k - k % CHUNK].lubricated_cross = std::mem::take(&mut cross);
+        }
+        let out = &mut outputs[k];
+        out.tally = tally[k];
+        let (mut force, mut torque) = (f[k], t[k]);
+        wall_and_body_forces(
+            i,
+            p,
+            ctx,
+            out,
+            &mut walls[k],
+            (&mut force, &mut torque),
+            clearance,
+        );
+        f[k] = force;
+        t[k] = torque;
+        // particle i has all its contributions now
+        worst = worst.max(out.finish(p.radius[i]));
+    }
+    worst
 }
 
 /// Computes contact, colloid and wall forces, torques and buoyant weights of every
 /// particle into `p.f`, `p.t` (overwritten), the per-particle outputs, and advances the
 /// pair springs `springs` and the wall springs `wall_springs` (one list per particle).
 ///
-/// Each pair of the half list is evaluated once. Every particle sums its contributions in
-/// a fixed order — its pairs in ascending partner index (partners below it, then above
-/// it), then its walls one by one, then its weight — whether the loop runs serially
-/// (scattering each pair to both partners while sweeping the particles in index order) or
-/// in parallel (phase A: each pair into its slot; phase B: each particle gathers its
-/// slots): the forces are bit-identical for any thread count. A pair out of range
-/// contributes nothing: both loops skip it.
+/// Each pair of the half list is evaluated once, and every particle sums its
+/// contributions in one fixed order: its pairs in ascending partner index (partners below
+/// it, then above it), then its walls one by one, then its weight. The serial loop sweeps
+/// the particles in index order and scatters each pair to both partners ([`evaluate_block`]
+/// on one block of every particle). The parallel loop cuts the particles into blocks of
+/// [`FORCE_BLOCK`]: first the pairs across blocks, in parallel, each into its slot; then
+/// the blocks in parallel, each sweeping its particles in index order, scattering its
+/// own pairs and adding a pair across blocks where the sweep over all particles would have
+/// met it (first the partners in earlier blocks, whose owners come before the block, then
+/// the pairs within the block, then the partners in later blocks). Both give every
+/// particle the same sequence of additions, so the forces are bit-identical for any
+/// thread count. A pair out of range contributes nothing: both loops skip it.
 ///
 /// Returns the largest [`ParticleOutput::max_overlap_ratio`].
 pub fn compute(
@@ -866,122 +1086,48 @@ pub fn compute(
         clearance.refresh(state, ctx);
     }
     let clearance: &WallClearance = clearance;
-    let worst = if n >= PARALLEL_THRESHOLD && rayon::current_num_threads() > 1 {
+    tally.resize(n, Tally::default());
+    let parallel = n >= PARALLEL_THRESHOLD && rayon::current_num_threads() > 1;
+    let crossing = if parallel {
         buffer.resize(nslots, PairOutput::default());
         active.resize(nslots, false);
-        pairs_into_slots(
-            (0, n),
+        let across = CrossState {
+            xi: &mut xi[..nslots],
+            slots: &mut buffer[..nslots],
+            active: &mut active[..nslots],
+            outputs: &mut outputs[..n],
+        };
+        let phase = |range, s| pairs_across_blocks(range, s, state, (ctx, &near), pending_ref);
+        in_tasks((0, n), CHUNK, half, across, &phase, |(), ()| ());
+        Some(Crossing {
+            slots: &buffer[..nslots],
+            active: &active[..nslots],
+        })
+    } else {
+        None
+    };
+    let blocks = BlockState {
+        f: &mut f[..n],
+        t: &mut t[..n],
+        tally: &mut tally[..n],
+        outputs: &mut outputs[..n],
+        walls: &mut wall_springs[..n],
+        xi: &mut xi[..nslots],
+    };
+    let evaluate = |range, s| {
+        evaluate_block(
+            range,
+            s,
             state,
             (ctx, &near),
-            pending_ref,
-            &mut xi[..nslots],
-            (&mut buffer[..nslots], &mut active[..nslots]),
-            outputs,
-        );
-        let (slots, active): (&[PairOutput], &[bool]) = (buffer, active);
-        f.par_iter_mut()
-            .zip(t.par_iter_mut())
-            .zip(outputs.par_iter_mut())
-            .zip(wall_springs.par_iter_mut())
-            .enumerate()
-            .with_min_len(CHUNK)
-            .map(|(i, (((fi, ti), out), walls))| {
-                let (mut force, mut torque) = (Vec3::zeros(), Vec3::zeros());
-                out.reset();
-                for &s in ctx.neighbors.lower_neighbors(i).1 {
-                    let s = s as usize;
-                    if !active[s] {
-                        continue;
-                    }
-                    let po = &slots[s];
-                    force -= po.force;
-                    torque += po.torque_second;
-                    out.record(po.overlap);
-                }
-                let upper = half[i] as usize..half[i + 1] as usize;
-                for (po, _) in slots[upper.clone()]
-                    .iter()
-                    .zip(&active[upper])
-                    .filter(|(_, a)| **a)
-                {
-                    force += po.force;
-                    torque += po.torque_first;
-                    out.record(po.overlap);
-                }
-                wall_and_body_forces(
-                    i,
-                    state,
-                    ctx,
-                    out,
-                    walls,
-                    (&mut force, &mut torque),
-                    clearance,
-                );
-                *fi = force;
-                *ti = torque;
-                out.finish(state.radius[i])
-            })
-            .reduce(|| 0.0, f64::max)
+            (pending_ref, crossing),
+            clearance,
+        )
+    };
+    let worst = if parallel {
+        in_tasks((0, n), FORCE_BLOCK, half, blocks, &evaluate, f64::max)
     } else {
-        f.fill(Vec3::zeros());
-        t.fill(Vec3::zeros());
-        tally.clear();
-        tally.resize(n, Tally::default());
-        let mut cross = Vec::new();
-        let mut worst = 0.0f64;
-        for i in 0..n {
-            let first = half[i] as usize;
-            let mut lubricated = std::mem::take(&mut outputs[i].lubricated);
-            lubricated.clear();
-            for (k, &j) in ctx.neighbors.upper_neighbors(i).iter().enumerate() {
-                let j = j as usize;
-                let s = first + k;
-                if let Some(po) = pair_forces(
-                    (i, j),
-                    state,
-                    ctx,
-                    &near,
-                    &mut xi[s],
-                    pending_ref,
-                    &mut lubricated,
-                ) {
-                    f[i] += po.force;
-                    t[i] += po.torque_first;
-                    f[j] -= po.force;
-                    t[j] += po.torque_second;
-                    tally[i].record(po.overlap);
-                    tally[j].record(po.overlap);
-                }
-            }
-            let out = &mut outputs[i];
-            out.lubricated = lubricated;
-            out.split_lubricated(i);
-            if i % CHUNK == 0 {
-                cross = std::mem::take(&mut out.lubricated_cross);
-                cross.clear();
-            }
-            out.collect_cross(i, &mut cross);
-            if (i + 1) % CHUNK == 0 || i + 1 == n {
-                outputs[i - i % CHUNK].lubricated_cross = std::mem::take(&mut cross);
-            }
-            let out = &mut outputs[i];
-            out.tally = tally[i];
-            let (mut force, mut torque) = (f[i], t[i]);
-            wall_and_body_forces(
-                i,
-                state,
-                ctx,
-                &mut outputs[i],
-                &mut wall_springs[i],
-                (&mut force, &mut torque),
-                clearance,
-            );
-            f[i] = force;
-            t[i] = torque;
-            // particle i has all its contributions now
-            worst = worst.max(outputs[i].finish(state.radius[i]));
-        }
-        worst
+        evaluate((0, n), blocks)
     };
     if fresh {
         pending.clear();

@@ -843,3 +843,125 @@ fn wall_contact_starts_exactly_after_a_long_approach() {
     }
     assert_eq!(first, Some(expected));
 }
+
+/// The parallel pair loop — blocks of `forces::FORCE_BLOCK` particles scattering their own
+/// pairs, the pairs across blocks through their slots — leaves the state of the serial
+/// loop bit for bit, on 2 and 3 threads (3 does not divide the 5 blocks): a compressed
+/// bed (every neighbour overlapping by 0.2 % of the diameter, random velocities and spins)
+/// on a floor, with friction and rolling friction (springs across blocks) and, in the
+/// second run, xDLVO and implicit lubrication (colloid forces and lubricated pairs across
+/// blocks). Checks that there are contact pairs across blocks to get wrong.
+#[test]
+fn parallel_blocks_give_the_serial_state_for_any_thread_count() {
+    for colloid in [false, true] {
+        let one = blocks_run(1, colloid);
+        for threads in [2, 3] {
+            let other = blocks_run(threads, colloid);
+            assert_eq!(other.len(), one.len());
+            let differ = one.iter().zip(&other).filter(|(a, b)| a != b).count();
+            assert!(
+                differ == 0,
+                "{threads} threads, colloid {colloid}: {differ} particles differ from 1 thread"
+            );
+        }
+    }
+}
+
+/// State bits (id, x, v, ω, F, T, contacts) after 150 steps of the bed of
+/// [`parallel_blocks_give_the_serial_state_for_any_thread_count`] on `threads` threads.
+fn blocks_run(threads: usize, colloid: bool) -> Vec<(u64, Vec<u64>)> {
+    use colloidem_core::forces::{FORCE_BLOCK, PARALLEL_THRESHOLD};
+    use colloidem_core::neighbor::NeighborList;
+    const SIDE: usize = 17;
+    let s = 2.0 * A * 0.998;
+    let l = SIDE as f64 * s;
+    let mut cfg = config(0.9, vec![plane(0.9)], 1e-12);
+    let mut ps = materials::get("aps").unwrap();
+    ps.mechanical.young = 3.6e6;
+    ps.mechanical.restitution = 0.9;
+    ps.mechanical.friction = 0.5;
+    ps.mechanical.rolling_friction = 0.1;
+    cfg.species = vec![Species::hard("ps", 2.0 * A, ps).unwrap()];
+    cfg.walls[0].material.mechanical.friction = 0.5;
+    cfg.domain = Domain::new(Vec3::zeros(), Vec3::new(l, l, 2.0 * l), [true, true, false]).unwrap();
+    cfg.gravity = Vec3::new(0.0, 0.0, -9.81e4);
+    if colloid {
+        cfg.interactions = Some(colloidem_core::interactions::InteractionSpec {
+            hamaker_pp: Some(1.4e-20),
+            hamaker_pw: Some(0.6e-20),
+            ..Default::default()
+        });
+        cfg.lubrication = Some(LubricationSpec {
+            explicit: false,
+            min_gap: 1e-9,
+            range: None,
+        });
+        cfg.allow_unstable_dt = true; // the colloid bound; a short run
+    }
+    cfg.dt = Simulation::new(cfg.clone())
+        .unwrap()
+        .suggest_timestep(0.05)
+        .unwrap()
+        .suggested;
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(|| {
+            let mut sim = Simulation::new(cfg).unwrap();
+            let (mut x, mut v, mut w) = (Vec::new(), Vec::new(), Vec::new());
+            let mut k = 0u64;
+            // a Weyl sequence in [−1, 1): reproducible, no dependency
+            let mut u = || {
+                k += 1;
+                2.0 * ((k as f64 * 0.618_033_988_749_895) % 1.0) - 1.0
+            };
+            for i in 0..SIDE {
+                for j in 0..SIDE {
+                    for m in 0..SIDE {
+                        let c = Vec3::new(i as f64 + 0.5, j as f64 + 0.5, m as f64 + 0.5) * s;
+                        x.push(c + Vec3::new(u(), u(), u().abs()) * 1e-4 * A);
+                        v.push(Vec3::new(u(), u(), u()) * 1e-2);
+                        w.push(Vec3::new(u(), u(), u()) * 1e-2 / A);
+                    }
+                }
+            }
+            sim.add_particles(0, &x, Some(&v)).unwrap();
+            sim.set_angular_velocities(&w).unwrap();
+            sim.step(150).unwrap();
+            let p = sim.particles();
+            let n = p.len();
+            assert!(n >= PARALLEL_THRESHOLD && n >= 4 * FORCE_BLOCK);
+            // contact pairs across blocks, in the engine's (Morton) order of the last step
+            let mut lists = NeighborList::new(1e-3 * A).unwrap();
+            lists
+                .build(&sim.config().domain, &p.x, &p.radius, 0.0)
+                .unwrap();
+            let across = (0..n)
+                .flat_map(|i| {
+                    lists
+                        .upper_neighbors(i)
+                        .iter()
+                        .map(move |&j| (i, j as usize))
+                })
+                .filter(|&(i, j)| {
+                    let d = sim.config().domain.minimum_image(p.x[j] - p.x[i]);
+                    i / FORCE_BLOCK != j / FORCE_BLOCK && d.norm() < p.radius[i] + p.radius[j]
+                })
+                .count();
+            assert!(across > 1000, "{across} contact pairs across blocks");
+            let contacts = sim.contact_counts();
+            let mut state: Vec<(u64, Vec<u64>)> = (0..n)
+                .map(|i| {
+                    let bits = [p.x[i], p.v[i], p.w[i], p.f[i], p.t[i]]
+                        .iter()
+                        .flat_map(|a| a.iter().map(|c| c.to_bits()).collect::<Vec<_>>())
+                        .chain([u64::from(contacts[i])])
+                        .collect();
+                    (p.id[i], bits)
+                })
+                .collect();
+            state.sort();
+            state
+        })
+}
