@@ -866,9 +866,20 @@ struct Crossing<'a> {
     active: &'a [bool],
 }
 
+/// Where the partners of particle `i` in a later [`FORCE_BLOCK`] than its own begin in its
+/// upper list `upper` (ascending); None when it has none (most particles: tested first
+/// on the last entry alone).
+#[inline(always)]
+fn later_partners(i: usize, upper: &[u32]) -> Option<usize> {
+    let block_end = (i / FORCE_BLOCK + 1) * FORCE_BLOCK;
+    let last = *upper.last()? as usize;
+    (last >= block_end).then(|| upper.partition_point(|&j| (j as usize) < block_end))
+}
+
 /// First phase of the parallel loop, on the particles `lo..hi` (their slots and outputs in
 /// `state`): each pair whose partner lies in a later [`FORCE_BLOCK`] into its slot, and
-/// its lubricated pair into the owner's list (emptied first).
+/// its lubricated pair into the owner's list (emptied first; untouched for a particle
+/// without such partners).
 fn pairs_across_blocks(
     (lo, hi): (usize, usize),
     state: CrossState<'_>,
@@ -879,10 +890,11 @@ fn pairs_across_blocks(
     let half = ctx.neighbors.half_offsets();
     let base = half[lo] as usize;
     for (i, out) in (lo..hi).zip(state.outputs.iter_mut()) {
-        out.lubricated.clear();
-        let block_end = (i / FORCE_BLOCK + 1) * FORCE_BLOCK;
         let upper = ctx.neighbors.upper_neighbors(i);
-        let inside = upper.partition_point(|&j| (j as usize) < block_end);
+        let Some(inside) = later_partners(i, upper) else {
+            continue;
+        };
+        out.lubricated.clear();
         let first = half[i] as usize - base;
         for (k, &j) in upper.iter().enumerate().skip(inside) {
             let s = first + k;
@@ -955,12 +967,11 @@ fn evaluate_block(
     for (k, i) in (lo..hi).enumerate() {
         let upper = ctx.neighbors.upper_neighbors(i);
         let mut lubricated = std::mem::take(&mut outputs[k].lubricated);
-        // the first phase left the lubricated pairs across blocks there
-        let (inside, later) = match crossing {
-            Some(_) => (
-                upper.partition_point(|&j| (j as usize) < hi),
-                lubricated.len(),
-            ),
+        // a block's partners in later blocks are in `crossing`, and the first phase left
+        // their lubricated pairs in the list (`hi` is the block's end, or n: no partner)
+        let later = crossing.and_then(|c| Some((c, later_partners(i, upper)?)));
+        let (inside, phase_one) = match later {
+            Some((_, inside)) => (inside, lubricated.len()),
             None => {
                 lubricated.clear();
                 (upper.len(), 0)
@@ -986,7 +997,7 @@ fn evaluate_block(
                 tally[j - lo].record(po.overlap);
             }
         }
-        if let Some(c) = crossing {
+        if let Some((c, _)) = later {
             let later_slots = half[i] as usize + inside..half[i + 1] as usize;
             for (po, _) in c.slots[later_slots.clone()]
                 .iter()
@@ -998,8 +1009,8 @@ fn evaluate_block(
                 tally[k].record(po.overlap);
             }
             // ascending partner index: the pairs within the block first
-            if later > 0 {
-                lubricated.rotate_left(later);
+            if phase_one > 0 {
+                lubricated.rotate_left(phase_one);
             }
         }
         let out = &mut outputs[k];
