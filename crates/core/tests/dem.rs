@@ -931,7 +931,7 @@ fn blocks_run(threads: usize, colloid: bool) -> Vec<(u64, Vec<u64>)> {
             sim.step(150).unwrap();
             let p = sim.particles();
             let n = p.len();
-            assert!(n >= PARALLEL_THRESHOLD && n >= 4 * FORCE_BLOCK);
+            assert!(n >= PARALLEL_THRESHOLD.max(4 * FORCE_BLOCK));
             // contact pairs across blocks, in the engine's (Morton) order of the last step
             let mut lists = NeighborList::new(1e-3 * A).unwrap();
             lists
