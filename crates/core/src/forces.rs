@@ -724,8 +724,11 @@ const CHUNK: usize = 256;
 /// particles lie in the same block of consecutive indices is evaluated and scattered by
 /// the task of that block; only a pair across blocks goes through its slot. A fixed
 /// number (a multiple of `CHUNK`), so the result is the same for any thread count.
-/// Measured on the 10k bed in Morton order (`bench_bed`, which reports the share): larger
-/// blocks leave fewer pairs across blocks but fewer tasks to balance over the threads.
+/// Chosen on the 10k bed in Morton order (`bench_bed` reports the share; see
+/// `benches/RESULTS.md`): 21.7 / 16.5 / 12.3 % of the contact pairs cross blocks of
+/// 512 / 1024 / 2048, and 1024 was the fastest on 2 threads (5.3–5.7 / 5.8–6.1 / 5.2–5.5
+/// e6 particle-steps/s): larger blocks leave fewer pairs across blocks but too few tasks
+/// to balance (5 blocks of 2048 on 2 threads).
 pub const FORCE_BLOCK: usize = 1024;
 
 const _: () = assert!(FORCE_BLOCK % CHUNK == 0);
