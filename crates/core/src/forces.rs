@@ -717,7 +717,8 @@ fn wall_forces(
     }
 }
 
-/// Particles per parallel task (fixed; results never depend on it).
+/// Particles per group of the compact lists of lubricated pairs across blocks (see
+/// [`ParticleOutput`]; fixed, results never depend on it).
 const CHUNK: usize = 256;
 
 /// Particles per block of the parallel pair loop (see [`compute`]): a pair whose two
@@ -897,7 +898,10 @@ fn pairs_across_blocks(
         let Some(inside) = later_partners(i, upper) else {
             continue;
         };
-        out.lubricated.clear();
+        // not dirtying the cache line of an empty list (contact-only runs)
+        if !out.lubricated.is_empty() {
+            out.lubricated.clear();
+        }
         let first = half[i] as usize - base;
         for (k, &j) in upper.iter().enumerate().skip(inside) {
             let s = first + k;
@@ -1112,7 +1116,9 @@ pub fn compute(
             outputs: &mut outputs[..n],
         };
         let phase = |range, s| pairs_across_blocks(range, s, state, (ctx, &near), pending_ref);
-        in_tasks((0, n), CHUNK, half, across, &phase, |(), ()| ());
+        // the same task tree as the blocks below, so that a block's two phases tend to run
+        // on the same thread (the slots and springs it writes stay in that core's cache)
+        in_tasks((0, n), FORCE_BLOCK, half, across, &phase, |(), ()| ());
         Some(Crossing {
             slots: &buffer[..nslots],
             active: &active[..nslots],
