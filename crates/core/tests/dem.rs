@@ -596,17 +596,7 @@ fn restart_and_threads_identical(layers: usize, colloid: bool) {
         .unwrap();
         cfg.gravity = Vec3::new(0.0, 0.0, -9.81e5);
         if colloid {
-            cfg.interactions = Some(colloidem_core::interactions::InteractionSpec {
-                hamaker_pp: Some(1.4e-20),
-                hamaker_pw: Some(0.6e-20),
-                ..Default::default()
-            });
-            cfg.lubrication = Some(LubricationSpec {
-                explicit: false,
-                min_gap: 1e-9,
-                range: None,
-            });
-            cfg.allow_unstable_dt = true; // the colloid bound; a short test run
+            add_colloid_forces(&mut cfg);
         }
         let mut sim = Simulation::new(cfg.clone()).unwrap();
         let s = 2.0 * A * 1.1;
@@ -886,17 +876,7 @@ fn blocks_run(threads: usize, colloid: bool) -> Vec<(u64, Vec<u64>)> {
     cfg.domain = Domain::new(Vec3::zeros(), Vec3::new(l, l, 2.0 * l), [true, true, false]).unwrap();
     cfg.gravity = Vec3::new(0.0, 0.0, -9.81e4);
     if colloid {
-        cfg.interactions = Some(colloidem_core::interactions::InteractionSpec {
-            hamaker_pp: Some(1.4e-20),
-            hamaker_pw: Some(0.6e-20),
-            ..Default::default()
-        });
-        cfg.lubrication = Some(LubricationSpec {
-            explicit: false,
-            min_gap: 1e-9,
-            range: None,
-        });
-        cfg.allow_unstable_dt = true; // the colloid bound; a short run
+        add_colloid_forces(&mut cfg);
     }
     cfg.dt = Simulation::new(cfg.clone())
         .unwrap()
@@ -964,4 +944,21 @@ fn blocks_run(threads: usize, colloid: bool) -> Vec<(u64, Vec<u64>)> {
             state.sort();
             state
         })
+}
+
+/// xDLVO (A_pp = 1.4e-20 J, A_pw = 0.6e-20 J, the other values the defaults) and implicit
+/// lubrication (1 nm minimum gap) on `cfg`, its step allowed above the colloid-stiffness
+/// bound (the tests that use it run a few hundred steps).
+fn add_colloid_forces(cfg: &mut SimulationConfig) {
+    cfg.interactions = Some(colloidem_core::interactions::InteractionSpec {
+        hamaker_pp: Some(1.4e-20),
+        hamaker_pw: Some(0.6e-20),
+        ..Default::default()
+    });
+    cfg.lubrication = Some(LubricationSpec {
+        explicit: false,
+        min_gap: 1e-9,
+        range: None,
+    });
+    cfg.allow_unstable_dt = true;
 }

@@ -733,21 +733,14 @@ mod tests {
         }
     }
 
-    /// Between exchanges the pressure-gradient force follows the particle's velocity with
-    /// the local exchange: F(v₀ + δ) − F(v₀) = −(β + V_p K/ε) δ. Hand-checked case: one
-    /// sphere (a = 2 µm, Stokes β = 6πηa) at the centre of a 5 µm cell, so that its
-    /// interpolation weights are that cell's alone: K = β/V_cell and, by the centre
-    /// method, ε = 1 − V_p/V_cell, so r = β (V_p/V_cell)/ε = 0.366 β. With m/Δt between
-    /// β and β + r the response is capped at m/Δt − β. Tolerance 1e-12 (round-off).
-    #[test]
-    fn pressure_force_responds_to_the_velocity_with_the_local_exchange() {
-        let grid = Grid::new(
-            Vec3::zeros(),
-            Vec3::new(20e-6, 10e-6, 10e-6),
-            [4, 2, 2],
-            [false, true, true],
-        )
-        .unwrap();
+    /// A channel from the origin to `hi` (m) in `cells`, velocity inlet of 1 mm/s at x−,
+    /// pressure outlet at x+, and a Stokes-drag, centre-voidage coupling every step.
+    fn stokes_channel(
+        hi: Vec3,
+        cells: [usize; 3],
+        periodic: [bool; 3],
+    ) -> (FluidConfig, CouplingConfig) {
+        let grid = Grid::new(Vec3::zeros(), hi, cells, periodic).unwrap();
         let cfg = FluidConfig::new(grid, 1e-3, 1000.0)
             .with_boundary(Boundary::PressureOutlet {
                 face: Face::XPlus,
@@ -765,6 +758,22 @@ mod tests {
             smoothing_length: None,
             self_induced_correction: false,
         };
+        (cfg, coupling)
+    }
+
+    /// Between exchanges the pressure-gradient force follows the particle's velocity with
+    /// the local exchange: F(v₀ + δ) − F(v₀) = −(β + V_p K/ε) δ. Hand-checked case: one
+    /// sphere (a = 2 µm, Stokes β = 6πηa) at the centre of a 5 µm cell, so that its
+    /// interpolation weights are that cell's alone: K = β/V_cell and, by the centre
+    /// method, ε = 1 − V_p/V_cell, so r = β (V_p/V_cell)/ε = 0.366 β. With m/Δt between
+    /// β and β + r the response is capped at m/Δt − β. Tolerance 1e-12 (round-off).
+    #[test]
+    fn pressure_force_responds_to_the_velocity_with_the_local_exchange() {
+        let (cfg, coupling) = stokes_channel(
+            Vec3::new(20e-6, 10e-6, 10e-6),
+            [4, 2, 2],
+            [false, true, true],
+        );
         let (a, rho) = (2e-6, 1000.0);
         let volume = 4.0 / 3.0 * PI * a * a * a;
         let mass = rho * volume;
@@ -821,30 +830,11 @@ mod tests {
     /// current position. The field varies along z (no-slip walls), so the two differ.
     #[test]
     fn held_drag_follows_the_particle_only_within_reach() {
-        let grid = Grid::new(
-            Vec3::zeros(),
+        let (cfg, coupling) = stokes_channel(
             Vec3::new(40e-6, 20e-6, 10e-6),
             [8, 4, 4],
             [false, true, false],
-        )
-        .unwrap();
-        let cfg = FluidConfig::new(grid, 1e-3, 1000.0)
-            .with_boundary(Boundary::PressureOutlet {
-                face: Face::XPlus,
-                pressure: 0.0,
-            })
-            .with_boundary(Boundary::VelocityInlet {
-                face: Face::XMinus,
-                velocity: Schedule::new(vec![0.0], vec![1e-3]).unwrap(),
-            });
-        let coupling = CouplingConfig {
-            every: 1,
-            drag: DragLaw::Stokes,
-            voidage: VoidageMethod::Centre,
-            min_voidage: 0.1,
-            smoothing_length: None,
-            self_induced_correction: false,
-        };
+        );
         let mut c =
             CoupledFluid::new(FluidSolver::new(cfg, &[]).unwrap(), coupling, 1e-6, 1000.0).unwrap();
         let mut x = vec![Vec3::new(20e-6, 10e-6, 2e-6), Vec3::new(12e-6, 8e-6, 3e-6)];
