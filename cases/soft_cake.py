@@ -11,7 +11,8 @@ to the membrane, flux and cake resistance over time, the TMP–flux curve, and
 ``summary.json``: per particle kind and TMP ``solid_fraction``, ``flux`` (m/s),
 ``cake_resistance`` and ``membrane_resistance`` (1/m), ``coordination_mean``,
 ``coordination_profile`` and ``contact_distance_profile`` ([[z, value], ...]); for the
-pressure-step runs the same ``before`` and ``after``.
+pressure-step runs the same ``before`` and ``after``. A run that blows up is recorded as
+``{"failed": diagnostic}`` and the others go on.
 ``--quick``: a 20 µm cell, 100 kPa gels and hard spheres at 10 and 100 mbar, 3 ms
 filtrations, steps (hard cake only) compressed 50× in time and to a third in pressure.
 (At 300 mbar the
@@ -28,6 +29,7 @@ import numpy as np
 
 import colloidem as cd
 from colloidem.studies import (
+    attempt,
     cake_resistance,
     coupling,
     output,
@@ -177,10 +179,11 @@ def run(out: Path, quick: bool = False, **params: float) -> dict[str, Any]:
         label = "hard" if kind == "hard" else f"gel {e / 1e3:g} kPa"
         result[label] = {}
         for tmp in tmps:
-            result[label][f"{tmp / MBAR:g} mbar"] = run_one(out, kind, e, tmp, quick, p)
-        flux = [result[label][f"{t / MBAR:g} mbar"]["flux"] for t in tmps]
+            result[label][f"{tmp / MBAR:g} mbar"] = attempt(run_one, out, kind, e, tmp, quick, p)
+        runs = [result[label][f"{t / MBAR:g} mbar"] for t in tmps]
+        flux = [r.get("flux", np.nan) for r in runs]  # a run that blew up has no flux
         ax_flux.plot(np.asarray(tmps) / MBAR, np.asarray(flux) * 1e3, "o-", label=label)
-        prof = np.asarray(result[label][f"{tmps[-1] / MBAR:g} mbar"]["coordination_profile"])
+        prof = np.asarray(runs[-1].get("coordination_profile", []))
         if len(prof):
             ax_prof.plot(
                 prof[:, 0] * 1e6, prof[:, 1], "o-", label=f"{label}, {tmps[-1] / MBAR:g} mbar"
@@ -191,7 +194,9 @@ def run(out: Path, quick: bool = False, **params: float) -> dict[str, Any]:
     for steps, tmp0 in (("dense", top), ("loose", 10 * MBAR)):
         for kind, e in steps_kinds:
             label = "hard" if kind == "hard" else f"gel {e / 1e3:g} kPa"
-            result[f"{label} {steps} steps"] = run_one(out, kind, e, tmp0, quick, p, steps=steps)
+            result[f"{label} {steps} steps"] = attempt(
+                run_one, out, kind, e, tmp0, quick, p, steps=steps
+            )
     ax_flux.set_xlabel("TMP (mbar)")
     ax_flux.set_ylabel("flux (mm/s)")
     ax_flux.legend(fontsize=8)

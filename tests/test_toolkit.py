@@ -360,3 +360,17 @@ def test_cake_resistance_of_a_fixed_packing_matches_the_solver_and_kozeny() -> N
     eps = 1 - math.pi / 6
     ergun = 150 * (1 - eps) ** 2 * (4 * D) / (eps**3 * D**2)
     assert r_c == pytest.approx(ergun, rel=0.10)
+
+
+def test_attempt_records_a_blow_up_and_raises_other_errors() -> None:
+    def blows_up() -> dict[str, float]:
+        raise ValueError("invalid simulation: blew up at step 7 (t = 1e-6 s): particle id 3")
+
+    def bad_input() -> dict[str, float]:
+        raise ValueError("invalid dt: must be positive (s)")
+
+    assert studies.attempt(lambda x: {"x": x}, 2.0) == {"x": 2.0}
+    failed = studies.attempt(blows_up)
+    assert set(failed) == {"failed"} and "step 7" in failed["failed"]
+    with pytest.raises(ValueError, match="dt"):
+        studies.attempt(bad_input)

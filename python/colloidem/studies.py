@@ -202,6 +202,19 @@ def cake_resistance(
     return pressure_drop / (viscosity * u) - membrane_resistance
 
 
+def attempt(run: Callable[..., dict[str, Any]], *args: Any, **kwargs: Any) -> dict[str, Any]:
+    """``run(*args, **kwargs)``, or ``{"failed": diagnostic}`` when its simulation blew up
+    (the engine's diagnostic: step, particle and cause; the run's file keeps everything it
+    wrote), so that one run that blows up does not stop a study's other runs. Any other
+    error is raised."""
+    try:
+        return run(*args, **kwargs)
+    except ValueError as e:
+        if "blew up at step" not in str(e):
+            raise
+        return {"failed": str(e)}
+
+
 def write_summary(out: Path, summary: dict[str, Any]) -> dict[str, Any]:
     """Writes ``summary.json`` (SI units) in ``out``; returns the summary as plain JSON
     types (numpy numbers converted), which is what a case's ``run`` returns."""
