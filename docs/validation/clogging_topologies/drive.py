@@ -1,14 +1,25 @@
-"""Full-size study 1, base variant, one topology per process (so each finishes on its own)."""
-import json, sys, time
+"""Full-size study 1, base variant, one topology per process (so that the topologies can
+run side by side and each finishes on its own):
+
+    python drive.py TOPOLOGY [OUT_DIR]
+
+Writes the case's run of that topology into OUT_DIR (default ``out/clogging_full/base``)
+and ``TOPOLOGY.json`` with its summary keys and the wall and CPU time.
+"""
+
+import json
+import sys
+import time
 from pathlib import Path
-sys.path.insert(0, str(Path(__file__).resolve().parents[4] / "cases"))
-import clogging_topologies as ct
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[3] / "cases"))
+import clogging_topologies as ct  # noqa: E402
 
 topology = sys.argv[1]
 out = Path(sys.argv[2] if len(sys.argv) > 2 else "out/clogging_full/base")
 out.mkdir(parents=True, exist_ok=True)
 p = {k: float(v.default) for k, v in ct.PARAMETERS.items()}
-t0 = time.time(); c0 = time.process_time()
+t0, c0 = time.time(), time.process_time()
 r = ct.run_one(out, topology, ct.VARIANTS["base"], False, p)
 r["wall_s"] = time.time() - t0
 r["cpu_s"] = time.process_time() - c0
