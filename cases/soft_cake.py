@@ -16,8 +16,8 @@ pressure-step runs the same ``before`` and ``after``. A run that blows up is rec
 ``--quick``: a 20 µm cell, 100 kPa gels and hard spheres at 10 and 100 mbar, 3 ms
 filtrations, steps (hard cake only) compressed 50× in time and to a third in pressure.
 (At 300 mbar the
-20 µm quick cell's gel cakes blow up — an open problem: the bottom gels get crushed past
-their core, to half their radius; hard cakes run.)
+20 µm quick cell's gel cakes run away after about 2 ms — an open problem, see
+docs/validation.md; hard cakes run.)
 """
 
 from __future__ import annotations
