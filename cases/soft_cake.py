@@ -13,11 +13,8 @@ to the membrane, flux and cake resistance over time, the TMP–flux curve, and
 ``coordination_profile`` and ``contact_distance_profile`` ([[z, value], ...]); for the
 pressure-step runs the same ``before`` and ``after``. A run that blows up is recorded as
 ``{"failed": diagnostic}`` and the others go on.
-``--quick``: a 20 µm cell, 100 kPa gels and hard spheres at 10 and 100 mbar, 3 ms
+``--quick``: a 20 µm cell, 100 kPa gels and hard spheres at 10, 100 and 300 mbar, 3 ms
 filtrations, steps (hard cake only) compressed 50× in time and to a third in pressure.
-(At 300 mbar the
-20 µm quick cell's gel cakes run away after about 2 ms — an open problem, see
-docs/validation.md; hard cakes run.)
 """
 
 from __future__ import annotations
@@ -139,6 +136,11 @@ def run_one(
                 water.viscosity,
                 cell=DIAMETER,
                 min_voidage=0.1 if kind == "gel" else 0.2,
+                # over two diameters (SPEC §5: ≈ d): over one, the 300 mbar gel cake ran
+                # away, a gel moving at 0.2 m/s, 16× the mean flux — as if the flux of the
+                # 4 × 4 cell columns went through one that a gel had left, beside cells
+                # at ε 0.1 (a permeability contrast of 10³)
+                smoothing_cells=2.0,
             ),
         )
 
@@ -169,7 +171,7 @@ def run_one(
 def run(out: Path, quick: bool = False, **params: float) -> dict[str, Any]:
     p = {k: float(v.default) for k, v in PARAMETERS.items()} | params
     out.mkdir(parents=True, exist_ok=True)
-    tmps = [10 * MBAR, 100 * MBAR] if quick else [10 * MBAR, 100 * MBAR, 300 * MBAR]
+    tmps = [10 * MBAR, 100 * MBAR, 300 * MBAR]
     moduli = [100e3] if quick else [50e3, 100e3, 200e3]
     kinds = [("hard", 0.0)] + [("gel", e) for e in moduli]
     result: dict[str, Any] = {"parameters": p, "quick": quick}

@@ -30,12 +30,23 @@ def case_module(name: str) -> ModuleType:
     return module
 
 
-def test_mobile_hard_cake_is_stable_at_half_the_relaxation_time(tmp_path: Path) -> None:
-    """A hard cake filtered at 300 mbar in the quick cell, a fluid step every τ_p/2 (the
-    studies' interval). Without the held pressure force's response to the particles'
-    velocity it blew up at 1.9 ms (the overlap check stopped it); a cake can only add
-    resistance, so the flux stays between zero and the clean membrane's Δp/(η R_M)."""
+def test_mobile_hard_cake_is_stable_at_half_the_relaxation_time(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A hard cake filtered at 300 mbar in the quick cell with a fluid step every τ_p/2 and
+    the voidage smoothed over one cell, where, without the held pressure force's response
+    to the particles' velocity, it blew up at 1.9 ms (the overlap check stopped it; at the
+    studies' 2 τ_p it did not blow up within the 2.5 ms of this test, and the case smooths
+    over two cells). A cake can only add resistance, so the flux stays between zero and
+    the clean membrane's Δp/(η R_M)."""
+    from colloidem import studies
+
     sc = case_module("soft_cake")
+    monkeypatch.setattr(studies, "INTERVAL_RELAXATION", 0.5)
+    one_cell = sc.coupling
+    monkeypatch.setattr(
+        sc, "coupling", lambda *a, **k: one_cell(*a, **k | {"smoothing_cells": 1.0})
+    )
     p = {k: float(v.default) for k, v in sc.PARAMETERS.items()} | {"duration": 2.5e-3}
     tmp = 300 * sc.MBAR
     r = sc.run_one(tmp_path, "hard", 0.0, tmp, True, p)
@@ -93,10 +104,16 @@ def test_soft_cake_quick(tmp_path: Path) -> None:
         assert r["membrane_resistance"] == 2.4e9 and 0 < r["solid_fraction"] < 0.74
     # SPEC §9.4: the hard cake's flux is linear in TMP. At the quick size the 100 mbar
     # cake holds more particles than the 10 mbar one (its resistance adds to R_M), so the
-    # flux ratio is at most 10 and, with thin cakes, within 15 % of it (measured 9.05)
+    # flux ratio is at most 10 and, with thin cakes, within 15 % of it (measured 8.89)
     ratio = hard["100 mbar"]["flux"] / hard["10 mbar"]["flux"]
     assert 8.5 < ratio <= 10.0 + 1e-9
     assert all(r["cake_resistance"] > 0 for r in hard.values())
     gel = s["gel 100 kPa"]["100 mbar"]
     assert gel["coordination_profile"] and gel["contact_distance_profile"]
+    # SPEC §9.4: at 300 mbar the microgels pack denser and resist the flow more than the
+    # hard spheres (measured at the quick size: solid fraction 0.51 against 0.46, R_C
+    # 1.3e9 against 9.8e8 1/m; asserted with a 10 % margin on R_C)
+    soft, hard300 = s["gel 100 kPa"]["300 mbar"], hard["300 mbar"]
+    assert soft["solid_fraction"] > hard300["solid_fraction"]
+    assert soft["cake_resistance"] > 1.1 * hard300["cake_resistance"]
     assert set(s["hard dense steps"]) >= {"before", "after"}

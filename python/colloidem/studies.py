@@ -109,14 +109,16 @@ def coupling(
     *,
     density: float = 1000.0,
     min_voidage: float = 0.1,
+    smoothing_cells: float = 1.0,
 ) -> Coupling:
-    """The studies' coupling: Gidaspow drag, divided voidage smoothed over one ``cell``
-    (m), a fluid step every :func:`coupling_every` DEM steps of ``dt`` (s)."""
+    """The studies' coupling: Gidaspow drag, divided voidage smoothed over
+    ``smoothing_cells`` × ``cell`` (m), a fluid step every :func:`coupling_every` DEM
+    steps of ``dt`` (s)."""
     return Coupling(
         every=coupling_every(dt, diameter, density, viscosity),
         drag="gidaspow",
         voidage="divided",
-        smoothing_length=cell,
+        smoothing_length=smoothing_cells * cell,
         min_voidage=min_voidage,
     )
 
