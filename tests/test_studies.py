@@ -11,6 +11,7 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
+import numpy as np
 import pytest
 
 import colloidem as cd
@@ -107,6 +108,11 @@ def test_soft_cake_quick(tmp_path: Path) -> None:
     # flux ratio is at most 10 and, with thin cakes, within 15 % of it (measured 8.89)
     ratio = hard["100 mbar"]["flux"] / hard["10 mbar"]["flux"]
     assert 8.5 < ratio <= 10.0 + 1e-9
+    # on one cake, through the dense pressure steps (100 → 3.3 → 100 mbar), the flux
+    # follows the TMP: the permeance u/Δp stays within 10 % (measured 4.3 %)
+    steps = cd.open(s["hard dense steps"]["file"]).protocol
+    permeance = np.asarray(steps["superficial_velocity"]) / np.asarray(steps["pressure_drop"])
+    assert permeance.max() / permeance.min() < 1.1
     assert all(r["cake_resistance"] > 0 for r in hard.values())
     gel = s["gel 100 kPa"]["100 mbar"]
     assert gel["coordination_profile"] and gel["contact_distance_profile"]
