@@ -8,7 +8,8 @@ pp or pw scaled by 0.5 and 0.1.
 Writes the filtration and backwash runs (HDF5), the backwash efficiency against velocity
 for every variant (mean and spread over the clog states), snapshots of the clog during
 the backwash, and ``summary.json``: per variant and clog state ``velocity`` (m/s per
-step), ``efficiency``, ``attached_initial`` and ``attached_final``.
+step), ``efficiency``, ``attached_initial`` and ``attached_final`` (a backwash that blows up
+is recorded as ``{"failed": diagnostic}``, the means are over the states that did not).
 ``--quick``: a 60 µm pore, one clog state after 4 ms, the schedule compressed 20×.
 """
 
@@ -20,7 +21,7 @@ from typing import Any
 import numpy as np
 
 import colloidem as cd
-from colloidem.studies import coupling, output, polystyrene, stable_dt, write_summary
+from colloidem.studies import attempt, coupling, output, polystyrene, stable_dt, write_summary
 from colloidem.sweep import Parameter
 
 PARAMETERS = {
@@ -135,12 +136,17 @@ def run(out: Path, quick: bool = False, **params: float) -> dict[str, Any]:
     curves: dict[str, list[dict[str, float]]] = {}
     for name, scales in VARIANTS.items():
         per = {
-            f"state{k + 1}": backwash(s, out / f"backwash_{name}_state{k + 1}.h5", scales, quick)
+            f"state{k + 1}": attempt(
+                backwash, s, out / f"backwash_{name}_state{k + 1}.h5", scales, quick
+            )
             for k, s in enumerate(states)
         }
         result["variants"][name] = per
-        eff = np.array([r["efficiency"] for r in per.values()], dtype=float)
-        vel = next(iter(per.values()))["velocity"]
+        done = [r for r in per.values() if "failed" not in r]
+        if not done:  # every backwash of this variant blew up: no curve
+            continue
+        eff = np.array([r["efficiency"] for r in done], dtype=float)
+        vel = done[0]["velocity"]
         result["variants"][name]["mean"] = {
             "velocity": vel,
             "efficiency": list(np.nanmean(eff, axis=0)),
