@@ -324,12 +324,16 @@ impl CoupledFluid {
             .min(view.mass[i] / view.dt)
     }
 
+    /// The void fraction at stencil `st`, floored at the minimum voidage.
+    fn voidage_at(&self, st: &Stencil) -> f64 {
+        st.interpolate(&self.eps)
+            .clamp(self.config.min_voidage, 1.0)
+    }
+
     /// β (N s/m) of the drag law alone.
     fn law_coefficient(&self, view: &CouplingView<'_>, i: usize, st: &Stencil) -> f64 {
         let u_f = st.interpolate_vec(&self.u_ref);
-        let eps = st
-            .interpolate(&self.eps)
-            .clamp(self.config.min_voidage, 1.0);
+        let eps = self.voidage_at(st);
         self.config.drag.coefficient(
             2.0 * view.hydrodynamic_radius[i],
             eps,
@@ -376,10 +380,7 @@ impl CoupledFluid {
     ) -> Held {
         let volume = 4.0 / 3.0 * PI * view.hydrodynamic_radius[i].powi(3);
         let grad_p = st.interpolate_vec(&self.grad_p);
-        let eps = st
-            .interpolate(&self.eps)
-            .clamp(self.config.min_voidage, 1.0);
-        let response = (volume * st.interpolate(&self.exchange) / eps)
+        let response = (volume * st.interpolate(&self.exchange) / self.voidage_at(st))
             .min((view.mass[i] / view.dt - beta).max(0.0));
         Held {
             x: view.x[i],
@@ -790,31 +791,30 @@ mod tests {
                 1000.0,
             )
             .unwrap();
-            let force = |c: &CoupledFluid, v: Vec3| {
-                let (v, mut f, mut t) = ([v], vec![Vec3::zeros()], vec![Vec3::zeros()]);
-                let view = CouplingView {
-                    x: &x,
-                    v: &v,
-                    w: &w,
-                    hydrodynamic_radius: &radius,
-                    mass: &m,
-                    dt,
-                    viscosity: 1e-3,
-                };
-                c.add_forces(&view, &mut f, &mut t);
-                f[0]
-            };
-            let v0 = Vec3::new(1e-4, -2e-5, 3e-5);
-            let view = CouplingView {
+            let v0 = [Vec3::new(1e-4, -2e-5, 3e-5)];
+            let at_exchange = CouplingView {
                 x: &x,
-                v: &[v0],
+                v: &v0,
                 w: &w,
                 hydrodynamic_radius: &radius,
                 mass: &m,
                 dt,
                 viscosity: 1e-3,
             };
-            c.exchange(&view, 0.0).unwrap();
+            c.exchange(&at_exchange, 0.0).unwrap();
+            let force = |c: &CoupledFluid, v: Vec3| {
+                let (v, mut f, mut t) = ([v], vec![Vec3::zeros()], vec![Vec3::zeros()]);
+                c.add_forces(
+                    &CouplingView {
+                        v: &v,
+                        ..at_exchange
+                    },
+                    &mut f,
+                    &mut t,
+                );
+                f[0]
+            };
+            let v0 = v0[0];
             let delta = Vec3::new(-3e-4, 1e-4, 2e-4);
             let change = force(&c, v0 + delta) - force(&c, v0);
             let want = -(beta + expected) * delta;
