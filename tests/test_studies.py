@@ -6,7 +6,7 @@ in docs/validation.md and left to the full-size runs."""
 
 from __future__ import annotations
 
-import importlib.util
+import sys
 from pathlib import Path
 from types import ModuleType
 from typing import Any
@@ -24,11 +24,8 @@ def quick(name: str, tmp_path: Path) -> dict[str, Any]:
 
 
 def case_module(name: str) -> ModuleType:
-    spec = importlib.util.spec_from_file_location(name, CASES / f"{name}.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    """The module of a case script, as the sweep machinery imports it."""
+    return sys.modules[cd.sweep.load_case(CASES / f"{name}.py").function.__module__]
 
 
 def test_mobile_hard_cake_is_stable_at_half_the_relaxation_time(
