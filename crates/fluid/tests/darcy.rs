@@ -51,7 +51,11 @@ fn clean_membrane_gives_the_darcy_flux_at_10_100_300_mbar() {
         // resistance is exactly zero and only the membrane resists.
         let mut s = membrane_channel(Schedule::constant(dp), false, true);
         let r = s.solve_steady(1e-12, 50).unwrap();
-        let flux = dp / (MU * R_M);
+        // the fluid enters from rest at the total pressure Δp, so the membrane sees
+        // Δp − ½ρu² (2.6e-6 of Δp at 300 mbar): ½ρu² + ηR u = Δp
+        let (er, darcy) = (MU * R_M, dp / (MU * R_M));
+        let flux = (-er + (er * er + 2.0 * RHO * dp).sqrt()) / RHO;
+        assert!(flux < darcy && (flux / darcy - 1.0).abs() < 1e-5);
         let us = s.superficial_velocity();
         eprintln!(
             "{mbar:5} mbar: u_s = {us:.6e} m/s, Δp/(η R_M) = {flux:.6e}, error {:+.2e} ({r:?})",

@@ -567,4 +567,8 @@ pub struct StepReport {
     /// summed |ε u_f A_f| of its faces, divided by the cell volume): ~1e-12 or less means
     /// mass is conserved to round-off and solver tolerance.
     pub relative_divergence: f64,
+    /// Transient steps taken for this step: more than 1 when the step exceeded the
+    /// explicit convection's bound (`FluidSolver::convective_time_step`); 0 for a steady
+    /// solve.
+    pub substeps: usize,
 }

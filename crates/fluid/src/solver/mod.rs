@@ -33,11 +33,19 @@
 //!   closure. A face next to the edge of a solid block sees the block's zero normal
 //!   velocity at distance h.
 //! - Convection ∇·(εuu): conservative central scheme on the staggered control volumes,
-//!   mass fluxes averaged from the main-grid fluxes A ε u, explicit (old time level,
-//!   Re ≤ 0.1 in the studies).
+//!   mass fluxes averaged from the main-grid fluxes A ε u, explicit (old time level).
+//!   Its stability bound Δt ≤ ν/|u|² ([`FluidSolver::convective_time_step`]) is far
+//!   above the coupling interval in filtration (Re ≤ 0.1), but not in the backwash's
+//!   pore at 450 mm/s (about 0.4 µs against the 2 µs interval); a longer step is split
+//!   into equal substeps within the bound.
 //! - Boundaries: a velocity inlet fixes ε u·n on its open faces (uniform) and zero
 //!   tangential velocity; pressure inlets/outlets fix p on the face (half a cell from
-//!   the first pressure node) with zero normal gradient of the velocity; other bounded
+//!   the first pressure node) with zero normal gradient of the velocity where the fluid
+//!   leaves; where it enters (a backwash through the outlet, a TMP inlet) the fluid comes
+//!   from rest, so with convection p_b is its total pressure (static p_b − ½ρu_n²,
+//!   OpenFOAM's `totalPressure`) and it brings no tangential velocity. Without this the
+//!   inflow brings its kinetic energy in for free and the backwash's jet through the
+//!   pore grew without bound at 450 mm/s (about 0.1 ms after the step). Other bounded
 //!   faces are no-slip walls; solid cells (centre inside a [`Wall`]) are no-slip
 //!   obstacles.
 //!
@@ -115,6 +123,10 @@ use colloidem_core::error::{Check, Error, Result};
 use colloidem_core::flow::FluidState;
 use colloidem_core::walls::Wall;
 use rayon::prelude::*;
+
+/// Most substeps one [`FluidSolver::step`] takes for the explicit convection's bound
+/// before it reports the step as too long.
+const MAX_SUBSTEPS: u32 = 1000;
 
 pub use config::{
     Boundary, Face, FluidConfig, PorousZone, Schedule, SolverSettings, StepReport, uniform_grid,
@@ -624,18 +636,118 @@ impl FluidSolver {
     /// implicit Euler (module docs); boundary schedules are evaluated at `time + dt`.
     /// On error (a non-finite residual, a solve that does not converge) the state is
     /// left as it was before the step.
+    ///
+    /// A step longer than the explicit convection's stability bound
+    /// ([`FluidSolver::convective_time_step`]) is taken as the fewest equal substeps
+    /// within it (`StepReport::substeps`); the voidage change of the step then enters the
+    /// first substep, so the displaced volume is the same.
     pub fn step(&mut self, dt: f64, time: f64) -> Result<StepReport> {
         Check::new("dt", "s", dt).positive()?;
         Check::new("time", "s", time).finite()?;
-        let pbc_before = self.pbc;
-        // run on a worker of the current rayon pool, so that the kernels of the step do
-        // not each pay a hand-off from a foreign thread
-        let out = rayon::scope(|_| self.transient_step(dt, time));
+        let limit = self.convective_time_step();
+        let n = (dt / limit).ceil().max(1.0);
+        if n > f64::from(MAX_SUBSTEPS) {
+            return Err(Error::Invalid {
+                parameter: format!("fluid step at t = {time:e} s"),
+                reason: format!(
+                    "dt = {dt:e} s is more than {MAX_SUBSTEPS} times the explicit convection's \
+                     stability bound {limit:e} s (ν/|u|², max |u| = {:e} m/s): reduce dt, or \
+                     the flow has blown up",
+                    self.max_speed()
+                ),
+            });
+        }
+        let n = n as u32;
+        if n == 1 {
+            let pbc_before = self.pbc;
+            // run on a worker of the current rayon pool, so that the kernels of the step
+            // do not each pay a hand-off from a foreign thread
+            let out = rayon::scope(|_| self.transient_step(dt, time));
+            if out.is_err() {
+                self.pbc = pbc_before;
+                self.phi.fill(0.0);
+            }
+            return out;
+        }
+        let mut before = FluidState::default();
+        self.save_state(&mut before);
+        let h = dt / f64::from(n);
+        let out = rayon::scope(|_| {
+            let mut total = StepReport::default();
+            for k in 0..n {
+                let t = if k + 1 == n {
+                    time + dt - h
+                } else {
+                    time + f64::from(k) * h
+                };
+                let r = self.transient_step(h, t)?;
+                total.pressure_iterations += r.pressure_iterations;
+                total.momentum_iterations += r.momentum_iterations;
+                total.outer_iterations = 1;
+                total.residual = total.residual.max(r.residual);
+                total.max_divergence = r.max_divergence;
+                total.relative_divergence = r.relative_divergence;
+            }
+            total.substeps = n as usize;
+            Ok(total)
+        });
         if out.is_err() {
-            self.pbc = pbc_before;
-            self.phi.fill(0.0);
+            self.restore_state(&before)?;
         }
         out
+    }
+
+    /// The longest step the explicit convection is stable for at the current flow (s),
+    /// the smaller of
+    /// - ν / max|u|², half the von Neumann bound 2ν/|u|² of central differences
+    ///   with explicit Euler convection and implicit diffusion (every mode of
+    ///   |G|² = (1 + (Σ C_a sin θ_a)²)/(1 + Σ 4 D_a sin²(θ_a/2))² ≤ 1 when
+    ///   Σ C_a²/D_a = |u|²Δt/ν ≤ 2, by Cauchy–Schwarz; C_a = u_a Δt/h_a,
+    ///   D_a = νΔt/h_a²), the margin for the variable coefficients; |u|² of a cell is
+    ///   Σ_a of the larger square of its two a-faces;
+    /// - h_a / (2|u_n|) on the pressure faces the fluid enters by: the explicit −½ρu_n²
+    ///   of the total-pressure inflow damps at the rate 2|u_n|/h_a on their half-cell
+    ///   control volumes, stable for rate × Δt ≤ 2, here with a factor 2 margin.
+    ///
+    /// Unbounded without convection or flow.
+    pub fn convective_time_step(&self) -> f64 {
+        if !self.config.settings.convection {
+            return f64::INFINITY;
+        }
+        let (lay, u) = (&self.lay, &self.u);
+        let u2 = (0..lay.ncell)
+            .into_par_iter()
+            .with_min_len(4096)
+            .map(|c| {
+                let cc = lay.cell_coords(c);
+                (0..3)
+                    .map(|a| {
+                        let (fl, fh) = lay.cell_faces(a, cc);
+                        (u[a][fl] * u[a][fl]).max(u[a][fh] * u[a][fh])
+                    })
+                    .sum::<f64>()
+            })
+            .reduce(|| 0.0, f64::max);
+        let mut limit = if u2 > 0.0 {
+            self.nu / u2
+        } else {
+            f64::INFINITY
+        };
+        for pf in &self.pfaces {
+            let un = self.u[pf.axis][pf.face] * pf.outward;
+            if un < 0.0 {
+                limit = limit.min(0.5 * self.lay.h[pf.axis] / -un);
+            }
+        }
+        limit
+    }
+
+    /// Largest face velocity component magnitude, m/s.
+    fn max_speed(&self) -> f64 {
+        self.u
+            .iter()
+            .flat_map(|u| u.iter())
+            .fold(0.0_f64, |m, v| m.max(v.abs()))
     }
 
     /// The body of [`FluidSolver::step`]; commits the new state only on success.
@@ -648,6 +760,7 @@ impl FluidSolver {
         let lay = &self.lay;
         let mut report = StepReport {
             outer_iterations: 1,
+            substeps: 1,
             ..Default::default()
         };
 

@@ -205,8 +205,19 @@ pub(crate) fn assemble_rhs(inp: &RhsInputs<'_>, rhs: &mut [f64]) {
         }
         let (lo, hi) = lay.face_cells(a, q);
         let vol = lay.cv_length(a, q[a]) * area;
-        let plo = lo.map_or(plo_bc, |c| inp.p[c]);
-        let phi = hi.map_or(phi_bc, |c| inp.p[c]);
+        let mut plo = lo.map_or(plo_bc, |c| inp.p[c]);
+        let mut phi = hi.map_or(phi_bc, |c| inp.p[c]);
+        if inp.convection {
+            // inflow through a pressure face (an unknown boundary face): the fluid enters
+            // from rest, so the face's pressure is its total pressure and the static
+            // pressure is p_b − ½ρu_n² (explicit in u^n)
+            let dynamic = 0.5 * inp.rho * inp.u[f] * inp.u[f];
+            match (lo, hi) {
+                (None, _) if inp.u[f] > 0.0 => plo -= dynamic,
+                (_, None) if inp.u[f] < 0.0 => phi -= dynamic,
+                _ => {}
+            }
+        }
         let ef = inp.eps_f[f];
         let mut v = vol
             * (inp.eps_old_f[f] * inp.u[f] * inp.inv_dt + inp.kup_f[f] + ef * inp.body / inp.rho)
@@ -273,7 +284,10 @@ fn convection(inp: &RhsInputs<'_>, q: [usize; 3], f: usize) -> f64 {
             let ub = match lay.face_step(a, q, b, up) {
                 Some(qn) => 0.5 * (uf + u[lay.face(a, qn)]),
                 None => {
-                    if lay.pressure[Face::new(b, up).index()] {
+                    // a pressure face: zero gradient where the fluid leaves, no
+                    // tangential velocity where it enters (from rest)
+                    let inflow = if up { phi < 0.0 } else { phi > 0.0 };
+                    if lay.pressure[Face::new(b, up).index()] && !inflow {
                         uf
                     } else {
                         0.0
