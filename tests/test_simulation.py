@@ -284,3 +284,37 @@ def test_microgel_species_runs() -> None:
     sim.add_particles("gel", positions=[[20e-6, 20e-6, 2.6e-6]])
     sim.step(100)
     assert np.isfinite(sim.positions).all()
+
+
+@pytest.mark.parametrize(("microgel", "stops"), [(True, False), (False, True)])
+def test_interpenetrating_microgels_are_not_a_blow_up(microgel: bool, stops: bool) -> None:
+    """Two particles of 2.5 µm radius 0.1 µm apart, closing at 16 km/s, overlap by 60 % of
+    their radius after one step of 0.1 ns: microgels' shells may (their cores overlap by
+    31 % of the core radius, below Species::blow_up_overlap's 75.5 %), hard spheres
+    there have blown up."""
+    material = cd.materials.get("aps").with_(restitution=0.6)
+    kind = (
+        cd.Species("p", material=material, microgel=cd.Microgel())
+        if microgel
+        else cd.Species("p", diameter=5e-6, material=material)
+    )
+    sim = cd.Simulation(
+        medium=cd.Water(celsius=20, salt_molar=0.1),
+        species=[kind],
+        domain=cd.Domain((0, 0, 0), (40e-6, 40e-6, 40e-6), (True, True, True)),
+        dt=1e-10,
+        allow_unstable_dt=True,
+    )
+    sim.add_particles(
+        "p",
+        positions=[[18e-6, 20e-6, 20e-6], [23.1e-6, 20e-6, 20e-6]],
+        velocities=[[8e3, 0, 0], [-8e3, 0, 0]],
+    )
+    if stops:
+        limit = r"overlap of 60 % of its radius \(its species' limit: 50 %\)"
+        with pytest.raises(ValueError, match=limit):
+            sim.step(1)
+    else:
+        sim.step(1)
+        gap = np.diff(sim.positions[:, 0])[0]
+        assert gap == pytest.approx(3.5e-6, rel=1e-9)

@@ -37,7 +37,8 @@ pub const TABLE_CUTOFF: f64 = 1e-6;
 pub const SORT_EVERY: u64 = 1000;
 /// Below this many particles the reordering is not worth its cost.
 pub const SORT_MIN_PARTICLES: usize = 4096;
-/// Overlap (fraction of the radius) beyond which a run is stopped as blown up.
+/// Overlap (fraction of the radius) beyond which a run of hard spheres is stopped as
+/// blown up (microgels: [`Species::blow_up_overlap`]).
 pub const BLOW_UP_OVERLAP: f64 = 0.5;
 /// Allowed initial overlap, as a fraction of the smaller radius.
 pub const OVERLAP_TOLERANCE: f64 = 0.01;
@@ -1065,20 +1066,30 @@ impl Simulation {
     /// Stops a blown-up run; `finite`: the quick test found every position and velocity
     /// finite (the particle-by-particle search then only checks the overlaps).
     fn check_finite(&self, finite: bool) -> Result<()> {
-        if finite && self.max_overlap_ratio <= BLOW_UP_OVERLAP {
+        let species = &self.config.species;
+        let lowest = species
+            .iter()
+            .map(Species::blow_up_overlap)
+            .fold(f64::INFINITY, f64::min);
+        if finite && self.max_overlap_ratio <= lowest {
             return Ok(());
         }
         let p = &self.particles;
         for i in 0..p.len() {
             let overlap = self.outputs[i].max_overlap_ratio;
+            let limit = species[p.species[i] as usize].blow_up_overlap();
             let cause = if !p.x[i].iter().all(|c| c.is_finite()) {
                 "a non-finite position".to_string()
             } else if !p.v[i].iter().all(|c| c.is_finite()) {
                 "a non-finite velocity".to_string()
             } else if !p.w[i].iter().all(|c| c.is_finite()) {
                 "a non-finite angular velocity".to_string()
-            } else if overlap > BLOW_UP_OVERLAP {
-                format!("an overlap of {:.0} % of its radius", 100.0 * overlap)
+            } else if overlap > limit {
+                format!(
+                    "an overlap of {:.0} % of its radius (its species' limit: {:.0} %)",
+                    100.0 * overlap,
+                    100.0 * limit
+                )
             } else {
                 continue;
             };

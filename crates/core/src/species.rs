@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 use crate::contact::multi_hertz::Microgel;
 use crate::error::{Check, Error, Result};
 use crate::materials::Material;
+use crate::simulation::BLOW_UP_OVERLAP;
 
 /// Hydrodynamic radius / shell radius of a microgel (SPEC §1.4).
 pub const MICROGEL_HYDRODYNAMIC_FACTOR: f64 = 0.975;
@@ -103,6 +104,22 @@ impl Species {
         }
     }
 
+    /// Overlap (fraction of [`Species::radius`]) beyond which a particle of this species
+    /// has blown up: [`BLOW_UP_OVERLAP`] for a hard sphere; for a microgel the overlap
+    /// at which two of its kind overlap their cores by that fraction of the core radius,
+    /// 2(1 − c) + BLOW_UP_OVERLAP c with c = σ_c/σ_s (0.755 for the reference microgel):
+    /// the soft shells are meant to interpenetrate (SPEC §1.4; the 300 mbar cake of
+    /// 50 kPa shells reached 0.5 in equilibrium, its net forces 1e-10 N).
+    pub fn blow_up_overlap(&self) -> f64 {
+        match &self.body {
+            Body::Hard { .. } => BLOW_UP_OVERLAP,
+            Body::Microgel(g) => {
+                let c = g.core_diameter / g.shell_diameter;
+                2.0 * (1.0 - c) + BLOW_UP_OVERLAP * c
+            }
+        }
+    }
+
     /// Mass, kg: density × 4/3 π a³.
     pub fn mass(&self) -> f64 {
         let a = self.radius();
@@ -112,5 +129,21 @@ impl Species {
     /// Moment of inertia of a solid sphere, 2/5 m a², kg m².
     pub fn inertia(&self) -> f64 {
         0.4 * self.mass() * self.radius().powi(2)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::materials;
+
+    #[test]
+    fn microgels_may_overlap_their_shells_before_a_blow_up() {
+        let m = materials::get("aps").unwrap();
+        let hard = Species::hard("ps", 5e-6, m.clone()).unwrap();
+        assert_eq!(hard.blow_up_overlap(), BLOW_UP_OVERLAP);
+        // reference microgel, σ_c/σ_s = 0.83: 2 × 0.17 + 0.5 × 0.83 = 0.755 (hand-checked)
+        let gel = Species::microgel("gel", Microgel::reference(), m).unwrap();
+        assert!((gel.blow_up_overlap() - 0.755).abs() < 1e-12);
     }
 }
