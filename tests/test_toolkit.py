@@ -106,6 +106,22 @@ def test_cake_cell_membrane_is_the_study_darcy_zone() -> None:
     assert geom.inlet_face == "z+" and geom.membrane_resistance == 2.4e9
 
 
+@pytest.mark.parametrize("kind", ["cake_cell", "single_pore"])
+def test_geometry_is_rebuilt_from_what_an_output_stores(kind: str) -> None:
+    """from_checkpoint rebuilds the geometry from /run and /config; the cake cell has no
+    opening limit (stored as null), which once failed to read back."""
+    geom = (
+        cd.geometry.cake_cell(width=20e-6, height=60e-6, wall=PDMS, particle_radius=2.5e-6)
+        if kind == "cake_cell"
+        else cd.geometry.single_pore(20e-6, 60e-6, 20e-6, wall=PDMS, pitch=40e-6)
+    )
+    sim = sim_in(geom)
+    back = cd.geometry.geometry_from_config({"geometry": geom.to_config()}, sim.config["walls"])
+    assert back.name == geom.name and back.min_opening == geom.min_opening
+    assert back.domain.to_config() == geom.domain.to_config()
+    assert back.to_config() == geom.to_config()
+
+
 def test_pore_narrower_than_a_particle_is_refused() -> None:
     with pytest.raises(ValueError, match="narrowest opening"):
         sim_in(cd.geometry.single_pore(4e-6, 20e-6, 20e-6, wall=PDMS, pitch=30e-6))

@@ -207,6 +207,7 @@ def geometry_from_config(run: dict[str, Any], walls: Sequence[dict[str, Any]]) -
 
     feed = region(g["feed_region"])
     assert feed is not None
+    opening = g.get("min_opening")  # None: no opening limit (stored for math.inf)
     return Geometry(
         name=g["name"],
         domain=Domain(lo=d["lo"], hi=d["hi"], periodic=d["periodic"]),
@@ -218,7 +219,7 @@ def geometry_from_config(run: dict[str, Any], walls: Sequence[dict[str, Any]]) -
         porous=[
             PorousZone(lo=z["lo"], hi=z["hi"], resistance=z["resistance"]) for z in g["porous"]
         ],
-        min_opening=float(g.get("min_opening", math.inf)),
+        min_opening=math.inf if opening is None else float(opening),
         open_area=g.get("open_area"),
         membrane_resistance=float(g["membrane_resistance"]),
         clog_region=region(g["clog_region"]),
