@@ -113,8 +113,18 @@ pub struct FluidFields<'a> {
 pub trait FluidCoupling: Send + Sync {
     /// Exchanges with the particles and advances the fluid to `time` (s).
     fn exchange(&mut self, view: &CouplingView<'_>, time: f64) -> Result<()>;
-    /// Adds the hydrodynamic force (N) and torque (N m) on every particle.
-    fn add_forces(&self, view: &CouplingView<'_>, force: &mut [Vec3], torque: &mut [Vec3]);
+    /// Adds the hydrodynamic force (N) and torque (N m) on every particle. A coupling may
+    /// leave a linear drag −γ_i v_i out of `force` and add its coefficient γ_i (kg/s) to
+    /// `damping` instead: the integrator then applies it exactly over each half kick
+    /// (`crate::integrate`), so drag relaxation times m/γ shorter than the step (dense
+    /// cells) stay stable without capping the drag.
+    fn add_forces(
+        &self,
+        view: &CouplingView<'_>,
+        force: &mut [Vec3],
+        torque: &mut [Vec3],
+        damping: &mut [f64],
+    );
     /// DEM steps between exchanges.
     fn interval(&self) -> u64 {
         1
@@ -353,7 +363,15 @@ impl FluidCoupling for Flow {
         Ok(())
     }
 
-    fn add_forces(&self, view: &CouplingView<'_>, force: &mut [Vec3], torque: &mut [Vec3]) {
+    /// Stokes drag and torque, explicit (no damping: a prescribed field's particles have
+    /// relaxation times far above the step).
+    fn add_forces(
+        &self,
+        view: &CouplingView<'_>,
+        force: &mut [Vec3],
+        torque: &mut [Vec3],
+        _damping: &mut [f64],
+    ) {
         let eta = view.viscosity;
         for i in 0..view.x.len() {
             let a = view.hydrodynamic_radius[i];
@@ -406,8 +424,9 @@ mod tests {
             dt: 1e-9,
             viscosity: 1e-3,
         };
-        let (mut force, mut torque) = ([Vec3::zeros()], [Vec3::zeros()]);
-        f.add_forces(&view, &mut force, &mut torque);
+        let (mut force, mut torque, mut damping) = ([Vec3::zeros()], [Vec3::zeros()], [0.0]);
+        f.add_forces(&view, &mut force, &mut torque, &mut damping);
+        assert_eq!(damping[0], 0.0); // a prescribed field's drag is explicit
         assert_eq!(f.interval(), 1);
         // 6π · 1e-3 · 1e-6 · 1e-3 = 1.884956e-11 N
         assert!((force[0].x - 1.884_955_6e-11).abs() < 1e-18);

@@ -11,6 +11,14 @@
 //! u(h) = a m*/c + (u₀ − a m*/c) e^{−ch/m*} is imposed by an equal and opposite
 //! impulse. It is unconditionally stable, reaches the quasi-steady squeeze-film speed
 //! a m*/c when c h/m* ≫ 1, and conserves momentum exactly.
+//!
+//! The fluid's linear drag −γ v (`ParticleSet::damping`, SPEC §5) is integrated exactly in
+//! each half kick as well: with the other forces F constant over the half step h,
+//! dv/dt = (F − γv)/m gives v(h) = v₀ + (F − γv₀)/m · h φ(γh/m), φ(x) = (1 − e^{−x})/x.
+//! It relaxes to F/γ without overshoot however short m/γ is against the step (in a dense
+//! cell the drag relaxation time of a particle is far below the DEM step); without drag
+//! (γ = 0) it is the plain kick, bit for bit. The lubrication sweep after such a kick
+//! takes the kick's effective force (F − γv₀)φ as the pair's other forces.
 
 use rayon::prelude::*;
 
@@ -33,11 +41,27 @@ fn parallel(n: usize) -> bool {
     n >= PARALLEL_THRESHOLD && rayon::current_num_threads() > 1
 }
 
-/// Half kick of one particle: v += F dt/(2m), ω += T dt/(2I).
+/// Half kick of one particle: v += (F − γv) dt/(2m) φ(γ dt/(2m)) (module docs; v += F
+/// dt/(2m) when γ = 0), ω += T dt/(2I). Returns the effective force (F − γv₀)φ (F when
+/// γ = 0).
 #[inline(always)]
-fn kick(v: &mut Vec3, w: &mut Vec3, (f, t): (&Vec3, &Vec3), (m, inertia): (f64, f64), dt: f64) {
-    *v += f * (0.5 * dt / m);
-    *w += t * (0.5 * dt / inertia);
+fn kick(
+    v: &mut Vec3,
+    w: &mut Vec3,
+    (f, t, gamma): (&Vec3, &Vec3, f64),
+    (m, inertia): (f64, f64),
+    dt: f64,
+) -> Vec3 {
+    let h = 0.5 * dt;
+    let effective = if gamma > 0.0 {
+        let x = gamma * h / m;
+        (f - *v * gamma) * (-(-x).exp_m1() / x)
+    } else {
+        *f
+    };
+    *v += effective * (h / m);
+    *w += t * (h / inertia);
+    effective
 }
 
 /// 0 when every component is finite, NaN otherwise (0 · ±∞ and 0 · NaN are NaN).
@@ -46,29 +70,30 @@ fn probe(a: &Vec3, b: &Vec3, c: &Vec3) -> f64 {
     (a + b + c).sum() * 0.0
 }
 
-/// Applies `body(x, v, w, f, t, m, I)` to every particle, in parallel above the threshold.
+/// Applies `body(x, v, w, (f, t, γ), (m, I))` to every particle, in parallel above the
+/// threshold.
 fn for_each_particle<F>(p: &mut ParticleSet, body: F)
 where
-    F: Fn(&mut Vec3, &mut Vec3, &mut Vec3, (&Vec3, &Vec3), (f64, f64)) + Sync,
+    F: Fn(&mut Vec3, &mut Vec3, &mut Vec3, (&Vec3, &Vec3, f64), (f64, f64)) + Sync,
 {
     let n = p.len();
     let (x, v, w) = (&mut p.x, &mut p.v, &mut p.w);
-    let (f, t, m, inertia) = (&p.f, &p.t, &p.mass, &p.inertia);
+    let (f, t, g, m, inertia) = (&p.f, &p.t, &p.damping, &p.mass, &p.inertia);
     if parallel(n) {
         x.par_iter_mut()
             .zip(v.par_iter_mut())
             .zip(w.par_iter_mut())
-            .zip(f.par_iter().zip(t.par_iter()))
+            .zip(f.par_iter().zip(t.par_iter()).zip(g.par_iter()))
             .zip(m.par_iter().zip(inertia.par_iter()))
             .with_min_len(CHUNK)
-            .for_each(|((((x, v), w), (f, t)), (m, i))| body(x, v, w, (f, t), (*m, *i)));
+            .for_each(|((((x, v), w), ((f, t), g)), (m, i))| body(x, v, w, (f, t, *g), (*m, *i)));
     } else {
         for k in 0..n {
             body(
                 &mut x[k],
                 &mut v[k],
                 &mut w[k],
-                (&f[k], &t[k]),
+                (&f[k], &t[k], g[k]),
                 (m[k], inertia[k]),
             );
         }
@@ -101,9 +126,39 @@ pub fn drift(p: &mut ParticleSet, dt: f64, domain: &Domain) {
     });
 }
 
-/// Half kick of velocity Verlet with the current forces and torques over dt/2.
+/// Half kick of velocity Verlet with the current forces, torques and drag over dt/2.
 pub fn half_kick(p: &mut ParticleSet, dt: f64) {
-    for_each_particle(p, |_, v, w, ft, mi| kick(v, w, ft, mi, dt));
+    for_each_particle(p, |_, v, w, ft, mi| {
+        kick(v, w, ft, mi, dt);
+    });
+}
+
+/// [`half_kick`] that also writes each particle's effective force of the kick to
+/// `effective` (the forces the following [`lubricate`] must take when there is drag).
+pub fn half_kick_effective(p: &mut ParticleSet, dt: f64, effective: &mut [Vec3]) {
+    let n = p.len();
+    let (v, w) = (&mut p.v, &mut p.w);
+    let (f, t, g, m, inertia) = (&p.f, &p.t, &p.damping, &p.mass, &p.inertia);
+    let body = |k: usize, v: &mut Vec3, w: &mut Vec3, e: &mut Vec3| {
+        *e = kick(v, w, (&f[k], &t[k], g[k]), (m[k], inertia[k]), dt);
+    };
+    if parallel(n) {
+        v.par_iter_mut()
+            .zip(w.par_iter_mut())
+            .zip(effective[..n].par_iter_mut())
+            .enumerate()
+            .with_min_len(CHUNK)
+            .for_each(|(k, ((v, w), e))| body(k, v, w, e));
+    } else {
+        for (k, ((v, w), e)) in v
+            .iter_mut()
+            .zip(w.iter_mut())
+            .zip(effective.iter_mut())
+            .enumerate()
+        {
+            body(k, v, w, e);
+        }
+    }
 }
 
 /// [`half_kick`] then [`drift`] in one pass (no lubrication between them).
@@ -133,23 +188,29 @@ pub fn is_finite(p: &ParticleSet) -> bool {
 pub fn half_kick_is_finite(p: &mut ParticleSet, dt: f64) -> bool {
     let n = p.len();
     let (x, v, w) = (&p.x, &mut p.v, &mut p.w);
-    let (f, t, m, inertia) = (&p.f, &p.t, &p.mass, &p.inertia);
+    let (f, t, g, m, inertia) = (&p.f, &p.t, &p.damping, &p.mass, &p.inertia);
     let s: f64 = if parallel(n) {
         v.par_iter_mut()
             .zip(w.par_iter_mut())
             .zip(x.par_iter())
-            .zip(f.par_iter().zip(t.par_iter()))
+            .zip(f.par_iter().zip(t.par_iter()).zip(g.par_iter()))
             .zip(m.par_iter().zip(inertia.par_iter()))
             .with_min_len(CHUNK)
-            .map(|((((v, w), x), ft), (m, i))| {
-                kick(v, w, ft, (*m, *i), dt);
+            .map(|((((v, w), x), ((f, t), g)), (m, i))| {
+                kick(v, w, (f, t, *g), (*m, *i), dt);
                 probe(x, v, w)
             })
             .sum()
     } else {
         let mut s = 0.0;
         for k in 0..n {
-            kick(&mut v[k], &mut w[k], (&f[k], &t[k]), (m[k], inertia[k]), dt);
+            kick(
+                &mut v[k],
+                &mut w[k],
+                (&f[k], &t[k], g[k]),
+                (m[k], inertia[k]),
+                dt,
+            );
             s += probe(&x[k], &v[k], &w[k]);
         }
         s
@@ -241,9 +302,12 @@ fn sweep_block(first: usize, v: &mut [Vec3], f: &[Vec3], outputs: &[ParticleOutp
 /// momentum is conserved exactly.
 ///
 /// [`LubricatedPair::decay`]: crate::forces::LubricatedPair::decay
-pub fn lubricate(p: &mut ParticleSet, outputs: &[ParticleOutput], h: f64) {
+///
+/// `kicked`: the effective forces of the preceding half kick ([`half_kick_effective`])
+/// when the particles have drag, None for their forces `p.f`.
+pub fn lubricate(p: &mut ParticleSet, kicked: Option<&[Vec3]>, outputs: &[ParticleOutput], h: f64) {
     let n = p.len();
-    let (v, f) = (&mut p.v, &p.f);
+    let (v, f) = (&mut p.v, kicked.unwrap_or(&p.f));
     if parallel(n) {
         v.par_chunks_mut(LUBRICATION_BLOCK)
             .zip(f.par_chunks(LUBRICATION_BLOCK))
@@ -268,6 +332,55 @@ pub fn lubricate(p: &mut ParticleSet, outputs: &[ParticleOutput], h: f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// One particle of mass 2 kg, inertia 1 kg m², force `f` and damping `gamma`.
+    fn one(f: Vec3, gamma: f64) -> ParticleSet {
+        let mut p = ParticleSet::default();
+        p.push(
+            0,
+            Vec3::zeros(),
+            Vec3::zeros(),
+            Vec3::zeros(),
+            1.0,
+            2.0,
+            1.0,
+        );
+        p.f[0] = f;
+        p.damping[0] = gamma;
+        p
+    }
+
+    /// dv/dt = (F − γv)/m from rest over h = dt/2 gives v = (F/γ)(1 − e^{−γh/m}): for
+    /// γh/m = 0.1 and 50 (a drag relaxation time 1/100 of the half step, where an
+    /// explicit kick overshoots 50-fold), to round-off (1e-14); without damping the
+    /// kick is F h/m bit for bit. The effective force of the kick is m Δv/h.
+    #[test]
+    fn damped_kick_relaxes_exactly_and_without_overshoot() {
+        let (m, dt) = (2.0, 0.2);
+        let h = 0.5 * dt;
+        let target = Vec3::new(1.5, -0.5, 0.25);
+        for x in [0.1, 50.0] {
+            let gamma = x * m / h;
+            let mut p = one(gamma * target, gamma);
+            let mut eff = vec![Vec3::zeros()];
+            half_kick_effective(&mut p, dt, &mut eff);
+            let want = target * (1.0 - (-x).exp());
+            assert!(
+                (p.v[0] - want).norm() < 1e-14 * want.norm(),
+                "x = {x}: {:?}",
+                p.v[0]
+            );
+            assert!((eff[0] * (h / m) - p.v[0]).norm() < 1e-14 * want.norm());
+            // a second half kick keeps approaching the target, never past it
+            half_kick(&mut p, dt);
+            let want = target * (1.0 - (-2.0 * x).exp());
+            assert!((p.v[0] - want).norm() < 1e-14 * want.norm());
+        }
+        let f = Vec3::new(0.3, 0.7, -1.1);
+        let mut p = one(f, 0.0);
+        half_kick(&mut p, dt);
+        assert_eq!(p.v[0], f * (h / m));
+    }
 
     #[test]
     fn fast_wrap_equals_domain_wrap_bit_for_bit() {

@@ -23,6 +23,10 @@ pub struct ParticleSet {
     pub f: Vec<Vec3>,
     /// Torques of the current step, N m.
     pub t: Vec<Vec3>,
+    /// Linear drag coefficient γ of the current step, kg/s: the fluid's velocity-dependent
+    /// force −γ v left out of `f` (SPEC §5; [`crate::flow::FluidCoupling::add_forces`]),
+    /// integrated exactly in the kicks (`crate::integrate`). 0 without a fluid.
+    pub damping: Vec<f64>,
     /// Contact radii, m.
     pub radius: Vec<f64>,
     /// Masses, kg.
@@ -65,6 +69,7 @@ impl ParticleSet {
         self.w.push(w);
         self.f.push(Vec3::zeros());
         self.t.push(Vec3::zeros());
+        self.damping.push(0.0);
         self.radius.push(radius);
         self.mass.push(mass);
         self.inertia.push(inertia);
@@ -84,6 +89,7 @@ impl ParticleSet {
         apply(&mut self.w, order);
         apply(&mut self.f, order);
         apply(&mut self.t, order);
+        apply(&mut self.damping, order);
         apply(&mut self.radius, order);
         apply(&mut self.mass, order);
         apply(&mut self.inertia, order);

@@ -151,6 +151,8 @@ pub struct Simulation {
     lubrication_explicit: bool,
     /// Largest overlap / radius of the last force evaluation.
     max_overlap_ratio: f64,
+    /// Scratch: the effective forces of the last half kick, for the lubrication sweep.
+    kicked: Vec<Vec3>,
     hydro_radius: Vec<f64>,
     range: f64,
     time: f64,
@@ -464,6 +466,7 @@ impl Simulation {
             lubricated: false,
             lubrication_explicit: false,
             max_overlap_ratio: 0.0,
+            kicked: Vec::new(),
             hydro_radius: Vec::new(),
             range,
             time: 0.0,
@@ -988,12 +991,27 @@ impl Simulation {
             if self.steps % fluid.interval().max(1) == 0 {
                 fluid.exchange(&view, self.time)?;
             }
-            fluid.add_forces(&view, &mut p.f, &mut p.t);
+            p.damping.fill(0.0);
+            fluid.add_forces(&view, &mut p.f, &mut p.t, &mut p.damping);
         }
         if self.lubricated && self.lubrication_explicit {
             integrate::explicit_lubrication(&mut self.particles, &self.outputs);
         }
         Ok(())
+    }
+
+    /// A half kick and the implicit lubrication over half a step; with a fluid, the
+    /// lubrication takes the kick's effective forces (its drag is in the kick).
+    fn lubricated_half_kick(&mut self, dt: f64) {
+        let p = &mut self.particles;
+        if self.fluid.is_some() {
+            self.kicked.resize(p.len(), Vec3::zeros());
+            integrate::half_kick_effective(p, dt, &mut self.kicked);
+            integrate::lubricate(p, Some(&self.kicked), &self.outputs, 0.5 * dt);
+        } else {
+            integrate::half_kick(p, dt);
+            integrate::lubricate(p, None, &self.outputs, 0.5 * dt);
+        }
     }
 
     /// Advances `n` steps. Stops at the first non-finite value with the step, particle id
@@ -1008,8 +1026,7 @@ impl Simulation {
         let implicit = self.lubricated && !self.lubrication_explicit;
         for _ in 0..n {
             if implicit {
-                integrate::half_kick(&mut self.particles, dt);
-                integrate::lubricate(&mut self.particles, &self.outputs, 0.5 * dt);
+                self.lubricated_half_kick(dt);
                 integrate::drift(&mut self.particles, dt, &domain);
             } else {
                 integrate::kick_drift(&mut self.particles, dt, &domain);
@@ -1019,8 +1036,7 @@ impl Simulation {
             }
             self.compute_forces()?;
             let finite = if implicit {
-                integrate::half_kick(&mut self.particles, dt);
-                integrate::lubricate(&mut self.particles, &self.outputs, 0.5 * dt);
+                self.lubricated_half_kick(dt);
                 integrate::is_finite(&self.particles)
             } else {
                 integrate::half_kick_is_finite(&mut self.particles, dt)

@@ -17,11 +17,15 @@
 //!    without it), and the pressure gradient are held.
 //!
 //! At every DEM step ([`FluidCoupling::add_forces`]) a particle feels the drag of the
-//! held fields at its current velocity, F = β_i (u_seen,i − u_p) − V_p ∇p_i − r_i (u_p −
-//! u_p,i⁰), the last term the pressure force's response to the particle's velocity since
-//! the exchange, r_i = V_p K/ε (a dense cell's ε ∇p ≈ −K (u − ⟨u_p⟩); without it the
-//! held pressure force lags a mobile dense bed by an exchange and drives it unstable, see
-//! `Held::pressure_at`), with β_i, u_seen,i, ∇p_i and r_i taken at the exchange ([`Held`])
+//! held fields at its current velocity, F = β_i (u_seen,i − u_p) − V_p ∇p_i − R_i (u_p −
+//! u_p,i⁰), the last term the held fields' response to the particle's velocity since the
+//! exchange (`Held::response`: the pressure force follows it with the local exchange,
+//! and the fluid with volume continuity; without it the held fields lag a mobile dense
+//! bed by an exchange and drive it unstable). The force is linear in u_p: the part
+//! −(β_i + R_i) u_p goes to the integrator as a damping coefficient, which it applies
+//! exactly over each half kick (`colloidem_core::integrate`), so β_i and R_i are not
+//! capped however short the drag relaxation time m/β_i of a dense cell is against the
+//! DEM step. β_i, u_seen,i, ∇p_i and R_i are taken at the exchange ([`Held`])
 //! as long as the particle stays within [`HELD_REACH`] of a cell from where it was then
 //! (the held fields do not change between exchanges, so this only drops the
 //! interpolation's motion over the interval);
@@ -90,8 +94,8 @@ struct Held {
     u_seen: Vec3,
     /// −V_p ∇p at x (N), at the exchange.
     pressure: Vec3,
-    /// Response r = V_p K/ε of the pressure-gradient force to the particle's velocity
-    /// (N s/m; see [`Held::pressure_at`]).
+    /// Response R of the held force to the particle's velocity (N s/m; see
+    /// [`Held::response`]).
     response: f64,
     /// The particle's velocity at the exchange (m/s).
     v0: Vec3,
@@ -101,20 +105,39 @@ impl Held {
     /// Values per particle in the checkpoint.
     const LEN: usize = 14;
 
+    /// The drag at the exchange's fields, β (u_seen − v) (N).
     fn drag(&self, v: &Vec3) -> Vec3 {
         self.beta * (self.u_seen - v)
     }
 
-    /// The pressure-gradient force at particle velocity `v`: −V_p ∇p ≈ −V_p ∇p_n −
-    /// r (v − v₀). In a cell where the exchange dominates the fluid's momentum balance,
-    /// ε ∇p ≈ −K (u − ⟨u_p⟩) (SPEC §5), so the pressure force follows the particles'
-    /// velocity with −V_p K/ε; the particle's own velocity stands in for its cell's
-    /// mean. Held fixed, the force would lag the particles by one exchange: per exchange
-    /// Δ a collective slip mode of a bed then changes by e^{−Δβ/m}(1 + c) − c with c =
-    /// r/β ≈ φ/ε, which grows without bound in a mobile dense bed (c > 1) once Δ ≫ m/β.
-    /// Zero at the exchange itself (v = v₀), so the momentum balance is untouched.
-    fn pressure_at(&self, v: &Vec3) -> Vec3 {
-        self.pressure - self.response * (v - self.v0)
+    /// The response R (N s/m) of the held force to the particle's velocity v, so that
+    /// F(v) = β (u_seen − v) − V_p ∇p_n − R (v − v₀), for a particle of hydrodynamic
+    /// volume `volume` (m³) where the exchange is `k` (kg m⁻³ s⁻¹) and the voidage `eps`.
+    /// In a cell where the exchange dominates the fluid's momentum balance, ε ∇p ≈
+    /// −K (u − ⟨u_p⟩) (SPEC §5), so the pressure force follows the slip with r = V_p K/ε;
+    /// and with the mixture's flux εu + φ⟨u_p⟩ held (continuity, SPEC §5), the fluid
+    /// moves against the particles, δu = −c δ⟨u_p⟩ with c = φ/ε. The particle's own
+    /// velocity stands in for its cell's mean: δ(u − v) = −(1 + c) δv, so R = β c +
+    /// r (1 + c). Held fixed instead, the fields lag the particles by one exchange Δ: a
+    /// collective mode of a mobile dense bed then changes per exchange by
+    /// e^{−Δβ/m}(1 + c) − c (the pressure response alone leaves −c), unstable for c > 1
+    /// once Δ ≫ m/β; with both responses the particles relax within the interval to
+    /// the mixture's velocity and the mode decays. R vanishes in a dilute cell (c, r →
+    /// 0) and the force is unchanged at the exchange itself (v = v₀), so the momentum
+    /// balance is untouched.
+    fn response(beta: f64, volume: f64, k: f64, eps: f64) -> f64 {
+        let r = volume * k / eps;
+        let c = (1.0 - eps) / eps;
+        beta * c + r * (1.0 + c)
+    }
+
+    /// The force as F₀ − γ v (N, kg/s): γ = β + R, F₀ = β u_seen − V_p ∇p_n + R v₀.
+    fn linear(&self) -> (Vec3, f64) {
+        let gamma = self.beta + self.response;
+        (
+            self.beta * self.u_seen + self.pressure + self.response * self.v0,
+            gamma,
+        )
     }
 
     fn to_values(self) -> [f64; Self::LEN] {
@@ -312,26 +335,17 @@ impl CoupledFluid {
         Ok(())
     }
 
-    /// Raw drag coefficient β (N s/m) of particle `i` with stencil `st`, from the drag
-    /// law at its interpolated voidage and the slip against the reference velocity,
-    /// capped at m/Δt: the DEM kicks the drag explicitly, and a particle whose drag
-    /// relaxation time m/β is shorter than a step (dense cells at the minimum voidage)
-    /// would overshoot; with the cap it relaxes to the fluid velocity within one step,
-    /// which is what the uncapped law does physically over that step. The fluid gets the
-    /// same capped β, so momentum still balances.
-    fn raw_coefficient(&self, view: &CouplingView<'_>, i: usize, st: &Stencil) -> f64 {
-        self.law_coefficient(view, i, st)
-            .min(view.mass[i] / view.dt)
-    }
-
     /// The void fraction at stencil `st`, floored at the minimum voidage.
     fn voidage_at(&self, st: &Stencil) -> f64 {
         st.interpolate(&self.eps)
             .clamp(self.config.min_voidage, 1.0)
     }
 
-    /// β (N s/m) of the drag law alone.
-    fn law_coefficient(&self, view: &CouplingView<'_>, i: usize, st: &Stencil) -> f64 {
+    /// Raw drag coefficient β (N s/m) of particle `i` with stencil `st`: the drag law at
+    /// its interpolated voidage and the slip against the reference velocity. Not capped:
+    /// the integrator applies the drag exactly, so a relaxation time m/β below the DEM
+    /// step (dense cells at the minimum voidage) relaxes without overshoot.
+    fn raw_coefficient(&self, view: &CouplingView<'_>, i: usize, st: &Stencil) -> f64 {
         let u_f = st.interpolate_vec(&self.u_ref);
         let eps = self.voidage_at(st);
         self.config.drag.coefficient(
@@ -368,8 +382,7 @@ impl CoupledFluid {
     }
 
     /// The drag of particle `i` with stencil `st`, coefficient `beta` (N s/m) and
-    /// velocity at the exchange `v0` (m/s). The pressure response r = V_p K/ε is capped
-    /// at m/Δt − β: the DEM kicks both explicitly (see [`Self::raw_coefficient`]).
+    /// velocity at the exchange `v0` (m/s).
     fn held_with(
         &self,
         view: &CouplingView<'_>,
@@ -380,8 +393,12 @@ impl CoupledFluid {
     ) -> Held {
         let volume = 4.0 / 3.0 * PI * view.hydrodynamic_radius[i].powi(3);
         let grad_p = st.interpolate_vec(&self.grad_p);
-        let response = (volume * st.interpolate(&self.exchange) / self.voidage_at(st))
-            .min((view.mass[i] / view.dt - beta).max(0.0));
+        let response = Held::response(
+            beta,
+            volume,
+            st.interpolate(&self.exchange),
+            self.voidage_at(st),
+        );
         Held {
             x: view.x[i],
             beta,
@@ -521,16 +538,26 @@ impl FluidCoupling for CoupledFluid {
         Ok(())
     }
 
-    fn add_forces(&self, view: &CouplingView<'_>, force: &mut [Vec3], torque: &mut [Vec3]) {
+    /// F₀ into `force` and γ into `damping` ([`Held::linear`]); the rotational Stokes
+    /// torque −8πηa³ω explicitly (its relaxation time, m/(20πηa), is far above the step).
+    fn add_forces(
+        &self,
+        view: &CouplingView<'_>,
+        force: &mut [Vec3],
+        torque: &mut [Vec3],
+        damping: &mut [f64],
+    ) {
         force
             .par_iter_mut()
             .zip(torque.par_iter_mut())
+            .zip(damping.par_iter_mut())
             .enumerate()
             .with_min_len(PARTICLES_PER_TASK)
-            .for_each(|(i, (f, t))| {
+            .for_each(|(i, ((f, t), g))| {
                 let a = view.hydrodynamic_radius[i];
-                let h = self.held_for(view, i);
-                *f += h.drag(&view.v[i]) + h.pressure_at(&view.v[i]);
+                let (f0, gamma) = self.held_for(view, i).linear();
+                *f += f0;
+                *g += gamma;
                 *t -= 8.0 * PI * view.viscosity * a.powi(3) * view.w[i];
             });
     }
@@ -694,10 +721,10 @@ mod tests {
         assert_eq!(c.interval(), 625);
     }
 
-    /// A particle whose drag relaxation time m/β is below the DEM step gets β = m/Δt
-    /// (relaxes within one step, no overshoot); a heavy one keeps the law's β.
+    /// The drag law's β whatever the particle's drag relaxation time m/β against the DEM
+    /// step (the integrator applies the drag exactly; it once was capped at m/Δt).
     #[test]
-    fn drag_coefficient_is_capped_at_mass_over_step() {
+    fn drag_coefficient_is_the_law_s_for_light_and_heavy_particles() {
         let solver = FluidSolver::new(config(None), &[]).unwrap();
         let coupling = CouplingConfig {
             every: 1,
@@ -715,7 +742,7 @@ mod tests {
             [1e-6],
         );
         let stokes = 6.0 * PI * 1e-3 * 1e-6;
-        for (mass, expected) in [(1e-12, stokes), (1e-15, 1e-15 / 1e-6)] {
+        for (mass, expected) in [(1e-12, stokes), (1e-15, stokes)] {
             let view = CouplingView {
                 x: &x,
                 v: &v,
@@ -762,14 +789,17 @@ mod tests {
         (cfg, coupling)
     }
 
-    /// Between exchanges the pressure-gradient force follows the particle's velocity with
-    /// the local exchange: F(v₀ + δ) − F(v₀) = −(β + V_p K/ε) δ. Hand-checked case: one
-    /// sphere (a = 2 µm, Stokes β = 6πηa) at the centre of a 5 µm cell, so that its
-    /// interpolation weights are that cell's alone: K = β/V_cell and, by the centre
-    /// method, ε = 1 − V_p/V_cell, so r = β (V_p/V_cell)/ε = 0.366 β. With m/Δt between
-    /// β and β + r the response is capped at m/Δt − β. Tolerance 1e-12 (round-off).
+    /// Between exchanges the held force follows the particle's velocity with the local
+    /// exchange and continuity (`Held::response`): F(v₀ + δ) − F(v₀) = −(β + R) δ,
+    /// R = β c + r (1 + c). Hand-checked case: one sphere (a = 2 µm, Stokes β = 6πηa) at
+    /// the centre of a 5 µm cell, so that its interpolation weights are that cell's
+    /// alone: K = β/V_cell and, by the centre method, ε = 1 − V_p/V_cell, so r = β
+    /// (V_p/V_cell)/ε = 0.366 β and c = φ/ε = r/β, hence β + R = β (1 + c)² = 1.866 β;
+    /// the same at a step where m/Δt is below it (no cap: the integrator applies the
+    /// damping part exactly). The force is reported as F₀ into `force` and γ = β + R
+    /// into `damping`. Tolerance 1e-12 (round-off).
     #[test]
-    fn pressure_force_responds_to_the_velocity_with_the_local_exchange() {
+    fn held_force_responds_to_the_velocity_with_the_local_exchange_and_continuity() {
         let (cfg, coupling) = stokes_channel(
             Vec3::new(20e-6, 10e-6, 10e-6),
             [4, 2, 2],
@@ -780,10 +810,12 @@ mod tests {
         let mass = rho * volume;
         let beta = 6.0 * PI * 1e-3 * a;
         let cell = 125e-18;
-        let r = beta * (volume / cell) / (1.0 - volume / cell);
+        let c_phi = (volume / cell) / (1.0 - volume / cell);
+        assert!((c_phi - 0.366).abs() < 1e-3);
+        let gamma = beta * (1.0 + c_phi).powi(2);
         let x = [Vec3::new(7.5e-6, 2.5e-6, 2.5e-6)];
         let (w, radius, m) = ([Vec3::zeros()], [a], [mass]);
-        for (dt, expected) in [(1e-9, r), (mass / (1.2 * beta), 0.2 * beta)] {
+        for dt in [1e-9, mass / (1.2 * beta)] {
             let mut c = CoupledFluid::new(
                 FluidSolver::new(cfg.clone(), &[]).unwrap(),
                 coupling.clone(),
@@ -803,7 +835,8 @@ mod tests {
             };
             c.exchange(&at_exchange, 0.0).unwrap();
             let force = |c: &CoupledFluid, v: Vec3| {
-                let (v, mut f, mut t) = ([v], vec![Vec3::zeros()], vec![Vec3::zeros()]);
+                let (v, mut f, mut t, mut g) =
+                    ([v], vec![Vec3::zeros()], vec![Vec3::zeros()], vec![0.0]);
                 c.add_forces(
                     &CouplingView {
                         v: &v,
@@ -811,13 +844,15 @@ mod tests {
                     },
                     &mut f,
                     &mut t,
+                    &mut g,
                 );
-                f[0]
+                assert!((g[0] / gamma - 1.0).abs() < 1e-12, "γ = {:e}", g[0]);
+                f[0] - g[0] * v[0]
             };
             let v0 = v0[0];
             let delta = Vec3::new(-3e-4, 1e-4, 2e-4);
             let change = force(&c, v0 + delta) - force(&c, v0);
-            let want = -(beta + expected) * delta;
+            let want = -gamma * delta;
             assert!(
                 (change - want).norm() < 1e-12 * want.norm(),
                 "dt = {dt:e}: {change:?} vs {want:?}"
@@ -856,10 +891,12 @@ mod tests {
             }
         }
         let rest = ([Vec3::zeros(); 2], [1e-6; 2], [1e-12; 2]);
+        // the force at the particles' velocities v: F₀ − γ v
         let view = |c: &CoupledFluid, x: &[Vec3]| -> [Vec3; 2] {
-            let (mut f, mut t) = (vec![Vec3::zeros(); 2], vec![Vec3::zeros(); 2]);
-            c.add_forces(&view_of(x, &v, &rest), &mut f, &mut t);
-            [f[0], f[1]]
+            let (mut f, mut t, mut g) =
+                (vec![Vec3::zeros(); 2], vec![Vec3::zeros(); 2], vec![0.0; 2]);
+            c.add_forces(&view_of(x, &v, &rest), &mut f, &mut t, &mut g);
+            [f[0] - g[0] * v[0], f[1] - g[1] * v[1]]
         };
         c.exchange(&view_of(&x, &v, &rest), 0.0).unwrap();
         let at_exchange = view(&c, &x);
@@ -874,8 +911,8 @@ mod tests {
         assert_eq!(moved[0], at_exchange[0]);
         assert!((moved[1] - at_exchange[1]).norm() > 1e-3 * at_exchange[1].norm());
         let fresh = |c: &CoupledFluid, x: &[Vec3], i: usize| {
-            let h = c.held_at(&view_of(x, &v, &rest), i, v[i]);
-            h.drag(&v[i]) + h.pressure_at(&v[i])
+            let (f0, gamma) = c.held_at(&view_of(x, &v, &rest), i, v[i]).linear();
+            f0 - gamma * v[i]
         };
         assert_eq!(moved[1], fresh(&c, &x, 1));
         c.particles_changed();

@@ -62,12 +62,13 @@ fn coupling_overhead_against_the_dem_step() {
     let mut coupled = fluid(&case, f, eta, rho_f, dt);
     let mut bare = fluid(&case, f, eta, rho_f, dt);
     let (mut force, mut torque) = (vec![Vec3::zeros(); n], vec![Vec3::zeros(); n]);
+    let mut damping = vec![0.0; n];
     let reps = 10;
     // after an exchange, as in a run: the drag held for each particle
     coupled.exchange(&view, 0.0).unwrap();
     let t0 = Instant::now();
     for _ in 0..reps {
-        coupled.add_forces(&view, &mut force, &mut torque);
+        coupled.add_forces(&view, &mut force, &mut torque, &mut damping);
     }
     let t_forces = t0.elapsed().as_secs_f64() / reps as f64;
     let t0 = Instant::now();

@@ -118,8 +118,8 @@ fn hindered_settling_sweep() {
 
 /// Momentum balance through the engine: at an exchange step the drag the particles get
 /// equals the exchange the fluid received, Σ β_i (u_i − v_i) = Σ_c K_c V_c (u_c − ⟨u_p⟩_c),
-/// and the forces the DEM integrates are exactly weight + drag + pressure-gradient force
-/// (contacts cancel pairwise). Tolerance: 1e-12 of the drag (round-off of sums over ~10³
+/// and the forces the DEM integrates, Σ (f_i − γ_i v_i), are exactly weight + drag +
+/// pressure-gradient force (contacts cancel pairwise). Tolerance: 1e-12 of the drag (round-off of sums over ~10³
 /// particles and cells), with and without smoothing: the smoothing is a fixed
 /// polynomial of a symmetric operator, so it is symmetric to round-off.
 #[test]
@@ -156,7 +156,19 @@ fn exchange_balances_the_drag_on_the_particles() {
                 (p.mass[i] - rho_f * 4.0 / 3.0 * std::f64::consts::PI * p.radius[i].powi(3)) * g
             })
             .sum();
-        let total: Vec3 = p.f.iter().sum();
+        // The DEM integrates f − γ v (the drag's linear part as damping γ) at the velocity
+        // v½ of the force evaluation, before the step's last half kick, which took it to
+        // v = v½ e^{−x} + f (h/m) φ(x), x = γh/m, h = dt/2 (colloidem_core::integrate);
+        // inverted here (x ≪ 1 in this suspension, so the inversion is well conditioned).
+        let h = 0.5 * sim.config().dt;
+        let total: Vec3 = (0..p.len())
+            .map(|i| {
+                let x = p.damping[i] * h / p.mass[i];
+                let phi = if x > 0.0 { -(-x).exp_m1() / x } else { 1.0 };
+                let v_half = (p.v[i] - p.f[i] * (h / p.mass[i] * phi)) / (-x).exp();
+                p.f[i] - p.damping[i] * v_half
+            })
+            .sum();
         let expected = weight + b.drag + b.pressure_force;
         assert!(
             (total - expected).norm() <= 1e-10 * weight.norm(),

@@ -607,6 +607,7 @@ impl RunWriter {
                 ("radius", &p.radius),
                 ("mass", &p.mass),
                 ("inertia", &p.inertia),
+                ("damping", &p.damping),
             ] {
                 g.new_dataset_builder()
                     .with_data(v.as_slice())
@@ -736,6 +737,7 @@ pub fn read_checkpoint(path: &Path) -> Result<(String, Checkpoint)> {
         let vec3 = |name: &str| -> hdf5::Result<Vec<Vec3>> {
             Ok(unflat(&g.dataset(name)?.read_2d::<f64>()?))
         };
+        let ids_len = g.dataset("id")?.size();
         let particles = ParticleSet {
             id: g.dataset("id")?.read_raw()?,
             species: g.dataset("species")?.read_raw()?,
@@ -744,6 +746,11 @@ pub fn read_checkpoint(path: &Path) -> Result<(String, Checkpoint)> {
             w: vec3("w")?,
             f: vec3("f")?,
             t: vec3("t")?,
+            // checkpoints before the fluid's implicit drag have none: no damping
+            damping: match g.dataset("damping") {
+                Ok(d) => d.read_raw()?,
+                Err(_) => vec![0.0; ids_len],
+            },
             radius: g.dataset("radius")?.read_raw()?,
             mass: g.dataset("mass")?.read_raw()?,
             inertia: g.dataset("inertia")?.read_raw()?,
