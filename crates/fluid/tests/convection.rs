@@ -130,19 +130,13 @@ fn a_step_more_than_a_thousand_times_the_bound_is_refused_and_keeps_the_state() 
     assert_eq!(s.time(), 0.0);
 }
 
-/// A plug flow of `speed` (m/s) through a box periodic across, reversed: the velocity
-/// inlet at x− draws the fluid out, so it enters through the pressure outlet (p = 0) at
-/// x+, as in a backwash.
-fn reversed_plug(speed: f64) -> FluidSolver {
-    let h = 5e-6;
-    let grid = Grid::new(
-        Vec3::zeros(),
-        Vec3::new(20.0 * h, 2.0 * h, h),
-        [20, 2, 1],
-        [false, true, true],
-    )
-    .unwrap();
-    let cfg = FluidConfig::new(grid, MU, RHO)
+/// Cells of 5 µm, `cells` of them, periodic along the axes `periodic`, with the flow
+/// reversed at `speed` (m/s): the velocity inlet at x− draws the fluid out, so it enters
+/// through the pressure outlet (p = 0) at x+, as in a backwash.
+fn reversed(cells: [usize; 3], periodic: [bool; 3], speed: f64) -> FluidConfig {
+    let n = cells.map(|c| c as f64 * 5e-6);
+    let grid = Grid::new(Vec3::zeros(), Vec3::new(n[0], n[1], n[2]), cells, periodic).unwrap();
+    FluidConfig::new(grid, MU, RHO)
         .with_boundary(Boundary::VelocityInlet {
             face: Face::XMinus,
             velocity: Schedule::constant(-speed),
@@ -150,8 +144,12 @@ fn reversed_plug(speed: f64) -> FluidSolver {
         .with_boundary(Boundary::PressureOutlet {
             face: Face::XPlus,
             pressure: 0.0,
-        });
-    FluidSolver::new(cfg, &[]).unwrap()
+        })
+}
+
+/// A plug flow of `speed` (m/s) through a box periodic across, [`reversed`].
+fn reversed_plug(speed: f64) -> FluidSolver {
+    FluidSolver::new(reversed([20, 2, 1], [false, true, true], speed), &[]).unwrap()
 }
 
 #[test]
@@ -185,13 +183,6 @@ fn a_backwash_jet_through_a_slot_next_to_the_pressure_face_stays_bounded() {
     // 10 µm from the pressure face the fluid enters by, 450 mm/s over the 50 µm inlet
     // (2.25 m/s through the slot, Re = 22 on the slot), at the coupling's 2 µs interval
     let h = 5e-6;
-    let grid = Grid::new(
-        Vec3::zeros(),
-        Vec3::new(30.0 * h, 10.0 * h, h),
-        [30, 10, 1],
-        [false, false, true],
-    )
-    .unwrap();
     let block = |name: &str, y0: f64, y1: f64| {
         Wall::new(
             name,
@@ -204,15 +195,7 @@ fn a_backwash_jet_through_a_slot_next_to_the_pressure_face_stays_bounded() {
     };
     let walls = [block("below", -1.0, 4.0 * h), block("above", 6.0 * h, 1.0)];
     let speed = 0.45;
-    let cfg = FluidConfig::new(grid, MU, RHO)
-        .with_boundary(Boundary::VelocityInlet {
-            face: Face::XMinus,
-            velocity: Schedule::constant(-speed),
-        })
-        .with_boundary(Boundary::PressureOutlet {
-            face: Face::XPlus,
-            pressure: 0.0,
-        });
+    let cfg = reversed([30, 10, 1], [false, false, true], speed);
     let mut s = FluidSolver::new(cfg, &walls).unwrap();
     let slot = speed * 5.0;
     let (dt, mut t) = (2e-6, 0.0);
