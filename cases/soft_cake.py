@@ -136,11 +136,9 @@ def run_one(
                 water.viscosity,
                 cell=DIAMETER,
                 min_voidage=0.1 if kind == "gel" else 0.2,
-                # over two diameters (SPEC §5: ≈ d): over one, the 300 mbar gel cake ran
-                # away, a gel moving at 0.2 m/s, 16× the mean flux — as if the flux of the
-                # 4 × 4 cell columns went through one that a gel had left, beside cells
-                # at ε 0.1 (a permeability contrast of 10³)
-                smoothing_cells=2.0,
+                # over one diameter (SPEC §5: λ ≈ d); the 300 mbar gel cake needed two
+                # before the held fields followed the particles with continuity and the
+                # drag was integrated exactly (tests/test_studies.py)
             ),
         )
 

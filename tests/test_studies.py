@@ -53,6 +53,35 @@ def test_mobile_hard_cake_is_stable_at_half_the_relaxation_time(
     assert r["cake_resistance"] > 0 and 0.3 < r["solid_fraction"] < 0.74
 
 
+def test_dense_gel_cake_is_stable_and_independent_of_the_coupling_interval(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The 300 mbar cake of 100 kPa microgels in the quick cell, voidage smoothed over one
+    diameter (SPEC §5), at τ_p/2 and at the studies' 2 τ_p. Before the held fields
+    followed the particles with continuity and the drag was integrated exactly
+    (`Held::response`, `colloidem_core::integrate`), both blew up, at 2.46 and 2.64 ms
+    (the cake's collective mode grew per exchange until the overlap check stopped it).
+    Now the mean flux over the last window agrees between the intervals within 5 %
+    (measured 7.97 / 7.90 mm/s; the runs insert different particle counts), between zero
+    and the clean membrane's Δp/(η R_M)."""
+    from colloidem import studies
+
+    sc = case_module("soft_cake")
+    p = {k: float(v.default) for k, v in sc.PARAMETERS.items()} | {"duration": 3e-3}
+    tmp = 300 * sc.MBAR
+    clean = tmp / (cd.Water(celsius=20, millimolar=100).viscosity * sc.R_M)
+    flux = []
+    for interval in (0.5, 2.0):
+        monkeypatch.setattr(studies, "INTERVAL_RELAXATION", interval)
+        out = tmp_path / f"every_{interval}"
+        out.mkdir()
+        r = sc.run_one(out, "gel", 100e3, tmp, True, p)
+        assert 0 < r["flux"] < clean
+        assert 0.3 < r["solid_fraction"] < 0.9
+        flux.append(r["flux"])
+    assert abs(flux[0] / flux[1] - 1) < 0.05, flux
+
+
 def test_temperature_quick(tmp_path: Path) -> None:
     s = quick("temperature", tmp_path)
     aps, cps = s["APS-PDMS 50 mM"], s["CPS-PA 10 mM"]
@@ -102,11 +131,11 @@ def test_soft_cake_quick(tmp_path: Path) -> None:
         assert r["membrane_resistance"] == 2.4e9 and 0 < r["solid_fraction"] < 0.74
     # SPEC §9.4: the hard cake's flux is linear in TMP. At the quick size the 100 mbar
     # cake holds more particles than the 10 mbar one (its resistance adds to R_M), so the
-    # flux ratio is at most 10 and, with thin cakes, within 15 % of it (measured 8.89)
+    # flux ratio is at most 10 and, with thin cakes, within 15 % of it (measured 9.15)
     ratio = hard["100 mbar"]["flux"] / hard["10 mbar"]["flux"]
     assert 8.5 < ratio <= 10.0 + 1e-9
     # on one cake, through the dense pressure steps (100 → 3.3 → 100 mbar), the flux
-    # follows the TMP: the permeance u/Δp stays within 10 % (measured 4.3 %)
+    # follows the TMP: the permeance u/Δp stays within 10 % (measured 3.6 %)
     steps = cd.open(s["hard dense steps"]["file"]).protocol
     permeance = np.asarray(steps["superficial_velocity"]) / np.asarray(steps["pressure_drop"])
     assert permeance.max() / permeance.min() < 1.1
@@ -114,8 +143,8 @@ def test_soft_cake_quick(tmp_path: Path) -> None:
     gel = s["gel 100 kPa"]["100 mbar"]
     assert gel["coordination_profile"] and gel["contact_distance_profile"]
     # SPEC §9.4: at 300 mbar the microgels pack denser and resist the flow more than the
-    # hard spheres (measured at the quick size: solid fraction 0.51 against 0.46, R_C
-    # 1.3e9 against 9.8e8 1/m; asserted with a 10 % margin on R_C)
+    # hard spheres (measured at the quick size: solid fraction 0.58 against 0.47, R_C
+    # 1.39e9 against 6.6e8 1/m; asserted with a 10 % margin on R_C)
     soft, hard300 = s["gel 100 kPa"]["300 mbar"], hard["300 mbar"]
     assert soft["solid_fraction"] > hard300["solid_fraction"]
     assert soft["cake_resistance"] > 1.1 * hard300["cake_resistance"]
