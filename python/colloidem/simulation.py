@@ -558,7 +558,8 @@ class Simulation:
 
     @property
     def forces(self) -> NDArray[np.float64]:
-        """Forces of the last step (N, 3), N."""
+        """Forces of the last step (N, 3), N, with the fluid's drag at the current
+        velocities (the coupling's linear drag is integrated exactly in the kicks)."""
         return self._sim.forces()
 
     @property

@@ -103,6 +103,12 @@ impl ParticleSet {
         self.permute(&order);
     }
 
+    /// The force on particle `i`, N: `f` and the fluid's linear drag −γ v at its current
+    /// velocity (the integrator applies the drag at the velocities of the step).
+    pub fn total_force(&self, i: usize) -> Vec3 {
+        self.f[i] - self.damping[i] * self.v[i]
+    }
+
     /// Total linear momentum, kg m/s.
     pub fn momentum(&self) -> Vec3 {
         self.v.iter().zip(&self.mass).map(|(v, m)| v * *m).sum()
@@ -178,6 +184,10 @@ mod tests {
             0.5,
         );
         assert_eq!(p.momentum(), Vec3::zeros());
+        // the fluid's linear drag joins f at the current velocity: 0.5 − 2 × 1 = −1.5 N
+        p.f[0] = Vec3::new(0.5, 0.0, 0.0);
+        p.damping[0] = 2.0;
+        assert_eq!(p.total_force(0), Vec3::new(-1.5, 0.0, 0.0));
         assert!((p.kinetic_energy() - (1.0 + 0.5 + 1.0)).abs() < 1e-15);
     }
 }

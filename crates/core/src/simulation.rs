@@ -978,6 +978,7 @@ impl Simulation {
             &mut self.wall_springs,
         );
         let p = &mut self.particles;
+        p.damping.fill(0.0);
         if let Some(fluid) = self.fluid.as_mut() {
             let view = CouplingView {
                 x: &p.x,
@@ -991,7 +992,6 @@ impl Simulation {
             if self.steps % fluid.interval().max(1) == 0 {
                 fluid.exchange(&view, self.time)?;
             }
-            p.damping.fill(0.0);
             fluid.add_forces(&view, &mut p.f, &mut p.t, &mut p.damping);
         }
         if self.lubricated && self.lubrication_explicit {
@@ -1116,7 +1116,7 @@ impl Simulation {
                     self.steps,
                     self.time,
                     p.id[i],
-                    p.f[i].as_slice()
+                    p.total_force(i).as_slice()
                 ),
             });
         }

@@ -505,7 +505,9 @@ impl PySimulation {
     }
 
     fn forces<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        array3(py, &self.sim.particles().f)
+        let p = self.sim.particles();
+        let total: Vec<_> = (0..p.len()).map(|i| p.total_force(i)).collect();
+        array3(py, &total)
     }
 
     fn ids<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u64>> {
