@@ -22,7 +22,11 @@ import colloidem as cd
 out = Path(sys.argv[1])
 out.mkdir(parents=True, exist_ok=True)
 schedule = cd.Backwash.STUDY_STEPS
-holds = [(v_a, t_b) for (_, v_a), (t_b, v_b) in zip(schedule, schedule[1:]) if v_a == v_b > 0]
+holds = [
+    (v_a, t_b)
+    for (_, v_a), (t_b, v_b) in zip(schedule, schedule[1:], strict=False)
+    if v_a == v_b > 0
+]
 result, curves = {}, {}
 for src in map(Path, sys.argv[2:]):
     table = cd.open(src).protocol
