@@ -1,10 +1,11 @@
-"""Full-size study 1, base variant, one topology per process (so that the topologies can
-run side by side and each finishes on its own):
+"""Full-size study 1, one topology of one variant per process (so that runs can go side
+by side and each finishes on its own):
 
-    python drive.py TOPOLOGY [OUT_DIR]
+    python drive.py TOPOLOGY [OUT_DIR] [VARIANT]
 
-Writes the case's run of that topology into OUT_DIR (default ``out/clogging_full/base``)
-and ``TOPOLOGY.json`` with its summary keys and the wall and CPU time.
+Writes the case's run of that topology and variant (default ``base``) into OUT_DIR
+(default ``out/clogging_full/VARIANT``), resuming it if its file is there, and
+``TOPOLOGY.json`` with its summary keys and the wall and CPU time.
 """
 
 import json
@@ -15,12 +16,16 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[3] / "cases"))
 import clogging_topologies as ct  # noqa: E402
 
+from colloidem.studies import RESUME  # noqa: E402
+
 topology = sys.argv[1]
-out = Path(sys.argv[2] if len(sys.argv) > 2 else "out/clogging_full/base")
+variant = sys.argv[3] if len(sys.argv) > 3 else "base"
+out = Path(sys.argv[2] if len(sys.argv) > 2 else f"out/clogging_full/{variant}")
 out.mkdir(parents=True, exist_ok=True)
 p = {k: float(v.default) for k, v in ct.PARAMETERS.items()}
+RESUME.set(True)
 t0, c0 = time.time(), time.process_time()
-r = ct.run_one(out, topology, ct.VARIANTS["base"], False, p)
+r = ct.run_one(out, topology, ct.VARIANTS[variant], False, p)
 r["wall_s"] = time.time() - t0
 r["cpu_s"] = time.process_time() - c0
 (out / f"{topology}.json").write_text(json.dumps(r, indent=1))
