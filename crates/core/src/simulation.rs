@@ -129,6 +129,26 @@ pub enum InsertionTarget {
     VolumeFraction(f64),
 }
 
+/// The force loop's read-only context from a simulation's fields: a macro rather than a
+/// method, so that each field is borrowed on its own beside the loop's mutable borrows of
+/// the particles and outputs.
+macro_rules! force_context {
+    ($sim:expr) => {
+        ForceContext {
+            domain: &$sim.config.domain,
+            neighbors: &$sim.neighbors,
+            pair_models: &$sim.pair_models,
+            wall_models: &$sim.wall_models,
+            walls: &$sim.walls,
+            n_species: $sim.config.species.len(),
+            range: $sim.range,
+            dt: $sim.config.dt,
+            gravity: $sim.config.gravity,
+            fluid_density: $sim.water.density,
+        }
+    };
+}
+
 /// A running simulation.
 pub struct Simulation {
     config: SimulationConfig,
@@ -865,18 +885,7 @@ impl Simulation {
             &self.particles.radius,
             self.range,
         )?;
-        let ctx = ForceContext {
-            domain: &self.config.domain,
-            neighbors: &self.neighbors,
-            pair_models: &self.pair_models,
-            wall_models: &self.wall_models,
-            walls: &self.walls,
-            n_species: self.config.species.len(),
-            range: self.range,
-            dt: self.config.dt,
-            gravity: self.config.gravity,
-            fluid_density: self.water.density,
-        };
+        let ctx = force_context!(self);
         forces::lubricated_pairs(&self.particles, &ctx, &mut self.outputs);
         Ok(())
     }
@@ -958,18 +967,7 @@ impl Simulation {
                 self.range,
             )?;
         }
-        let ctx = ForceContext {
-            domain: &self.config.domain,
-            neighbors: &self.neighbors,
-            pair_models: &self.pair_models,
-            wall_models: &self.wall_models,
-            walls: &self.walls,
-            n_species: self.config.species.len(),
-            range: self.range,
-            dt: self.config.dt,
-            gravity: self.config.gravity,
-            fluid_density: self.water.density,
-        };
+        let ctx = force_context!(self);
         self.max_overlap_ratio = forces::compute(
             &mut self.particles,
             &ctx,
