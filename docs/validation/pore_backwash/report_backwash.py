@@ -34,7 +34,9 @@ for src in map(Path, sys.argv[2:]):
     t = t - t[0]
     attached = np.asarray(table["n_attached"])
     efficiency = np.asarray(table["backwash_efficiency"])
-    reached = [(v, t_end) for v, t_end in holds if t[-1] >= t_end - 1e-9]
+    # the table is recorded every `every` s: a hold is reached once its last record is
+    step = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+    reached = [(v, t_end) for v, t_end in holds if t[-1] >= t_end - 1.5 * step]
     rows = [int(np.searchsorted(t, t_end + 1e-12) - 1) for _, t_end in reached]
     name = src.stem.removeprefix("backwash_")
     result[name] = {
@@ -43,7 +45,7 @@ for src in map(Path, sys.argv[2:]):
         "attached_initial": int(attached[0]),
         "attached_final": int(attached[-1]),
         "schedule_time_reached_s": float(t[-1]),
-        "finished": bool(t[-1] >= schedule[-1][0] - 1e-9),
+        "finished": bool(t[-1] >= schedule[-1][0] - 1.5 * step),
     }
     curves[name] = [
         {"velocity": v, "efficiency": e}
