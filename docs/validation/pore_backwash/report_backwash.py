@@ -6,7 +6,9 @@ unfinished) full-size backwash files (``backwash_<variant>_state<k>.h5`` as
 
 Writes ``OUT_DIR/backwash.json`` (per file: the case's keys ``velocity``, ``efficiency``,
 ``attached_initial``, ``attached_final`` for the holds reached, and how far the run got)
-and ``OUT_DIR/backwash_efficiency.png`` (efficiency against velocity, one curve per file).
+and ``OUT_DIR/backwash_efficiency.png`` (efficiency against velocity, one curve per file),
+and for every run that removed particles the clog at the start, before the last hold and
+at the end (``<run>_snapshot_<k>.png``, coloured by cluster).
 The efficiency at the end of each hold is read from the run's protocol table as
 ``Backwash.efficiency_by_step`` takes it from the run's history.
 """
@@ -47,6 +49,20 @@ for src in map(Path, sys.argv[2:]):
         "schedule_time_reached_s": float(t[-1]),
         "finished": bool(t[-1] >= schedule[-1][0] - 1.5 * step),
     }
+    if result[name]["attached_final"] < result[name]["attached_initial"]:
+        run = cd.open(src)
+        geom = cd.geometry.geometry_from_config(run.run, run.config["walls"])
+        last = len(run.frame_names) - 1
+        for k in (0, int(round(last * 12.5 / 15)), last):
+            fr = run.frame(k)
+            cd.plots.snapshot(
+                geom,
+                fr["position"],
+                fr["radius"],
+                color_by="cluster",
+                path=str(out / f"{name}_snapshot_{k:02d}.png"),
+                title=f"{name}, t = {fr['time'] * 1e3:.3g} ms (colour: cluster)",
+            )
     curves[name] = [
         {"velocity": v, "efficiency": e}
         for v, e in zip(result[name]["velocity"], result[name]["efficiency"], strict=True)
