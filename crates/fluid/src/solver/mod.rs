@@ -113,6 +113,7 @@ mod config;
 mod layout;
 mod momentum;
 mod multigrid;
+mod order;
 mod par;
 mod pressure;
 mod steady;

@@ -18,6 +18,7 @@
 //!   pressure: no outlet, periodic or closed box) is made definite on each floating
 //!   component by adding (d̄/m) 1 1ᵀ, which leaves its action on the range unchanged.
 
+use super::order::AxisOrder;
 use super::par::{self, for_chunks};
 use super::stencil::Stencil;
 
@@ -48,10 +49,14 @@ struct Dense {
     stack: Vec<usize>,
 }
 
-/// A V-cycle multigrid hierarchy; level 0 is the system operator itself.
+/// A V-cycle multigrid hierarchy. Level 0 is the system operator itself, or, on a thin
+/// box, its copy in the storage order of [`AxisOrder`] (`system` then holds the operator
+/// in C order).
 pub(crate) struct Multigrid {
     levels: Vec<Level>,
     dense: Dense,
+    order: AxisOrder,
+    system: Option<Stencil>,
     /// Smoothing sweeps before and after the coarse correction.
     pub sweeps: usize,
 }
@@ -60,8 +65,11 @@ impl Multigrid {
     /// A hierarchy for operators of shape `dims` (coefficients zero until assembled
     /// through [`Multigrid::fine_mut`] and [`Multigrid::rebuild`]).
     pub fn new(dims: [usize; 3], periodic: [bool; 3], sweeps: usize) -> Self {
+        let order = AxisOrder::for_box(dims);
+        let system = (!order.is_identity()).then(|| Stencil::zeros(dims, periodic));
+        let periodic = order.storage(periodic);
         let mut levels = Vec::new();
-        let mut d = dims;
+        let mut d = order.storage_dims();
         loop {
             let n = d[0] * d[1] * d[2];
             let ratio = [0, 1, 2].map(|a| if d[a] >= 2 { 2 } else { 1 });
@@ -91,18 +99,20 @@ impl Multigrid {
         Self {
             levels,
             dense,
+            order,
+            system,
             sweeps,
         }
     }
 
-    /// The fine (system) operator.
+    /// The fine (system) operator, in C order.
     pub fn fine(&self) -> &Stencil {
-        &self.levels[0].op
+        self.system.as_ref().unwrap_or(&self.levels[0].op)
     }
 
     /// The fine operator, for assembly; call [`Multigrid::rebuild`] afterwards.
     pub fn fine_mut(&mut self) -> &mut Stencil {
-        &mut self.levels[0].op
+        self.system.as_mut().unwrap_or(&mut self.levels[0].op)
     }
 
     /// Number of levels.
@@ -114,7 +124,13 @@ impl Multigrid {
     /// Finalises the fine operator and rebuilds every coarse level and the coarsest
     /// factorisation (no allocation).
     pub fn rebuild(&mut self) {
-        self.levels[0].op.finalize();
+        match &mut self.system {
+            Some(sys) => {
+                sys.finalize();
+                self.order.copy_operator(sys, &mut self.levels[0].op);
+            }
+            None => self.levels[0].op.finalize(),
+        }
         for l in 0..self.levels.len() - 1 {
             let (f, c) = self.levels.split_at_mut(l + 1);
             let fine = &f[l];
@@ -128,14 +144,17 @@ impl Multigrid {
     /// z ← M⁻¹ r, one V-cycle.
     pub fn apply(&mut self, r: &[f64], z: &mut [f64]) {
         let nl = self.levels.len();
-        if nl == 1 {
+        if self.order.is_identity() {
             par::copy(r, &mut self.levels[0].b);
+        } else {
+            self.order.gather(r, &mut self.levels[0].b);
+        }
+        if nl == 1 {
             let lv = &mut self.levels[0];
             self.dense.solve(&lv.b, &mut lv.x);
-            par::copy(&self.levels[0].x, z);
+            self.output(z);
             return;
         }
-        par::copy(r, &mut self.levels[0].b);
         par::zero(&mut self.levels[0].x);
         for l in 0..nl - 1 {
             let (f, c) = self.levels.split_at_mut(l + 1);
@@ -155,7 +174,16 @@ impl Multigrid {
             prolong(&lv.op, lv.ratio, &c[0].x, &c[0].op, &mut lv.x);
             smooth(&lv.op, &lv.b, &mut lv.x, &mut lv.r, self.sweeps, false);
         }
-        par::copy(&self.levels[0].x, z);
+        self.output(z);
+    }
+
+    /// z ← the finest level's x, in C order.
+    fn output(&self, z: &mut [f64]) {
+        if self.order.is_identity() {
+            par::copy(&self.levels[0].x, z);
+        } else {
+            self.order.scatter(&self.levels[0].x, z);
+        }
     }
 }
 
@@ -251,37 +279,75 @@ fn restrict(fine: &Stencil, ratio: [usize; 3], r: &[f64], coarse: &Stencil, b: &
     let [f0, f1, f2] = fine.dims;
     let [_, c1, c2] = coarse.dims;
     let cplane = c1 * c2;
-    let chunk = cplane.max(1) * (4096 / cplane.max(1)).max(1);
+    if cplane == 0 {
+        return;
+    }
+    let chunk = cplane * (4096 / cplane).max(1);
     for_chunks(b, chunk, |start, out| {
-        for (o, v) in out.iter_mut().enumerate() {
-            let c = start + o;
-            let (ci, cj, ck) = (c / cplane, (c / c2) % c1, c % c2);
-            let (i0, i1) = children(ci, ratio[0], f0);
-            let (j0, j1) = children(cj, ratio[1], f1);
-            let (k0, k1) = children(ck, ratio[2], f2);
-            let mut s = 0.0;
-            for i in i0..i1 {
-                for j in j0..j1 {
-                    let base = (i * f1 + j) * f2;
-                    for k in k0..k1 {
-                        s += r[base + k];
+        let ci0 = start / cplane;
+        for (pi, cp) in out.chunks_mut(cplane).enumerate() {
+            let (i0, i1) = children(ci0 + pi, ratio[0], f0);
+            for (cj, orow) in cp.chunks_mut(c2).enumerate() {
+                let (j0, j1) = children(cj, ratio[1], f1);
+                orow.fill(0.0);
+                for i in i0..i1 {
+                    for j in j0..j1 {
+                        let base = (i * f1 + j) * f2;
+                        let fr = &r[base..base + f2];
+                        if ratio[2] == 2 {
+                            let pairs = fr.chunks_exact(2);
+                            let odd = pairs.remainder();
+                            for (o, p) in orow.iter_mut().zip(pairs) {
+                                *o += p[0];
+                                *o += p[1];
+                            }
+                            if let (Some(o), [v]) = (orow.last_mut(), odd) {
+                                *o += v;
+                            }
+                        } else {
+                            for (o, v) in orow.iter_mut().zip(fr) {
+                                *o += v;
+                            }
+                        }
                     }
                 }
             }
-            *v = s;
         }
     });
 }
 
 /// x ← x + P x_c (piecewise constant), on active fine cells.
 fn prolong(fine: &Stencil, ratio: [usize; 3], xc: &[f64], coarse: &Stencil, x: &mut [f64]) {
+    let [_, f1, f2] = fine.dims;
     let [_, c1, c2] = coarse.dims;
-    let sh = ratio.map(|r| if r == 2 { 1u32 } else { 0 });
+    let fplane = f1 * f2;
+    if fplane == 0 {
+        return;
+    }
     let inv = &fine.inv_diag;
-    par::for_box(fine.dims, x, |q, c, v| {
-        if inv[c] > 0.0 {
-            let cc = ((q[0] >> sh[0]) * c1 + (q[1] >> sh[1])) * c2 + (q[2] >> sh[2]);
-            *v += xc[cc];
+    let chunk = fplane * (8192 / fplane).max(1);
+    for_chunks(x, chunk, |start, xs| {
+        let i0 = start / fplane;
+        for (pi, xp) in xs.chunks_mut(fplane).enumerate() {
+            let ci = (i0 + pi) / ratio[0];
+            for (j, xr) in xp.chunks_mut(f2).enumerate() {
+                let base = start + pi * fplane + j * f2;
+                let cb = (ci * c1 + j / ratio[1]) * c2;
+                let (xcr, ir) = (&xc[cb..cb + c2], &inv[base..base + f2]);
+                if ratio[2] == 2 {
+                    for (k, (v, d)) in xr.iter_mut().zip(ir).enumerate() {
+                        if *d > 0.0 {
+                            *v += xcr[k >> 1];
+                        }
+                    }
+                } else {
+                    for ((v, d), c) in xr.iter_mut().zip(ir).zip(xcr) {
+                        if *d > 0.0 {
+                            *v += c;
+                        }
+                    }
+                }
+            }
         }
     });
 }

@@ -8,19 +8,40 @@
 //! mass-like terms (time derivative, drag, Darcy) and `bcd` the couplings to Dirichlet
 //! values outside the unknowns. A row with zero diagonal is inactive (a solid cell, a
 //! fixed face): its unknown stays as it is and nothing couples to it.
+//!
+//! The kernels run along rows of the last axis, every cell with the same six terms: a
+//! link that leaves a bounded axis is zero ([`Stencil::finalize`] enforces it), so a
+//! missing + neighbour is replaced by any cell (the row itself) and a missing −
+//! neighbour row by zero links; along the row, the − neighbour of the first cell is the
+//! last one through the last cell's link (zero unless the axis is periodic) and the +
+//! neighbour of the last cell the first one. A row of a thin box (10 cells on the
+//! studies' chips) then costs a few slice set-ups and no per-cell branch.
 
 use super::par::{PAR_MIN, SharedMut, for_chunks, sum_blocks};
 use rayon::prelude::*;
 
-/// Neighbour rows of one (i, j) row of the box.
+/// Where the four neighbour rows (+x, −x, +y, −y) of one (i, j) row start; a missing
+/// row is replaced by the row itself (module docs), `has_xm`/`has_ym` telling whether
+/// the − rows exist.
 #[derive(Clone, Copy)]
-pub(crate) struct Row {
-    pub base: usize,
-    pub xm: Option<usize>,
-    pub xp: Option<usize>,
-    pub ym: Option<usize>,
-    pub yp: Option<usize>,
-    pub zwrap: bool,
+struct RowNb {
+    base: usize,
+    xp: usize,
+    xm: usize,
+    yp: usize,
+    ym: usize,
+    has_xm: bool,
+    has_ym: bool,
+}
+
+/// The links of one row's cells (length n2 each): to the +x, −x, +y, −y neighbours (for
+/// − the neighbour row's own links, zeros for a missing row) and along the row.
+struct RowLinks<'a> {
+    xp: &'a [f64],
+    xm: &'a [f64],
+    yp: &'a [f64],
+    ym: &'a [f64],
+    z: &'a [f64],
 }
 
 /// A symmetric 7-point operator.
@@ -35,6 +56,8 @@ pub(crate) struct Stencil {
     pub inv_diag: Vec<f64>,
     /// Whether the red–black colouring is valid (no periodic axis of odd length > 1).
     pub rb_ok: bool,
+    /// One row of zeros: the links of a missing − neighbour row.
+    zeros: Vec<f64>,
 }
 
 impl Stencil {
@@ -51,6 +74,7 @@ impl Stencil {
             diag: vec![0.0; n],
             inv_diag: vec![0.0; n],
             rb_ok,
+            zeros: vec![0.0; dims[2]],
         }
     }
 
@@ -98,122 +122,115 @@ impl Stencil {
 
     /// Neighbour rows of row (i, j).
     #[inline]
-    pub fn row(&self, i: usize, j: usize) -> Row {
+    fn row_nb(&self, i: usize, j: usize) -> RowNb {
         let [n0, n1, n2] = self.dims;
         let p = self.periodic;
         let base = (i * n1 + j) * n2;
-        Row {
+        let xm = Self::down(i, n0, p[0]);
+        let ym = Self::down(j, n1, p[1]);
+        RowNb {
             base,
-            xm: Self::down(i, n0, p[0]).map(|i2| (i2 * n1 + j) * n2),
-            xp: Self::up(i, n0, p[0]).map(|i2| (i2 * n1 + j) * n2),
-            ym: Self::down(j, n1, p[1]).map(|j2| (i * n1 + j2) * n2),
-            yp: Self::up(j, n1, p[1]).map(|j2| (i * n1 + j2) * n2),
-            zwrap: p[2] && n2 > 1,
+            xp: Self::up(i, n0, p[0]).map_or(base, |i2| (i2 * n1 + j) * n2),
+            xm: xm.map_or(base, |i2| (i2 * n1 + j) * n2),
+            yp: Self::up(j, n1, p[1]).map_or(base, |j2| (i * n1 + j2) * n2),
+            ym: ym.map_or(base, |j2| (i * n1 + j2) * n2),
+            has_xm: xm.is_some(),
+            has_ym: ym.is_some(),
         }
     }
 
-    /// Σ link · x over the neighbours of cell `k` of row `r`, reading x through `rd`.
+    /// The links of the cells of row `r`.
     #[inline(always)]
-    fn nb_sum(&self, r: &Row, k: usize, rd: impl Fn(usize) -> f64) -> f64 {
-        let c = r.base + k;
-        let (l0, l1, l2) = (&self.link[0], &self.link[1], &self.link[2]);
+    fn row_links(&self, r: &RowNb) -> RowLinks<'_> {
         let n2 = self.dims[2];
-        let mut s = 0.0;
-        if let Some(b) = r.xp {
-            s += l0[c] * rd(b + k);
-        }
-        if let Some(b) = r.xm {
-            s += l0[b + k] * rd(b + k);
-        }
-        if let Some(b) = r.yp {
-            s += l1[c] * rd(b + k);
-        }
-        if let Some(b) = r.ym {
-            s += l1[b + k] * rd(b + k);
-        }
-        if k + 1 < n2 {
-            s += l2[c] * rd(c + 1);
-        } else if r.zwrap {
-            s += l2[c] * rd(r.base);
-        }
-        if k > 0 {
-            s += l2[c - 1] * rd(c - 1);
-        } else if r.zwrap {
-            let last = r.base + n2 - 1;
-            s += l2[last] * rd(last);
-        }
-        s
-    }
-
-    /// Σ link · x of an interior cell c = base + k (all six neighbours present, no wrap
-    /// along the last axis).
-    ///
-    /// # Safety
-    /// `x` must point to at least `len()` elements; c ± 1, xm + k, xp + k, ym + k, yp + k
-    /// must be valid indices (true for 0 < k < n2 − 1 of a row whose four neighbour rows
-    /// exist).
-    #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
-    unsafe fn nb_interior(
-        &self,
-        r: &Row,
-        xm: usize,
-        xp: usize,
-        ym: usize,
-        yp: usize,
-        k: usize,
-        x: *const f64,
-    ) -> f64 {
-        let c = r.base + k;
-        // SAFETY: guaranteed by the caller (see above); the link arrays have len() elements.
-        unsafe {
-            let l0 = self.link[0].as_ptr();
-            let l1 = self.link[1].as_ptr();
-            let l2 = self.link[2].as_ptr();
-            *l0.add(c) * *x.add(xp + k)
-                + *l0.add(xm + k) * *x.add(xm + k)
-                + *l1.add(c) * *x.add(yp + k)
-                + *l1.add(ym + k) * *x.add(ym + k)
-                + *l2.add(c) * *x.add(c + 1)
-                + *l2.add(c - 1) * *x.add(c - 1)
+        let [l0, l1, l2] = &self.link;
+        let zeros = &self.zeros[..n2];
+        RowLinks {
+            xp: &l0[r.base..r.base + n2],
+            xm: if r.has_xm {
+                &l0[r.xm..r.xm + n2]
+            } else {
+                zeros
+            },
+            yp: &l1[r.base..r.base + n2],
+            ym: if r.has_ym {
+                &l1[r.ym..r.ym + n2]
+            } else {
+                zeros
+            },
+            z: &l2[r.base..r.base + n2],
         }
     }
 
-    /// Calls `emit(k, Σ link·x)` for every cell of row `r` with k ≡ `k0` (mod `step`).
-    #[inline(always)]
-    fn row_sums(
-        &self,
-        r: &Row,
-        x: *const f64,
-        k0: usize,
-        step: usize,
-        mut emit: impl FnMut(usize, f64),
-    ) {
-        let n2 = self.dims[2];
-        // SAFETY: every index read is a neighbour index of the box, < len().
-        let rd = |q: usize| unsafe { *x.add(q) };
-        match (r.xm, r.xp, r.ym, r.yp) {
-            (Some(xm), Some(xp), Some(ym), Some(yp)) if n2 >= 3 => {
-                let mut k = k0;
-                if k == 0 {
-                    emit(0, self.nb_sum(r, 0, rd));
-                    k += step;
+    /// out ← Σ link · x over the six neighbours of every cell of plane `i` (`out` is the
+    /// plane), one pass per neighbour over the whole plane (module docs: a link beyond a
+    /// bounded end is zero, so the passes run over flat ranges; a periodic wrap is added
+    /// row by row), each cell summing its terms in the order +x, −x, +y, −y, +z, −z.
+    fn plane_sums(&self, i: usize, x: &[f64], out: &mut [f64]) {
+        let [n0, n1, n2] = self.dims;
+        let p = self.periodic;
+        let pl = n1 * n2;
+        let base = i * pl;
+        let out = &mut out[..pl];
+        let [l0, l1, l2] = &self.link;
+        // ±x: whole planes (a missing − plane has zero links, a missing + plane zero links
+        // of its own)
+        let xp = Self::up(i, n0, p[0]).map_or(base, |q| q * pl);
+        let xm = Self::down(i, n0, p[0]);
+        let lxp = &l0[base..base + pl];
+        let xxp = &x[xp..xp + pl];
+        for ((o, l), v) in out.iter_mut().zip(lxp).zip(xxp) {
+            *o = l * v;
+        }
+        if let Some(q) = xm {
+            let (lxm, xxm) = (&l0[q * pl..q * pl + pl], &x[q * pl..q * pl + pl]);
+            for ((o, l), v) in out.iter_mut().zip(lxm).zip(xxm) {
+                *o += l * v;
+            }
+        }
+        let xr = &x[base..base + pl];
+        // ±y: rows 0..n1−1 see the next row, rows 1.. the previous one at ∓n2; the last
+        // and first rows wrap on a periodic axis
+        let ly = &l1[base..base + pl];
+        let wrap_y = p[1] && n1 > 1;
+        let inner = pl - n2;
+        for ((o, l), v) in out[..inner].iter_mut().zip(&ly[..inner]).zip(&xr[n2..]) {
+            *o += l * v;
+        }
+        if wrap_y {
+            for ((o, l), v) in out[inner..].iter_mut().zip(&ly[inner..]).zip(&xr[..n2]) {
+                *o += l * v;
+            }
+        }
+        if wrap_y {
+            for ((o, l), v) in out[..n2].iter_mut().zip(&ly[inner..]).zip(&xr[inner..]) {
+                *o += l * v;
+            }
+        }
+        for ((o, l), v) in out[n2..].iter_mut().zip(&ly[..inner]).zip(&xr[..inner]) {
+            *o += l * v;
+        }
+        // ±z: flat when bounded (the last link of a row is zero), row by row when periodic
+        let lz = &l2[base..base + pl];
+        if p[2] && n2 > 1 {
+            for ((o, l), v) in out.chunks_mut(n2).zip(lz.chunks(n2)).zip(xr.chunks(n2)) {
+                let last = n2 - 1;
+                for k in 0..last {
+                    o[k] += l[k] * v[k + 1];
                 }
-                while k + 1 < n2 {
-                    // SAFETY: 0 < k < n2 − 1 and the four neighbour rows exist.
-                    emit(k, unsafe { self.nb_interior(r, xm, xp, ym, yp, k, x) });
-                    k += step;
-                }
-                if k == n2 - 1 {
-                    emit(k, self.nb_sum(r, k, rd));
+                o[last] += l[last] * v[0];
+                o[0] += l[last] * v[last];
+                for k in 1..n2 {
+                    o[k] += l[k - 1] * v[k - 1];
                 }
             }
-            _ => {
-                let mut k = k0;
-                while k < n2 {
-                    emit(k, self.nb_sum(r, k, rd));
-                    k += step;
-                }
+        } else if pl > 1 {
+            let m = pl - 1;
+            for ((o, l), v) in out[..m].iter_mut().zip(&lz[..m]).zip(&xr[1..]) {
+                *o += l * v;
+            }
+            for ((o, l), v) in out[1..].iter_mut().zip(&lz[..m]).zip(&xr[..m]) {
+                *o += l * v;
             }
         }
     }
@@ -224,11 +241,26 @@ impl Stencil {
         (8192 / self.plane().max(1)).max(1)
     }
 
-    /// Recomputes `diag` and `inv_diag` from `extra`, `bcd` and the links.
+    /// Zeroes the links that leave a bounded axis (or a periodic axis of one layer), then
+    /// recomputes `diag` and `inv_diag` from `extra`, `bcd` and the links.
     pub fn finalize(&mut self) {
         let [n0, n1, n2] = self.dims;
         let plane = self.plane();
         let per = self.periodic;
+        let wraps = |a: usize, n: usize| per[a] && n > 1;
+        if !wraps(0, n0) && n0 > 0 {
+            self.link[0][(n0 - 1) * plane..].fill(0.0);
+        }
+        if !wraps(1, n1) && n1 > 0 {
+            for p in self.link[1].chunks_mut(plane) {
+                p[(n1 - 1) * n2..].fill(0.0);
+            }
+        }
+        if !wraps(2, n2) && n2 > 0 {
+            for r in self.link[2].chunks_mut(n2) {
+                r[n2 - 1] = 0.0;
+            }
+        }
         let (link, extra, bcd) = (&self.link, &self.extra, &self.bcd);
         super::par::for_box(self.dims, &mut self.diag, |q, c, dv| {
             let mut s = extra[c] + bcd[c];
@@ -253,39 +285,47 @@ impl Stencil {
         });
     }
 
-    /// out_c ← f(c, Σ_neighbours a_cn x_n) for every cell c, row by row in parallel.
-    fn map_rows(&self, x: &[f64], out: &mut [f64], f: impl Fn(usize, f64) -> f64 + Sync) {
+    /// For every plane of the box: out ← Σ_neighbours a_cn x_n on the plane, then
+    /// `finish(start, plane of out)`; planes in parallel.
+    fn map_planes(&self, x: &[f64], out: &mut [f64], finish: impl Fn(usize, &mut [f64]) + Sync) {
         assert_eq!(x.len(), self.len());
         let plane = self.plane();
-        let n1 = self.dims[1];
-        let n2 = self.dims[2];
+        if plane == 0 {
+            return;
+        }
         let chunk = plane * self.planes_per_task();
-        let xp = x.as_ptr() as usize;
         for_chunks(out, chunk, |start, os| {
             let i0 = start / plane;
             for (pi, op) in os.chunks_mut(plane).enumerate() {
-                let i = i0 + pi;
-                for j in 0..n1 {
-                    let row = self.row(i, j);
-                    let or = &mut op[j * n2..(j + 1) * n2];
-                    self.row_sums(&row, xp as *const f64, 0, 1, |k, s| {
-                        or[k] = f(row.base + k, s);
-                    });
-                }
+                self.plane_sums(i0 + pi, x, op);
+                finish((i0 + pi) * plane, op);
             }
         });
     }
 
     /// y ← A x.
     pub fn apply(&self, x: &[f64], y: &mut [f64]) {
-        self.map_rows(x, y, |c, s| self.diag[c] * x[c] - s);
+        let pl = self.plane();
+        self.map_planes(x, y, |base, out| {
+            let (d, xr) = (&self.diag[base..base + pl], &x[base..base + pl]);
+            for ((o, d), x) in out.iter_mut().zip(d).zip(xr) {
+                *o = d * x - *o;
+            }
+        });
     }
 
     /// r ← b − A x (0 on inactive rows); returns ‖r‖₂² (deterministic).
     pub fn residual(&self, b: &[f64], x: &[f64], r: &mut [f64]) -> f64 {
-        self.map_rows(x, r, |c, s| {
-            let d = self.diag[c];
-            if d > 0.0 { b[c] - (d * x[c] - s) } else { 0.0 }
+        let pl = self.plane();
+        self.map_planes(x, r, |base, out| {
+            let (d, xr, br) = (
+                &self.diag[base..base + pl],
+                &x[base..base + pl],
+                &b[base..base + pl],
+            );
+            for (((o, d), x), b) in out.iter_mut().zip(d).zip(xr).zip(br) {
+                *o = if *d > 0.0 { b - (d * x - *o) } else { 0.0 };
+            }
         });
         sum_blocks(r.len(), |s, e| r[s..e].iter().map(|v| v * v).sum())
     }
@@ -294,24 +334,50 @@ impl Stencil {
     /// cells are set to 0 (the sweep is used on corrections only). Requires `rb_ok`.
     pub fn rb_sweep(&self, b: &[f64], x: &mut [f64], colour: usize) {
         debug_assert!(self.rb_ok);
-        assert_eq!(x.len(), self.len());
-        let [n0, n1, _] = self.dims;
+        let n = self.len();
+        assert!(x.len() == n && b.len() == n);
+        let [n0, n1, n2] = self.dims;
         let ptr = SharedMut(x.as_mut_ptr());
         let plane_task = |i: usize| {
             let p = ptr;
+            // SAFETY: every index read is that of a cell of the box (< n = x.len()); this
+            // half-sweep writes only cells of one colour and reads only the other colour
+            // (rb_ok), so no element is read and written concurrently.
+            let rd = |q: usize| unsafe { *p.0.add(q) };
             for j in 0..n1 {
-                let r = self.row(i, j);
-                let k0 = (colour + i + j) % 2;
-                self.row_sums(&r, p.0 as *const f64, k0, 2, |k, s| {
-                    let c = r.base + k;
-                    // SAFETY: this half-sweep writes only cells of one colour and reads only
-                    // their neighbours, of the other colour (rb_ok), so no element is read and
-                    // written concurrently; c < len().
-                    unsafe { *p.0.add(c) = (b[c] + s) * self.inv_diag[c] };
-                });
+                let r = self.row_nb(i, j);
+                let l = self.row_links(&r);
+                let (br, inv) = (&b[r.base..r.base + n2], &self.inv_diag[r.base..r.base + n2]);
+                let xy = |k: usize| {
+                    l.xp[k] * rd(r.xp + k)
+                        + l.xm[k] * rd(r.xm + k)
+                        + l.yp[k] * rd(r.yp + k)
+                        + l.ym[k] * rd(r.ym + k)
+                };
+                // SAFETY: as above; base + k < n for k < n2.
+                let set = |k: usize, s: f64| unsafe { *p.0.add(r.base + k) = (br[k] + s) * inv[k] };
+                let mut k = (colour + i + j) % 2;
+                if n2 == 1 {
+                    if k == 0 {
+                        set(0, xy(0));
+                    }
+                    continue;
+                }
+                let (lz, base, last) = (l.z, r.base, n2 - 1);
+                if k == 0 {
+                    set(0, xy(0) + lz[0] * rd(base + 1) + lz[last] * rd(base + last));
+                    k = 2;
+                }
+                while k < last {
+                    set(k, xy(k) + lz[k] * rd(base + k + 1) + lz[k - 1] * rd(base + k - 1));
+                    k += 2;
+                }
+                if k == last {
+                    set(last, xy(last) + lz[last] * rd(base) + lz[last - 1] * rd(base + last - 1));
+                }
             }
         };
-        if self.len() < PAR_MIN || n0 == 1 {
+        if n < PAR_MIN || n0 == 1 {
             (0..n0).for_each(plane_task);
         } else {
             (0..n0)
@@ -337,6 +403,89 @@ impl Stencil {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A random-coefficient operator of shape `dims` (links that leave a bounded axis
+    /// are set too: `finalize` must drop them) with some inactive rows.
+    fn random_op(dims: [usize; 3], periodic: [bool; 3]) -> Stencil {
+        let mut s = Stencil::zeros(dims, periodic);
+        let n = s.len();
+        for c in 0..n {
+            s.extra[c] = 0.1 * (c % 3) as f64;
+            for a in 0..3 {
+                s.link[a][c] = 1.0 + 0.01 * ((c * 7 + a * 3) % 13) as f64;
+            }
+        }
+        s.finalize();
+        s
+    }
+
+    /// Σ link · x over the neighbours of (i, j, k), from the definition.
+    fn dense_sum(s: &Stencil, x: &[f64], q: [usize; 3]) -> f64 {
+        let (d, p) = (s.dims, s.periodic);
+        let c = s.index(q[0], q[1], q[2]);
+        let at = |a: usize, v: usize| {
+            let mut r = q;
+            r[a] = v;
+            s.index(r[0], r[1], r[2])
+        };
+        let mut sum = 0.0;
+        for a in 0..3 {
+            if let Some(u) = Stencil::up(q[a], d[a], p[a]) {
+                sum += s.link[a][c] * x[at(a, u)];
+            }
+            if let Some(dn) = Stencil::down(q[a], d[a], p[a]) {
+                sum += s.link[a][at(a, dn)] * x[at(a, dn)];
+            }
+        }
+        sum
+    }
+
+    /// Shapes with rows of 1, 2, 3 and 5 cells, bounded and periodic.
+    const SHAPES: [([usize; 3], [bool; 3]); 6] = [
+        ([4, 3, 5], [false; 3]),
+        ([4, 6, 2], [true, true, true]),
+        ([1, 4, 3], [true, false, false]),
+        ([6, 2, 1], [false, true, true]),
+        ([2, 1, 4], [true, true, false]),
+        ([3, 4, 6], [false, true, false]),
+    ];
+
+    /// The row kernels against the definition, with zero links beyond bounded ends and
+    /// periodic rows of one and two cells (exact up to the summation order: 1e-14).
+    #[test]
+    fn kernels_match_the_definition_on_short_rows() {
+        for (dims, periodic) in SHAPES {
+            let s = random_op(dims, periodic);
+            let n = s.len();
+            let x: Vec<f64> = (0..n).map(|c| (c as f64 * 0.37).sin()).collect();
+            let b: Vec<f64> = (0..n).map(|c| (c as f64 * 0.11).cos()).collect();
+            let mut y = vec![0.0; n];
+            s.apply(&x, &mut y);
+            let mut r = vec![0.0; n];
+            s.residual(&b, &x, &mut r);
+            // red–black half-sweep: the reference updates the red cells from the old x
+            let mut xs = x.clone();
+            s.rb_sweep(&b, &mut xs, 0);
+            for i in 0..dims[0] {
+                for j in 0..dims[1] {
+                    for k in 0..dims[2] {
+                        let c = s.index(i, j, k);
+                        let nb = dense_sum(&s, &x, [i, j, k]);
+                        let want_y = s.diag[c] * x[c] - nb;
+                        assert!((y[c] - want_y).abs() < 1e-14 * (1.0 + want_y.abs()), "{dims:?} {c}");
+                        let want_r = b[c] - want_y;
+                        assert!((r[c] - want_r).abs() < 1e-14 * (1.0 + want_r.abs()), "{dims:?} {c}");
+                        let want_x = if (i + j + k) % 2 == 0 {
+                            (b[c] + nb) * s.inv_diag[c]
+                        } else {
+                            x[c]
+                        };
+                        assert!((xs[c] - want_x).abs() < 1e-14 * (1.0 + want_x.abs()), "{dims:?} {c}");
+                    }
+                }
+            }
+        }
+    }
 
     /// 1-D Laplacian plus mass, periodic or not, checked against a dense evaluation.
     #[test]
