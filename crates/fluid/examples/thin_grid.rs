@@ -18,9 +18,12 @@
 //!   0.625 µm, four walls (pressure tolerance 1e-6, momentum 1e-7 as there).
 //!
 //! The fluid step is 2.8 µs (2 τ_p of the studies' 5 µm particles at their DEM step;
-//! 1 µs for the cube, as in the throughput test). Prints the cells, the steps and the
-//! pressure and momentum iterations, so that an instruction count divides into
-//! instructions per cell per iteration.
+//! 1 µs for the cube, as in the throughput test). A third argument `coupled` sets new
+//! particle fields before every step (voidage 0.9–1, exchange 1e5 kg m⁻³ s⁻¹, as the
+//! coupled row of `tests/throughput.rs`), so the operators are rebuilt in every step as
+//! in a CFD-DEM run. Prints the cells, the steps and the pressure and momentum
+//! iterations, so that an instruction count divides into instructions per cell per
+//! iteration.
 
 use std::env;
 use std::process::ExitCode;
@@ -105,11 +108,23 @@ fn main() -> ExitCode {
         }
     };
     let Some((mut solver, dt)) = build(name) else {
-        eprintln!("usage: thin_grid chip|pore|cake|cube [steps]");
+        eprintln!("usage: thin_grid chip|pore|cake|cube [steps] [coupled]");
         return ExitCode::FAILURE;
     };
+    let coupled = args.get(3).is_some_and(|a| a == "coupled");
+    let cells = solver.grid().len();
+    let (mut eps, k, up) = (vec![1.0; cells], vec![1e5; cells], vec![Vec3::zeros(); cells]);
     let (mut pit, mut uit) = (0, 0);
     for s in 0..steps {
+        if coupled {
+            for (c, e) in eps.iter_mut().enumerate() {
+                *e = 1.0 - 0.1 * (((c + s) % 7) as f64 / 7.0);
+            }
+            if let Err(e) = solver.set_particle_fields(&eps, &k, &up) {
+                eprintln!("step {s}: {e}");
+                return ExitCode::FAILURE;
+            }
+        }
         match solver.step(dt, s as f64 * dt) {
             Ok(r) => {
                 pit += r.pressure_iterations;

@@ -57,6 +57,9 @@ pub(crate) struct Multigrid {
     dense: Dense,
     order: AxisOrder,
     system: Option<Stencil>,
+    /// Whether the levels below the system operator are out of date (rebuilt by the next
+    /// V-cycle: a system preconditioned by its diagonal never needs them).
+    stale: bool,
     /// Smoothing sweeps before and after the coarse correction.
     pub sweeps: usize,
 }
@@ -101,6 +104,7 @@ impl Multigrid {
             dense,
             order,
             system,
+            stale: true,
             sweeps,
         }
     }
@@ -121,15 +125,20 @@ impl Multigrid {
         self.levels.len()
     }
 
-    /// Finalises the fine operator and rebuilds every coarse level and the coarsest
-    /// factorisation (no allocation).
+    /// Finalises the fine operator; the coarse levels and the coarsest factorisation are
+    /// rebuilt by the next V-cycle ([`Multigrid::apply`]), without allocation.
     pub fn rebuild(&mut self) {
         match &mut self.system {
-            Some(sys) => {
-                sys.finalize();
-                self.order.copy_operator(sys, &mut self.levels[0].op);
-            }
+            Some(sys) => sys.finalize(),
             None => self.levels[0].op.finalize(),
+        }
+        self.stale = true;
+    }
+
+    /// Rebuilds the V-cycle's levels from the finalised system operator.
+    fn build_levels(&mut self) {
+        if let Some(sys) = &self.system {
+            self.order.copy_operator(sys, &mut self.levels[0].op);
         }
         for l in 0..self.levels.len() - 1 {
             let (f, c) = self.levels.split_at_mut(l + 1);
@@ -139,10 +148,14 @@ impl Multigrid {
         }
         let last = &self.levels[self.levels.len() - 1].op;
         self.dense.factor(last);
+        self.stale = false;
     }
 
     /// z ← M⁻¹ r, one V-cycle.
     pub fn apply(&mut self, r: &[f64], z: &mut [f64]) {
+        if self.stale {
+            self.build_levels();
+        }
         let nl = self.levels.len();
         if self.order.is_identity() {
             par::copy(r, &mut self.levels[0].b);
