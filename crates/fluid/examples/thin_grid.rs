@@ -14,8 +14,9 @@
 //! - `pore`: study 2's pore grid, 60 × 14 × 10 cells, periodic across y (without the pore);
 //! - `cake`: the soft-cake cell, 8 × 8 × 24 cells, periodic across x and y, flow along z
 //!   (inlet z−, outlet z+);
-//! - `cube`: the icoFoam duct of `tests/throughput.rs` at n = 32, 128 × 32 × 32 cells of
-//!   0.625 µm, four walls (pressure tolerance 1e-6, momentum 1e-7 as there).
+//! - `cube`, `cube64`: the icoFoam duct of `tests/throughput.rs` at n = 32 (128 × 32 × 32
+//!   cells of 0.625 µm) and n = 64 (256 × 64 × 64 cells of 0.3125 µm), four walls
+//!   (pressure tolerance 1e-6, momentum 1e-7 as there).
 //!
 //! The fluid step is 2.8 µs (2 τ_p of the studies' 5 µm particles at their DEM step;
 //! 1 µs for the cube, as in the throughput test). A third argument `coupled` sets new
@@ -63,19 +64,22 @@ fn build(name: &str) -> Option<(FluidSolver, f64)> {
             h,
             2.8e-6,
         ),
-        "cube" => (
-            [128, 32, 32],
-            [false; 3],
-            Face::XMinus,
-            Face::XPlus,
-            SolverSettings {
-                pressure_tolerance: 1e-6,
-                momentum_tolerance: 1e-7,
-                ..Default::default()
-            },
-            0.625e-6,
-            1e-6,
-        ),
+        "cube" | "cube64" => {
+            let n = if name == "cube" { 32 } else { 64 };
+            (
+                [4 * n, n, n],
+                [false; 3],
+                Face::XMinus,
+                Face::XPlus,
+                SolverSettings {
+                    pressure_tolerance: 1e-6,
+                    momentum_tolerance: 1e-7,
+                    ..Default::default()
+                },
+                20e-6 / n as f64,
+                1e-6,
+            )
+        }
         _ => return None,
     };
     let hi = Vec3::new(
@@ -108,12 +112,16 @@ fn main() -> ExitCode {
         }
     };
     let Some((mut solver, dt)) = build(name) else {
-        eprintln!("usage: thin_grid chip|pore|cake|cube [steps] [coupled]");
+        eprintln!("usage: thin_grid chip|pore|cake|cube|cube64 [steps] [coupled]");
         return ExitCode::FAILURE;
     };
     let coupled = args.get(3).is_some_and(|a| a == "coupled");
     let cells = solver.grid().len();
-    let (mut eps, k, up) = (vec![1.0; cells], vec![1e5; cells], vec![Vec3::zeros(); cells]);
+    let (mut eps, k, up) = (
+        vec![1.0; cells],
+        vec![1e5; cells],
+        vec![Vec3::zeros(); cells],
+    );
     let (mut pit, mut uit) = (0, 0);
     for s in 0..steps {
         if coupled {

@@ -58,6 +58,8 @@ pub(crate) struct Stencil {
     pub rb_ok: bool,
     /// One row of zeros: the links of a missing − neighbour row.
     zeros: Vec<f64>,
+    /// One plane of ones (the operand of the diagonal's link sums).
+    ones: Vec<f64>,
 }
 
 impl Stencil {
@@ -75,6 +77,7 @@ impl Stencil {
             inv_diag: vec![0.0; n],
             rb_ok,
             zeros: vec![0.0; dims[2]],
+            ones: vec![1.0; dims[1] * dims[2]],
         }
     }
 
@@ -166,7 +169,9 @@ impl Stencil {
     /// plane), one pass per neighbour over the whole plane (module docs: a link beyond a
     /// bounded end is zero, so the passes run over flat ranges; a periodic wrap is added
     /// row by row), each cell summing its terms in the order +x, −x, +y, −y, +z, −z.
-    fn plane_sums(&self, i: usize, x: &[f64], out: &mut [f64]) {
+    /// With `ONES`, x is taken as 1 everywhere (`x` is then [`Stencil::ones`]): out is the
+    /// sum of the links of each cell, the off-diagonal part of its diagonal.
+    fn plane_sums<const ONES: bool>(&self, i: usize, x: &[f64], out: &mut [f64]) {
         let [n0, n1, n2] = self.dims;
         let p = self.periodic;
         let pl = n1 * n2;
@@ -178,17 +183,17 @@ impl Stencil {
         let xp = Self::up(i, n0, p[0]).map_or(base, |q| q * pl);
         let xm = Self::down(i, n0, p[0]);
         let lxp = &l0[base..base + pl];
-        let xxp = &x[xp..xp + pl];
+        let xxp = seg::<ONES>(x, xp, pl);
         for ((o, l), v) in out.iter_mut().zip(lxp).zip(xxp) {
             *o = l * v;
         }
         if let Some(q) = xm {
-            let (lxm, xxm) = (&l0[q * pl..q * pl + pl], &x[q * pl..q * pl + pl]);
+            let (lxm, xxm) = (&l0[q * pl..q * pl + pl], seg::<ONES>(x, q * pl, pl));
             for ((o, l), v) in out.iter_mut().zip(lxm).zip(xxm) {
                 *o += l * v;
             }
         }
-        let xr = &x[base..base + pl];
+        let xr = seg::<ONES>(x, base, pl);
         // ±y: rows 0..n1−1 see the next row, rows 1.. the previous one at ∓n2; the last
         // and first rows wrap on a periodic axis
         let ly = &l1[base..base + pl];
@@ -261,20 +266,25 @@ impl Stencil {
                 r[n2 - 1] = 0.0;
             }
         }
-        let (link, extra, bcd) = (&self.link, &self.extra, &self.bcd);
-        super::par::for_box(self.dims, &mut self.diag, |q, c, dv| {
-            let mut s = extra[c] + bcd[c];
-            for (a, (n, stride)) in [(n0, plane), (n1, n2), (n2, 1)].into_iter().enumerate() {
-                let pos = q[a];
-                if Self::up(pos, n, per[a]).is_some() {
-                    s += link[a][c];
+        // diag = extra + bcd + the links of each cell (the passes of the operator's
+        // kernel with x = 1)
+        let mut diag = std::mem::take(&mut self.diag);
+        if plane > 0 {
+            let chunk = plane * self.planes_per_task();
+            let this = &*self;
+            for_chunks(&mut diag, chunk, |start, ds| {
+                let i0 = start / plane;
+                for (pi, dp) in ds.chunks_mut(plane).enumerate() {
+                    this.plane_sums::<true>(i0 + pi, &this.ones, dp);
+                    let s = (i0 + pi) * plane;
+                    let (e, b) = (&this.extra[s..s + plane], &this.bcd[s..s + plane]);
+                    for ((d, e), b) in dp.iter_mut().zip(e).zip(b) {
+                        *d += e + b;
+                    }
                 }
-                if let Some(d) = Self::down(pos, n, per[a]) {
-                    s += link[a][c - pos * stride + d * stride];
-                }
-            }
-            *dv = s;
-        });
+            });
+        }
+        self.diag = diag;
         let diag = &self.diag;
         let ch = super::par::elem_chunk(diag.len());
         for_chunks(&mut self.inv_diag, ch, |start, d| {
@@ -297,7 +307,7 @@ impl Stencil {
         for_chunks(out, chunk, |start, os| {
             let i0 = start / plane;
             for (pi, op) in os.chunks_mut(plane).enumerate() {
-                self.plane_sums(i0 + pi, x, op);
+                self.plane_sums::<false>(i0 + pi, x, op);
                 finish((i0 + pi) * plane, op);
             }
         });
@@ -369,11 +379,17 @@ impl Stencil {
                     k = 2;
                 }
                 while k < last {
-                    set(k, xy(k) + lz[k] * rd(base + k + 1) + lz[k - 1] * rd(base + k - 1));
+                    set(
+                        k,
+                        xy(k) + lz[k] * rd(base + k + 1) + lz[k - 1] * rd(base + k - 1),
+                    );
                     k += 2;
                 }
                 if k == last {
-                    set(last, xy(last) + lz[last] * rd(base) + lz[last - 1] * rd(base + last - 1));
+                    set(
+                        last,
+                        xy(last) + lz[last] * rd(base) + lz[last - 1] * rd(base + last - 1),
+                    );
                 }
             }
         };
@@ -397,6 +413,17 @@ impl Stencil {
                 *xv += omega * inv[s + o] * r[s + o];
             }
         });
+    }
+}
+
+/// Elements `start..start + len` of the operand `x` of a kernel, or the first `len` of
+/// the ones of [`Stencil::ones`] with `ONES`.
+#[inline(always)]
+fn seg<const ONES: bool>(x: &[f64], start: usize, len: usize) -> &[f64] {
+    if ONES {
+        &x[..len]
+    } else {
+        &x[start..start + len]
     }
 }
 
@@ -472,15 +499,24 @@ mod tests {
                         let c = s.index(i, j, k);
                         let nb = dense_sum(&s, &x, [i, j, k]);
                         let want_y = s.diag[c] * x[c] - nb;
-                        assert!((y[c] - want_y).abs() < 1e-14 * (1.0 + want_y.abs()), "{dims:?} {c}");
+                        assert!(
+                            (y[c] - want_y).abs() < 1e-14 * (1.0 + want_y.abs()),
+                            "{dims:?} {c}"
+                        );
                         let want_r = b[c] - want_y;
-                        assert!((r[c] - want_r).abs() < 1e-14 * (1.0 + want_r.abs()), "{dims:?} {c}");
+                        assert!(
+                            (r[c] - want_r).abs() < 1e-14 * (1.0 + want_r.abs()),
+                            "{dims:?} {c}"
+                        );
                         let want_x = if (i + j + k) % 2 == 0 {
                             (b[c] + nb) * s.inv_diag[c]
                         } else {
                             x[c]
                         };
-                        assert!((xs[c] - want_x).abs() < 1e-14 * (1.0 + want_x.abs()), "{dims:?} {c}");
+                        assert!(
+                            (xs[c] - want_x).abs() < 1e-14 * (1.0 + want_x.abs()),
+                            "{dims:?} {c}"
+                        );
                     }
                 }
             }
