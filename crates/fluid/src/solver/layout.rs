@@ -11,6 +11,65 @@ use colloidem_core::Vec3;
 
 use super::config::{Boundary, Face};
 
+/// The faces of axis a below and above the cells of one row (i, j, ·) of the cell grid
+/// ([`Layout::row_faces`]), so that a loop along the row needs no index arithmetic per
+/// cell.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct RowFaces {
+    lo: usize,
+    hi: usize,
+    along: bool,
+    n: usize,
+    wrap: bool,
+}
+
+impl RowFaces {
+    /// Lower and upper face of cell k of the row (the same face on a periodic axis of one
+    /// cell), as [`Layout::cell_faces`].
+    #[inline]
+    pub fn at(&self, k: usize) -> (usize, usize) {
+        if !self.along {
+            (self.lo + k, self.hi + k)
+        } else if self.wrap && k + 1 == self.n {
+            (self.lo + k, self.lo)
+        } else {
+            (self.lo + k, self.lo + k + 1)
+        }
+    }
+}
+
+/// The cells below and above the faces of one row (q0, q1, ·) of the face grid of axis a
+/// ([`Layout::row_cells`]).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct RowCells {
+    lo: Option<usize>,
+    hi: Option<usize>,
+    along: bool,
+    n: usize,
+    wrap: bool,
+}
+
+impl RowCells {
+    /// The cells below and above face k of the row, as [`Layout::face_cells`].
+    #[inline]
+    pub fn at(&self, k: usize) -> (Option<usize>, Option<usize>) {
+        if !self.along {
+            return (self.lo.map(|c| c + k), self.hi.map(|c| c + k));
+        }
+        // along the row: face k lies between cells k − 1 and k of the cell row at `lo`
+        let base = self.lo.unwrap_or(0);
+        let hi = (k < self.n).then_some(base + k);
+        let lo = if k > 0 {
+            Some(base + k - 1)
+        } else if self.wrap {
+            Some(base + self.n - 1)
+        } else {
+            None
+        };
+        (lo, hi)
+    }
+}
+
 /// What is on a domain face.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum FaceBc {
@@ -171,6 +230,37 @@ impl Layout {
         (lo, self.face(a, q))
     }
 
+    /// The faces of axis `a` of the cells of row (i, j, ·).
+    #[inline]
+    pub fn row_faces(&self, a: usize, i: usize, j: usize) -> RowFaces {
+        let (lo, hi) = self.cell_faces(a, [i, j, 0]);
+        RowFaces {
+            lo,
+            hi,
+            along: a == 2,
+            n: self.n[2],
+            wrap: self.periodic[2],
+        }
+    }
+
+    /// The cells beside the faces of row (q0, q1, ·) of the face grid of axis `a`.
+    #[inline]
+    pub fn row_cells(&self, a: usize, q0: usize, q1: usize) -> RowCells {
+        let (lo, hi) = if a == 2 {
+            let c = Some(self.cell([q0, q1, 0]));
+            (c, c)
+        } else {
+            self.face_cells(a, [q0, q1, 0])
+        };
+        RowCells {
+            lo,
+            hi,
+            along: a == 2,
+            n: self.n[2],
+            wrap: self.periodic[2],
+        }
+    }
+
     /// Neighbour face of `q` (axis-a face grid) one step along `b` (`up` = +1), wrapping
     /// on periodic axes; None beyond a bounded end or when the axis has one periodic
     /// layer (the neighbour would be the face itself).
@@ -246,4 +336,42 @@ pub(crate) fn components(
         ncomp += 1;
     }
     (label, ncomp as usize)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The row helpers give the faces and cells of the per-element lookups, on bounded and
+    /// periodic axes of one, two and more cells.
+    #[test]
+    fn row_lookups_match_the_element_lookups() {
+        for (n, periodic) in [
+            ([3, 4, 5], [false; 3]),
+            ([2, 3, 2], [true; 3]),
+            ([4, 1, 1], [false, true, true]),
+            ([1, 2, 3], [true, false, true]),
+        ] {
+            let lay = Layout::new(n, [1.0; 3], Vec3::zeros(), periodic, &[]);
+            for a in 0..3 {
+                for i in 0..n[0] {
+                    for j in 0..n[1] {
+                        let rf = lay.row_faces(a, i, j);
+                        for k in 0..n[2] {
+                            assert_eq!(rf.at(k), lay.cell_faces(a, [i, j, k]), "{n:?} {a}");
+                        }
+                    }
+                }
+                let d = lay.fd[a];
+                for q0 in 0..d[0] {
+                    for q1 in 0..d[1] {
+                        let rc = lay.row_cells(a, q0, q1);
+                        for k in 0..d[2] {
+                            assert_eq!(rc.at(k), lay.face_cells(a, [q0, q1, k]), "{n:?} {a}");
+                        }
+                    }
+                }
+            }
+        }
+    }
 }

@@ -1281,25 +1281,29 @@ impl FluidSolver {
             ]
             .map(|v| par::SharedMut(v.as_mut_ptr()));
             let nf = lay.nface(a);
-            par::for_box_index(d, |q, f| {
-                let (lo, hi) = lay.face_cells(a, q);
-                let avg = |v: &[f64], none: f64| match (lo, hi) {
-                    (Some(l), Some(h)) => 0.5 * (v[l] + v[h]),
-                    (Some(c), None) | (None, Some(c)) => v[c],
-                    _ => none,
-                };
-                let e = avg(eps, 1.0);
-                let alpha = e * inv_dt + avg(kpf, 0.0) / rho + avg(darcy, 0.0);
-                let vol = lay.cv_length(a, q[a]) * area;
-                assert!(f < nf);
-                // SAFETY: every array has nf elements and each index is written by one
-                // iteration only.
-                unsafe {
-                    out[0].write(f, e);
-                    out[1].write(f, avg(eps_old, 1.0));
-                    out[2].write(f, avg(kup, 0.0) / rho);
-                    out[3].write(f, if alpha > 0.0 { e / (rho * alpha) } else { 0.0 });
-                    out[4].write(f, if unknown[f] { vol * alpha } else { 0.0 });
+            par::for_row_starts(d, |q0, q1, base| {
+                let rc = lay.row_cells(a, q0, q1);
+                for k in 0..d[2] {
+                    let (f, q) = (base + k, [q0, q1, k]);
+                    let (lo, hi) = rc.at(k);
+                    let avg = |v: &[f64], none: f64| match (lo, hi) {
+                        (Some(l), Some(h)) => 0.5 * (v[l] + v[h]),
+                        (Some(c), None) | (None, Some(c)) => v[c],
+                        _ => none,
+                    };
+                    let e = avg(eps, 1.0);
+                    let alpha = e * inv_dt + avg(kpf, 0.0) / rho + avg(darcy, 0.0);
+                    let vol = lay.cv_length(a, q[a]) * area;
+                    assert!(f < nf);
+                    // SAFETY: every array has nf elements and each index is written by one
+                    // iteration only.
+                    unsafe {
+                        out[0].write(f, e);
+                        out[1].write(f, avg(eps_old, 1.0));
+                        out[2].write(f, avg(kup, 0.0) / rho);
+                        out[3].write(f, if alpha > 0.0 { e / (rho * alpha) } else { 0.0 });
+                        out[4].write(f, if unknown[f] { vol * alpha } else { 0.0 });
+                    }
                 }
             });
             m.mg.rebuild();
@@ -1376,16 +1380,16 @@ impl FluidSolver {
     fn update_cell_velocity(&mut self) {
         let lay = &self.lay;
         let (u, solid) = (&self.u, &self.solid);
-        for_chunks(&mut self.ucell, 4096, |s, o| {
-            for (off, v) in o.iter_mut().enumerate() {
-                let c = s + off;
-                if solid[c] {
+        par::for_rows(lay.n, &mut self.ucell, |i, j, row| {
+            let rf = [0, 1, 2].map(|a| lay.row_faces(a, i, j));
+            let base = lay.cell([i, j, 0]);
+            for (k, v) in row.iter_mut().enumerate() {
+                if solid[base + k] {
                     *v = Vec3::zeros();
                     continue;
                 }
-                let cc = lay.cell_coords(c);
                 for a in 0..3 {
-                    let (fl, fh) = lay.cell_faces(a, cc);
+                    let (fl, fh) = rf[a].at(k);
                     v[a] = 0.5 * (u[a][fl] + u[a][fh]);
                 }
             }

@@ -202,12 +202,34 @@ where
     });
 }
 
-/// Runs `f(coords, index)` over every element of a C-ordered box of `dims`, in slabs of
-/// planes of the first axis (parallel when large); for loops that write several arrays
-/// at the element's own index.
-pub(crate) fn for_box_index<F>(dims: [usize; 3], f: F)
+/// Runs `f(i, j, row)` over the rows (i, j, ·) of a C-ordered box of `dims` held in
+/// `out`, in slabs of planes of the first axis (parallel when large).
+pub(crate) fn for_rows<T, F>(dims: [usize; 3], out: &mut [T], f: F)
 where
-    F: Fn([usize; 3], usize) + Sync,
+    T: Send,
+    F: Fn(usize, usize, &mut [T]) + Sync,
+{
+    let plane = dims[1] * dims[2];
+    if plane == 0 {
+        return;
+    }
+    let ppt = (8192 / plane).max(1);
+    for_chunks(out, plane * ppt, |start, chunk| {
+        let i0 = start / plane;
+        for (pi, pl) in chunk.chunks_mut(plane).enumerate() {
+            for (j, row) in pl.chunks_mut(dims[2]).enumerate() {
+                f(i0 + pi, j, row);
+            }
+        }
+    });
+}
+
+/// Runs `f(i, j, index of (i, j, 0))` over the rows of a C-ordered box of `dims`, in
+/// slabs of planes of the first axis (parallel when large); for loops that write several
+/// arrays along the row.
+pub(crate) fn for_row_starts<F>(dims: [usize; 3], f: F)
+where
+    F: Fn(usize, usize, usize) + Sync,
 {
     let plane = dims[1] * dims[2];
     let n = dims[0] * plane;
@@ -217,12 +239,8 @@ where
     let ppt = (8192 / plane).max(1);
     let slab = |s: usize| {
         for i in s * ppt..((s + 1) * ppt).min(dims[0]) {
-            let mut idx = i * plane;
             for j in 0..dims[1] {
-                for k in 0..dims[2] {
-                    f([i, j, k], idx);
-                    idx += 1;
-                }
+                f(i, j, (i * dims[1] + j) * dims[2]);
             }
         }
     };

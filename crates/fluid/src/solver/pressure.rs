@@ -10,29 +10,35 @@ use super::stencil::Stencil;
 
 /// out_c ← Σ_faces (outflow flux) of every cell: the integrated divergence of ε u.
 pub(crate) fn divergence(lay: &Layout, flux: [&[f64]; 3], out: &mut [f64]) {
-    par::for_box(lay.n, out, |cc, _, v| {
-        let mut s = 0.0;
-        for a in 0..3 {
-            let (lo, hi) = lay.cell_faces(a, cc);
-            if lo != hi {
-                s += flux[a][hi] - flux[a][lo];
+    par::for_rows(lay.n, out, |i, j, row| {
+        let rf = [0, 1, 2].map(|a| lay.row_faces(a, i, j));
+        for (k, v) in row.iter_mut().enumerate() {
+            let mut s = 0.0;
+            for a in 0..3 {
+                let (lo, hi) = rf[a].at(k);
+                if lo != hi {
+                    s += flux[a][hi] - flux[a][lo];
+                }
             }
+            *v = s;
         }
-        *v = s;
     });
 }
 
 /// out_c ← Σ_faces |flux| / 2 of every cell (its throughflow).
 pub(crate) fn throughflow(lay: &Layout, flux: [&[f64]; 3], out: &mut [f64]) {
-    par::for_box(lay.n, out, |cc, _, v| {
-        let mut s = 0.0;
-        for a in 0..3 {
-            let (lo, hi) = lay.cell_faces(a, cc);
-            if lo != hi {
-                s += flux[a][hi].abs() + flux[a][lo].abs();
+    par::for_rows(lay.n, out, |i, j, row| {
+        let rf = [0, 1, 2].map(|a| lay.row_faces(a, i, j));
+        for (k, v) in row.iter_mut().enumerate() {
+            let mut s = 0.0;
+            for a in 0..3 {
+                let (lo, hi) = rf[a].at(k);
+                if lo != hi {
+                    s += flux[a][hi].abs() + flux[a][lo].abs();
+                }
             }
+            *v = 0.5 * s;
         }
-        *v = 0.5 * s;
     });
 }
 
@@ -50,33 +56,41 @@ pub(crate) fn assemble_poisson(
         |a: usize, f: usize, qa: usize| area[a] * eps_f[a][f] * coef[a][f] / lay.cv_length(a, qa);
     let n = lay.n;
     for a in 0..3 {
-        par::for_box(n, &mut op.link[a], |cc, _, v| {
-            *v = 0.0;
-            if cc[a] + 1 < n[a] || (lay.periodic[a] && n[a] > 1) {
-                let (_, hi) = lay.cell_faces(a, cc);
-                if unknown[a][hi] {
-                    let qa = if cc[a] + 1 < n[a] { cc[a] + 1 } else { 0 };
-                    *v = weight(a, hi, qa);
+        par::for_rows(n, &mut op.link[a], |i, j, row| {
+            let rf = lay.row_faces(a, i, j);
+            for (k, v) in row.iter_mut().enumerate() {
+                let cc = [i, j, k];
+                *v = 0.0;
+                if cc[a] + 1 < n[a] || (lay.periodic[a] && n[a] > 1) {
+                    let (_, hi) = rf.at(k);
+                    if unknown[a][hi] {
+                        let qa = if cc[a] + 1 < n[a] { cc[a] + 1 } else { 0 };
+                        *v = weight(a, hi, qa);
+                    }
                 }
             }
         });
     }
     op.extra.fill(0.0);
-    par::for_box(n, &mut op.bcd, |cc, _, v| {
-        let mut s = 0.0;
-        for a in 0..3 {
-            if lay.periodic[a] {
-                continue;
+    par::for_rows(n, &mut op.bcd, |i, j, row| {
+        let rf = [0, 1, 2].map(|a| lay.row_faces(a, i, j));
+        for (k, v) in row.iter_mut().enumerate() {
+            let cc = [i, j, k];
+            let mut s = 0.0;
+            for a in 0..3 {
+                if lay.periodic[a] {
+                    continue;
+                }
+                let (lo, hi) = rf[a].at(k);
+                if cc[a] == 0 && unknown[a][lo] {
+                    s += weight(a, lo, 0);
+                }
+                if cc[a] + 1 == n[a] && unknown[a][hi] {
+                    s += weight(a, hi, n[a]);
+                }
             }
-            let (lo, hi) = lay.cell_faces(a, cc);
-            if cc[a] == 0 && unknown[a][lo] {
-                s += weight(a, lo, 0);
-            }
-            if cc[a] + 1 == n[a] && unknown[a][hi] {
-                s += weight(a, hi, n[a]);
-            }
+            *v = s;
         }
-        *v = s;
     });
 }
 
@@ -95,13 +109,18 @@ pub(crate) fn correct(
         phi_bc[Face::new(a, false).index()],
         phi_bc[Face::new(a, true).index()],
     );
-    par::for_box(lay.fd[a], u, |q, f, v| {
-        if !unknown[f] {
-            return;
+    par::for_rows(lay.fd[a], u, |q0, q1, row| {
+        let rc = lay.row_cells(a, q0, q1);
+        let base = lay.face(a, [q0, q1, 0]);
+        for (k, v) in row.iter_mut().enumerate() {
+            let f = base + k;
+            if !unknown[f] {
+                continue;
+            }
+            let (lo, hi) = rc.at(k);
+            let dphi = hi.map_or(bhi, |c| phi[c]) - lo.map_or(blo, |c| phi[c]);
+            *v -= coef[f] * dphi / lay.cv_length(a, [q0, q1, k][a]);
         }
-        let (lo, hi) = lay.face_cells(a, q);
-        let dphi = hi.map_or(bhi, |c| phi[c]) - lo.map_or(blo, |c| phi[c]);
-        *v -= coef[f] * dphi / lay.cv_length(a, q[a]);
     });
 }
 
@@ -117,14 +136,19 @@ pub(crate) fn gradient_op(
     out: &mut [f64],
 ) {
     let area = lay.area(a);
-    par::for_box(lay.fd[a], out, |qq, f, v| {
-        if !unknown[f] {
-            *v = 0.0;
-            return;
+    par::for_rows(lay.fd[a], out, |q0, q1, row| {
+        let rc = lay.row_cells(a, q0, q1);
+        let base = lay.face(a, [q0, q1, 0]);
+        for (k, v) in row.iter_mut().enumerate() {
+            let f = base + k;
+            if !unknown[f] {
+                *v = 0.0;
+                continue;
+            }
+            let (lo, hi) = rc.at(k);
+            let dq = hi.map_or(0.0, |c| q[c]) - lo.map_or(0.0, |c| q[c]);
+            *v = area * eps_f[f] * dq / rho;
         }
-        let (lo, hi) = lay.face_cells(a, qq);
-        let dq = hi.map_or(0.0, |c| q[c]) - lo.map_or(0.0, |c| q[c]);
-        *v = area * eps_f[f] * dq / rho;
     });
 }
 
