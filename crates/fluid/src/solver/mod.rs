@@ -83,15 +83,19 @@
 //! dense Cholesky on the coarsest level), for the pressure and for each momentum
 //! component (or the diagonal when the viscous number νΔt/h² is below 0.5). All kernels
 //! are rayon-parallel over slabs of grid planes; every reduction is summed in fixed
-//! blocks, so results are bitwise identical for any thread count. Solves are
-//! warm-started (momentum from u^n, the pressure increment from the previous one);
-//! operators and their hierarchies are rebuilt only when Δt, ε or K_pf change; a step
-//! allocates nothing (tested with a counting allocator). A step or steady solve runs
-//! inside the current rayon pool (`rayon::scope`), so a caller outside the pool pays
-//! one hand-off per step rather than one per kernel; grids below 16 384 elements run
-//! their loops on one thread. Measured on the OpenFOAM icoFoam duct (tests/throughput.rs,
-//! 2-core Xeon VM): 1.2e6 cell-updates/s at 131k cells and 7.7e5 at 1M on one thread,
-//! against icoFoam's 3.4e5 and 1.2e5.
+//! blocks, so results are bitwise identical for any thread count. The operator kernels
+//! run over whole planes and rows without per-cell branches (`stencil`), and the
+//! V-cycle of a thin box (the studies' chips: 10 cells along z, the fastest axis) runs
+//! its levels with the longest axis innermost (`order`), the system and its vectors
+//! staying in C order. Solves are warm-started (momentum from u^n, the pressure
+//! increment from the previous one); operators are rebuilt only when Δt, ε or K_pf
+//! change, their coarse levels by the next V-cycle that needs them; a step allocates
+//! nothing (tested with a counting allocator). A step or steady solve runs inside the
+//! current rayon pool (`rayon::scope`), so a caller outside the pool pays one hand-off
+//! per step rather than one per kernel; grids below 16 384 elements run their loops on
+//! one thread. Measured on the OpenFOAM icoFoam duct (tests/throughput.rs, 2-core Xeon
+//! VM): 1.3e6 cell-updates/s at 131k cells and 8.3e5 at 1M on one thread, against
+//! icoFoam's 3.4e5–5.2e5 and 1.1e5–1.2e5 (benches/RESULTS.md).
 //!
 //! # For the coupling
 //! - Pass ε, K_pf = Σ_i β_i / V_cell (kg m⁻³ s⁻¹) and ⟨u_p⟩ per cell (C order) to

@@ -14,6 +14,13 @@
 //!   operator (a valid CG preconditioner). A level with a periodic axis of odd length
 //!   (where red–black colouring breaks) uses damped Jacobi instead. Both are
 //!   deterministic for any thread count.
+//! - Storage order: on a thin box (innermost axis shorter than 16 cells, another at least
+//!   twice as long) the levels hold the box with the longest axis innermost
+//!   ([`AxisOrder`]), so the sweeps run along long rows; a V-cycle gathers its right-hand
+//!   side into that order and scatters the correction back.
+//! - The coarse levels and the factorisation are rebuilt by the first V-cycle after the
+//!   system operator changed ([`Multigrid::rebuild`] only finalises it), so a system
+//!   preconditioned by its diagonal never builds them.
 //! - Coarsest level: dense Cholesky. A singular coarsest operator (a pure-Neumann
 //!   pressure: no outlet, periodic or closed box) is made definite on each floating
 //!   component by adding (d̄/m) 1 1ᵀ, which leaves its action on the range unchanged.

@@ -9,13 +9,18 @@
 //! values outside the unknowns. A row with zero diagonal is inactive (a solid cell, a
 //! fixed face): its unknown stays as it is and nothing couples to it.
 //!
-//! The kernels run along rows of the last axis, every cell with the same six terms: a
-//! link that leaves a bounded axis is zero ([`Stencil::finalize`] enforces it), so a
-//! missing + neighbour is replaced by any cell (the row itself) and a missing −
-//! neighbour row by zero links; along the row, the − neighbour of the first cell is the
-//! last one through the last cell's link (zero unless the axis is periodic) and the +
-//! neighbour of the last cell the first one. A row of a thin box (10 cells on the
-//! studies' chips) then costs a few slice set-ups and no per-cell branch.
+//! The kernels need no per-cell branch: a link that leaves a bounded axis is zero
+//! ([`Stencil::finalize`] enforces it). y = A x and r = b − A x run over whole planes, one
+//! flat pass per neighbour (a missing − neighbour plane is skipped, a missing + one
+//! contributes its zero link; along a bounded last axis the flat passes cross row ends
+//! through those zero links; periodic wraps are added row by row). The red–black sweep,
+//! which updates every other cell in place, runs along rows with the same six terms for
+//! every cell: a missing neighbour row is replaced by the row itself (with zero links
+//! for a − row), and along the row the − neighbour of the first cell is the last one
+//! through the last cell's link (zero unless the axis is periodic), the + neighbour of
+//! the last cell the first one. A thin box (10 cells along z on the studies' chips) thus
+//! pays a few slice set-ups per row; the multigrid also runs its V-cycles of such boxes
+//! with the longest axis innermost ([`super::order`]).
 
 use super::par::{PAR_MIN, SharedMut, for_chunks, sum_blocks};
 use rayon::prelude::*;
