@@ -83,15 +83,19 @@
 //! dense Cholesky on the coarsest level), for the pressure and for each momentum
 //! component (or the diagonal when the viscous number νΔt/h² is below 0.5). All kernels
 //! are rayon-parallel over slabs of grid planes; every reduction is summed in fixed
-//! blocks, so results are bitwise identical for any thread count. Solves are
-//! warm-started (momentum from u^n, the pressure increment from the previous one);
-//! operators and their hierarchies are rebuilt only when Δt, ε or K_pf change; a step
-//! allocates nothing (tested with a counting allocator). A step or steady solve runs
-//! inside the current rayon pool (`rayon::scope`), so a caller outside the pool pays
-//! one hand-off per step rather than one per kernel; grids below 16 384 elements run
-//! their loops on one thread. Measured on the OpenFOAM icoFoam duct (tests/throughput.rs,
-//! 2-core Xeon VM): 1.2e6 cell-updates/s at 131k cells and 7.7e5 at 1M on one thread,
-//! against icoFoam's 3.4e5 and 1.2e5.
+//! blocks, so results are bitwise identical for any thread count. The operator kernels
+//! run over whole planes and rows without per-cell branches (`stencil`), and the
+//! V-cycle of a thin box (the studies' chips: 10 cells along z, the fastest axis) runs
+//! its levels with the longest axis innermost (`order`), the system and its vectors
+//! staying in C order. Solves are warm-started (momentum from u^n, the pressure
+//! increment from the previous one); operators are rebuilt only when Δt, ε or K_pf
+//! change, their coarse levels by the next V-cycle that needs them; a step allocates
+//! nothing (tested with a counting allocator). A step or steady solve runs inside the
+//! current rayon pool (`rayon::scope`), so a caller outside the pool pays one hand-off
+//! per step rather than one per kernel; grids below 16 384 elements run their loops on
+//! one thread. Measured on the OpenFOAM icoFoam duct (tests/throughput.rs, 2-core Xeon
+//! VM): 1.3e6 cell-updates/s at 131k cells and 8.3e5 at 1M on one thread, against
+//! icoFoam's 3.4e5–5.2e5 and 1.1e5–1.2e5 (benches/RESULTS.md).
 //!
 //! # For the coupling
 //! - Pass ε, K_pf = Σ_i β_i / V_cell (kg m⁻³ s⁻¹) and ⟨u_p⟩ per cell (C order) to
@@ -113,6 +117,7 @@ mod config;
 mod layout;
 mod momentum;
 mod multigrid;
+mod order;
 mod par;
 mod pressure;
 mod steady;
@@ -1280,25 +1285,29 @@ impl FluidSolver {
             ]
             .map(|v| par::SharedMut(v.as_mut_ptr()));
             let nf = lay.nface(a);
-            par::for_box_index(d, |q, f| {
-                let (lo, hi) = lay.face_cells(a, q);
-                let avg = |v: &[f64], none: f64| match (lo, hi) {
-                    (Some(l), Some(h)) => 0.5 * (v[l] + v[h]),
-                    (Some(c), None) | (None, Some(c)) => v[c],
-                    _ => none,
-                };
-                let e = avg(eps, 1.0);
-                let alpha = e * inv_dt + avg(kpf, 0.0) / rho + avg(darcy, 0.0);
-                let vol = lay.cv_length(a, q[a]) * area;
-                assert!(f < nf);
-                // SAFETY: every array has nf elements and each index is written by one
-                // iteration only.
-                unsafe {
-                    out[0].write(f, e);
-                    out[1].write(f, avg(eps_old, 1.0));
-                    out[2].write(f, avg(kup, 0.0) / rho);
-                    out[3].write(f, if alpha > 0.0 { e / (rho * alpha) } else { 0.0 });
-                    out[4].write(f, if unknown[f] { vol * alpha } else { 0.0 });
+            par::for_row_starts(d, |q0, q1, base| {
+                let rc = lay.row_cells(a, q0, q1);
+                for k in 0..d[2] {
+                    let (f, q) = (base + k, [q0, q1, k]);
+                    let (lo, hi) = rc.at(k);
+                    let avg = |v: &[f64], none: f64| match (lo, hi) {
+                        (Some(l), Some(h)) => 0.5 * (v[l] + v[h]),
+                        (Some(c), None) | (None, Some(c)) => v[c],
+                        _ => none,
+                    };
+                    let e = avg(eps, 1.0);
+                    let alpha = e * inv_dt + avg(kpf, 0.0) / rho + avg(darcy, 0.0);
+                    let vol = lay.cv_length(a, q[a]) * area;
+                    assert!(f < nf);
+                    // SAFETY: every array has nf elements and each index is written by one
+                    // iteration only.
+                    unsafe {
+                        out[0].write(f, e);
+                        out[1].write(f, avg(eps_old, 1.0));
+                        out[2].write(f, avg(kup, 0.0) / rho);
+                        out[3].write(f, if alpha > 0.0 { e / (rho * alpha) } else { 0.0 });
+                        out[4].write(f, if unknown[f] { vol * alpha } else { 0.0 });
+                    }
                 }
             });
             m.mg.rebuild();
@@ -1375,16 +1384,16 @@ impl FluidSolver {
     fn update_cell_velocity(&mut self) {
         let lay = &self.lay;
         let (u, solid) = (&self.u, &self.solid);
-        for_chunks(&mut self.ucell, 4096, |s, o| {
-            for (off, v) in o.iter_mut().enumerate() {
-                let c = s + off;
-                if solid[c] {
+        par::for_rows(lay.n, &mut self.ucell, |i, j, row| {
+            let rf = [0, 1, 2].map(|a| lay.row_faces(a, i, j));
+            let base = lay.cell([i, j, 0]);
+            for (k, v) in row.iter_mut().enumerate() {
+                if solid[base + k] {
                     *v = Vec3::zeros();
                     continue;
                 }
-                let cc = lay.cell_coords(c);
                 for a in 0..3 {
-                    let (fl, fh) = lay.cell_faces(a, cc);
+                    let (fl, fh) = rf[a].at(k);
                     v[a] = 0.5 * (u[a][fl] + u[a][fh]);
                 }
             }
