@@ -151,3 +151,33 @@ def open(path: str | os.PathLike[str]) -> Run:  # noqa: A001 - mirrors h5py/buil
             checkpoint_time=None if ckpt is None else float(ckpt.attrs["time"]),
             finished=None if session is None else bool(session["finished"]),
         )
+
+
+def rewrite_intact(path: str | os.PathLike[str]) -> None:
+    """Rewrites a run file whose last write failed part-way (the disk filled up, the
+    machine stopped) into a clean copy of what it holds intact: every object except the
+    unfinished next checkpoint (``/checkpoint_next``; the complete one before it is kept),
+    with the root attributes. HDF5 can then leave the file's index of links damaged, so
+    that a resume cannot delete from it, although every dataset still reads; the copy
+    resumes from its checkpoint. The damaged original is kept as ``<path>.damaged``."""
+    path = os.fspath(path)
+    import h5py
+
+    tmp = path + ".intact"
+    try:
+        with h5py.File(path, "r") as src, h5py.File(tmp, "w") as dst:
+            if "checkpoint" not in src:
+                raise ValueError(f"{path} holds no complete checkpoint to continue from")
+            for k, v in src.attrs.items():
+                dst.attrs[k] = v
+            for name in src:
+                if name != "checkpoint_next":
+                    src.copy(src[name], dst, name=name)
+    except (OSError, RuntimeError, KeyError) as e:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+        raise ValueError(
+            f"{path} cannot be continued: it is damaged beyond its checkpoint ({e})"
+        ) from e
+    os.replace(path, path + ".damaged")
+    os.replace(tmp, path)

@@ -25,6 +25,7 @@ from .fluid import Coupling, Fluid
 from .interactions import XDLVO
 from .materials import Material
 from .medium import Water
+from .results import rewrite_intact
 from .walls import Wall
 
 if TYPE_CHECKING:
@@ -195,7 +196,11 @@ def stored_session(path: str | os.PathLike[str]) -> dict[str, Any]:
     except OSError as e:
         raise ValueError(f"{path} cannot be continued: not a readable HDF5 file ({e})") from e
     with f:
-        if "config" not in f:
+        try:
+            has_config = "config" in f
+        except (RuntimeError, KeyError) as e:  # a link index damaged by a failed write
+            raise ValueError(f"{path} cannot be continued: its index is damaged ({e})") from e
+        if not has_config:
             raise ValueError(f"{path} cannot be continued: not a colloidem run file (no /config)")
         ckpt = f.get("checkpoint")
         if ckpt is None and "layout" in getattr(f.get("checkpoint_next"), "attrs", {}):
@@ -680,7 +685,14 @@ class _Session:
         sim._sim.load_checkpoint(path)
         sim.config = json.loads(sim._sim.config_json())
         sim.run_info = stored["run_info"]
-        sim._sim.reopen_output(path, json.dumps(sim.run_info))
+        try:
+            sim._sim.reopen_output(path, json.dumps(sim.run_info))
+        except OSError as e:
+            # a write that failed part-way (disk full) can damage the file's link index
+            # while its checkpoint reads intact: continue from a clean copy
+            print(f"{path}: {e}; continuing from an intact copy", file=sys.stderr)
+            rewrite_intact(path)
+            sim._sim.reopen_output(path, json.dumps(sim.run_info))
         state = stored
         for stage, st in zip(self.stages, state["stages_state"], strict=False):
             stage.restore(st)
