@@ -180,24 +180,10 @@ where
     T: Send,
     F: Fn([usize; 3], usize, &mut T) + Sync,
 {
-    let plane = dims[1] * dims[2];
-    if plane == 0 {
-        return;
-    }
-    let ppt = (8192 / plane).max(1);
-    for_chunks(out, plane * ppt, |start, chunk| {
-        let i0 = start / plane;
-        for (pi, pl) in chunk.chunks_mut(plane).enumerate() {
-            let i = i0 + pi;
-            let mut idx = start + pi * plane;
-            let mut o = 0;
-            for j in 0..dims[1] {
-                for k in 0..dims[2] {
-                    f([i, j, k], idx, &mut pl[o]);
-                    idx += 1;
-                    o += 1;
-                }
-            }
+    for_rows(dims, out, |i, j, row| {
+        let base = (i * dims[1] + j) * dims[2];
+        for (k, v) in row.iter_mut().enumerate() {
+            f([i, j, k], base + k, v);
         }
     });
 }
