@@ -168,7 +168,10 @@ def test_gil_released_during_step() -> None:
 def start_long_run(path: Path, every: float) -> subprocess.Popen[str]:
     """A run writing frames to `path` in a subprocess, 2 s into its loop."""
     script = textwrap.dedent(f"""
-        import sys
+        import signal, sys
+        # a process started in the background by a shell without job control (a CI
+        # runner) inherits SIGINT ignored; the test needs it delivered, as on a terminal
+        signal.signal(signal.SIGINT, signal.default_int_handler)
         sys.path.insert(0, {str(Path(__file__).parent)!r})
         from test_simulation import make
         import colloidem as cd
