@@ -1,17 +1,16 @@
 """Cost of the CFD-DEM coupling on the study-sized cases (issue 4's overhead target).
 
-For each case the same particles are stepped three ways, on one thread, timed in CPU
-seconds of this process (immune to other jobs' time-slicing):
+For each case the study's simulation (fluid every ``every`` DEM steps) is stepped on one
+thread and its own breakdown read (``Simulation.timings``, wall-clock seconds per part of
+the step): the overhead is the coupling without the fluid solve (voidage, smoothing,
+drag, deposition, interpolation, the held forces of every step) over the pair loop. The
+same particles stepped without the fluid (``dem``) and the coupled step's CPU time give
+the whole step's cost beside it (CPU seconds of this process, immune to other jobs'
+time-slicing). ``--interval-cfl`` sets the studies' interval (0.1 of a cell of mean flow
+per fluid step; the studies used 2 τ_p before, about 0.005).
 
-- ``coupled``: the study's simulation (fluid every ``every`` DEM steps);
-- ``dem``: the same particles, positions and velocities without the fluid;
-- ``fluid``: the bare fluid of the same grid and boundaries stepped by ``every`` DEM
-  steps (no particles; its operators are not rebuilt, so it is a lower bound on the
-  coupled fluid step and the overhead below an upper bound).
-
-Overhead per DEM step = coupled − dem − fluid / every: voidage, smoothing, drag,
-interpolation and deposition. Run: ``RAYON_NUM_THREADS=1 python benches/coupled_overhead.py``
-(``--steps N``: DEM steps timed per case, at least ten exchanges; ``--cases``).
+Run: ``RAYON_NUM_THREADS=1 python benches/coupled_overhead.py`` (``--steps N``: DEM steps
+timed per case, at least ten exchanges; ``--cases``).
 """
 
 from __future__ import annotations
@@ -31,7 +30,8 @@ from typing import Any
 import h5py
 
 import colloidem as cd
-from colloidem.studies import coupling, polystyrene, stable_dt
+from colloidem import studies
+from colloidem.studies import polystyrene, stable_dt
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "cases"))
 import clogging_topologies as clog  # noqa: E402
@@ -80,7 +80,7 @@ def study_case(name: str) -> Case:
             dt=dt,
             seed=1,
             fluid_cell=5e-6,
-            coupling=coupling(dt, d, water.viscosity, cell=5e-6),
+            coupling=studies.coupling(dt, 5e-6, speed=velocity),
         )
 
     dt = stable_dt(build, speed=10 * velocity)
@@ -103,7 +103,7 @@ def study_case(name: str) -> Case:
             ckpt.attrs["config"] = json.dumps(config)
             del ckpt["fluid"]
         dem = cd.Simulation.from_checkpoint(bare)
-    every = coupling(dt, d, water.viscosity, cell=5e-6).every
+    every = studies.coupling(dt, 5e-6, speed=velocity).every
     return sim, dem, geom, water, dt, every, velocity
 
 
@@ -112,16 +112,18 @@ def measure(name: str, steps: int) -> dict[str, Any]:
     steps = max(steps, 10 * every)
     sim.step(every)
     dem.step(1)
+    before = sim.timings
     t_coupled = cpu_per_step(sim.step, steps)
     t_dem = cpu_per_step(dem.step, steps)
-    fluid = geom.fluid(water, 5e-6, velocity=velocity)
-    fluid.step(every * dt)
-    reps = max(3, steps // every)
-    t = time.process_time()
-    for r in range(reps):
-        fluid.step(every * dt, time=(r + 1) * every * dt)
-    t_fluid = (time.process_time() - t) / reps
-    overhead = t_coupled - t_dem - t_fluid / every
+    after = sim.timings
+    part = {
+        k: after[k] - before[k] for k in ("total", "pairs", "neighbors", "exchange", "fluid_forces")
+    }
+    c0, c1 = before["coupling"], after["coupling"]
+    coupling_parts = {
+        k: c1[k] - c0[k] for k in ("fluid_solve", "voidage", "drag", "interpolation", "exchanges")
+    }
+    overhead = part["exchange"] - coupling_parts["fluid_solve"] + part["fluid_forces"]
     return {
         "case": name,
         "particles": len(sim),
@@ -129,11 +131,16 @@ def measure(name: str, steps: int) -> dict[str, Any]:
         "dt": dt,
         "every": every,
         "steps": steps,
-        "coupled_s_per_step": t_coupled,
-        "dem_s_per_step": t_dem,
-        "fluid_s_per_exchange": t_fluid,
-        "overhead_s_per_step": overhead,
-        "overhead_over_dem": overhead / t_dem,
+        "coupled_cpu_s_per_step": t_coupled,
+        "dem_cpu_s_per_step": t_dem,
+        "wall_s_per_step": {k: v / steps for k, v in part.items()},
+        "coupling_s_per_exchange": {
+            k: v / max(coupling_parts["exchanges"], 1)
+            for k, v in coupling_parts.items()
+            if k != "exchanges"
+        },
+        "overhead_s_per_step": overhead / steps,
+        "overhead_over_pairs": overhead / part["pairs"],
         "threads": os.environ.get("RAYON_NUM_THREADS", "default"),
         "load": os.getloadavg()[0],
     }
@@ -143,16 +150,21 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=2000)
     ap.add_argument("--cases", nargs="+", default=["clogging", "clogging_lubrication", "pore"])
+    ap.add_argument("--interval-cfl", type=float, default=studies.INTERVAL_CFL)
     args = ap.parse_args()
+    studies.INTERVAL_CFL = args.interval_cfl
     for name in args.cases:
         r = measure(name, args.steps)
         print(json.dumps(r))
+        w, c = r["wall_s_per_step"], r["coupling_s_per_exchange"]
         print(
             f"{name}: {r['particles']} particles, {r['cells']} cells, every {r['every']}: "
-            f"DEM {r['dem_s_per_step']:.3e} s/step, coupled {r['coupled_s_per_step']:.3e}, "
-            f"fluid {r['fluid_s_per_exchange']:.3e} s per exchange, overhead "
-            f"{r['overhead_s_per_step']:.3e} s/step = "
-            f"{100 * r['overhead_over_dem']:.0f} % of the DEM step"
+            f"coupled {r['coupled_cpu_s_per_step']:.3e} CPU s/step (DEM alone "
+            f"{r['dem_cpu_s_per_step']:.3e}); per step: pairs {w['pairs']:.3e} s, exchange "
+            f"{w['exchange']:.3e} s (per exchange: solve {c['fluid_solve']:.3e}, voidage "
+            f"{c['voidage']:.3e}, drag {c['drag']:.3e}, interpolation {c['interpolation']:.3e}), "
+            f"forces {w['fluid_forces']:.3e} s; overhead {r['overhead_s_per_step']:.3e} s/step "
+            f"= {100 * r['overhead_over_pairs']:.0f} % of the pair loop"
         )
 
 

@@ -91,7 +91,7 @@ def run_one(
             dt=dt,
             seed=1,
             fluid_cell=DIAMETER,
-            coupling=coupling(dt, DIAMETER, water.viscosity, cell=DIAMETER),
+            coupling=coupling(dt, DIAMETER, speed=p["velocity"]),
             events=cd.Events(every=200),
         )
 

@@ -15,6 +15,7 @@ is recorded as ``{"failed": diagnostic}``, the means are over the states that di
 
 from __future__ import annotations
 
+import itertools
 from pathlib import Path
 from typing import Any
 
@@ -76,7 +77,7 @@ def filtration(out: Path, quick: bool, p: dict[str, float]) -> list[Path]:
             dt=dt,
             seed=2,
             fluid_cell=5e-6,
-            coupling=coupling(dt, DIAMETER, water.viscosity, cell=5e-6),
+            coupling=coupling(dt, 5e-6, speed=p["velocity"]),
             events=cd.Events(every=200),
         )
 
@@ -109,14 +110,21 @@ def filtration(out: Path, quick: bool, p: dict[str, float]) -> list[Path]:
 def backwash(state: Path, out: Path, scales: tuple[float, float], quick: bool) -> dict[str, Any]:
     """Backwashes one clog state with the given (pp, pw) scales."""
     stored = cd.open(state).config
-    dt, water = stored["dt"], cd.Water.from_config(stored["medium"])
+    dt = stored["dt"]
+    time_scale = 0.05 if quick else 1.0
+    schedule = cd.Backwash.STUDY_STEPS
     sim = cd.Simulation.from_checkpoint(
         state,
         fluid_cell=5e-6,
-        coupling=coupling(dt, DIAMETER, water.viscosity, cell=5e-6),
+        coupling=coupling(
+            dt,
+            5e-6,
+            speed=max(u for _, u in schedule),
+            changes=time_scale * min(b[0] - a[0] for a, b in itertools.pairwise(schedule)),
+        ),
         interactions=_interactions(*scales),
     )
-    bw = cd.Backwash(cd.Backwash.STUDY_STEPS, time_scale=0.05 if quick else 1.0)
+    bw = cd.Backwash(schedule, time_scale=time_scale)
     sim.run(bw, output=output(out, every=bw.duration / 30))
     steps = bw.efficiency_by_step()
     return {

@@ -19,6 +19,7 @@ filtrations, steps (hard cake only) compressed 50× in time and to a third in pr
 
 from __future__ import annotations
 
+import itertools
 from pathlib import Path
 from typing import Any
 
@@ -133,8 +134,8 @@ def run_one(
             coupling=coupling(
                 dt,
                 DIAMETER,
-                water.viscosity,
-                cell=DIAMETER,
+                speed=speed,
+                changes=changes,
                 min_voidage=0.1 if kind == "gel" else 0.2,
                 # over one diameter (SPEC §5: λ ≈ d); the 300 mbar gel cake needed two
                 # before the held fields followed the particles with continuity and the
@@ -142,7 +143,19 @@ def run_one(
             ),
         )
 
-    speed = tmp / (water.viscosity * R_M)
+    schedule = cd.PressureSteps.DENSE if steps == "dense" else cd.PressureSteps.LOOSE
+    # quick: the steps at a third of the study's pressures (300 → 100 mbar), see above
+    scale = 1 / 3 if quick else 1.0
+    time_scale = 0.02 if quick else 1.0
+    highest = max([tmp] + ([scale * p for _, p in schedule] if steps is not None else []))
+    # the clean membrane's flux at the run's highest pressure: the fastest mean flow
+    speed = highest / (water.viscosity * R_M)
+    # the shortest ramp or hold of the pressure steps
+    changes = (
+        time_scale * min(b[0] - a[0] for a, b in itertools.pairwise(schedule))
+        if steps is not None
+        else None
+    )
     sim = build(stable_dt(build, speed=max(10 * speed, 0.05)))
     duration = min(p["duration"], QUICK_DURATION) if quick else p["duration"]
     name = f"{kind}{'' if kind == 'hard' else f'_{shell_young / 1e3:g}kPa'}_{tmp / MBAR:g}mbar"
@@ -154,12 +167,7 @@ def run_one(
     result = _cake_state(sim, geom, out / f"{name}.h5")
     result["file"] = str(out / f"{name}.h5")
     if steps is not None:
-        schedule = cd.PressureSteps.DENSE if steps == "dense" else cd.PressureSteps.LOOSE
-        # quick: the steps at a third of the study's pressures (300 → 100 mbar), see above
-        scale = 1 / 3 if quick else 1.0
-        ps = cd.PressureSteps(
-            [(t, scale * p) for t, p in schedule], time_scale=0.02 if quick else 1.0
-        )
+        ps = cd.PressureSteps([(t, scale * p) for t, p in schedule], time_scale=time_scale)
         h5 = out / f"{name}_{steps}_steps.h5"
         sim.run(ps, output=output(h5, every=ps.duration / 20))
         result = {"before": result, "after": _cake_state(sim, geom, h5), "file": str(h5)}

@@ -73,7 +73,7 @@ def run_one(
             dt=dt,
             seed=3,
             fluid_cell=5e-6,
-            coupling=coupling(dt, DIAMETER, water.viscosity, cell=5e-6),
+            coupling=coupling(dt, 5e-6, speed=p["velocity"]),
             events=cd.Events(every=200),
         )
 

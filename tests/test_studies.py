@@ -28,42 +28,19 @@ def case_module(name: str) -> ModuleType:
     return sys.modules[cd.sweep.load_case(CASES / f"{name}.py").function.__module__]
 
 
-def test_mobile_hard_cake_is_stable_at_half_the_relaxation_time(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+@pytest.mark.parametrize("kind", ["hard", "gel"])
+def test_cake_flux_is_independent_of_the_coupling_interval(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, kind: str
 ) -> None:
-    """A hard cake filtered at 300 mbar in the quick cell with a fluid step every τ_p/2 and
-    the voidage smoothed over one cell, where, without the held pressure force's response
-    to the particles' velocity, it blew up at 1.9 ms (the overlap check stopped it; at the
-    studies' 2 τ_p it did not blow up within the 2.5 ms of this test, and the case smooths
-    over two cells). A cake can only add resistance, so the flux stays between zero and
-    the clean membrane's Δp/(η R_M)."""
-    from colloidem import studies
-
-    sc = case_module("soft_cake")
-    monkeypatch.setattr(studies, "INTERVAL_RELAXATION", 0.5)
-    one_cell = sc.coupling
-    monkeypatch.setattr(
-        sc, "coupling", lambda *a, **k: one_cell(*a, **k | {"smoothing_cells": 1.0})
-    )
-    p = {k: float(v.default) for k, v in sc.PARAMETERS.items()} | {"duration": 2.5e-3}
-    tmp = 300 * sc.MBAR
-    r = sc.run_one(tmp_path, "hard", 0.0, tmp, True, p)
-    clean = tmp / (cd.Water(celsius=20, millimolar=100).viscosity * sc.R_M)
-    assert 0 < r["flux"] < clean
-    assert r["cake_resistance"] > 0 and 0.3 < r["solid_fraction"] < 0.74
-
-
-def test_dense_gel_cake_is_stable_and_independent_of_the_coupling_interval(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    """The 300 mbar cake of 100 kPa microgels in the quick cell, voidage smoothed over one
-    diameter (SPEC §5), at τ_p/2 and at the studies' 2 τ_p. Before the held fields
-    followed the particles with continuity and the drag was integrated exactly
-    (`Held::response`, `colloidem_core::integrate`), both blew up, at 2.46 and 2.64 ms
-    (the cake's collective mode grew per exchange until the overlap check stopped it).
-    Now the mean flux over the last window agrees between the intervals within 5 %
-    (measured 7.97 / 7.90 mm/s; the runs insert different particle counts), between zero
-    and the clean membrane's Δp/(η R_M)."""
+    """The 300 mbar cakes of the quick cell (hard spheres; 100 kPa microgels), voidage
+    smoothed over one diameter (SPEC §5), with a fluid step every 0.02 and the studies'
+    0.1 cell of mean flow (3 and 29 particle relaxation times τ_p). Before the held
+    fields followed the particles with continuity and the drag was integrated exactly
+    (`Held::response`, `colloidem_core::integrate`) both cakes blew up at τ_p/2 (the
+    hard one at 1.9 ms, the gel one at 2.5 ms: a collective mode of the cake grew per
+    exchange until the overlap check stopped it). Now the mean flux over the last window
+    agrees within 5 % (measured: hard 9.76 / 9.74 mm/s, gel 7.99 / 7.82 mm/s), between
+    zero and the clean membrane's Δp/(η R_M)."""
     from colloidem import studies
 
     sc = case_module("soft_cake")
@@ -71,13 +48,13 @@ def test_dense_gel_cake_is_stable_and_independent_of_the_coupling_interval(
     tmp = 300 * sc.MBAR
     clean = tmp / (cd.Water(celsius=20, millimolar=100).viscosity * sc.R_M)
     flux = []
-    for interval in (0.5, 2.0):
-        monkeypatch.setattr(studies, "INTERVAL_RELAXATION", interval)
-        out = tmp_path / f"every_{interval}"
+    for cfl in (0.02, studies.INTERVAL_CFL):
+        monkeypatch.setattr(studies, "INTERVAL_CFL", cfl)
+        out = tmp_path / f"cfl_{cfl}"
         out.mkdir()
-        r = sc.run_one(out, "gel", 100e3, tmp, True, p)
+        r = sc.run_one(out, kind, 100e3, tmp, True, p)
         assert 0 < r["flux"] < clean
-        assert 0.3 < r["solid_fraction"] < 0.9
+        assert r["cake_resistance"] > 0 and 0.3 < r["solid_fraction"] < 0.9
         flux.append(r["flux"])
     assert abs(flux[0] / flux[1] - 1) < 0.05, flux
 

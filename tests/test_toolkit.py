@@ -13,7 +13,6 @@ import pytest
 
 import colloidem as cd
 from colloidem import studies
-from colloidem.preflight import MAX_INTERVAL_RELAXATION
 from colloidem.protocols import schedule, value_at
 
 D = 5e-6
@@ -190,14 +189,20 @@ def test_backwash_from_a_file_without_a_state(tmp_path: Path) -> None:
         cd.Simulation.from_checkpoint(f)
 
 
-def test_preflight_refuses_a_coupling_interval_above_the_relaxation_time() -> None:
-    sim = sim_in(small_array("connected"), every=2000)
+def test_preflight_refuses_a_coupling_interval_beyond_a_cell_of_flow() -> None:
+    """The interval is bounded by the fluid CFL number in the narrowest opening; a long
+    interval within it (here far beyond the particle relaxation time) passes."""
     proto = cd.Filtration(velocity=4.5e-3, feed_fraction=0.05, duration=1e-4)
-    tau = 1000 * D**2 / (18 * sim.medium.viscosity)
+    ok = sim_in(small_array("connected"), every=2000)
+    report = cd.preflight(ok, proto)
+    row = next(c for c in report.checks if c.name == "coupling interval: fluid CFL")
+    assert row.ok and row.value < 1
+    # the same interval scaled to CFL 2
+    every = int(2000 * 2 / row.value)
+    sim = sim_in(small_array("connected"), every=every)
     with pytest.raises(ValueError, match="coupling interval") as err:
         sim.run(proto)
-    bound = MAX_INTERVAL_RELAXATION * tau
-    assert f"{bound:.4g}" in str(err.value)  # the bound is in the message
+    assert f"every = {every} steps" in str(err.value)  # the interval is in the message
     report = cd.preflight(sim, proto, force=True)
     assert not report.ok and "coupling interval" in report.table()
 

@@ -61,7 +61,10 @@ class Coupling:
     scales, a tenth of the shorter of the cell's viscous time ρh²/η and the inlet's
     convective time h/U; see :meth:`interval`), the ``drag`` law, the
     ``voidage`` method ("divided" or "centre"), the cells' ``min_voidage``, an optional
-    conservative ``smoothing_length`` (m), and the self-induced velocity correction (the
+    conservative ``smoothing_length`` (m) with its ``smoothing_scheme`` ("implicit": one
+    implicit diffusion step, SPEC §5; "explicit": the same diffusion in explicit steps
+    with positive weights, a near-Gaussian kernel of the same spread 2λ² per axis at a
+    quarter of the passes), and the self-induced velocity correction (the
     drag law sees the fluid velocity without the particle's own disturbance: right for
     suspensions in cells ≥ d; dense beds in cells of about d are outside its range and
     refused, so it is off by default)."""
@@ -71,6 +74,7 @@ class Coupling:
     voidage: str = "divided"
     min_voidage: float = 0.1
     smoothing_length: float | None = None
+    smoothing_scheme: str = "implicit"
     markers: int = 29
     self_induced_correction: bool = False
 
@@ -97,6 +101,10 @@ class Coupling:
             raise ValueError(f"drag = {self.drag!r}: valid are {', '.join(DRAG_LAWS)}")
         if self.voidage not in ("divided", "centre"):
             raise ValueError(f"voidage = {self.voidage!r}: valid are 'divided', 'centre'")
+        if self.smoothing_scheme not in ("implicit", "explicit"):
+            raise ValueError(
+                f"smoothing_scheme = {self.smoothing_scheme!r}: valid are 'implicit', 'explicit'"
+            )
         if self.every is not None and int(self.every) < 1:
             raise ValueError(
                 f"every = {self.every} DEM steps is out of range: valid is >= 1 (None: automatic)"
@@ -112,6 +120,7 @@ class Coupling:
             "smoothing_length": None
             if self.smoothing_length is None
             else finite("smoothing_length", self.smoothing_length, "m"),
+            "smoothing_scheme": self.smoothing_scheme,
             "self_induced_correction": bool(self.self_induced_correction),
         }
 

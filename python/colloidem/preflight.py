@@ -2,10 +2,11 @@
 
 - the DEM step against the contact (Rayleigh, Hertz collision), colloid-stiffness and, when
   lubrication is integrated explicitly, lubrication bounds (SPEC §1.5);
-- the coupling interval (fluid step = ``every`` × Δt) against 2.5 particle relaxation
-  times τ_p = m / (6π η a) — the held fluid field must not lag the particles' response by
-  more than the coupled validation covers — and
-  the fluid CFL number u Δt_f / Δx ≤ 1 with u the mean speed in the narrowest opening;
+- the coupling interval (fluid step Δt_f = ``every`` × Δt) through the fluid CFL number
+  u Δt_f / Δx ≤ 1 with u the mean speed in the narrowest opening: the fluid must see the
+  particles before they cross a cell. (The particle relaxation time is no bound: the
+  held drag is linear in the particle's velocity and integrated exactly, see
+  :func:`colloidem.studies.coupling_every`);
 - the fluid cell to particle volume ratio for the voidage method: "divided" needs cells of
   at least one diameter (V_cell/V_p ≥ 6/π) unless the voidage is smoothed over ≥ d;
   "centre" needs V_cell/V_p ≥ 10 (a particle moving one cell changes ε by ≤ 0.1).
@@ -24,11 +25,7 @@ if TYPE_CHECKING:
     from .protocols import Protocol
     from .simulation import Simulation
 
-#: Largest coupling interval, in particle relaxation times: the largest the coupled
-#: validation runs at (single-sphere settling at 2.5 τ_p reaches Stokes within 5 %,
-#: ``crates/fluid/tests/settling.rs``).
-MAX_INTERVAL_RELAXATION = 2.5
-#: Largest fluid CFL number.
+#: Largest fluid CFL number of the coupling interval.
 MAX_CFL = 1.0
 #: Smallest cell/particle volume ratio of the centre method.
 MIN_RATIO_CENTRE = 10.0
@@ -75,11 +72,6 @@ class Report:
         return self.table()
 
 
-def relaxation_time(density: float, diameter: float, viscosity: float) -> float:
-    """Stokes relaxation time of a sphere, τ_p = m / (6π η a) = ρ d² / (18 η), s."""
-    return density * diameter**2 / (18.0 * viscosity)
-
-
 def species_radius(species: dict[str, object]) -> float:
     """Radius (m) of a species as the core stores it (hard sphere, or microgel shell)."""
     body = species["body"]
@@ -87,12 +79,6 @@ def species_radius(species: dict[str, object]) -> float:
     if "hard" in body:
         return float(body["hard"]["radius"])
     return 0.5 * float(body["microgel"]["shell_diameter"])
-
-
-def _density(species: dict[str, object]) -> float:
-    mat = species["material"]
-    assert isinstance(mat, dict)
-    return float(mat["mechanical"]["density"])
 
 
 def check(sim: Simulation, protocol: Protocol | None = None) -> Report:
@@ -144,26 +130,21 @@ def check(sim: Simulation, protocol: Protocol | None = None) -> Report:
             else int(coupling.every or 1)
         )
         t_fluid = every * dt
-        eta = sim.medium.viscosity
-        tau = min(
-            relaxation_time(_density(s), 2 * species_radius(s), eta) for s in sim.config["species"]
-        )
-        checks.append(
-            Check(
-                "coupling interval vs relaxation",
-                t_fluid,
-                MAX_INTERVAL_RELAXATION * tau,
-                "s",
-                t_fluid <= MAX_INTERVAL_RELAXATION * tau,
-                f"every = {every} steps, tau_p = {tau:.3g} s",
-            )
-        )
         cell = sim.fluid_cell
         if cell is None:
             grid = sim.config["fluid"]["fluid"]["grid"]
             cell = min((grid["hi"][k] - grid["lo"][k]) / grid["cells"][k] for k in range(3))
         cfl = speed * t_fluid / cell
-        checks.append(Check("fluid CFL number", cfl, MAX_CFL, "1", cfl <= MAX_CFL))
+        checks.append(
+            Check(
+                "coupling interval: fluid CFL",
+                cfl,
+                MAX_CFL,
+                "1",
+                cfl <= MAX_CFL,
+                f"every = {every} steps, fluid step {t_fluid:.3g} s at {speed:.3g} m/s",
+            )
+        )
         v_cell = cell**3
         v_p = max(4 / 3 * math.pi * species_radius(s) ** 3 for s in sim.config["species"])
         ratio = v_cell / v_p

@@ -178,6 +178,7 @@ def _coupling_from_config(c: dict[str, Any]) -> Coupling:
         markers=29 if voidage == "centre" else int(voidage["divided"]["markers"]),
         min_voidage=float(c["min_voidage"]),
         smoothing_length=c["smoothing_length"],
+        smoothing_scheme=str(c.get("smoothing_scheme", "implicit")),
         self_induced_correction=bool(c["self_induced_correction"]),
     )
 
@@ -453,6 +454,19 @@ class Simulation:
     def delete_ids(self, ids: Any) -> int:
         """Deletes the particles with these ids; returns how many were removed."""
         return int(self._sim.delete_ids([int(i) for i in np.asarray(ids).ravel()]))
+
+    @property
+    def timings(self) -> dict[str, Any]:
+        """Where the steps' wall-clock time went since the simulation was built or
+        restored (s): ``steps``, ``total``, ``neighbors`` (list rebuilds), ``pairs`` (the
+        pair loop: contact, colloid and lubrication forces, walls included),
+        ``exchange`` (the fluid exchanges, solve included), ``fluid_forces`` (the
+        hydrodynamic forces at every step), ``coupling`` (with a solved fluid: its
+        ``exchanges``, ``fluid_solve``, ``voidage``, ``drag``, ``interpolation``) and
+        ``coupling_overhead``, the coupling without the fluid solve over the pair loop
+        (None without a solved fluid)."""
+        result: dict[str, Any] = json.loads(self._sim.timings())
+        return result
 
     def fluid_observables(self) -> dict[str, float] | None:
         """``pressure_drop`` (Pa), ``superficial_velocity`` (m/s) and ``mean_voidage`` of

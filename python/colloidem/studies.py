@@ -28,7 +28,6 @@ from numpy.typing import NDArray
 from . import materials
 from .fluid import Coupling
 from .materials import Material
-from .preflight import relaxation_time
 from .simulation import Output
 
 if TYPE_CHECKING:
@@ -84,41 +83,65 @@ def stable_dt(build: Callable[[float], Simulation], speed: float, fraction: floa
     return fraction * float(probe.suggest_timestep(speed=speed)["stable"])
 
 
-#: Fluid step of the studies, in particle relaxation times τ_p.
-INTERVAL_RELAXATION = 2.0
+#: Fluid step of the studies: the time the fastest mean flow of the run takes to cross
+#: this fraction of a cell.
+INTERVAL_CFL = 0.1
+#: How the studies' voidage and exchange smoothing is integrated (see
+#: :class:`colloidem.Coupling`).
+SMOOTHING_SCHEME = "implicit"
+#: Fluid steps at least per ramp or hold of a run's imposed schedule.
+STEPS_PER_SCHEDULE_CHANGE = 20
 
 
-def coupling_every(dt: float, diameter: float, density: float, viscosity: float) -> int:
-    """DEM steps per fluid step so that the fluid steps every :data:`INTERVAL_RELAXATION`
-    particle relaxation times τ_p = ρ d² / (18 η), within the 2.5 τ_p at which the
-    coupling's settling validation runs (``crates/fluid/tests/settling.rs``: Stokes within
-    5 %) and the pre-flight bound. Between exchanges the particles feel the held drag at
-    their own velocity, and the held pressure-gradient force follows that velocity with the
-    local exchange (``colloidem_fluid::coupling``, ``Held::pressure_at``): without it a
-    pressure-driven cake blew up at τ_p/2 (it needed τ_p/15); with it the cake's flux is the
-    same at τ_p/15, τ_p/2, 1.5 τ_p and 3.5 τ_p (benches/RESULTS.md, "Coupling interval")."""
-    tau = relaxation_time(density, diameter, viscosity)
-    return max(1, int(INTERVAL_RELAXATION * tau / dt))
+def coupling_every(dt: float, cell: float, speed: float, changes: float | None = None) -> int:
+    """DEM steps of ``dt`` (s) per fluid step so that the run's fastest mean flow
+    ``speed`` (m/s) moves :data:`INTERVAL_CFL` of a ``cell`` (m) per fluid step: the
+    voidage and exchange the fluid sees lag the particles by at most that, and the
+    fluid, implicit in its viscous and exchange terms, follows the slowly changing
+    deposit quasi-steadily (Re ≪ 1). ``changes`` (s): the shortest ramp or hold of the
+    run's imposed schedule, resolved by :data:`STEPS_PER_SCHEDULE_CHANGE` fluid steps (the
+    quick pressure steps' permeance drifted 12 % with 5 fluid steps per ramp, 3.6 % with
+    a fluid step every 2 τ_p).
+
+    The particle relaxation time τ_p is no bound: between exchanges each particle feels
+    the held drag and pressure force linearly in its own velocity, applied exactly by the
+    integrator, and refreshed where it moves (``colloidem_fluid::coupling``). Settling
+    reaches Stokes within 1 % and hindered settling Richardson–Zaki within 1 % at 40 τ_p
+    (``crates/fluid/tests/settling.rs``). What bounds the interval is the deposit: the
+    quick 300 mbar gel cake's flux is within 2 % of its short-interval value up to 0.1 of
+    a cell per fluid step and compacts beyond (−8 % at 0.15, −17 % at 0.2; the hard cake
+    within 0.5 % up to 0.2), ``tests/test_studies.py``. At the studies' filtration speeds
+    this is 30–80 τ_p; at the backwash's 450 mm/s about one τ_p."""
+    if not (speed > 0 and math.isfinite(speed)):
+        raise ValueError(f"speed = {speed!r} m/s: the run's fastest mean flow must be > 0")
+    t = INTERVAL_CFL * cell / speed
+    if changes is not None:
+        if not (changes > 0 and math.isfinite(changes)):
+            raise ValueError(f"changes = {changes!r} s: the shortest schedule change must be > 0")
+        t = min(t, changes / STEPS_PER_SCHEDULE_CHANGE)
+    return max(1, int(t / dt))
 
 
 def coupling(
     dt: float,
-    diameter: float,
-    viscosity: float,
     cell: float,
     *,
-    density: float = 1000.0,
+    speed: float,
+    changes: float | None = None,
     min_voidage: float = 0.1,
     smoothing_cells: float = 1.0,
+    smoothing_scheme: str | None = None,
 ) -> Coupling:
     """The studies' coupling: Gidaspow drag, divided voidage smoothed over
     ``smoothing_cells`` × ``cell`` (m), a fluid step every :func:`coupling_every` DEM
-    steps of ``dt`` (s)."""
+    steps of ``dt`` (s) for the run's fastest mean flow ``speed`` (m/s) and shortest
+    schedule change ``changes`` (s)."""
     return Coupling(
-        every=coupling_every(dt, diameter, density, viscosity),
+        every=coupling_every(dt, cell, speed, changes),
         drag="gidaspow",
         voidage="divided",
         smoothing_length=smoothing_cells * cell,
+        smoothing_scheme=smoothing_scheme or SMOOTHING_SCHEME,
         min_voidage=min_voidage,
     )
 

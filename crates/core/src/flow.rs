@@ -117,9 +117,12 @@ pub trait FluidCoupling: Send + Sync {
     /// leave a linear drag −γ_i v_i out of `force` and add its coefficient γ_i (kg/s) to
     /// `damping` instead: the integrator then applies it exactly over each half kick
     /// (`crate::integrate`), so drag relaxation times m/γ shorter than the step (dense
-    /// cells) stay stable without capping the drag.
+    /// cells) stay stable without capping the drag. A coupling may update what it holds
+    /// per particle between exchanges (the fields at a particle's new position); the
+    /// forces must depend only on the coupling's state and `view`, so that they are the
+    /// same for any thread count and after a restart.
     fn add_forces(
-        &self,
+        &mut self,
         view: &CouplingView<'_>,
         force: &mut [Vec3],
         torque: &mut [Vec3],
@@ -154,6 +157,13 @@ pub trait FluidCoupling: Send + Sync {
     /// removal is not a flow, so the next exchange must not read the voidage jump as
     /// ∂ε/∂t in continuity (SPEC §5).
     fn particles_changed(&mut self) {}
+    /// The particles were reordered: the one at index k is the one that was at
+    /// `order[k]` (what the coupling holds per particle must follow).
+    fn particles_reordered(&mut self, _order: &[u32]) {}
+    /// Seconds spent in the parts of the exchanges (None: not measured).
+    fn timings(&self) -> Option<crate::timing::CouplingTimings> {
+        None
+    }
 }
 
 /// Integral quantities of a solved fluid that protocols and series read (SPEC §8).
@@ -366,7 +376,7 @@ impl FluidCoupling for Flow {
     /// Stokes drag and torque, explicit (no damping: a prescribed field's particles have
     /// relaxation times far above the step).
     fn add_forces(
-        &self,
+        &mut self,
         view: &CouplingView<'_>,
         force: &mut [Vec3],
         torque: &mut [Vec3],
@@ -411,7 +421,7 @@ mod tests {
 
     #[test]
     fn stokes_drag_of_a_particle_at_rest_in_uniform_flow() {
-        let f = Flow::Uniform {
+        let mut f = Flow::Uniform {
             velocity: Vec3::new(1e-3, 0.0, 0.0),
         };
         let (x, v, w, a) = ([Vec3::zeros()], [Vec3::zeros()], [Vec3::zeros()], [1e-6]);

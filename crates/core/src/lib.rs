@@ -46,6 +46,7 @@ pub mod properties;
 pub mod simulation;
 pub mod species;
 pub mod timestep;
+pub mod timing;
 pub mod units;
 pub mod walls;
 

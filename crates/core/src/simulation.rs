@@ -23,6 +23,7 @@ use crate::particles::ParticleSet;
 use crate::properties::{Water, WaterConfig};
 use crate::species::{Body, Species};
 use crate::timestep::{Damper, Spring, TimestepReport, rayleigh_time};
+use crate::timing::{StepTimings, lap};
 use crate::walls::{Wall, WallContact, WallShape};
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64;
@@ -181,6 +182,7 @@ pub struct Simulation {
     rng: Pcg64,
     fluid: Option<Box<dyn FluidCoupling>>,
     events: Option<EventDetector>,
+    timings: StepTimings,
 }
 
 fn pair_model(
@@ -495,6 +497,7 @@ impl Simulation {
             rng,
             fluid: None,
             events: None,
+            timings: StepTimings::default(),
         };
         sim.lubricated = sim
             .pair_models
@@ -783,6 +786,15 @@ impl Simulation {
         removed
     }
 
+    /// Where the steps' time went since the simulation was built or restored
+    /// ([`crate::timing`]).
+    pub fn timings(&self) -> StepTimings {
+        StepTimings {
+            coupling: self.fluid.as_ref().and_then(|f| f.timings()),
+            ..self.timings
+        }
+    }
+
     /// Integral state of the coupled fluid (None without one or for a prescribed flow).
     pub fn fluid_observables(&self) -> Option<crate::flow::FluidObservables> {
         self.fluid.as_ref().and_then(|f| f.observables())
@@ -955,6 +967,7 @@ impl Simulation {
     }
 
     fn compute_forces(&mut self) -> Result<()> {
+        let mut t = std::time::Instant::now();
         if self
             .neighbors
             .needs_rebuild(&self.config.domain, &self.particles.x)
@@ -966,6 +979,7 @@ impl Simulation {
                 &self.particles.radius,
                 self.range,
             )?;
+            t = lap(t, &mut self.timings.neighbors);
         }
         let ctx = force_context!(self);
         self.max_overlap_ratio = forces::compute(
@@ -975,6 +989,7 @@ impl Simulation {
             &mut self.outputs,
             &mut self.wall_springs,
         );
+        t = lap(t, &mut self.timings.pairs);
         let p = &mut self.particles;
         p.damping.fill(0.0);
         if let Some(fluid) = self.fluid.as_mut() {
@@ -989,8 +1004,10 @@ impl Simulation {
             };
             if self.steps % fluid.interval().max(1) == 0 {
                 fluid.exchange(&view, self.time)?;
+                t = lap(t, &mut self.timings.exchange);
             }
             fluid.add_forces(&view, &mut p.f, &mut p.t, &mut p.damping);
+            lap(t, &mut self.timings.fluid_forces);
         }
         if self.lubricated && self.lubrication_explicit {
             integrate::explicit_lubrication(&mut self.particles, &self.outputs);
@@ -1015,6 +1032,13 @@ impl Simulation {
     /// Advances `n` steps. Stops at the first non-finite value with the step, particle id
     /// and cause.
     pub fn step(&mut self, n: u64) -> Result<()> {
+        let start = std::time::Instant::now();
+        let out = self.step_untimed(n);
+        lap(start, &mut self.timings.total);
+        out
+    }
+
+    fn step_untimed(&mut self, n: u64) -> Result<()> {
         let dt = self.config.dt;
         if !self.forces_valid {
             self.compute_forces()?;
@@ -1040,6 +1064,7 @@ impl Simulation {
                 integrate::half_kick_is_finite(&mut self.particles, dt)
             };
             self.steps += 1;
+            self.timings.steps += 1;
             self.time += dt;
             self.check_finite(finite)?;
             if let Some(events) = self.events.as_mut() {
@@ -1060,6 +1085,9 @@ impl Simulation {
         self.springs.stash(&self.neighbors, &self.particles.id);
         self.neighbors.invalidate();
         self.particles.permute(&order);
+        if let Some(f) = self.fluid.as_mut() {
+            f.particles_reordered(&order);
+        }
         let permute = |v: &mut Vec<Vec<History>>| {
             let mut old = std::mem::take(v);
             v.extend(order.iter().map(|&k| std::mem::take(&mut old[k as usize])));

@@ -38,19 +38,21 @@
 //! β_i is evaluated from the same held fields in both places.
 
 use std::f64::consts::PI;
+use std::time::Instant;
 
 use colloidem_core::Vec3;
 use colloidem_core::error::{Check, Error, Result};
 use colloidem_core::flow::{
     CouplingView, ExchangeBalance, FluidCoupling, FluidFields, FluidObservables, FluidState,
 };
+use colloidem_core::timing::{CouplingTimings, lap};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::drag::{DragLaw, pressure_gradient_force};
 use crate::interpolate::{Stencil, deposit, deposit_vec};
 use crate::self_induced::{MAX_BETA_G, SelfInduced};
-use crate::smoothing::Smoother;
+use crate::smoothing::{Smoother, SmoothingScheme};
 use crate::solver::{Boundary, FluidConfig, FluidSolver};
 use crate::voidage::{VoidageMethod, solid_volume, voidage_from_solid};
 
@@ -68,6 +70,9 @@ pub struct CouplingConfig {
     pub min_voidage: f64,
     /// Conservative smoothing length of voidage and exchange fields, m (None: off).
     pub smoothing_length: Option<f64>,
+    /// How the smoothing's diffusion is integrated ([`SmoothingScheme`]).
+    #[serde(default)]
+    pub smoothing_scheme: SmoothingScheme,
     /// Feed the drag law the undisturbed fluid velocity, without the particle's own
     /// disturbance ([`crate::self_induced`]). Off by default: it is validated for
     /// suspensions with cells ≥ d (settling within 1.3 % of Stokes, hindered settling of
@@ -85,7 +90,7 @@ pub const HELD_REACH: f64 = 0.01;
 /// The drag on one particle held from the exchange: where it was, its drag coefficient,
 /// the fluid velocity it sees, its pressure-gradient force and how that force responds
 /// to the particle's velocity.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 struct Held {
     x: Vec3,
     /// β (N s/m).
@@ -172,6 +177,13 @@ impl Held {
     }
 }
 
+/// A block of the per-particle arrays of [`CoupledFluid::add_forces`]: held drag, force,
+/// torque and damping.
+type HeldBlock<'a> = (
+    ((&'a mut [Held], &'a mut [Vec3]), &'a mut [Vec3]),
+    &'a mut [f64],
+);
+
 /// Particles per parallel task of the per-particle loops (each particle is independent,
 /// so the results do not depend on the split).
 const PARTICLES_PER_TASK: usize = 512;
@@ -241,6 +253,7 @@ pub struct CoupledFluid {
     particles_changed: bool,
     /// (fluid steps, Σ pressure drop Pa, Σ superficial velocity m/s) since the start.
     window: (u64, f64, f64),
+    timings: CouplingTimings,
 }
 
 impl CoupledFluid {
@@ -267,12 +280,18 @@ impl CoupledFluid {
                 &grid,
                 solver.config().viscosity,
                 config.smoothing_length,
+                config.smoothing_scheme,
             )?)
         } else {
             None
         };
         let smoother = match config.smoothing_length {
-            Some(l) => Some(Smoother::new(&grid, l, solver.solid())?),
+            Some(l) => Some(Smoother::new(
+                &grid,
+                l,
+                solver.solid(),
+                config.smoothing_scheme,
+            )?),
             None => None,
         };
         let mut s = Self {
@@ -301,6 +320,7 @@ impl CoupledFluid {
             dropped_volume: 0.0,
             particles_changed: false,
             window: (0, 0.0, 0.0),
+            timings: CouplingTimings::default(),
             solver,
         };
         s.hold_fluid_fields()?;
@@ -409,17 +429,6 @@ impl CoupledFluid {
         }
     }
 
-    /// The drag held for particle `i` if it is still within reach of where it was at
-    /// the exchange, else the drag at its current position (with the velocity it had at
-    /// the exchange, or its current one if it has none).
-    fn held_for(&self, view: &CouplingView<'_>, i: usize) -> Held {
-        match self.held.get(i) {
-            Some(h) if (h.x - view.x[i]).norm_squared() <= self.reach2 => *h,
-            Some(h) => self.held_at(view, i, h.v0),
-            None => self.held_at(view, i, view.v[i]),
-        }
-    }
-
     /// Deposits `self.beta` (and β u_p) into K (kg m⁻³ s⁻¹, into `self.exchange`) and the
     /// β-weighted particle velocity, smoothed if set.
     fn deposit_exchange(&mut self, view: &CouplingView<'_>) -> Result<()> {
@@ -450,6 +459,7 @@ impl CoupledFluid {
 
 impl FluidCoupling for CoupledFluid {
     fn exchange(&mut self, view: &CouplingView<'_>, time: f64) -> Result<()> {
+        let t = Instant::now();
         let grid = self.solver.grid().clone();
         solid_volume(
             &grid,
@@ -463,6 +473,7 @@ impl FluidCoupling for CoupledFluid {
         }
         self.dropped_volume =
             voidage_from_solid(&grid, &self.solid, self.config.min_voidage, &mut self.eps)?;
+        let t = lap(t, &mut self.timings.voidage);
         // the slip of the coefficients is against the velocity seen before this step
         self.u_ref.copy_from_slice(&self.u_seen);
         let n = view.x.len();
@@ -499,6 +510,7 @@ impl FluidCoupling for CoupledFluid {
             }
         }
         self.deposit_exchange(view)?;
+        let t = lap(t, &mut self.timings.drag);
         self.solver
             .set_particle_fields(&self.eps, &self.exchange, &self.particle_velocity)?;
         if std::mem::take(&mut self.particles_changed) {
@@ -506,6 +518,7 @@ impl FluidCoupling for CoupledFluid {
         }
         self.solver
             .step(self.config.every as f64 * self.dt_dem, time)?;
+        let t = lap(t, &mut self.timings.fluid_solve);
         self.window.0 += 1;
         self.window.1 += self.solver.pressure_drop();
         self.window.2 += self.solver.superficial_velocity();
@@ -535,35 +548,73 @@ impl FluidCoupling for CoupledFluid {
             drag,
             pressure_force,
         });
+        lap(t, &mut self.timings.interpolation);
+        self.timings.exchanges += 1;
         Ok(())
     }
 
     /// F₀ into `force` and γ into `damping` ([`Held::linear`]); the rotational Stokes
     /// torque −8πηa³ω explicitly (its relaxation time, m/(20πηa), is far above the step).
+    ///
+    /// A particle that left the reach of its held drag gets the drag at its current
+    /// position, which is then held for it in turn ([`HELD_REACH`]): the held fields are
+    /// interpolated once per reach travelled, not at every step, however long the
+    /// interval. After an insertion or deletion every particle's drag is evaluated anew
+    /// at the first step, with its velocity then as the reference of the response.
     fn add_forces(
-        &self,
+        &mut self,
         view: &CouplingView<'_>,
         force: &mut [Vec3],
         torque: &mut [Vec3],
         damping: &mut [f64],
     ) {
-        force
-            .par_iter_mut()
-            .zip(torque.par_iter_mut())
-            .zip(damping.par_iter_mut())
-            .enumerate()
-            .with_min_len(PARTICLES_PER_TASK)
-            .for_each(|(i, ((f, t), g))| {
-                let a = view.hydrodynamic_radius[i];
-                let (f0, gamma) = self.held_for(view, i).linear();
+        let mut held = std::mem::take(&mut self.held);
+        let fresh = held.len() != view.x.len();
+        if fresh {
+            held.clear();
+            held.resize(view.x.len(), Held::default());
+        }
+        let this = &*self;
+        let eta8pi = 8.0 * PI * view.viscosity;
+        let chunk = PARTICLES_PER_TASK;
+        let block = |(k, (((hs, fs), ts), gs)): (usize, HeldBlock<'_>)| {
+            for (j, (((h, f), t), g)) in hs.iter_mut().zip(fs).zip(ts).zip(gs).enumerate() {
+                let i = k * chunk + j;
+                if fresh {
+                    *h = this.held_at(view, i, view.v[i]);
+                } else if (h.x - view.x[i]).norm_squared() > this.reach2 {
+                    *h = this.held_at(view, i, h.v0);
+                }
+                let (f0, gamma) = h.linear();
                 *f += f0;
                 *g += gamma;
-                *t -= 8.0 * PI * view.viscosity * a.powi(3) * view.w[i];
-            });
+                *t -= eta8pi * view.hydrodynamic_radius[i].powi(3) * view.w[i];
+            }
+        };
+        if view.x.len() > chunk {
+            held.par_chunks_mut(chunk)
+                .zip(force.par_chunks_mut(chunk))
+                .zip(torque.par_chunks_mut(chunk))
+                .zip(damping.par_chunks_mut(chunk))
+                .enumerate()
+                .for_each(block);
+        } else {
+            held.chunks_mut(chunk)
+                .zip(force.chunks_mut(chunk))
+                .zip(torque.chunks_mut(chunk))
+                .zip(damping.chunks_mut(chunk))
+                .enumerate()
+                .for_each(block);
+        }
+        self.held = held;
     }
 
     fn interval(&self) -> u64 {
         self.config.every
+    }
+
+    fn timings(&self) -> Option<CouplingTimings> {
+        Some(self.timings)
     }
 
     fn last_balance(&self) -> Option<ExchangeBalance> {
@@ -635,6 +686,12 @@ impl FluidCoupling for CoupledFluid {
     fn particles_changed(&mut self) {
         self.particles_changed = true;
         self.held.clear();
+    }
+
+    fn particles_reordered(&mut self, order: &[u32]) {
+        if self.held.len() == order.len() {
+            self.held = order.iter().map(|&k| self.held[k as usize]).collect();
+        }
     }
 
     fn fields(&self) -> Option<FluidFields<'_>> {
@@ -715,6 +772,7 @@ mod tests {
             voidage: VoidageMethod::Centre,
             min_voidage: 0.1,
             smoothing_length: None,
+            smoothing_scheme: SmoothingScheme::Implicit,
             self_induced_correction: true,
         };
         let c = CoupledFluid::new(solver, coupling, 1e-9, 1000.0).unwrap();
@@ -732,6 +790,7 @@ mod tests {
             voidage: VoidageMethod::Centre,
             min_voidage: 0.1,
             smoothing_length: None,
+            smoothing_scheme: SmoothingScheme::Implicit,
             self_induced_correction: false,
         };
         let c = CoupledFluid::new(solver, coupling, 1e-6, 1000.0).unwrap();
@@ -784,6 +843,7 @@ mod tests {
             voidage: VoidageMethod::Centre,
             min_voidage: 0.1,
             smoothing_length: None,
+            smoothing_scheme: SmoothingScheme::Implicit,
             self_induced_correction: false,
         };
         (cfg, coupling)
@@ -834,7 +894,7 @@ mod tests {
                 viscosity: 1e-3,
             };
             c.exchange(&at_exchange, 0.0).unwrap();
-            let force = |c: &CoupledFluid, v: Vec3| {
+            let force = |c: &mut CoupledFluid, v: Vec3| {
                 let (v, mut f, mut t, mut g) =
                     ([v], vec![Vec3::zeros()], vec![Vec3::zeros()], vec![0.0]);
                 c.add_forces(
@@ -851,7 +911,7 @@ mod tests {
             };
             let v0 = v0[0];
             let delta = Vec3::new(-3e-4, 1e-4, 2e-4);
-            let change = force(&c, v0 + delta) - force(&c, v0);
+            let change = force(&mut c, v0 + delta) - force(&mut c, v0);
             let want = -gamma * delta;
             assert!(
                 (change - want).norm() < 1e-12 * want.norm(),
@@ -862,7 +922,9 @@ mod tests {
 
     /// Between exchanges a particle keeps the drag held for it while it stays within
     /// reach of where it was; beyond, or after insertion/deletion, it gets the drag at its
-    /// current position. The field varies along z (no-slip walls), so the two differ.
+    /// current position, which is then held for it in turn; a reordering carries the held
+    /// drag with the particles. The field varies along z (no-slip walls), so the drags
+    /// at different heights differ.
     #[test]
     fn held_drag_follows_the_particle_only_within_reach() {
         let (cfg, coupling) = stokes_channel(
@@ -892,14 +954,14 @@ mod tests {
         }
         let rest = ([Vec3::zeros(); 2], [1e-6; 2], [1e-12; 2]);
         // the force at the particles' velocities v: F₀ − γ v
-        let view = |c: &CoupledFluid, x: &[Vec3]| -> [Vec3; 2] {
+        let view = |c: &mut CoupledFluid, x: &[Vec3]| -> [Vec3; 2] {
             let (mut f, mut t, mut g) =
                 (vec![Vec3::zeros(); 2], vec![Vec3::zeros(); 2], vec![0.0; 2]);
             c.add_forces(&view_of(x, &v, &rest), &mut f, &mut t, &mut g);
             [f[0] - g[0] * v[0], f[1] - g[1] * v[1]]
         };
         c.exchange(&view_of(&x, &v, &rest), 0.0).unwrap();
-        let at_exchange = view(&c, &x);
+        let at_exchange = view(&mut c, &x);
         let b = c.last_balance().unwrap();
         // the forces of the exchange step are the ones balanced (summed in another order)
         let total = b.drag + b.pressure_force;
@@ -907,7 +969,7 @@ mod tests {
         let reach = HELD_REACH * 2.5e-6;
         x[0].z += 0.5 * reach;
         x[1].z += 0.5e-6;
-        let moved = view(&c, &x);
+        let moved = view(&mut c, &x);
         assert_eq!(moved[0], at_exchange[0]);
         assert!((moved[1] - at_exchange[1]).norm() > 1e-3 * at_exchange[1].norm());
         let fresh = |c: &CoupledFluid, x: &[Vec3], i: usize| {
@@ -915,8 +977,18 @@ mod tests {
             f0 - gamma * v[i]
         };
         assert_eq!(moved[1], fresh(&c, &x, 1));
+        // held anew where it went: within reach of there it keeps that drag
+        let there = x[1];
+        x[1].z += 0.5 * reach;
+        assert_eq!(view(&mut c, &x)[1], moved[1]);
+        assert_ne!(fresh(&c, &x, 1), moved[1]);
+        x[1] = there;
+        // reordered, the held drags go with their particles
+        c.particles_reordered(&[1, 0]);
+        let swapped = [x[1], x[0]];
+        assert_eq!(view(&mut c, &swapped), [moved[1], moved[0]]);
         c.particles_changed();
-        assert_eq!(view(&c, &x)[0], fresh(&c, &x, 0));
-        assert_ne!(view(&c, &x)[0], at_exchange[0]);
+        assert_eq!(view(&mut c, &x)[0], fresh(&c, &x, 0));
+        assert_ne!(view(&mut c, &x)[0], at_exchange[0]);
     }
 }

@@ -23,7 +23,8 @@
 //! # The mobility g of the grid
 //! g is the lattice Green's function of the steady, Brinkman-screened MAC Stokes
 //! operator `η∇²u − ∇p − K_bg u + f = 0`, `∇·u = 0`, taken from trilinear deposition
-//! (with the conservative smoothing S = (1 − λ²∇²_h)⁻¹ if set) through the cell-to-face
+//! (with the conservative smoothing S if set: (1 − λ²∇²_h)⁻¹, or the explicit scheme's
+//! (1 + (λ²/N)∇²_h)^N, [`SmoothingScheme::symbol`]) through the cell-to-face
 //! averaging to the solve and back through the face-to-cell averaging, smoothing and
 //! trilinear interpolation at the same point. On an infinite lattice of cells h_a it is
 //! diagonal (the trilinear weights factor per axis, so the odd off-diagonal parts
@@ -65,6 +66,7 @@ use std::f64::consts::PI;
 use colloidem_core::error::{Check, Result};
 
 use crate::grid::Grid;
+use crate::smoothing::SmoothingScheme;
 
 /// Largest accepted β g (β_eff = 5 β there).
 pub const MAX_BETA_G: f64 = 0.8;
@@ -93,9 +95,14 @@ pub struct SelfInduced {
 
 impl SelfInduced {
     /// The mobility of `grid` for a fluid of viscosity `viscosity` (Pa s) with the
-    /// coupling's smoothing length (m, None: off).
-    pub fn new(grid: &Grid, viscosity: f64, smoothing: Option<f64>) -> Result<Self> {
-        Self::with_box(grid, viscosity, smoothing, BOX_CELLS)
+    /// coupling's smoothing length (m, None: off) and scheme.
+    pub fn new(
+        grid: &Grid,
+        viscosity: f64,
+        smoothing: Option<f64>,
+        scheme: SmoothingScheme,
+    ) -> Result<Self> {
+        Self::with_box(grid, viscosity, smoothing, scheme, BOX_CELLS)
     }
 
     /// As [`SelfInduced::new`] with `box_cells` cells along the coarsest axis.
@@ -103,6 +110,7 @@ impl SelfInduced {
         grid: &Grid,
         viscosity: f64,
         smoothing: Option<f64>,
+        scheme: SmoothingScheme,
         box_cells: usize,
     ) -> Result<Self> {
         let eta = Check::new("viscosity", "Pa s", viscosity).positive()?;
@@ -110,7 +118,6 @@ impl SelfInduced {
         let h = [h.x, h.y, h.z];
         let hmax = h.iter().cloned().fold(0.0, f64::max);
         let hmin = h.iter().cloned().fold(f64::INFINITY, f64::min);
-        let ell2 = smoothing.map_or(0.0, |l| l * l);
         let n: [usize; 3] = [0, 1, 2].map(|a| {
             let want = ((box_cells as f64 * hmax / h[a]).round() as usize).max(2);
             if grid.periodic[a] {
@@ -140,7 +147,7 @@ impl SelfInduced {
                     let kk = [0, 1, 2].map(|a| 2.0 * PI * m[a] as f64 / n[a] as f64);
                     let sigma2 = [0, 1, 2].map(|a| (2.0 * (0.5 * kk[a]).sin() / h[a]).powi(2));
                     let lam: f64 = sigma2.iter().sum();
-                    let s = 1.0 / (1.0 + ell2 * lam);
+                    let s = smoothing.map_or(1.0, |l| scheme.symbol(l, h, lam));
                     let mut pattern = [0.0; 8];
                     for (p, v) in pattern.iter_mut().enumerate() {
                         *v = weight
@@ -264,8 +271,10 @@ mod tests {
     fn mobility_does_not_depend_on_the_box() {
         let g = cubic(1e-6, 8, false);
         for smoothing in [None, Some(1e-6)] {
-            let a = SelfInduced::with_box(&g, 1e-3, smoothing, 24).unwrap();
-            let b = SelfInduced::with_box(&g, 1e-3, smoothing, 48).unwrap();
+            let a =
+                SelfInduced::with_box(&g, 1e-3, smoothing, SmoothingScheme::Implicit, 24).unwrap();
+            let b =
+                SelfInduced::with_box(&g, 1e-3, smoothing, SmoothingScheme::Implicit, 48).unwrap();
             for t in [[0.0; 3], [0.5; 3], [0.25, 0.1, 0.4]] {
                 let (x, y) = (a.mobility(t, 0.0), b.mobility(t, 0.0));
                 assert!(
@@ -285,10 +294,12 @@ mod tests {
     fn weights_and_mobility_limits() {
         let h = 1e-6;
         let eta = 1e-3;
-        let s = SelfInduced::new(&cubic(h, 8, false), eta, None).unwrap();
+        let s =
+            SelfInduced::new(&cubic(h, 8, false), eta, None, SmoothingScheme::Implicit).unwrap();
         assert!((s.own_weight([0.0; 3]) - 1.0).abs() < 1e-12);
         assert!((s.own_weight([0.5; 3]) - 0.125).abs() < 1e-12);
-        let smooth = SelfInduced::new(&cubic(h, 8, false), eta, Some(h)).unwrap();
+        let smooth =
+            SelfInduced::new(&cubic(h, 8, false), eta, Some(h), SmoothingScheme::Implicit).unwrap();
         assert!(smooth.own_weight([0.0; 3]) < 0.5);
         // 1/(η h) units: the reference 0.12637 is the N = 32 lattice sum plus Hasimoto
         let g0 = s.mobility([0.0; 3], 0.0) * eta * h;
@@ -309,7 +320,8 @@ mod tests {
     #[test]
     fn corrected_coefficient() {
         let h = 1e-6;
-        let s = SelfInduced::new(&cubic(h, 8, false), 1e-3, None).unwrap();
+        let s =
+            SelfInduced::new(&cubic(h, 8, false), 1e-3, None, SmoothingScheme::Implicit).unwrap();
         let t = [0.2, 0.7, 0.4];
         let beta = 3.0 * PI * 1e-3 * 0.4e-6;
         let (b, bg) = s.corrected(beta, t, 0.0);

@@ -21,6 +21,15 @@
 //!   does every step, so Σ ξ V_cell is kept to round-off (≈ 1e-15 relative);
 //! - constant-preserving, and the same for any thread count (no reductions at all).
 //!
+//! [`SmoothingScheme::Explicit`] integrates the same diffusion over the same pseudo time
+//! in N explicit steps instead, ξ ← ξ + (λ²/N) ∇²_h ξ with N = ⌈(8/3) λ² Σ_a 1/h_a²⌉
+//! (8 at λ = h), so that every cell's own weight is at least 1/4: each step, and so S =
+//! (I + (λ²/N)∇²_h)^N, is symmetric, conservative, constant-preserving and **positive**
+//! (no field value below the smallest before). Its kernel is the discrete heat kernel
+//! of the diffusion, near-Gaussian, where the implicit step's is e^{−r/λ}/r; both spread
+//! a point by exactly 2λ² per axis (second moment, unbounded grid). It costs a quarter
+//! of the implicit solve's passes at λ = h (8 against 30), each lighter (no residual).
+//!
 //! Each step is one pass over the cells (residual, step and update fused, the iterate
 //! double-buffered). [`Smoother`] precomputes the operator (one byte per cell: which of
 //! its six faces are open), keeps its buffers (no allocation per solve) and smooths the
@@ -30,8 +39,10 @@
 use colloidem_core::Vec3;
 use colloidem_core::error::{Check, Error, Result};
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
 use crate::grid::{Grid, check_cells};
+use crate::solver::order::AxisOrder;
 
 /// Cells per block of the parallel passes (rounded up to whole k-rows).
 const CELL_CHUNK: usize = 4096;
@@ -49,15 +60,50 @@ const MAX_STEPS: usize = 2000;
 /// smoothed volume then has no negative lobes, measured on the study grid).
 const SMOOTH_TOLERANCE: f64 = 1e-6;
 
-/// Conservative smoothing of the cell field `field` over `length` λ (m, ≥ 0; 0 is a
-/// no-op), `blocked` cells (length `grid.len()`, or empty for none) excluded.
+/// How the smoothing's diffusion is integrated over its pseudo time.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SmoothingScheme {
+    /// One implicit step, (I − λ²∇²_h) ξ_new = ξ_old (SPEC §5; CFDEM's
+    /// `constDiffSmoothing`).
+    #[default]
+    Implicit,
+    /// Explicit steps of the same diffusion, each with positive weights (module docs).
+    Explicit,
+}
+
+impl SmoothingScheme {
+    /// Explicit steps N of a smoothing over `length` (m) on cells `h` (m): the fewest
+    /// with Σ_a 2 λ²/(N h_a²) ≤ 3/4 (module docs).
+    pub fn explicit_steps(length: f64, h: [f64; 3]) -> usize {
+        (8.0 / 3.0 * h.iter().map(|ha| length * length / (ha * ha)).sum::<f64>()).ceil() as usize
+    }
+
+    /// The smoothing's Fourier symbol (its factor on a grid mode) over `length` (m) on
+    /// cells `h` (m), at the mode's 7-point Laplacian symbol `lam` = Σ_a (2 sin(k_a
+    /// h_a/2)/h_a)² (1/m²): 1/(1 + λ² lam) implicit (to the solve's tolerance),
+    /// (1 − λ² lam/N)^N explicit.
+    pub fn symbol(self, length: f64, h: [f64; 3], lam: f64) -> f64 {
+        let ell2 = length * length;
+        match self {
+            Self::Implicit => 1.0 / (1.0 + ell2 * lam),
+            Self::Explicit => {
+                let n = Self::explicit_steps(length, h);
+                (1.0 - ell2 * lam / n as f64).powi(n as i32)
+            }
+        }
+    }
+}
+
+/// Conservative implicit smoothing of the cell field `field` over `length` λ (m, ≥ 0; 0
+/// is a no-op), `blocked` cells (length `grid.len()`, or empty for none) excluded.
 pub fn smooth(grid: &Grid, field: &mut [f64], length: f64, blocked: &[bool]) -> Result<()> {
-    Smoother::new(grid, length, blocked)?.smooth(field)
+    Smoother::new(grid, length, blocked, SmoothingScheme::Implicit)?.smooth(field)
 }
 
 /// [`smooth`] for a vector field, each component conserved.
 pub fn smooth_vec(grid: &Grid, field: &mut [Vec3], length: f64, blocked: &[bool]) -> Result<()> {
-    Smoother::new(grid, length, blocked)?.smooth_vec(field)
+    Smoother::new(grid, length, blocked, SmoothingScheme::Implicit)?.smooth_vec(field)
 }
 
 /// The operator A = I − λ² ∇²_h of one grid, length and set of blocked cells, with the
@@ -74,8 +120,11 @@ struct Operator {
     /// Per cell, bit f set when face f (x+, x−, y+, y−, z+, z−) is open: the neighbour
     /// exists, is not the cell itself and neither cell is blocked.
     open: Vec<u8>,
-    /// Per face mask: the six face weights λ²/h_a² of the open faces and the diagonal.
+    /// Per face mask: the six face weights of the open faces and the diagonal
+    /// (implicit: λ²/h_a² and 1 + their sum, the rows of A; explicit: λ²/(N h_a²) and
+    /// 1 − their sum, the rows of one step).
     weights: [[f64; 7]; 64],
+    scheme: SmoothingScheme,
     /// Cells per block of the parallel passes (whole k-rows).
     block: usize,
     /// Centre θ = (β + 1)/2 and half-width δ = (β − 1)/2 of the spectrum bound [1, β].
@@ -83,6 +132,8 @@ struct Operator {
     half_width: f64,
     /// Chebyshev steps per solve.
     steps: usize,
+    /// The C-order index of each stored cell (None: stored in C order).
+    c_index: Option<Vec<usize>>,
 }
 
 /// A block of the next iterate and of the step.
@@ -116,11 +167,46 @@ impl<const M: usize> Scratch<M> {
 
 impl Smoother {
     /// The smoothing over `length` (m, ≥ 0) on `grid` with `blocked` cells (empty: none).
-    pub fn new(grid: &Grid, length: f64, blocked: &[bool]) -> Result<Self> {
+    pub fn new(
+        grid: &Grid,
+        length: f64,
+        blocked: &[bool],
+        scheme: SmoothingScheme,
+    ) -> Result<Self> {
         let length = Check::new("smoothing length", "m", length).non_negative()?;
         if !blocked.is_empty() {
             check_cells(grid.len(), blocked.len(), "blocked cells")?;
         }
+        // thin boxes are stored with their longest axis innermost (the passes run along
+        // it); the operator is the same, on the box with its axes relabelled
+        let order = AxisOrder::for_box(grid.cells);
+        if order.is_identity() {
+            return Self::stored(grid, length, blocked, scheme, None);
+        }
+        let stored = Grid::new(
+            Vec3::from(order.storage([grid.lo.x, grid.lo.y, grid.lo.z])),
+            Vec3::from(order.storage([grid.hi.x, grid.hi.y, grid.hi.z])),
+            order.storage_dims(),
+            order.storage(grid.periodic),
+        )?;
+        let c = order.c_indices();
+        let blocked: Vec<bool> = if blocked.is_empty() {
+            Vec::new()
+        } else {
+            c.iter().map(|&c| blocked[c]).collect()
+        };
+        Self::stored(&stored, length, &blocked, scheme, Some(c))
+    }
+
+    /// The smoothing on `grid` as stored (`c_index`: the C-order index of each stored
+    /// cell of the caller's fields; None: the same order).
+    fn stored(
+        grid: &Grid,
+        length: f64,
+        blocked: &[bool],
+        scheme: SmoothingScheme,
+        c_index: Option<Vec<usize>>,
+    ) -> Result<Self> {
         let h = grid.spacing();
         let coefficient = [0, 1, 2].map(|a| length * length / (h[a] * h[a]));
         let mut weights = [[0.0; 7]; 64];
@@ -166,11 +252,24 @@ impl Smoother {
         // (β − 1) ‖b‖
         let root = beta.sqrt();
         let rho = (root - 1.0) / (root + 1.0);
-        let steps = if rho > 0.0 {
-            ((2.0 * (beta - 1.0) / SMOOTH_TOLERANCE).ln() / -rho.ln()).ceil() as usize
-        } else {
-            0
+        let steps = match scheme {
+            _ if rho <= 0.0 => 0,
+            SmoothingScheme::Implicit => {
+                ((2.0 * (beta - 1.0) / SMOOTH_TOLERANCE).ln() / -rho.ln()).ceil() as usize
+            }
+            // every cell keeps at least 1/4 of itself per step: Σ_a 2 λ²/(N h_a²) ≤ 3/4
+            SmoothingScheme::Explicit => SmoothingScheme::explicit_steps(length, [h.x, h.y, h.z]),
         };
+        if scheme == SmoothingScheme::Explicit && steps > 0 {
+            for w in weights.iter_mut() {
+                let mut own = 1.0;
+                for f in w.iter_mut().take(6) {
+                    *f /= steps as f64;
+                    own -= *f;
+                }
+                w[6] = own;
+            }
+        }
         if steps > MAX_STEPS {
             return Err(Error::Invalid {
                 parameter: "smoothing length".into(),
@@ -188,9 +287,11 @@ impl Smoother {
                 open,
                 weights,
                 block: CELL_CHUNK.div_ceil(nz) * nz,
+                scheme,
                 centre,
                 half_width,
                 steps,
+                c_index,
             },
             scalar: Scratch::new(),
             vector: Scratch::new(),
@@ -230,12 +331,30 @@ impl Operator {
             return Ok(());
         }
         s.resize(field.len());
-        for (b, f) in s.b.iter_mut().zip(field.iter()) {
-            *b = load(f);
+        match &self.c_index {
+            None => {
+                for (b, f) in s.b.iter_mut().zip(field.iter()) {
+                    *b = load(f);
+                }
+            }
+            Some(c) => {
+                for (b, &c) in s.b.iter_mut().zip(c) {
+                    *b = load(&field[c]);
+                }
+            }
         }
         self.solve(s);
-        for (f, x) in field.iter_mut().zip(&s.x) {
-            *f = store(x);
+        match &self.c_index {
+            None => {
+                for (f, x) in field.iter_mut().zip(&s.x) {
+                    *f = store(x);
+                }
+            }
+            Some(c) => {
+                for (x, &c) in s.x.iter().zip(c) {
+                    field[c] = store(x);
+                }
+            }
         }
         Ok(())
     }
@@ -245,6 +364,13 @@ impl Operator {
     /// r_k (d₀ = r₀/θ), x_{k+1} = x_k + d_k, with ρ₀ = δ/θ and ρ_k = 1/(2θ/δ − ρ_{k−1}).
     fn solve<const M: usize>(&self, s: &mut Scratch<M>) {
         s.x.copy_from_slice(&s.b);
+        if self.scheme == SmoothingScheme::Explicit {
+            for _ in 0..self.steps {
+                self.step(&s.b, &s.x, &mut s.next, &mut s.d, None);
+                std::mem::swap(&mut s.x, &mut s.next);
+            }
+            return;
+        }
         let (theta, delta) = (self.centre, self.half_width);
         let mut rho_old = delta / theta;
         for k in 0..self.steps {
@@ -256,22 +382,22 @@ impl Operator {
                 rho_old = rho;
                 coefficients
             };
-            self.step(&s.b, &s.x, &mut s.next, &mut s.d, keep, push);
+            self.step(&s.b, &s.x, &mut s.next, &mut s.d, Some((keep, push)));
             std::mem::swap(&mut s.x, &mut s.next);
         }
     }
 
-    /// One Chebyshev step: d ← keep d + push (b − A x), next = x + d. Closed faces have
-    /// weight zero and an in-range stand-in neighbour (the periodic image), so the loop
-    /// has no branch per face.
+    /// One Chebyshev step with `chebyshev` = (keep, push): d ← keep d + push (b − A x),
+    /// next = x + d; or (None) one explicit step, next = w_c x + Σ_f w_f x_f. Closed faces
+    /// have weight zero and an in-range stand-in neighbour (the periodic image), so the
+    /// loop has no branch per face; each row takes its neighbour rows as slices.
     fn step<const M: usize>(
         &self,
         b: &[[f64; M]],
         x: &[[f64; M]],
         next: &mut [[f64; M]],
         d: &mut [[f64; M]],
-        keep: f64,
-        push: f64,
+        chebyshev: Option<(f64, f64)>,
     ) {
         let [nx, ny, nz] = self.cells;
         let sx = ny * nz;
@@ -300,21 +426,21 @@ impl Operator {
                 } else {
                     base + (ny - 1) * nz
                 };
-                for (k, (nv, dv)) in n_row.iter_mut().zip(d_row.iter_mut()).enumerate() {
-                    let c = base + k;
-                    let zp = if k + 1 < nz { c + 1 } else { base };
-                    let zm = if k > 0 { c - 1 } else { base + nz - 1 };
-                    let [e, f, g, h, u, v] =
-                        [xp + k, xm + k, yp + k, ym + k, zp, zm].map(|n| &x[n]);
-                    let w = &self.weights[usize::from(self.open[c])];
-                    for m in 0..M {
-                        // summed as a tree: a chain of six dependent subtractions would
-                        // bound the loop by the add latency
-                        let faces = (w[0] * e[m] + w[1] * f[m]) + (w[2] * g[m] + w[3] * h[m]);
-                        let ax = w[6] * x[c][m] - (faces + (w[4] * u[m] + w[5] * v[m]));
-                        dv[m] = keep * dv[m] + push * (b[c][m] - ax);
-                        nv[m] = x[c][m] + dv[m];
+                let rows = Rows {
+                    x: &x[base..base + nz],
+                    faces: [xp, xm, yp, ym].map(|r| &x[r..r + nz]),
+                    open: &self.open[base..base + nz],
+                };
+                match chebyshev {
+                    Some((keep, push)) => {
+                        let b = &b[base..base + nz];
+                        self.row(&rows, n_row, |k, m, own, faces, nv| {
+                            let ax = own - faces;
+                            d_row[k][m] = keep * d_row[k][m] + push * (b[k][m] - ax);
+                            *nv = rows.x[k][m] + d_row[k][m];
+                        });
                     }
+                    None => self.row(&rows, n_row, |_, _, own, faces, nv| *nv = own + faces),
                 }
             }
         };
@@ -330,6 +456,41 @@ impl Operator {
                 .for_each(block);
         }
     }
+
+    /// Runs `update(k, m, w_c x_k, Σ_f w_f x_f, next_k)` over the cells k of one row: the
+    /// own and face terms of its cells, the z neighbours within the row (the row's other
+    /// end across a periodic or closed z face).
+    #[inline(always)]
+    fn row<const M: usize>(
+        &self,
+        rows: &Rows<'_, M>,
+        next: &mut [[f64; M]],
+        mut update: impl FnMut(usize, usize, f64, f64, &mut f64),
+    ) {
+        let nz = rows.x.len();
+        let [e, f, g, h] = rows.faces;
+        for (k, nv) in next.iter_mut().enumerate().take(nz) {
+            let w = &self.weights[usize::from(rows.open[k])];
+            let u = &rows.x[if k + 1 < nz { k + 1 } else { 0 }];
+            let v = &rows.x[if k > 0 { k - 1 } else { nz - 1 }];
+            let (e, f, g, h) = (&e[k], &f[k], &g[k], &h[k]);
+            for m in 0..M {
+                // summed as a tree: a chain of six dependent additions would bound the
+                // loop by the add latency
+                let faces = (w[0] * e[m] + w[1] * f[m])
+                    + (w[2] * g[m] + w[3] * h[m])
+                    + (w[4] * u[m] + w[5] * v[m]);
+                update(k, m, w[6] * rows.x[k][m], faces, &mut nv[m]);
+            }
+        }
+    }
+}
+
+/// One row of the iterate and its four x and y neighbour rows, with the row's face masks.
+struct Rows<'a, const M: usize> {
+    x: &'a [[f64; M]],
+    faces: [&'a [[f64; M]]; 4],
+    open: &'a [u8],
 }
 
 /// The neighbours of cell c = (i, j, k) through faces x+, x−, y+, y−, z+, z− (periodic
@@ -533,7 +694,7 @@ mod tests {
         let a: Vec<f64> = (0..g.len()).map(|_| rng.next()).collect();
         let b: Vec<f64> = (0..g.len()).map(|_| rng.next() - 0.5).collect();
         let (mut sa, mut sb) = (a.clone(), b.clone());
-        let mut s = Smoother::new(&g, 0.25, &blocked).unwrap();
+        let mut s = Smoother::new(&g, 0.25, &blocked, SmoothingScheme::Implicit).unwrap();
         s.smooth(&mut sa).unwrap();
         s.smooth(&mut sb).unwrap();
         let dot = |x: &[f64], y: &[f64]| x.iter().zip(y).map(|(p, q)| p * q).sum::<f64>();
@@ -560,7 +721,92 @@ mod tests {
         assert!(residual <= SMOOTH_TOLERANCE, "{residual:e}");
         assert!((f.iter().sum::<f64>() - 1.0).abs() < 1e-14);
         // a smoothing over far more cells than the grid is refused, naming the length
-        let msg = Smoother::new(&g, 10.0, &[]).err().unwrap().to_string();
+        let msg = Smoother::new(&g, 10.0, &[], SmoothingScheme::Implicit)
+            .err()
+            .unwrap()
+            .to_string();
         assert!(msg.contains("smoothing length"), "{msg}");
+    }
+
+    /// The explicit scheme: conservative, constant-preserving, blocked cells kept,
+    /// symmetric to round-off and positive (every value within the range before, the
+    /// weights being non-negative and summing to one), on the mixed grid with blocked
+    /// cells; N = ⌈(8/3) λ² Σ 1/h_a²⌉ steps by hand.
+    #[test]
+    fn explicit_smoothing_is_conservative_symmetric_and_positive() {
+        let g = mixed_grid();
+        let blocked = some_blocked(&g);
+        let length = 0.25;
+        // h = (0.1, 0.1, 0.12): (8/3)(6.25 + 6.25 + 4.34) = 44.9
+        let mut s = Smoother::new(&g, length, &blocked, SmoothingScheme::Explicit).unwrap();
+        assert_eq!(s.op.steps, 45);
+        let mut rng = Rng(13);
+        let a: Vec<f64> = (0..g.len()).map(|_| rng.next()).collect();
+        let b: Vec<f64> = (0..g.len()).map(|_| rng.next() - 0.5).collect();
+        let (mut sa, mut sb) = (a.clone(), b.clone());
+        s.smooth(&mut sa).unwrap();
+        s.smooth(&mut sb).unwrap();
+        let sum = |f: &[f64]| f.iter().sum::<f64>();
+        assert!((sum(&sa) / sum(&a) - 1.0).abs() < 1e-14);
+        let dot = |x: &[f64], y: &[f64]| x.iter().zip(y).map(|(p, q)| p * q).sum::<f64>();
+        let (ab, ba) = (dot(&sa, &b), dot(&a, &sb));
+        assert!(
+            (ab - ba).abs() < 1e-13 * ab.abs().max(ba.abs()),
+            "{ab} vs {ba}"
+        );
+        let (lo, hi) = a
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(l, h), &v| (l.min(v), h.max(v)));
+        assert!(sa.iter().all(|&v| v >= lo && v <= hi));
+        for (c, &k) in blocked.iter().enumerate() {
+            if k {
+                assert_eq!(sa[c], a[c]);
+            }
+        }
+        let mut constant = vec![0.3; g.len()];
+        s.smooth(&mut constant).unwrap();
+        assert!(constant.iter().all(|&v| (v - 0.3).abs() < 1e-13));
+        // a point source stays non-negative (the implicit solve's polynomial need not)
+        let mut f = vec![0.0; g.len()];
+        f[g.index(4, 4, 2)] = 1.0;
+        s.smooth(&mut f).unwrap();
+        assert!(f.iter().all(|&v| v >= 0.0) && (sum(&f) - 1.0).abs() < 1e-14);
+    }
+
+    /// Both schemes spread a point source by 2λ² per axis (second moment on a periodic
+    /// grid large enough for the tails: 41³ cells, λ = 1.5 h): exact for the explicit
+    /// steps (N · 2 (λ²/(N h²)) h² = 2λ²), and for the exact implicit step, here to the
+    /// solve's residual bound.
+    #[test]
+    fn both_schemes_spread_a_point_by_two_length_squared_per_axis() {
+        let n = 41;
+        let g = unit_grid(n, [true; 3]);
+        let h = 1.0 / n as f64;
+        let length = 1.5 * h;
+        for (scheme, tol) in [
+            (SmoothingScheme::Explicit, 1e-12),
+            (SmoothingScheme::Implicit, 1e-4),
+        ] {
+            let mut f = vec![0.0; g.len()];
+            let c = g.index(20, 20, 20);
+            f[c] = 1.0;
+            Smoother::new(&g, length, &[], scheme)
+                .unwrap()
+                .smooth(&mut f)
+                .unwrap();
+            for a in 0..3 {
+                let moment: f64 = (0..g.len())
+                    .map(|i| {
+                        let d = (g.ijk(i)[a] as f64 - 20.0) * h;
+                        d * d * f[i]
+                    })
+                    .sum();
+                let want = 2.0 * length * length;
+                assert!(
+                    (moment / want - 1.0).abs() < tol,
+                    "{scheme:?} axis {a}: {moment:e} against {want:e}"
+                );
+            }
+        }
     }
 }

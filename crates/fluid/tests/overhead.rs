@@ -17,6 +17,7 @@ use std::time::Instant;
 use colloidem_core::Vec3;
 use colloidem_core::flow::{CouplingView, FluidCoupling};
 use colloidem_fluid::drag::DragLaw;
+use colloidem_fluid::smoothing::SmoothingScheme;
 use coupled::{Case, body_force, build, fluid};
 
 #[test]
@@ -31,6 +32,7 @@ fn coupling_overhead_against_the_dem_step() {
         positions: vec![],
         drag: DragLaw::Gidaspow,
         smoothing_length: Some(3.0 * d),
+        smoothing_scheme: SmoothingScheme::Implicit,
         correction: true,
         every,
     };

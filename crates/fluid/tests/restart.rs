@@ -6,6 +6,7 @@ mod coupled;
 
 use colloidem_core::simulation::Simulation;
 use colloidem_fluid::drag::DragLaw;
+use colloidem_fluid::smoothing::SmoothingScheme;
 use coupled::{Case, body_force, build, fluid};
 
 /// Spheres of 10 µm in a periodic box of 6³ cells of 3 d, smoothing over a cell, the
@@ -19,6 +20,7 @@ fn suspension(drag: DragLaw, every: u64) -> Case {
         positions: vec![],
         drag,
         smoothing_length: Some(3.0 * d),
+        smoothing_scheme: SmoothingScheme::Implicit,
         correction: true,
         every,
     }

@@ -10,6 +10,7 @@ mod coupled;
 
 use colloidem_core::Vec3;
 use colloidem_fluid::drag::DragLaw;
+use colloidem_fluid::smoothing::SmoothingScheme;
 use coupled::{Case, hasimoto_factor, settle};
 
 /// A single sphere (d = 10 µm, ρ_p = 10⁴ kg/m³, Re ≈ 5e-3) in a periodic box of
@@ -22,7 +23,11 @@ use coupled::{Case, hasimoto_factor, settle};
 #[test]
 fn single_sphere_reaches_stokes_terminal_velocity() {
     let d = 10e-6;
-    for (cell_over_d, smoothing, every) in [(1.0, Some(1.0), 20), (2.4, None, 20)] {
+    for (cell_over_d, smoothing, scheme, every) in [
+        (1.0, Some(1.0), SmoothingScheme::Implicit, 20),
+        (1.0, Some(1.0), SmoothingScheme::Explicit, 20),
+        (2.4, None, SmoothingScheme::Implicit, 20),
+    ] {
         let h = cell_over_d * d;
         let mut results = Vec::new();
         for correction in [true, false] {
@@ -33,6 +38,7 @@ fn single_sphere_reaches_stokes_terminal_velocity() {
                 positions: vec![Vec3::new(7.3 * h, 8.7 * h, 8.45 * h)],
                 drag: DragLaw::Stokes,
                 smoothing_length: smoothing.map(|s| s * h),
+                smoothing_scheme: scheme,
                 correction,
                 every,
             };
@@ -40,7 +46,7 @@ fn single_sphere_reaches_stokes_terminal_velocity() {
             let expected = out.stokes * hasimoto_factor(out.volume_fraction);
             let ratio = out.velocity / expected;
             eprintln!(
-                "h = {cell_over_d} d, smoothing {smoothing:?} h, correction {correction}: U = {:.4e} m/s, \
+                "h = {cell_over_d} d, smoothing {smoothing:?} h ({scheme:?}), correction {correction}: U = {:.4e} m/s, \
                  U/U_expected = {ratio:.4} (Hasimoto factor {:.4})",
                 out.velocity,
                 hasimoto_factor(out.volume_fraction)
@@ -80,6 +86,7 @@ fn hindered(fractions: &[f64], cells: usize) -> Vec<f64> {
                 positions: vec![],
                 drag: DragLaw::Gidaspow,
                 smoothing_length: Some(h),
+                smoothing_scheme: SmoothingScheme::Implicit,
                 correction: true,
                 every: 10,
             };
@@ -120,13 +127,18 @@ fn hindered_settling_sweep() {
 /// equals the exchange the fluid received, Σ β_i (u_i − v_i) = Σ_c K_c V_c (u_c − ⟨u_p⟩_c),
 /// and the forces the DEM integrates, Σ (f_i − γ_i v_i), are exactly weight + drag +
 /// pressure-gradient force (contacts cancel pairwise). Tolerance: 1e-12 of the drag (round-off of sums over ~10³
-/// particles and cells), with and without smoothing: the smoothing is a fixed
+/// particles and cells), with and without smoothing (both schemes): the smoothing is a fixed
 /// polynomial of a symmetric operator, so it is symmetric to round-off.
 #[test]
 fn exchange_balances_the_drag_on_the_particles() {
     let d = 10e-6;
     let h = 3.0 * d;
-    for (smoothing, tol) in [(None, 1e-12), (Some(h), 1e-12)] {
+    for (smoothing, scheme) in [
+        (None, SmoothingScheme::Implicit),
+        (Some(h), SmoothingScheme::Implicit),
+        (Some(h), SmoothingScheme::Explicit),
+    ] {
+        let tol = 1e-12;
         let case = Case {
             d,
             cells: 6,
@@ -134,6 +146,7 @@ fn exchange_balances_the_drag_on_the_particles() {
             positions: vec![],
             drag: DragLaw::DiFelice,
             smoothing_length: smoothing,
+            smoothing_scheme: scheme,
             correction: true,
             every: 1,
         };
@@ -144,7 +157,7 @@ fn exchange_balances_the_drag_on_the_particles() {
         assert!(scale > 0.0);
         assert!(
             (b.exchange - b.drag).norm() <= tol * scale,
-            "smoothing {smoothing:?}: exchange {:?} drag {:?}",
+            "smoothing {smoothing:?} ({scheme:?}): exchange {:?} drag {:?}",
             b.exchange,
             b.drag
         );

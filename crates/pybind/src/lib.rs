@@ -415,6 +415,13 @@ impl PySimulation {
 
     /// Pressure drop (Pa), superficial velocity (m/s) and mean voidage of the coupled
     /// fluid as JSON, or None without one.
+    fn timings(&self) -> PyResult<String> {
+        let t = self.sim.timings();
+        let mut v = serde_json::to_value(t).map_err(|e| PyValueError::new_err(e.to_string()))?;
+        v["coupling_overhead"] = serde_json::json!(t.coupling_overhead());
+        to_json(&v)
+    }
+
     fn fluid_observables(&self) -> PyResult<Option<String>> {
         self.sim
             .fluid_observables()

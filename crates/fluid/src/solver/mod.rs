@@ -117,7 +117,7 @@ mod config;
 mod layout;
 mod momentum;
 mod multigrid;
-mod order;
+pub(crate) mod order;
 mod par;
 mod pressure;
 mod steady;

@@ -57,6 +57,19 @@ impl AxisOrder {
         self.axes.map(|a| v[a])
     }
 
+    /// The C-order index of every storage cell, in storage order.
+    pub fn c_indices(&self) -> Vec<usize> {
+        let s = self.storage_dims();
+        let st = self.strides();
+        let mut out = Vec::with_capacity(s.iter().product());
+        for t0 in 0..s[0] {
+            for t1 in 0..s[1] {
+                out.extend((0..s[2]).map(|t2| t0 * st[0] + t1 * st[1] + t2 * st[2]));
+            }
+        }
+        out
+    }
+
     /// C-order strides of the storage axes.
     fn strides(&self) -> [usize; 3] {
         let d = self.dims;
@@ -166,5 +179,7 @@ mod tests {
         let mut back = vec![0.0; n];
         o.scatter(&s, &mut back);
         assert_eq!(back, src);
+        let c: Vec<f64> = o.c_indices().iter().map(|&c| c as f64).collect();
+        assert_eq!(c, s);
     }
 }

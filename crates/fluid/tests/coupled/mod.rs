@@ -13,6 +13,7 @@ use colloidem_core::units::kelvin;
 use colloidem_fluid::Grid;
 use colloidem_fluid::coupling::{CoupledFluid, CouplingConfig};
 use colloidem_fluid::drag::DragLaw;
+use colloidem_fluid::smoothing::SmoothingScheme;
 use colloidem_fluid::solver::{FluidConfig, FluidSolver};
 use colloidem_fluid::voidage::VoidageMethod;
 
@@ -33,6 +34,7 @@ pub struct Case {
     pub positions: Vec<Vec3>,
     pub drag: DragLaw,
     pub smoothing_length: Option<f64>,
+    pub smoothing_scheme: SmoothingScheme,
     pub correction: bool,
     /// DEM steps per fluid step.
     pub every: u64,
@@ -142,6 +144,7 @@ pub fn fluid(case: &Case, f: f64, eta: f64, rho_f: f64, dt: f64) -> CoupledFluid
         voidage: VoidageMethod::Divided { markers: 29 },
         min_voidage: 0.1,
         smoothing_length: case.smoothing_length,
+        smoothing_scheme: case.smoothing_scheme,
         self_induced_correction: case.correction,
     };
     CoupledFluid::new(solver, coupling, dt, rho_f).unwrap()
