@@ -252,6 +252,18 @@ def test_filtration_keeps_the_feed_fraction_and_deletes_at_the_outlet(tmp_path: 
     assert "protocol: filtration" in run.info()
 
 
+def test_the_feed_enters_with_the_flow() -> None:
+    """Particles the filtration inserts (the prefilled channel, the refilled feed) start
+    with the fluid velocity where they are, not at rest: at the first exchange the
+    prefilled suspension moves down the channel at about the mean inlet velocity."""
+    geom = small_array("straight")
+    sim = sim_in(geom)
+    sim.run(cd.Filtration(velocity=4.5e-3, feed_fraction=0.05, duration=sim.dt, prefill=True))
+    v = sim.velocities[:, geom.flow_axis]
+    assert len(v) > 10
+    assert 0.5 * 4.5e-3 < float(np.mean(v)) < 2.5 * 4.5e-3
+
+
 @pytest.mark.parametrize("topology", cd.geometry.TOPOLOGIES)
 def test_quick_filtration_in_each_topology_deposits(tmp_path: Path, topology: str) -> None:
     geom = small_array(topology)

@@ -160,6 +160,11 @@ pub trait FluidCoupling: Send + Sync {
     /// The particles were reordered: the one at index k is the one that was at
     /// `order[k]` (what the coupling holds per particle must follow).
     fn particles_reordered(&mut self, _order: &[u32]) {}
+    /// The fluid velocity a particle at `x` (m) sees now (m/s): what particles inserted
+    /// into the flow start with.
+    fn velocity_at(&self, _x: &Vec3) -> Vec3 {
+        Vec3::zeros()
+    }
     /// Seconds spent in the parts of the exchanges (None: not measured).
     fn timings(&self) -> Option<crate::timing::CouplingTimings> {
         None
@@ -371,6 +376,10 @@ impl FluidCoupling for Flow {
     /// A prescribed field does not respond to the particles.
     fn exchange(&mut self, _view: &CouplingView<'_>, _time: f64) -> Result<()> {
         Ok(())
+    }
+
+    fn velocity_at(&self, x: &Vec3) -> Vec3 {
+        self.velocity(x)
     }
 
     /// Stokes drag and torque, explicit (no damping: a prescribed field's particles have

@@ -672,7 +672,9 @@ impl Simulation {
     /// [lo, hi] (clear of walls and of every particle, periodic images included): `count`
     /// of them, or as many as reach `volume_fraction` of the box. Centres keep a radius
     /// from the box faces, except across a periodic axis the box spans. Uses the run's seeded
-    /// generator (part of the checkpoint). Fails after `max_attempts` rejected draws.
+    /// generator (part of the checkpoint). Fails after `max_attempts` rejected draws. The
+    /// new particles move with the fluid where they are (a feed enters with its flow; at
+    /// rest without a fluid).
     pub fn insert_random(
         &mut self,
         species: usize,
@@ -745,7 +747,11 @@ impl Simulation {
                 new.push(x);
             }
         }
-        self.add_particles(species, &new, None)
+        let v: Vec<Vec3> = match &self.fluid {
+            Some(f) => new.iter().map(|x| f.velocity_at(x)).collect(),
+            None => vec![Vec3::zeros(); new.len()],
+        };
+        self.add_particles(species, &new, Some(&v))
     }
 
     /// Deletes the particles whose centre lies in the box [lo, hi] (an outlet region);

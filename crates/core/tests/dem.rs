@@ -716,7 +716,27 @@ fn random_insertion_in_periodic_box() {
             );
         }
     }
-    assert_eq!(x, place(cfg));
+    assert_eq!(x, place(cfg.clone()));
+    // in a flow, the inserted particles move with it (a feed enters with its flow)
+    let mut flowing = cfg;
+    flowing.flow = Some(colloidem_core::flow::Flow::Uniform {
+        velocity: Vec3::new(4.5e-3, 0.0, -1e-3),
+    });
+    let mut sim = Simulation::new(flowing).unwrap();
+    sim.insert_random(
+        0,
+        Vec3::zeros(),
+        Vec3::new(50e-6, 50e-6, 50e-6),
+        InsertionTarget::Count(20),
+        10_000,
+    )
+    .unwrap();
+    assert!(
+        sim.particles()
+            .v
+            .iter()
+            .all(|v| *v == Vec3::new(4.5e-3, 0.0, -1e-3))
+    );
 }
 
 #[test]
