@@ -152,20 +152,20 @@ pub(crate) fn gradient_op(
     });
 }
 
-/// Pressure gradient ∂p/∂x_a on face f of axis a (Pa/m), None on fixed faces.
+/// Pressure gradient ∂p/∂x_a on the face at `q` (face-grid coordinates) of axis a
+/// (Pa/m), None on fixed faces.
 #[inline]
 pub(crate) fn face_gradient(
     lay: &Layout,
     a: usize,
-    f: usize,
+    q: [usize; 3],
     unknown: &[bool],
     p: &[f64],
     pbc: &[f64; 6],
 ) -> Option<f64> {
-    if !unknown[f] {
+    if !unknown[lay.face(a, q)] {
         return None;
     }
-    let q = lay.face_coords(a, f);
     let (lo, hi) = lay.face_cells(a, q);
     let plo = lo.map_or(pbc[Face::new(a, false).index()], |c| p[c]);
     let phi = hi.map_or(pbc[Face::new(a, true).index()], |c| p[c]);
