@@ -100,6 +100,46 @@ def test_coupling_options_reach_the_engine() -> None:
         cd.Coupling(every=0).to_config()
 
 
+def test_smoothing_schemes_reach_the_engine_and_keep_the_settling() -> None:
+    """Both smoothing schemes run the coupled box; the explicit one is stored in the
+    configuration and read back; an unknown scheme is refused naming the parameter."""
+    z = {}
+    for scheme in ("implicit", "explicit"):
+        sim = coupled(smoothing_length=H, smoothing_scheme=scheme)
+        assert sim.config["fluid"]["coupling"]["smoothing_scheme"] == scheme
+        sim.step(200)
+        z[scheme] = sim.positions[:, 2].copy()
+    # the two spheres settle the same way to within the kernels' difference
+    start = np.array([4.2 * H, 3.1 * H])
+    drop = {k: start - v for k, v in z.items()}
+    assert np.all(drop["implicit"] > 0)
+    assert np.allclose(drop["explicit"], drop["implicit"], rtol=0.05)
+    with pytest.raises(ValueError, match="smoothing_scheme"):
+        cd.Coupling(smoothing_length=H, smoothing_scheme="spectral").to_config()
+
+
+def test_timings_break_the_step_down() -> None:
+    """`sim.timings`: the parts are non-negative, within the total, and the coupling's
+    overhead is a ratio to the pair loop (None without a solved fluid)."""
+    sim = coupled()
+    sim.step(100)
+    t = sim.timings
+    assert t["steps"] == 100 and t["total"] > 0
+    assert 0 <= t["pairs"] + t["exchange"] + t["fluid_forces"] + t["neighbors"] <= t["total"]
+    c = t["coupling"]
+    assert c["exchanges"] == 5  # every = 20
+    assert 0 <= c["fluid_solve"] <= t["exchange"]
+    assert t["coupling_overhead"] is None or t["coupling_overhead"] >= 0
+    bare = cd.Simulation(
+        medium=cd.Water(celsius=20, salt_molar=0.1),
+        species=[cd.Species("s", diameter=D, material=cd.materials.get("aps"))],
+        domain=cd.Domain(lo=(0, 0, 0), hi=(1e-4, 1e-4, 1e-4)),
+        dt=1e-9,
+    )
+    bare.step(3)
+    assert bare.timings["coupling"] is None and bare.timings["coupling_overhead"] is None
+
+
 def too_large_for_the_cells() -> cd.Simulation:
     """A sphere of d = 2 h: its self-induced velocity β g exceeds the valid 0.8."""
     water = cd.Water(celsius=20, salt_molar=0.1)

@@ -972,7 +972,13 @@ impl Simulation {
         out
     }
 
-    fn compute_forces(&mut self) -> Result<()> {
+    /// The forces at the current positions; with `exchange`, also the fluid exchange when
+    /// the step is one of the coupling's. The forces a `step` call first recomputes after
+    /// an insertion, deletion or restart are computed without it: the exchange of step
+    /// k belongs to step k's own force evaluation (after its drift), so an insertion at
+    /// an exchange step does not step the fluid twice, and a restarted run exchanges at
+    /// the same steps as the uninterrupted one.
+    fn compute_forces(&mut self, exchange: bool) -> Result<()> {
         let mut t = std::time::Instant::now();
         if self
             .neighbors
@@ -1008,7 +1014,7 @@ impl Simulation {
                 dt: self.config.dt,
                 viscosity: self.water.viscosity,
             };
-            if self.steps % fluid.interval().max(1) == 0 {
+            if exchange && self.steps % fluid.interval().max(1) == 0 {
                 fluid.exchange(&view, self.time)?;
                 t = lap(t, &mut self.timings.exchange);
             }
@@ -1047,7 +1053,7 @@ impl Simulation {
     fn step_untimed(&mut self, n: u64) -> Result<()> {
         let dt = self.config.dt;
         if !self.forces_valid {
-            self.compute_forces()?;
+            self.compute_forces(false)?;
             self.forces_valid = true;
         }
         let domain = self.config.domain;
@@ -1062,7 +1068,7 @@ impl Simulation {
             if self.steps % SORT_EVERY == 0 && self.particles.len() >= SORT_MIN_PARTICLES {
                 self.sort_for_locality()?;
             }
-            self.compute_forces()?;
+            self.compute_forces(true)?;
             let finite = if implicit {
                 self.lubricated_half_kick(dt);
                 integrate::is_finite(&self.particles)
