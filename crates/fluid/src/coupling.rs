@@ -629,13 +629,11 @@ impl FluidCoupling for CoupledFluid {
                 .enumerate()
                 .for_each(block);
         } else {
-            held.chunks_mut(chunk)
-                .zip(linear.chunks_mut(chunk))
-                .zip(force.chunks_mut(chunk))
-                .zip(torque.chunks_mut(chunk))
-                .zip(damping.chunks_mut(chunk))
-                .enumerate()
-                .for_each(block);
+            // one block: on this thread (no hand-off to the pool for a few particles)
+            block((
+                0,
+                ((((&mut held[..], &mut linear[..]), force), torque), damping),
+            ));
         }
         self.held = held;
         self.linear = linear;
