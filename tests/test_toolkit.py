@@ -252,6 +252,19 @@ def test_filtration_keeps_the_feed_fraction_and_deletes_at_the_outlet(tmp_path: 
     assert "protocol: filtration" in run.info()
 
 
+def test_the_studies_interval_follows_the_flow_and_the_schedule() -> None:
+    # 0.1 of a 5 µm cell at 4.5 mm/s is 1.11e-4 s: 2222 steps of 5e-8 s
+    assert studies.coupling_every(5e-8, 5e-6, 4.5e-3) == int(0.1 * 5e-6 / 4.5e-3 / 5e-8)
+    # a ramp of 0.5 ms gets 20 fluid steps: 25 µs = 500 steps
+    assert studies.coupling_every(5e-8, 5e-6, 4.5e-3, changes=0.5e-3) == 500
+    assert studies.coupling_every(1.0, 5e-6, 4.5e-3) == 1  # at least every step
+    for bad in ({"speed": 0.0}, {"speed": float("nan")}):
+        with pytest.raises(ValueError, match="speed"):
+            studies.coupling_every(5e-8, 5e-6, **bad)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="changes"):
+        studies.coupling_every(5e-8, 5e-6, 4.5e-3, changes=-1.0)
+
+
 def test_the_feed_enters_with_the_flow() -> None:
     """Particles the filtration inserts (the prefilled channel, the refilled feed) start
     with the fluid velocity where they are, not at rest: at the first exchange the

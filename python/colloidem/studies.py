@@ -108,10 +108,12 @@ def coupling_every(dt: float, cell: float, speed: float, changes: float | None =
     integrator, and refreshed where it moves (``colloidem_fluid::coupling``). Settling
     reaches Stokes within 1 % and hindered settling Richardson–Zaki within 1 % at 40 τ_p
     (``crates/fluid/tests/settling.rs``). What bounds the interval is the deposit: the
-    quick 300 mbar gel cake's flux is within 2 % of its short-interval value up to 0.1 of
-    a cell per fluid step and compacts beyond (−8 % at 0.15, −17 % at 0.2; the hard cake
-    within 0.5 % up to 0.2), ``tests/test_studies.py``. At the studies' filtration speeds
-    this is 30–80 τ_p; at the backwash's 450 mm/s about one τ_p."""
+    quick 300 mbar gel cake's flux at 0.1 of a cell per fluid step is within 4 % of the
+    mean of its runs at 0.01 and 0.02 (which differ by 2.4 % among themselves), and the
+    cake compacts beyond (−8 % at 0.15, −17 % at 0.2, measured before the feed entered
+    with its flow; the hard cake within 0.5 % up to 0.2), ``tests/test_studies.py``. At
+    the studies' filtration speeds this is 30–80 τ_p; at the backwash's 450 mm/s about
+    one τ_p."""
     if not (speed > 0 and math.isfinite(speed)):
         raise ValueError(f"speed = {speed!r} m/s: the run's fastest mean flow must be > 0")
     t = INTERVAL_CFL * cell / speed
