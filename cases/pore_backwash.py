@@ -15,14 +15,21 @@ is recorded as ``{"failed": diagnostic}``, the means are over the states that di
 
 from __future__ import annotations
 
-import itertools
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 import colloidem as cd
-from colloidem.studies import attempt, coupling, output, polystyrene, stable_dt, write_summary
+from colloidem.studies import (
+    attempt,
+    coupling,
+    output,
+    polystyrene,
+    shortest_change,
+    stable_dt,
+    write_summary,
+)
 from colloidem.sweep import Parameter
 
 PARAMETERS = {
@@ -120,7 +127,7 @@ def backwash(state: Path, out: Path, scales: tuple[float, float], quick: bool) -
             dt,
             5e-6,
             speed=max(u for _, u in schedule),
-            changes=time_scale * min(b[0] - a[0] for a, b in itertools.pairwise(schedule)),
+            changes=shortest_change(schedule, time_scale),
         ),
         interactions=_interactions(*scales),
     )

@@ -19,7 +19,6 @@ filtrations, steps (hard cake only) compressed 50× in time and to a third in pr
 
 from __future__ import annotations
 
-import itertools
 from pathlib import Path
 from typing import Any
 
@@ -32,6 +31,7 @@ from colloidem.studies import (
     coupling,
     output,
     polystyrene,
+    shortest_change,
     stable_dt,
     write_summary,
 )
@@ -151,11 +151,7 @@ def run_one(
     # the clean membrane's flux at the run's highest pressure: the fastest mean flow
     speed = highest / (water.viscosity * R_M)
     # the shortest ramp or hold of the pressure steps
-    changes = (
-        time_scale * min(b[0] - a[0] for a, b in itertools.pairwise(schedule))
-        if steps is not None
-        else None
-    )
+    changes = shortest_change(schedule, time_scale) if steps is not None else None
     sim = build(stable_dt(build, speed=max(10 * speed, 0.05)))
     duration = min(p["duration"], QUICK_DURATION) if quick else p["duration"]
     name = f"{kind}{'' if kind == 'hard' else f'_{shell_young / 1e3:g}kPa'}_{tmp / MBAR:g}mbar"

@@ -258,6 +258,9 @@ def test_the_studies_interval_follows_the_flow_and_the_schedule() -> None:
     # a ramp of 0.5 ms gets 20 fluid steps: 25 µs = 500 steps
     assert studies.coupling_every(5e-8, 5e-6, 4.5e-3, changes=0.5e-3) == 500
     assert studies.coupling_every(1.0, 5e-6, 4.5e-3) == 1  # at least every step
+    # the backwash schedule's ramps are 0.5 ms; compressed 20× for the quick size
+    assert studies.shortest_change(cd.Backwash.STUDY_STEPS) == pytest.approx(0.5e-3)
+    assert studies.shortest_change(cd.Backwash.STUDY_STEPS, 0.05) == pytest.approx(25e-6)
     for bad in ({"speed": 0.0}, {"speed": float("nan")}):
         with pytest.raises(ValueError, match="speed"):
             studies.coupling_every(5e-8, 5e-6, **bad)  # type: ignore[arg-type]

@@ -14,10 +14,11 @@ cross-section, clipped to the throat's width).
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from contextvars import ContextVar
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -122,6 +123,12 @@ def coupling_every(dt: float, cell: float, speed: float, changes: float | None =
             raise ValueError(f"changes = {changes!r} s: the shortest schedule change must be > 0")
         t = min(t, changes / STEPS_PER_SCHEDULE_CHANGE)
     return max(1, int(t / dt))
+
+
+def shortest_change(schedule: Sequence[tuple[float, float]], time_scale: float = 1.0) -> float:
+    """The shortest ramp or hold (s) of a schedule [(t s, value)], times ``time_scale``:
+    the ``changes`` of :func:`coupling_every`."""
+    return time_scale * min(b[0] - a[0] for a, b in itertools.pairwise(schedule))
 
 
 def coupling(

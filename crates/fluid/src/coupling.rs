@@ -177,30 +177,10 @@ impl Held {
     }
 }
 
-/// What the forces of every step read of a particle's held drag: where it was evaluated
-/// and its linear form F₀ − γ v ([`Held::linear`]), kept beside the held drag so that
-/// the step touches 56 bytes per particle.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-struct Linear {
-    x: Vec3,
-    f0: Vec3,
-    gamma: f64,
-}
-
-impl Linear {
-    fn of(h: &Held) -> Self {
-        let (f0, gamma) = h.linear();
-        Self { x: h.x, f0, gamma }
-    }
-}
-
-/// A block of the per-particle arrays of [`CoupledFluid::add_forces`]: held drag, its
-/// linear form, force, torque and damping.
+/// A block of the per-particle arrays of [`CoupledFluid::add_forces`]: held drag, force,
+/// torque and damping.
 type HeldBlock<'a> = (
-    (
-        ((&'a mut [Held], &'a mut [Linear]), &'a mut [Vec3]),
-        &'a mut [Vec3],
-    ),
+    ((&'a mut [Held], &'a mut [Vec3]), &'a mut [Vec3]),
     &'a mut [f64],
 );
 
@@ -263,8 +243,6 @@ pub struct CoupledFluid {
     beta: Vec<f64>,
     /// The drag held for each particle index (empty after insertion or deletion).
     held: Vec<Held>,
-    /// The linear form of each held drag.
-    linear: Vec<Linear>,
     /// Squared reach of the held drag, m².
     reach2: f64,
     scratch_beta_v: Vec<Vec3>,
@@ -333,7 +311,6 @@ impl CoupledFluid {
             k_raw: vec![0.0; n],
             beta: Vec::new(),
             held: Vec::new(),
-            linear: Vec::new(),
             reach2: {
                 let h = grid.spacing();
                 (HELD_REACH * h.x.min(h.y).min(h.z)).powi(2)
@@ -560,7 +537,6 @@ impl FluidCoupling for CoupledFluid {
                 self.held_with(view, i, &st, self.beta[i], view.v[i])
             })
             .collect();
-        self.linear = self.held.iter().map(Linear::of).collect();
         // summed in particle order: the same for any thread count
         let (mut drag, mut pressure_force) = (Vec3::zeros(), Vec3::zeros());
         for (h, v) in self.held.iter().zip(view.v) {
@@ -592,37 +568,30 @@ impl FluidCoupling for CoupledFluid {
         torque: &mut [Vec3],
         damping: &mut [f64],
     ) {
-        let (mut held, mut linear) = (
-            std::mem::take(&mut self.held),
-            std::mem::take(&mut self.linear),
-        );
+        let mut held = std::mem::take(&mut self.held);
         let n = view.x.len();
-        let fresh = held.len() != n || linear.len() != n;
+        let fresh = held.len() != n;
         if fresh {
             held.clear();
             held.resize(n, Held::default());
-            linear.clear();
-            linear.resize(n, Linear::default());
         }
         let this = &*self;
         let eta8pi = 8.0 * PI * view.viscosity;
         let chunk = PARTICLES_PER_TASK;
-        let block = |(k, ((((hs, ls), fs), ts), gs)): (usize, HeldBlock<'_>)| {
-            let each = hs.iter_mut().zip(ls).zip(fs).zip(ts).zip(gs);
-            for (j, ((((h, l), f), t), g)) in each.enumerate() {
+        let block = |(k, (((hs, fs), ts), gs)): (usize, HeldBlock<'_>)| {
+            for (j, (((h, f), t), g)) in hs.iter_mut().zip(fs).zip(ts).zip(gs).enumerate() {
                 let i = k * chunk + j;
-                if fresh || (l.x - view.x[i]).norm_squared() > this.reach2 {
+                if fresh || (h.x - view.x[i]).norm_squared() > this.reach2 {
                     *h = this.held_at(view, i, if fresh { view.v[i] } else { h.v0 });
-                    *l = Linear::of(h);
                 }
-                *f += l.f0;
-                *g += l.gamma;
+                let (f0, gamma) = h.linear();
+                *f += f0;
+                *g += gamma;
                 *t -= eta8pi * view.hydrodynamic_radius[i].powi(3) * view.w[i];
             }
         };
         if n > chunk {
             held.par_chunks_mut(chunk)
-                .zip(linear.par_chunks_mut(chunk))
                 .zip(force.par_chunks_mut(chunk))
                 .zip(torque.par_chunks_mut(chunk))
                 .zip(damping.par_chunks_mut(chunk))
@@ -630,13 +599,9 @@ impl FluidCoupling for CoupledFluid {
                 .for_each(block);
         } else {
             // one block: on this thread (no hand-off to the pool for a few particles)
-            block((
-                0,
-                ((((&mut held[..], &mut linear[..]), force), torque), damping),
-            ));
+            block((0, (((&mut held[..], force), torque), damping)));
         }
         self.held = held;
-        self.linear = linear;
     }
 
     fn interval(&self) -> u64 {
@@ -715,20 +680,17 @@ impl FluidCoupling for CoupledFluid {
                 .collect(),
             Err(_) => Vec::new(),
         };
-        self.linear = self.held.iter().map(Linear::of).collect();
         self.hold_fluid_fields()
     }
 
     fn particles_changed(&mut self) {
         self.particles_changed = true;
         self.held.clear();
-        self.linear.clear();
     }
 
     fn particles_reordered(&mut self, order: &[u32]) {
         if self.held.len() == order.len() {
             self.held = order.iter().map(|&k| self.held[k as usize]).collect();
-            self.linear = self.held.iter().map(Linear::of).collect();
         }
     }
 

@@ -331,30 +331,14 @@ impl Operator {
             return Ok(());
         }
         s.resize(field.len());
-        match &self.c_index {
-            None => {
-                for (b, f) in s.b.iter_mut().zip(field.iter()) {
-                    *b = load(f);
-                }
-            }
-            Some(c) => {
-                for (b, &c) in s.b.iter_mut().zip(c) {
-                    *b = load(&field[c]);
-                }
-            }
+        // the caller's index of stored cell t
+        let at = |t: usize| self.c_index.as_ref().map_or(t, |c| c[t]);
+        for (t, b) in s.b.iter_mut().enumerate() {
+            *b = load(&field[at(t)]);
         }
         self.solve(s);
-        match &self.c_index {
-            None => {
-                for (f, x) in field.iter_mut().zip(&s.x) {
-                    *f = store(x);
-                }
-            }
-            Some(c) => {
-                for (x, &c) in s.x.iter().zip(c) {
-                    field[c] = store(x);
-                }
-            }
+        for (t, x) in s.x.iter().enumerate() {
+            field[at(t)] = store(x);
         }
         Ok(())
     }

@@ -413,8 +413,8 @@ impl PySimulation {
         self.sim.delete_ids(&ids)
     }
 
-    /// Pressure drop (Pa), superficial velocity (m/s) and mean voidage of the coupled
-    /// fluid as JSON, or None without one.
+    /// Where the steps' time went (s, `colloidem_core::timing::StepTimings`) as JSON,
+    /// with the coupling's overhead over the pair loop (None without a solved fluid).
     fn timings(&self) -> PyResult<String> {
         let t = self.sim.timings();
         let mut v = serde_json::to_value(t).map_err(|e| PyValueError::new_err(e.to_string()))?;
@@ -422,6 +422,8 @@ impl PySimulation {
         to_json(&v)
     }
 
+    /// Pressure drop (Pa), superficial velocity (m/s) and mean voidage of the coupled
+    /// fluid as JSON, or None without one.
     fn fluid_observables(&self) -> PyResult<Option<String>> {
         self.sim
             .fluid_observables()

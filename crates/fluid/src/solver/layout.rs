@@ -217,17 +217,24 @@ impl Layout {
         }
     }
 
-    /// Lower and upper face (of axis `a`) of cell `c`.
+    /// Face-grid coordinates of the upper face (of axis `a`) of cell `c` (its lower
+    /// face has the cell's own coordinates); on a periodic axis the last cell's upper
+    /// face is the first one's lower face.
     #[inline]
-    pub fn cell_faces(&self, a: usize, c: [usize; 3]) -> (usize, usize) {
-        let lo = self.face(a, c);
+    pub fn upper_face(&self, a: usize, c: [usize; 3]) -> [usize; 3] {
         let mut q = c;
         q[a] = if self.periodic[a] {
             (c[a] + 1) % self.n[a]
         } else {
             c[a] + 1
         };
-        (lo, self.face(a, q))
+        q
+    }
+
+    /// Lower and upper face (of axis `a`) of cell `c`.
+    #[inline]
+    pub fn cell_faces(&self, a: usize, c: [usize; 3]) -> (usize, usize) {
+        (self.face(a, c), self.face(a, self.upper_face(a, c)))
     }
 
     /// The faces of axis `a` of the cells of row (i, j, ·).

@@ -960,44 +960,26 @@ impl FluidSolver {
         out
     }
 
-    /// [`FluidSolver::pressure_gradient`] into a caller's buffer (no allocation). The
-    /// cells are walked in order with their coordinates carried along (no index
-    /// division per face).
+    /// [`FluidSolver::pressure_gradient`] into a caller's buffer (no allocation), the
+    /// cells walked with their coordinates ([`par::for_box`]: no index division per face).
     pub fn pressure_gradient_into(&self, out: &mut [Vec3]) {
         let lay = &self.lay;
-        let n = lay.n;
-        for_chunks(out, 4096, |s, o| {
-            let mut cc = lay.cell_coords(s);
-            for (off, g) in o.iter_mut().enumerate() {
-                *g = Vec3::zeros();
-                if !self.solid[s + off] {
-                    for a in 0..3 {
-                        let mut up = cc;
-                        up[a] = if lay.periodic[a] {
-                            (cc[a] + 1) % n[a]
-                        } else {
-                            cc[a] + 1
-                        };
-                        let (u, p, pbc) = (&self.unknown[a], &self.p, &self.pbc);
-                        g[a] = match (
-                            pressure::face_gradient(lay, a, cc, u, p, pbc),
-                            pressure::face_gradient(lay, a, up, u, p, pbc),
-                        ) {
-                            (Some(x), Some(y)) => 0.5 * (x + y),
-                            (Some(x), None) | (None, Some(x)) => x,
-                            (None, None) => 0.0,
-                        };
-                    }
-                }
-                cc[2] += 1;
-                if cc[2] == n[2] {
-                    cc[2] = 0;
-                    cc[1] += 1;
-                    if cc[1] == n[1] {
-                        cc[1] = 0;
-                        cc[0] += 1;
-                    }
-                }
+        let (p, pbc) = (&self.p, &self.pbc);
+        par::for_box(lay.n, out, |cc, c, g| {
+            *g = Vec3::zeros();
+            if self.solid[c] {
+                return;
+            }
+            for a in 0..3 {
+                let u = &self.unknown[a];
+                g[a] = match (
+                    pressure::face_gradient(lay, a, cc, u, p, pbc),
+                    pressure::face_gradient(lay, a, lay.upper_face(a, cc), u, p, pbc),
+                ) {
+                    (Some(x), Some(y)) => 0.5 * (x + y),
+                    (Some(x), None) | (None, Some(x)) => x,
+                    (None, None) => 0.0,
+                };
             }
         });
     }
