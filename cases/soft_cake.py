@@ -159,9 +159,12 @@ def run_one(
     filt = cd.Filtration(
         pressure=tmp, feed_fraction=p["feed_fraction"], duration=duration, prefill=True
     )
-    sim.run(filt, output=output(out / f"{name}.h5", every=duration / 10))
-    result = _cake_state(sim, geom, out / f"{name}.h5")
-    result["file"] = str(out / f"{name}.h5")
+    # a steps run's filtration has its own file: its step follows the schedule's highest
+    # pressure, so it is not the plain filtration at its starting pressure
+    first = out / (f"{name}.h5" if steps is None else f"{name}_{steps}_filtration.h5")
+    sim.run(filt, output=output(first, every=duration / 10))
+    result = _cake_state(sim, geom, first)
+    result["file"] = str(first)
     if steps is not None:
         ps = cd.PressureSteps([(t, scale * p) for t, p in schedule], time_scale=time_scale)
         h5 = out / f"{name}_{steps}_steps.h5"

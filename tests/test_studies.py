@@ -128,3 +128,7 @@ def test_soft_cake_quick(tmp_path: Path) -> None:
     assert soft["solid_fraction"] > hard300["solid_fraction"]
     assert soft["cake_resistance"] > 1.1 * hard300["cake_resistance"]
     assert set(s["hard dense steps"]) >= {"before", "after"}
+    # a steps run's filtration steps by the schedule's highest pressure: it has its own
+    # file and leaves the plain filtration at its starting pressure as it was
+    plain, first = hard["10 mbar"]["file"], s["hard loose steps"]["before"]["file"]
+    assert plain != first and Path(plain).exists() and Path(first).exists()
