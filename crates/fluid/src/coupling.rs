@@ -89,10 +89,16 @@ pub const HELD_REACH: f64 = 0.01;
 
 /// The drag on one particle held from the exchange: where it was, its drag coefficient,
 /// the fluid velocity it sees, its pressure-gradient force and how that force responds
-/// to the particle's velocity.
+/// to the particle's velocity; with the linear form F₀ − γ v the DEM step reads, made
+/// once by [`Held::new`] (the fields first, the ones every step reads).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C)]
 struct Held {
     x: Vec3,
+    /// F₀ = β u_seen − V_p ∇p_n + R v₀ (N).
+    force0: Vec3,
+    /// γ = β + R (N s/m).
+    gamma: f64,
     /// β (N s/m).
     beta: f64,
     /// u_seen at x (m/s).
@@ -107,8 +113,24 @@ struct Held {
 }
 
 impl Held {
-    /// Values per particle in the checkpoint.
+    /// Values per particle in the checkpoint (the linear form is made from them).
     const LEN: usize = 14;
+
+    /// The held drag at `x` with coefficient `beta`, seen velocity `u_seen`, pressure
+    /// force `pressure`, response `response` and velocity at the exchange `v0`, and its
+    /// linear form F(v) = F₀ − γ v: γ = β + R, F₀ = β u_seen − V_p ∇p_n + R v₀.
+    fn new(x: Vec3, beta: f64, u_seen: Vec3, pressure: Vec3, response: f64, v0: Vec3) -> Self {
+        Self {
+            x,
+            force0: beta * u_seen + pressure + response * v0,
+            gamma: beta + response,
+            beta,
+            u_seen,
+            pressure,
+            response,
+            v0,
+        }
+    }
 
     /// The drag at the exchange's fields, β (u_seen − v) (N).
     fn drag(&self, v: &Vec3) -> Vec3 {
@@ -136,15 +158,6 @@ impl Held {
         beta * c + r * (1.0 + c)
     }
 
-    /// The force as F₀ − γ v (N, kg/s): γ = β + R, F₀ = β u_seen − V_p ∇p_n + R v₀.
-    fn linear(&self) -> (Vec3, f64) {
-        let gamma = self.beta + self.response;
-        (
-            self.beta * self.u_seen + self.pressure + self.response * self.v0,
-            gamma,
-        )
-    }
-
     fn to_values(self) -> [f64; Self::LEN] {
         let (x, u, p, w) = (self.x, self.u_seen, self.pressure, self.v0);
         [
@@ -166,14 +179,14 @@ impl Held {
     }
 
     fn from_values(v: &[f64]) -> Self {
-        Self {
-            x: Vec3::new(v[0], v[1], v[2]),
-            beta: v[3],
-            u_seen: Vec3::new(v[4], v[5], v[6]),
-            pressure: Vec3::new(v[7], v[8], v[9]),
-            response: v[10],
-            v0: Vec3::new(v[11], v[12], v[13]),
-        }
+        Self::new(
+            Vec3::new(v[0], v[1], v[2]),
+            v[3],
+            Vec3::new(v[4], v[5], v[6]),
+            Vec3::new(v[7], v[8], v[9]),
+            v[10],
+            Vec3::new(v[11], v[12], v[13]),
+        )
     }
 }
 
@@ -419,14 +432,14 @@ impl CoupledFluid {
             st.interpolate(&self.exchange),
             self.voidage_at(st),
         );
-        Held {
-            x: view.x[i],
+        Held::new(
+            view.x[i],
             beta,
-            u_seen: st.interpolate_vec(&self.u_seen),
-            pressure: pressure_gradient_force(volume, &grad_p),
+            st.interpolate_vec(&self.u_seen),
+            pressure_gradient_force(volume, &grad_p),
             response,
             v0,
-        }
+        )
     }
 
     /// Deposits `self.beta` (and β u_p) into K (kg m⁻³ s⁻¹, into `self.exchange`) and the
@@ -440,8 +453,7 @@ impl CoupledFluid {
         deposit_vec(grid, view.x, &self.scratch_beta_v, &mut self.momentum);
         if let Some(s) = &mut self.smoother {
             // conservative: Σ β and Σ β u_p are unchanged
-            s.smooth(&mut self.exchange)?;
-            s.smooth_vec(&mut self.momentum)?;
+            s.smooth_with_vec(&mut self.exchange, &mut self.momentum)?;
         }
         let v_cell = grid.cell_volume();
         for c in 0..grid.len() {
@@ -553,7 +565,7 @@ impl FluidCoupling for CoupledFluid {
         Ok(())
     }
 
-    /// F₀ into `force` and γ into `damping` ([`Held::linear`]); the rotational Stokes
+    /// F₀ into `force` and γ into `damping` ([`Held::new`]); the rotational Stokes
     /// torque −8πηa³ω explicitly (its relaxation time, m/(20πηa), is far above the step).
     ///
     /// A particle that left the reach of its held drag gets the drag at its current
@@ -584,10 +596,10 @@ impl FluidCoupling for CoupledFluid {
                 if fresh || (h.x - view.x[i]).norm_squared() > this.reach2 {
                     *h = this.held_at(view, i, if fresh { view.v[i] } else { h.v0 });
                 }
-                let (f0, gamma) = h.linear();
-                *f += f0;
-                *g += gamma;
-                *t -= eta8pi * view.hydrodynamic_radius[i].powi(3) * view.w[i];
+                *f += h.force0;
+                *g += h.gamma;
+                let a = view.hydrodynamic_radius[i];
+                *t -= (eta8pi * a * a * a) * view.w[i];
             }
         };
         if n > chunk {
@@ -973,7 +985,8 @@ mod tests {
         assert_eq!(moved[0], at_exchange[0]);
         assert!((moved[1] - at_exchange[1]).norm() > 1e-3 * at_exchange[1].norm());
         let fresh = |c: &CoupledFluid, x: &[Vec3], i: usize| {
-            let (f0, gamma) = c.held_at(&view_of(x, &v, &rest), i, v[i]).linear();
+            let h = c.held_at(&view_of(x, &v, &rest), i, v[i]);
+            let (f0, gamma) = (h.force0, h.gamma);
             f0 - gamma * v[i]
         };
         assert_eq!(moved[1], fresh(&c, &x, 1));

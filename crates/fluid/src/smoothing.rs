@@ -33,8 +33,8 @@
 //! Each step is one pass over the cells (residual, step and update fused, the iterate
 //! double-buffered). [`Smoother`] precomputes the operator (one byte per cell: which of
 //! its six faces are open), keeps its buffers (no allocation per solve) and smooths the
-//! three components of a vector field in lockstep; [`smooth`] and [`smooth_vec`] are
-//! the one-off forms.
+//! components of a vector field, or of a scalar and a vector field, in lockstep;
+//! [`smooth`] and [`smooth_vec`] are the one-off forms.
 
 use colloidem_core::Vec3;
 use colloidem_core::error::{Check, Error, Result};
@@ -112,6 +112,7 @@ pub struct Smoother {
     op: Operator,
     scalar: Scratch<1>,
     vector: Scratch<3>,
+    four: Scratch<4>,
 }
 
 /// The precomputed operator and its Chebyshev schedule.
@@ -295,50 +296,95 @@ impl Smoother {
             },
             scalar: Scratch::new(),
             vector: Scratch::new(),
+            four: Scratch::new(),
         })
     }
 
     /// Smooths the cell field `field` in place.
     pub fn smooth(&mut self, field: &mut [f64]) -> Result<()> {
-        self.op
-            .smooth_field(&mut self.scalar, field, |f| [*f], |x| x[0])
+        self.op.smooth_cells(&mut self.scalar, field)
     }
 
     /// Smooths the vector cell field `field` in place, the components in lockstep.
     pub fn smooth_vec(&mut self, field: &mut [Vec3]) -> Result<()> {
-        self.op.smooth_field(
-            &mut self.vector,
-            field,
-            |f| [f.x, f.y, f.z],
-            |x| Vec3::new(x[0], x[1], x[2]),
-        )
+        self.op.smooth_cells(&mut self.vector, field)
+    }
+
+    /// Smooths a scalar and a vector cell field in place, the four components in
+    /// lockstep (one pass over the cells per step for both).
+    pub fn smooth_with_vec(&mut self, scalar: &mut [f64], field: &mut [Vec3]) -> Result<()> {
+        self.op.smooth_cells(&mut self.four, &mut (scalar, field))
+    }
+}
+
+/// `M` cell fields smoothed in lockstep, read and written per cell.
+trait CellFields<const M: usize> {
+    /// Cells of each field (all the same length).
+    fn cells(&self) -> Result<usize>;
+    fn load(&self, c: usize) -> [f64; M];
+    fn store(&mut self, c: usize, x: &[f64; M]);
+}
+
+impl CellFields<1> for [f64] {
+    fn cells(&self) -> Result<usize> {
+        Ok(self.len())
+    }
+    fn load(&self, c: usize) -> [f64; 1] {
+        [self[c]]
+    }
+    fn store(&mut self, c: usize, x: &[f64; 1]) {
+        self[c] = x[0];
+    }
+}
+
+impl CellFields<3> for [Vec3] {
+    fn cells(&self) -> Result<usize> {
+        Ok(self.len())
+    }
+    fn load(&self, c: usize) -> [f64; 3] {
+        self[c].into()
+    }
+    fn store(&mut self, c: usize, x: &[f64; 3]) {
+        self[c] = Vec3::from(*x);
+    }
+}
+
+impl CellFields<4> for (&mut [f64], &mut [Vec3]) {
+    fn cells(&self) -> Result<usize> {
+        check_cells(self.0.len(), self.1.len(), "smoothed vector field")?;
+        Ok(self.0.len())
+    }
+    fn load(&self, c: usize) -> [f64; 4] {
+        let v = &self.1[c];
+        [self.0[c], v.x, v.y, v.z]
+    }
+    fn store(&mut self, c: usize, x: &[f64; 4]) {
+        self.0[c] = x[0];
+        self.1[c] = Vec3::new(x[1], x[2], x[3]);
     }
 }
 
 impl Operator {
-    /// Smooths `field` in place through the `M` columns of `s` (`load` and `store`
-    /// convert a cell's value).
-    fn smooth_field<T, const M: usize>(
+    /// Smooths the `M` cell fields of `fields` in place through the columns of `s`.
+    fn smooth_cells<const M: usize, F: CellFields<M> + ?Sized>(
         &self,
         s: &mut Scratch<M>,
-        field: &mut [T],
-        load: impl Fn(&T) -> [f64; M],
-        store: impl Fn(&[f64; M]) -> T,
+        fields: &mut F,
     ) -> Result<()> {
-        check_cells(self.open.len(), field.len(), "smoothed field")?;
+        check_cells(self.open.len(), fields.cells()?, "smoothed field")?;
         // no step: A = I (zero length, or no open face), the smoothing is the identity
         if self.steps == 0 {
             return Ok(());
         }
-        s.resize(field.len());
+        s.resize(self.open.len());
         // the caller's index of stored cell t
         let at = |t: usize| self.c_index.as_ref().map_or(t, |c| c[t]);
         for (t, b) in s.b.iter_mut().enumerate() {
-            *b = load(&field[at(t)]);
+            *b = fields.load(at(t));
         }
         self.solve(s);
         for (t, x) in s.x.iter().enumerate() {
-            field[at(t)] = store(x);
+            fields.store(at(t), x);
         }
         Ok(())
     }
@@ -632,7 +678,7 @@ mod tests {
     }
 
     #[test]
-    fn vector_smoothing_is_the_scalar_one_for_any_thread_count() {
+    fn vector_and_lockstep_smoothing_are_the_scalar_one_for_any_thread_count() {
         // 40³ cells: above PARALLEL_CELLS, so the blocks run in parallel
         let g = Grid::new(
             Vec3::zeros(),
@@ -668,6 +714,16 @@ mod tests {
                 "component {a}"
             );
         }
+        // a scalar and a vector field in lockstep: each exactly its own smoothing
+        let scalar: Vec<f64> = before.iter().map(|v| v.x * v.y + 1.0).collect();
+        let (mut a, mut b) = (scalar.clone(), before.clone());
+        let mut s = Smoother::new(&g, 0.03, &blocked, SmoothingScheme::Implicit).unwrap();
+        s.smooth_with_vec(&mut a, &mut b).unwrap();
+        let mut alone = scalar;
+        smooth(&g, &mut alone, 0.03, &blocked).unwrap();
+        assert_eq!(a, alone);
+        assert_eq!(b, serial);
+        assert!(s.smooth_with_vec(&mut [0.0; 3], &mut b).is_err());
     }
 
     #[test]
