@@ -591,15 +591,21 @@ impl FluidCoupling for CoupledFluid {
         let eta8pi = 8.0 * PI * view.viscosity;
         let chunk = PARTICLES_PER_TASK;
         let block = |(k, (((hs, fs), ts), gs)): (usize, HeldBlock<'_>)| {
-            for (j, (((h, f), t), g)) in hs.iter_mut().zip(fs).zip(ts).zip(gs).enumerate() {
-                let i = k * chunk + j;
-                if fresh || (h.x - view.x[i]).norm_squared() > this.reach2 {
+            let first = k * chunk;
+            let span = first..first + hs.len();
+            let particle = view.x[span.clone()]
+                .iter()
+                .zip(&view.w[span.clone()])
+                .zip(&view.hydrodynamic_radius[span]);
+            let out = hs.iter_mut().zip(fs).zip(ts).zip(gs);
+            for (j, ((((h, f), t), g), ((x, w), a))) in out.zip(particle).enumerate() {
+                if fresh || (h.x - x).norm_squared() > this.reach2 {
+                    let i = first + j;
                     *h = this.held_at(view, i, if fresh { view.v[i] } else { h.v0 });
                 }
                 *f += h.force0;
                 *g += h.gamma;
-                let a = view.hydrodynamic_radius[i];
-                *t -= (eta8pi * a * a * a) * view.w[i];
+                *t -= (eta8pi * a * a * a) * w;
             }
         };
         if n > chunk {

@@ -31,10 +31,20 @@
 //! of the implicit solve's passes at λ = h (8 against 30), each lighter (no residual).
 //!
 //! Each step is one pass over the cells (residual, step and update fused, the iterate
-//! double-buffered). [`Smoother`] precomputes the operator (one byte per cell: which of
-//! its six faces are open), keeps its buffers (no allocation per solve) and smooths the
-//! components of a vector field, or of a scalar and a vector field, in lockstep;
-//! [`smooth`] and [`smooth_vec`] are the one-off forms.
+//! double-buffered). [`Smoother`] precomputes the operator (one weight per axis, the
+//! diagonal of each cell, and the runs of unblocked cells along each row), keeps its
+//! buffers (no allocation per solve) and smooths the components of a vector field, or
+//! of a scalar and a vector field, in lockstep; [`smooth`] and [`smooth_vec`] are the
+//! one-off forms. A pass skips the blocked cells and reads zero for the neighbour
+//! through a closed face (the blocked cells hold zero in the iterates, a bounded face
+//! has a row of zeros beyond it), so the face weights are the same for every cell and
+//! each run is one loop without branches or weight lookups, which LLVM vectorises:
+//! on study 1's chip grid with pillars (30 % of the cells blocked), an implicit step
+//! costs about 22 instructions per cell for a scalar field and 19 per cell and
+//! component for a vector field or the lockstep four, an explicit one 26 and 15–17
+//! (with a face mask per cell looking up its weights: 81, 40–47, 72 and 36–39).
+
+use std::ops::Range;
 
 use colloidem_core::Vec3;
 use colloidem_core::error::{Check, Error, Result};
@@ -116,15 +126,33 @@ pub struct Smoother {
 }
 
 /// The precomputed operator and its Chebyshev schedule.
+///
+/// A face is open when the neighbour exists, is not the cell itself and neither cell is
+/// blocked. A cell's row (implicit: of A; explicit: of one step) has the weight w_a of
+/// its axis on each open face (implicit: λ²/h_a²; explicit: λ²/(N h_a²)) and zero on the
+/// closed ones, which the passes realise by reading zero for the neighbour instead: the
+/// blocked cells hold zero in the iterates (they are outside the spans, keep their value
+/// and are never written back), the neighbour row across a bounded face, or of a cell
+/// that is its own periodic image, is a row of zeros, and so is the z neighbour of a
+/// row end there. So every face term is w_a x_f, exactly the term of the per-face
+/// weights, and the weights and the neighbour loads are the same for every cell.
 struct Operator {
     cells: [usize; 3],
-    /// Per cell, bit f set when face f (x+, x−, y+, y−, z+, z−) is open: the neighbour
-    /// exists, is not the cell itself and neither cell is blocked.
-    open: Vec<u8>,
-    /// Per face mask: the six face weights of the open faces and the diagonal
-    /// (implicit: λ²/h_a² and 1 + their sum, the rows of A; explicit: λ²/(N h_a²) and
-    /// 1 − their sum, the rows of one step).
-    weights: [[f64; 7]; 64],
+    /// Per axis, whether its periodic faces have a neighbour (periodic, and more than
+    /// one cell).
+    wraps: [bool; 3],
+    /// Per axis, the weight w_a of its open faces.
+    face_weight: [f64; 3],
+    /// Per cell, the diagonal of its row (implicit: 1 + the weights of its open faces;
+    /// explicit: 1 − their sum).
+    diagonal: Vec<f64>,
+    /// The runs of cells of each k-row that are not blocked (blocked cells keep their
+    /// value: their row of A is the identity, so from x₀ = b their residual and steps
+    /// are zero), row after row, a row's first and last cells each a span of their own
+    /// (their z neighbours are across the row).
+    spans: Vec<Span>,
+    /// The spans of row r are `spans[row_spans[r]..row_spans[r + 1]]`.
+    row_spans: Vec<usize>,
     scheme: SmoothingScheme,
     /// Cells per block of the parallel passes (whole k-rows).
     block: usize,
@@ -140,13 +168,22 @@ struct Operator {
 /// A block of the next iterate and of the step.
 type BlockPair<'a, const M: usize> = (&'a mut [[f64; M]], &'a mut [[f64; M]]);
 
+/// Cells `start..end` of a k-row (row-local indices).
+#[derive(Clone, Copy)]
+struct Span {
+    start: u32,
+    end: u32,
+}
+
 /// Chebyshev vectors for `M` fields solved in lockstep: the right-hand side, the
-/// iterate and its next value, and the step.
+/// iterate and its next value, and the step; and a k-row of zeros, the neighbour row
+/// across closed faces.
 struct Scratch<const M: usize> {
     b: Vec<[f64; M]>,
     x: Vec<[f64; M]>,
     next: Vec<[f64; M]>,
     d: Vec<[f64; M]>,
+    zero: Vec<[f64; M]>,
 }
 
 impl<const M: usize> Scratch<M> {
@@ -156,13 +193,15 @@ impl<const M: usize> Scratch<M> {
             x: Vec::new(),
             next: Vec::new(),
             d: Vec::new(),
+            zero: Vec::new(),
         }
     }
 
-    fn resize(&mut self, cells: usize) {
+    fn resize(&mut self, cells: usize, row: usize) {
         for v in [&mut self.b, &mut self.x, &mut self.next, &mut self.d] {
             v.resize(cells, [0.0; M]);
         }
+        self.zero.resize(row, [0.0; M]);
     }
 }
 
@@ -282,11 +321,34 @@ impl Smoother {
             });
         }
         let nz = grid.cells[2];
+        let (mut spans, mut row_spans) = (Vec::new(), vec![0]);
+        for row in 0..grid.len() / nz {
+            let mut start = None;
+            for k in 0..=nz {
+                // a run ends at a blocked cell, at the row's end and after its first and
+                // before its last cell
+                let split = k == nz || k == 1 || k == nz - 1 || is_blocked(row * nz + k);
+                if let Some(s) = start.filter(|_| split) {
+                    spans.push(Span {
+                        start: s as u32,
+                        end: k as u32,
+                    });
+                    start = None;
+                }
+                if k < nz && start.is_none() && !is_blocked(row * nz + k) {
+                    start = Some(k);
+                }
+            }
+            row_spans.push(spans.len());
+        }
         Ok(Self {
             op: Operator {
                 cells: grid.cells,
-                open,
-                weights,
+                wraps: [0, 1, 2].map(|a| grid.periodic[a] && grid.cells[a] > 1),
+                face_weight: [0, 2, 4].map(|f| weights[63][f]),
+                diagonal: open.iter().map(|&m| weights[usize::from(m)][6]).collect(),
+                spans,
+                row_spans,
                 block: CELL_CHUNK.div_ceil(nz) * nz,
                 scheme,
                 centre,
@@ -298,6 +360,12 @@ impl Smoother {
             vector: Scratch::new(),
             four: Scratch::new(),
         })
+    }
+
+    /// Steps per smoothing: Chebyshev steps (implicit) or explicit steps, each one pass
+    /// over the cells.
+    pub fn steps(&self) -> usize {
+        self.op.steps
     }
 
     /// Smooths the cell field `field` in place.
@@ -371,33 +439,48 @@ impl Operator {
         s: &mut Scratch<M>,
         fields: &mut F,
     ) -> Result<()> {
-        check_cells(self.open.len(), fields.cells()?, "smoothed field")?;
+        check_cells(self.diagonal.len(), fields.cells()?, "smoothed field")?;
         // no step: A = I (zero length, or no open face), the smoothing is the identity
         if self.steps == 0 {
             return Ok(());
         }
-        s.resize(self.open.len());
+        s.resize(self.diagonal.len(), self.cells[2]);
         // the caller's index of stored cell t
         let at = |t: usize| self.c_index.as_ref().map_or(t, |c| c[t]);
         for (t, b) in s.b.iter_mut().enumerate() {
             *b = fields.load(at(t));
         }
         self.solve(s);
-        for (t, x) in s.x.iter().enumerate() {
-            fields.store(at(t), x);
-        }
+        // the blocked cells keep their value
+        self.each_span(|cells| {
+            for t in cells {
+                fields.store(at(t), &s.x[t]);
+            }
+        });
         Ok(())
+    }
+
+    /// Runs `f` over the stored cells of each span.
+    fn each_span(&self, mut f: impl FnMut(Range<usize>)) {
+        let nz = self.cells[2];
+        for (row, r) in self.row_spans.windows(2).enumerate() {
+            for span in &self.spans[r[0]..r[1]] {
+                f(row * nz + span.start as usize..row * nz + span.end as usize);
+            }
+        }
     }
 
     /// ξ = P_N(A) b for the `M` columns of `s.b` into `s.x`: N Chebyshev steps from
     /// x₀ = b, each one fused pass: r_k = b − A x_k, d_k = ρ_k ρ_{k−1} d_{k−1} + (2ρ_k/δ)
-    /// r_k (d₀ = r₀/θ), x_{k+1} = x_k + d_k, with ρ₀ = δ/θ and ρ_k = 1/(2θ/δ − ρ_{k−1}).
+    /// r_k (d₀ = r₀/θ), x_{k+1} = x_k + d_k, with ρ₀ = δ/θ and ρ_k = 1/(2θ/δ − ρ_{k−1}),
+    /// over the spans' cells; the blocked cells hold zero in both iterates throughout.
     fn solve<const M: usize>(&self, s: &mut Scratch<M>) {
-        s.x.copy_from_slice(&s.b);
+        s.x.fill([0.0; M]);
+        s.next.fill([0.0; M]);
+        self.each_span(|cells| s.x[cells.clone()].copy_from_slice(&s.b[cells]));
         if self.scheme == SmoothingScheme::Explicit {
             for _ in 0..self.steps {
-                self.step(&s.b, &s.x, &mut s.next, &mut s.d, None);
-                std::mem::swap(&mut s.x, &mut s.next);
+                self.step(s, None);
             }
             return;
         }
@@ -412,66 +495,73 @@ impl Operator {
                 rho_old = rho;
                 coefficients
             };
-            self.step(&s.b, &s.x, &mut s.next, &mut s.d, Some((keep, push)));
-            std::mem::swap(&mut s.x, &mut s.next);
+            self.step(s, Some((keep, push)));
         }
     }
 
     /// One Chebyshev step with `chebyshev` = (keep, push): d ← keep d + push (b − A x),
-    /// next = x + d; or (None) one explicit step, next = w_c x + Σ_f w_f x_f. Closed faces
-    /// have weight zero and an in-range stand-in neighbour (the periodic image), so the
-    /// loop has no branch per face; each row takes its neighbour rows as slices.
-    fn step<const M: usize>(
-        &self,
-        b: &[[f64; M]],
-        x: &[[f64; M]],
-        next: &mut [[f64; M]],
-        d: &mut [[f64; M]],
-        chebyshev: Option<(f64, f64)>,
-    ) {
+    /// next = x + d; or (None) one explicit step, next = w_c x + Σ_f w_f x_f; over the
+    /// spans' cells. Each row takes its neighbour rows as slices (the zero row across a
+    /// closed face), each span its cells and their neighbours as slices of equal length:
+    /// the z neighbours are the cells next to them, around the row (or zero) for the
+    /// row's end cells, so the loop over the span has no branch. The next iterate then
+    /// becomes the iterate.
+    fn step<const M: usize>(&self, s: &mut Scratch<M>, chebyshev: Option<(f64, f64)>) {
+        let Scratch {
+            b,
+            x,
+            next,
+            d,
+            zero,
+        } = s;
         let [nx, ny, nz] = self.cells;
         let sx = ny * nz;
         let block = |(q0, (next, d)): (usize, BlockPair<'_, M>)| {
             let o = q0 * self.block;
             for (q, (n_row, d_row)) in next.chunks_mut(nz).zip(d.chunks_mut(nz)).enumerate() {
                 let row = o / nz + q;
+                let spans = &self.spans[self.row_spans[row]..self.row_spans[row + 1]];
+                if spans.is_empty() {
+                    continue;
+                }
                 let (i, j, base) = (row / ny, row % ny, row * nz);
                 let xp = if i + 1 < nx {
-                    base + sx
+                    Some(base + sx)
                 } else {
-                    base + sx - nx * sx
+                    self.wraps[0].then(|| base + sx - nx * sx)
                 };
                 let xm = if i > 0 {
-                    base - sx
+                    Some(base - sx)
                 } else {
-                    base + (nx - 1) * sx
+                    self.wraps[0].then(|| base + (nx - 1) * sx)
                 };
                 let yp = if j + 1 < ny {
-                    base + nz
+                    Some(base + nz)
                 } else {
-                    base + nz - ny * nz
+                    self.wraps[1].then(|| base + nz - ny * nz)
                 };
                 let ym = if j > 0 {
-                    base - nz
+                    Some(base - nz)
                 } else {
-                    base + (ny - 1) * nz
+                    self.wraps[1].then(|| base + (ny - 1) * nz)
                 };
-                let rows = Rows {
-                    x: &x[base..base + nz],
-                    faces: [xp, xm, yp, ym].map(|r| &x[r..r + nz]),
-                    open: &self.open[base..base + nz],
+                let faces = [xp, xm, yp, ym].map(|r| r.map_or(&zero[..], |r| &x[r..r + nz]));
+                let row_x = &x[base..base + nz];
+                // the z neighbours of the row's end cells, around the row
+                let (first, last) = if self.wraps[2] {
+                    (&row_x[..1], &row_x[nz - 1..])
+                } else {
+                    (&zero[..1], &zero[..1])
                 };
-                match chebyshev {
-                    Some((keep, push)) => {
-                        let b = &b[base..base + nz];
-                        self.row(&rows, n_row, |k, m, own, faces, nv| {
-                            let ax = own - faces;
-                            d_row[k][m] = keep * d_row[k][m] + push * (b[k][m] - ax);
-                            *nv = rows.x[k][m] + d_row[k][m];
-                        });
-                    }
-                    None => self.row(&rows, n_row, |_, _, own, faces, nv| *nv = own + faces),
-                }
+                let pass = Row {
+                    spans,
+                    diagonal: &self.diagonal[base..base + nz],
+                    x: row_x,
+                    b: &b[base..base + nz],
+                    faces,
+                    ends: [first, last],
+                };
+                self.row(&pass, n_row, d_row, chebyshev);
             }
         };
         if next.len() >= PARALLEL_CELLS {
@@ -485,42 +575,144 @@ impl Operator {
                 .enumerate()
                 .for_each(block);
         }
+        std::mem::swap(x, next);
     }
 
-    /// Runs `update(k, m, w_c x_k, Σ_f w_f x_f, next_k)` over the cells k of one row: the
-    /// own and face terms of its cells, the z neighbours within the row (the row's other
-    /// end across a periodic or closed z face).
-    #[inline(always)]
+    /// The pass of [`Operator::step`] over the spans of one row into its cells of `next`
+    /// and `d` (a function of its own: its outputs are then known not to overlap its
+    /// inputs, which the loops over the spans need to vectorise without checks).
+    #[inline(never)]
     fn row<const M: usize>(
         &self,
-        rows: &Rows<'_, M>,
+        row: &Row<'_, M>,
         next: &mut [[f64; M]],
-        mut update: impl FnMut(usize, usize, f64, f64, &mut f64),
+        d: &mut [[f64; M]],
+        chebyshev: Option<(f64, f64)>,
     ) {
-        let nz = rows.x.len();
-        let [e, f, g, h] = rows.faces;
-        for (k, nv) in next.iter_mut().enumerate().take(nz) {
-            let w = &self.weights[usize::from(rows.open[k])];
-            let u = &rows.x[if k + 1 < nz { k + 1 } else { 0 }];
-            let v = &rows.x[if k > 0 { k - 1 } else { nz - 1 }];
-            let (e, f, g, h) = (&e[k], &f[k], &g[k], &h[k]);
-            for m in 0..M {
-                // summed as a tree: a chain of six dependent additions would bound the
-                // loop by the add latency
-                let faces = (w[0] * e[m] + w[1] * f[m])
-                    + (w[2] * g[m] + w[3] * h[m])
-                    + (w[4] * u[m] + w[5] * v[m]);
-                update(k, m, w[6] * rows.x[k][m], faces, &mut nv[m]);
+        // every slice cut to the row's length once: the spans' bounds are then checked
+        // once per span, not once per slice
+        let nz = row.x.len();
+        let (x, diagonal, b) = (row.x, &row.diagonal[..nz], &row.b[..nz]);
+        let [xp, xm, yp, ym] = row.faces;
+        let (xp, xm, yp, ym) = (&xp[..nz], &xm[..nz], &yp[..nz], &ym[..nz]);
+        let (next, d) = (&mut next[..nz], &mut d[..nz]);
+        for span in row.spans {
+            let cells = span.start as usize..span.end as usize;
+            let (start, end) = (cells.start, cells.end);
+            let span_cells = Cells {
+                weight: self.face_weight,
+                diagonal: &diagonal[cells.clone()],
+                x: &x[cells.clone()],
+                faces: [
+                    &xp[cells.clone()],
+                    &xm[cells.clone()],
+                    &yp[cells.clone()],
+                    &ym[cells.clone()],
+                    if end == nz {
+                        row.ends[0]
+                    } else {
+                        &x[start + 1..end + 1]
+                    },
+                    if start == 0 {
+                        row.ends[1]
+                    } else {
+                        &x[start - 1..end - 1]
+                    },
+                ],
+            };
+            let next = &mut next[cells.clone()];
+            match chebyshev {
+                Some((keep, push)) => {
+                    span_cells.chebyshev(&b[cells.clone()], &mut d[cells], next, keep, push)
+                }
+                None => span_cells.explicit(next),
             }
         }
     }
 }
 
-/// One row of the iterate and its four x and y neighbour rows, with the row's face masks.
-struct Rows<'a, const M: usize> {
+/// One k-row of a pass: its spans, its cells' diagonals, iterate and right-hand side,
+/// its x+, x−, y+, y− neighbour rows (the zero row across closed faces), and the z
+/// neighbours of its last and first cells (its first and last cells around the row,
+/// else zero).
+struct Row<'a, const M: usize> {
+    spans: &'a [Span],
+    diagonal: &'a [f64],
     x: &'a [[f64; M]],
+    b: &'a [[f64; M]],
     faces: [&'a [[f64; M]]; 4],
-    open: &'a [u8],
+    ends: [&'a [[f64; M]]; 2],
+}
+
+/// The cells of one span: the face weight of each axis, the cells' diagonals and
+/// iterate, and their neighbours through faces x+, x−, y+, y−, z+, z− (zero through
+/// closed faces), all of the span's length.
+struct Cells<'a, const M: usize> {
+    weight: [f64; 3],
+    diagonal: &'a [f64],
+    x: &'a [[f64; M]],
+    faces: [&'a [[f64; M]]; 6],
+}
+
+impl<const M: usize> Cells<'_, M> {
+    /// The span cut to its first `n` cells (all of them: the loops over the cut span
+    /// index it without bounds checks).
+    #[inline(always)]
+    fn cut(&self, n: usize) -> Self {
+        let [e, f, g, h, u, v] = self.faces;
+        Self {
+            weight: self.weight,
+            diagonal: &self.diagonal[..n],
+            x: &self.x[..n],
+            faces: [&e[..n], &f[..n], &g[..n], &h[..n], &u[..n], &v[..n]],
+        }
+    }
+
+    /// The own and face terms w_c x and Σ_f w_f x_f of cell k's component m.
+    #[inline(always)]
+    fn terms(&self, k: usize, m: usize) -> (f64, f64) {
+        let [wx, wy, wz] = self.weight;
+        let [e, f, g, h, u, v] = self.faces;
+        // summed as a tree: a chain of six dependent additions would bound the loop by
+        // the add latency
+        let faces = (wx * e[k][m] + wx * f[k][m])
+            + (wy * g[k][m] + wy * h[k][m])
+            + (wz * u[k][m] + wz * v[k][m]);
+        (self.diagonal[k] * self.x[k][m], faces)
+    }
+
+    /// One Chebyshev step of the span: d ← keep d + push (b − A x), next = x + d.
+    #[inline(always)]
+    fn chebyshev(
+        &self,
+        b: &[[f64; M]],
+        d: &mut [[f64; M]],
+        next: &mut [[f64; M]],
+        keep: f64,
+        push: f64,
+    ) {
+        let n = next.len();
+        let (cells, b, d) = (self.cut(n), &b[..n], &mut d[..n]);
+        for k in 0..n {
+            for m in 0..M {
+                let (own, faces) = cells.terms(k, m);
+                d[k][m] = keep * d[k][m] + push * (b[k][m] - (own - faces));
+                next[k][m] = cells.x[k][m] + d[k][m];
+            }
+        }
+    }
+
+    /// One explicit step of the span: next = w_c x + Σ_f w_f x_f.
+    #[inline(always)]
+    fn explicit(&self, next: &mut [[f64; M]]) {
+        let cells = self.cut(next.len());
+        for (k, next) in next.iter_mut().enumerate() {
+            for (m, next) in next.iter_mut().enumerate() {
+                let (own, faces) = cells.terms(k, m);
+                *next = own + faces;
+            }
+        }
+    }
 }
 
 /// The neighbours of cell c = (i, j, k) through faces x+, x−, y+, y−, z+, z− (periodic
