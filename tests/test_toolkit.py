@@ -411,6 +411,43 @@ def test_cake_resistance_of_a_fixed_packing_matches_the_solver_and_kozeny() -> N
     assert r_c == pytest.approx(ergun, rel=0.10)
 
 
+def test_a_following_filtration_stage_continues_the_flow_through_the_cake(
+    tmp_path: Path,
+) -> None:
+    """A stage that follows another on the same geometry (pressure steps after the cake
+    filtration, SPEC §7) takes over the coupled fluid's state and changes only its
+    boundary schedule: on an immobile packing held at the same 100 mbar, its first record
+    has the flux the stage before ended with (to 1e-6: nothing changed). Started from the
+    clean membrane's steady flow instead, it began at the clean flux Δp/(η R_M) and the
+    cake was hit by that flow's drag."""
+    w, a = 20e-6, D / 2
+    pa = cd.materials.get("pa")
+    geom = cd.geometry.cake_cell(width=w, height=60e-6, wall=pa, particle_radius=a)
+    heavy = studies.polystyrene("aps", density=1e9)
+    sim = cd.Simulation(
+        geometry=geom,
+        medium=cd.Water(celsius=20, millimolar=100),
+        species=[cd.Species("ps", diameter=D, material=heavy)],
+        dt=1e-7,
+        seed=1,
+        fluid_cell=5e-6,
+        coupling=cd.Coupling(every=10, drag="gidaspow"),
+        allow_unstable_dt=True,
+    )
+    z0 = geom.parameters["membrane_surface"] + a + 1e-9
+    g = (np.arange(4) + 0.5) * D
+    sim.add_particles(
+        "ps", np.array([(i, j, z0 + k * D * 1.0001) for i in g for j in g for k in range(4)])
+    )
+    sim.run(cd.Filtration(pressure=100e2, feed_fraction=0.0, duration=1e-4, every=1e-5), force=True)
+    before = sim.fluid_observables()
+    assert before is not None
+    steps = cd.PressureSteps([(0.0, 100e2)], duration=1e-5, every=1e-6)
+    sim.run(steps, output=cd.Output(tmp_path / "steps.h5", every=1e-5), force=True)
+    first = cd.open(tmp_path / "steps.h5").protocol["superficial_velocity"][0]
+    assert first == pytest.approx(before["superficial_velocity"], rel=1e-6)
+
+
 def test_attempt_records_a_blow_up_and_raises_other_errors() -> None:
     def blows_up() -> dict[str, float]:
         raise ValueError("invalid simulation: blew up at step 7 (t = 1e-6 s): particle id 3")

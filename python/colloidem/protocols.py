@@ -250,8 +250,13 @@ class Filtration(Protocol):
             velocity=None if self.velocity is None else _shift(self.velocity, self.t0),
             pressure=None if self.pressure is None else _shift(self.pressure, self.t0),
         )
-        fluid.solve_steady(tol=1e-6, max_iterations=2000)
-        sim.attach_fluid(fluid)
+        # a stage after another on the same grid continues its flow (the cake keeps the
+        # flow through it); a first stage starts from the clean geometry's steady flow
+        if sim.continues_fluid(fluid):
+            sim.attach_fluid(fluid, keep_state=True)
+        else:
+            fluid.solve_steady(tol=1e-6, max_iterations=2000)
+            sim.attach_fluid(fluid)
         self._window = _Window()
         self._window.start(sim)
         if self._every is None:

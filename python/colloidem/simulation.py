@@ -296,20 +296,37 @@ class Simulation:
                 raise ValueError("give either a prescribed flow or a fluid, not both")
             self.attach_fluid(fluid, self.coupling)
 
-    def attach_fluid(self, fluid: Fluid, coupling: Coupling | None = None) -> None:
-        """Couples ``fluid`` (two-way, replacing any fluid or prescribed flow before)."""
+    def attach_fluid(
+        self, fluid: Fluid, coupling: Coupling | None = None, *, keep_state: bool = False
+    ) -> None:
+        """Couples ``fluid`` (two-way, replacing any fluid or prescribed flow before).
+        With ``keep_state`` it continues the coupled fluid's state (flow, voidage,
+        exchange field, held drags) under its own boundary conditions, as a following
+        stage on the same grid must (:meth:`continues_fluid`)."""
         coupling = coupling or self.coupling
-        self.config["fluid"] = {
+        stored = {
             "fluid": fluid.config,
             "walls": fluid.walls_config,
             "coupling": coupling.to_config(),
         }
-        self.run_info["fluid"] = self.config["fluid"]["fluid"]
-        self.run_info["coupling"] = self.config["fluid"]["coupling"]
         self._sim.attach_fluid(
             fluid._fluid,
-            json.dumps(self.config["fluid"]["coupling"]),
-            json.dumps(self.config["fluid"]),
+            json.dumps(stored["coupling"]),
+            json.dumps(stored),
+            keep_state,
+        )
+        self.config["fluid"] = stored
+        self.run_info["fluid"] = stored["fluid"]
+        self.run_info["coupling"] = stored["coupling"]
+
+    def continues_fluid(self, fluid: Fluid) -> bool:
+        """Whether ``fluid`` can continue the coupled fluid's state: one is coupled, on
+        the same grid, with the same walls."""
+        now = self.config.get("fluid")
+        return (
+            now is not None
+            and now["fluid"]["grid"] == fluid.config["grid"]
+            and now["walls"] == fluid.walls_config
         )
 
     @classmethod

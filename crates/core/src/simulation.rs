@@ -915,6 +915,20 @@ impl Simulation {
         self.forces_valid = false;
     }
 
+    /// Couples a fluid that continues the coupled fluid's state under its own boundary
+    /// conditions: a following stage of a run on the same grid (pressure steps after a
+    /// filtration, SPEC §7) takes over the flow, the voidage, the exchange field and the
+    /// held drags, so the cake keeps the flow it had instead of meeting the clean
+    /// membrane's. Without a coupled fluid it is [`Simulation::set_fluid`]; a state that
+    /// does not fit `fluid` (another grid) is an error and keeps the fluid as it was.
+    pub fn continue_fluid(&mut self, mut fluid: Box<dyn FluidCoupling>) -> Result<()> {
+        if let Some(state) = self.fluid.as_ref().and_then(|f| f.state()) {
+            fluid.restore(&state)?;
+        }
+        self.set_fluid(fluid);
+        Ok(())
+    }
+
     /// Couples a fluid restored from a checkpoint (its state continues; unlike
     /// [`Simulation::set_fluid`] the checkpoint's forces stay valid, so the run continues
     /// the same trajectory).

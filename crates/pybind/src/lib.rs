@@ -305,12 +305,15 @@ impl PySimulation {
 
     /// Couples `fluid` (moved into the simulation) with the coupling settings (JSON);
     /// `stored` (JSON: the fluid's configuration, walls and coupling) goes into the
-    /// run file's configuration, so that a restart rebuilds the fluid.
+    /// run file's configuration, so that a restart rebuilds the fluid. With `keep_state`
+    /// the fluid continues the coupled fluid's state (`Simulation::continue_fluid`).
+    #[pyo3(signature = (fluid, coupling, stored, keep_state=false))]
     fn attach_fluid(
         &mut self,
         fluid: &mut fluid::PyFluid,
         coupling: &str,
         stored: &str,
+        keep_state: bool,
     ) -> PyResult<()> {
         let solver = fluid.solver.take().ok_or_else(|| {
             PyValueError::new_err("this fluid is already attached to a simulation")
@@ -320,8 +323,12 @@ impl PySimulation {
         if let Some(o) = config.as_object_mut() {
             o.insert("fluid".into(), parse("stored fluid", stored)?);
         }
+        if keep_state {
+            self.sim.continue_fluid(Box::new(coupled)).map_err(py_err)?;
+        } else {
+            self.sim.set_fluid(Box::new(coupled));
+        }
         self.config_json = to_json(&config)?;
-        self.sim.set_fluid(Box::new(coupled));
         Ok(())
     }
 
