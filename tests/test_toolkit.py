@@ -10,6 +10,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
+from numpy.typing import NDArray
 
 import colloidem as cd
 from colloidem import studies
@@ -374,55 +375,12 @@ def test_cli_info_and_plot(tmp_path: Path) -> None:
         assert png.stat().st_size > 5_000
 
 
-def test_cake_resistance_of_a_fixed_packing_matches_the_solver_and_kozeny() -> None:
-    """Four simple-cubic layers (φ = π/6) of immobile (ρ = 1e9 kg/m³) spheres on the
-    membrane at 100 mbar: R_C = Δp/(η u_s) − R_M from the coupled solver against the
-    Ergun–Kozeny viscous resistance 150 (1−ε)² L/(ε³ d²) that the Gidaspow drag encodes.
-    Tolerance 10 %: one cell per diameter with the divided voidage resolves the packing
-    only to the cell (measured: +6.5 %)."""
-    w, a = 20e-6, D / 2
+def fixed_packing() -> tuple[cd.Simulation, NDArray[np.float64]]:
+    """Four simple-cubic layers (φ = π/6) of immobile (ρ = 1e9 kg/m³) 5 µm spheres on the
+    membrane of a 20 µm cake cell, coupled with the Gidaspow drag; and their centres."""
+    a = D / 2
     pa = cd.materials.get("pa")
-    geom = cd.geometry.cake_cell(width=w, height=60e-6, wall=pa, particle_radius=a)
-    water = cd.Water(celsius=20, millimolar=100)
-    heavy = studies.polystyrene("aps", density=1e9)
-    sim = cd.Simulation(
-        geometry=geom,
-        medium=water,
-        species=[cd.Species("ps", diameter=D, material=heavy)],
-        dt=1e-7,
-        seed=1,
-        fluid_cell=5e-6,
-        coupling=cd.Coupling(every=10, drag="gidaspow"),
-        allow_unstable_dt=True,
-    )
-    z0 = geom.parameters["membrane_surface"] + a + 1e-9
-    g = (np.arange(4) + 0.5) * D
-    x = np.array([(i, j, z0 + k * D * 1.0001) for i in g for j in g for k in range(4)])
-    sim.add_particles("ps", x)
-    sim.run(cd.PressureSteps([(0.0, 100e2)], duration=1e-4, every=1e-5), force=True)
-    assert np.abs(sim.positions - x).max() < 1e-9  # the packing stayed put
-    obs = sim.fluid_observables()
-    assert obs is not None and obs["pressure_drop"] == pytest.approx(100e2, rel=1e-9)
-    r_c = studies.cake_resistance(
-        obs["pressure_drop"], obs["superficial_velocity"], water.viscosity, 2.4e9
-    )
-    eps = 1 - math.pi / 6
-    ergun = 150 * (1 - eps) ** 2 * (4 * D) / (eps**3 * D**2)
-    assert r_c == pytest.approx(ergun, rel=0.10)
-
-
-def test_a_following_filtration_stage_continues_the_flow_through_the_cake(
-    tmp_path: Path,
-) -> None:
-    """A stage that follows another on the same geometry (pressure steps after the cake
-    filtration, SPEC §7) takes over the coupled fluid's state and changes only its
-    boundary schedule: on an immobile packing held at the same 100 mbar, its first record
-    has the flux the stage before ended with (to 1e-6: nothing changed). Started from the
-    clean membrane's steady flow instead, it began at the clean flux Δp/(η R_M) and the
-    cake was hit by that flow's drag."""
-    w, a = 20e-6, D / 2
-    pa = cd.materials.get("pa")
-    geom = cd.geometry.cake_cell(width=w, height=60e-6, wall=pa, particle_radius=a)
+    geom = cd.geometry.cake_cell(width=20e-6, height=60e-6, wall=pa, particle_radius=a)
     heavy = studies.polystyrene("aps", density=1e9)
     sim = cd.Simulation(
         geometry=geom,
@@ -436,10 +394,41 @@ def test_a_following_filtration_stage_continues_the_flow_through_the_cake(
     )
     z0 = geom.parameters["membrane_surface"] + a + 1e-9
     g = (np.arange(4) + 0.5) * D
-    sim.add_particles(
-        "ps", np.array([(i, j, z0 + k * D * 1.0001) for i in g for j in g for k in range(4)])
+    x = np.array([(i, j, z0 + k * D * 1.0001) for i in g for j in g for k in range(4)])
+    sim.add_particles("ps", x)
+    return sim, x
+
+
+def test_cake_resistance_of_a_fixed_packing_matches_the_solver_and_kozeny() -> None:
+    """The fixed packing at 100 mbar: R_C = Δp/(η u_s) − R_M from the coupled solver
+    against the Ergun–Kozeny viscous resistance 150 (1−ε)² L/(ε³ d²) that the Gidaspow
+    drag encodes. Tolerance 10 %: one cell per diameter with the divided voidage resolves
+    the packing only to the cell (measured: +6.5 %)."""
+    sim, x = fixed_packing()
+    sim.run(cd.PressureSteps([(0.0, 100e2)], duration=1e-4, every=1e-5), force=True)
+    assert np.abs(sim.positions - x).max() < 1e-9  # the packing stayed put
+    obs = sim.fluid_observables()
+    assert obs is not None and obs["pressure_drop"] == pytest.approx(100e2, rel=1e-9)
+    r_c = studies.cake_resistance(
+        obs["pressure_drop"], obs["superficial_velocity"], sim.medium.viscosity, 2.4e9
     )
-    sim.run(cd.Filtration(pressure=100e2, feed_fraction=0.0, duration=1e-4, every=1e-5), force=True)
+    eps = 1 - math.pi / 6
+    ergun = 150 * (1 - eps) ** 2 * (4 * D) / (eps**3 * D**2)
+    assert r_c == pytest.approx(ergun, rel=0.10)
+
+
+def test_a_following_filtration_stage_continues_the_flow_through_the_cake(
+    tmp_path: Path,
+) -> None:
+    """A stage that follows another on the same geometry (pressure steps after the cake
+    filtration, SPEC §7) takes over the coupled fluid's state and changes only its
+    boundary schedule: on the fixed packing held at the same 100 mbar, its first record
+    has the flux the stage before ended with (to 1e-6: nothing changed). Started from the
+    clean membrane's steady flow instead, it began at the clean flux Δp/(η R_M) and the
+    cake was hit by that flow's drag."""
+    sim, _ = fixed_packing()
+    filtration = cd.Filtration(pressure=100e2, feed_fraction=0.0, duration=1e-4, every=1e-5)
+    sim.run(filtration, force=True)
     before = sim.fluid_observables()
     assert before is not None
     steps = cd.PressureSteps([(0.0, 100e2)], duration=1e-5, every=1e-6)
