@@ -110,11 +110,11 @@ def test_soft_cake_quick(tmp_path: Path) -> None:
         assert r["membrane_resistance"] == 2.4e9 and 0 < r["solid_fraction"] < 0.74
     # SPEC §9.4: the hard cake's flux is linear in TMP. At the quick size the 100 mbar
     # cake holds more particles than the 10 mbar one (its resistance adds to R_M), so the
-    # flux ratio is at most 10 and, with thin cakes, within 15 % of it (measured 9.15)
+    # flux ratio is at most 10 and, with thin cakes, within 15 % of it (measured 9.21)
     ratio = hard["100 mbar"]["flux"] / hard["10 mbar"]["flux"]
     assert 8.5 < ratio <= 10.0 + 1e-9
     # on one cake, through the dense pressure steps (100 → 3.3 → 100 mbar), the flux
-    # follows the TMP: the permeance u/Δp stays within 10 % (measured 3.6 %)
+    # follows the TMP: the permeance u/Δp stays within 10 % (measured 3.4 %)
     steps = cd.open(s["hard dense steps"]["file"]).protocol
     permeance = np.asarray(steps["superficial_velocity"]) / np.asarray(steps["pressure_drop"])
     assert permeance.max() / permeance.min() < 1.1
@@ -122,8 +122,8 @@ def test_soft_cake_quick(tmp_path: Path) -> None:
     gel = s["gel 100 kPa"]["100 mbar"]
     assert gel["coordination_profile"] and gel["contact_distance_profile"]
     # SPEC §9.4: at 300 mbar the microgels pack denser and resist the flow more than the
-    # hard spheres (measured at the quick size: solid fraction 0.58 against 0.47, R_C
-    # 1.39e9 against 6.6e8 1/m; asserted with a 10 % margin on R_C)
+    # hard spheres (measured at the quick size: solid fraction 0.56 against 0.44, R_C
+    # 1.46e9 against 6.4e8 1/m; asserted with a 10 % margin on R_C)
     soft, hard300 = s["gel 100 kPa"]["300 mbar"], hard["300 mbar"]
     assert soft["solid_fraction"] > hard300["solid_fraction"]
     assert soft["cake_resistance"] > 1.1 * hard300["cake_resistance"]
