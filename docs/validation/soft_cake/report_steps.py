@@ -4,9 +4,11 @@ starting pressure for the same 100 ms):
 
     python report_steps.py OUT_DIR LABEL=STEPS.h5[,HOLD.h5] [...]
 
-For every run: the TMP set point and the cake resistance R_C = Δp/(η u_s) − R_M over
-time (SPEC §8; Δp the window-averaged pressure drop, u_s the superficial velocity, η of
-the case's water at 20 °C, R_M = 2.4e9 1/m), and in ``OUT_DIR/steps.json`` per label
+For every run: the TMP set point and the flux (superficial velocity u_s) over time, and
+the cake resistance R_C = Δp/(η u_s) − R_M (SPEC §8; Δp the window-averaged pressure
+drop, η of the case's water at 20 °C, R_M = 2.4e9 1/m; undefined while a gel cake's
+rebound turns the flux through zero, so it is not plotted); in ``OUT_DIR/steps.json`` per
+label
 R_C and the attached count at the start (the first window after 1 ms, once the pressure
 drop's 1 ms window is within the stage), at the end of the steps and at the end of the
 control, so that what the steps changed is read against what the same time at constant
@@ -35,6 +37,7 @@ def series(path: str) -> dict[str, np.ndarray]:
     return {
         "time": t[keep],
         "setpoint": np.asarray(p["pressure_setpoint"])[keep],
+        "flux": u[keep],
         "resistance": (dp / (ETA * u) - R_M)[keep],
         "attached": np.asarray(p["n_attached"])[keep],
     }
@@ -57,17 +60,17 @@ for ax, (label, files) in zip(axes[0], runs, strict=True):
         "tmp_start": float(s["setpoint"][0]),
         "tmp_end": float(s["setpoint"][-1]),
     }
-    ax.plot(s["time"] * 1e3, s["resistance"], label="steps")
+    ax.plot(s["time"] * 1e3, s["flux"] * 1e3, label="steps")
     if hold:
         c = series(hold[0])
         entry["hold_resistance_start"] = float(c["resistance"][0])
         entry["hold_resistance_end"] = float(c["resistance"][-1])
         entry["hold_attached_end"] = int(c["attached"][-1])
-        ax.plot(c["time"] * 1e3, c["resistance"], "--", label="held at the start TMP")
+        ax.plot(c["time"] * 1e3, c["flux"] * 1e3, "--", label="held at the start TMP")
     summary[label] = entry
     ax.set_title(label, fontsize=9)
     ax.set_xlabel("time in the steps (ms)")
-    ax.set_ylabel("cake resistance R_C (1/m)")
+    ax.set_ylabel("flux (mm/s)")
     tmp = ax.twinx()
     tmp.plot(s["time"] * 1e3, s["setpoint"] / 100.0, ":", color="grey")
     tmp.set_ylabel("TMP set point (mbar)", color="grey")
