@@ -91,31 +91,25 @@ fn main() -> ExitCode {
     // each repetition smooths the same fields, so the checksum is of the last results
     let (mut scalar, mut vector) = (scalar0.clone(), vector0.clone());
     let (mut pair_scalar, mut pair_vector) = (scalar0.clone(), vector0.clone());
+    let runs = |kind: &str| only.is_none_or(|o| o == kind);
     for _ in 0..repetitions {
-        let done = if only.is_none_or(|o| o == "scalar") {
-            scalar.copy_from_slice(&scalar0);
-            smoother.smooth(&mut scalar)
-        } else {
-            Ok(())
-        }
-        .and_then(|()| {
-            if only.is_none_or(|o| o == "vector") {
-                vector.copy_from_slice(&vector0);
-                smoother.smooth_vec(&mut vector)
-            } else {
-                Ok(())
+        let mut repetition = || -> colloidem_core::error::Result<()> {
+            if runs("scalar") {
+                scalar.copy_from_slice(&scalar0);
+                smoother.smooth(&mut scalar)?;
             }
-        })
-        .and_then(|()| {
-            if only.is_none_or(|o| o == "lockstep") {
+            if runs("vector") {
+                vector.copy_from_slice(&vector0);
+                smoother.smooth_vec(&mut vector)?;
+            }
+            if runs("lockstep") {
                 pair_scalar.copy_from_slice(&scalar0);
                 pair_vector.copy_from_slice(&vector0);
-                smoother.smooth_with_vec(&mut pair_scalar, &mut pair_vector)
-            } else {
-                Ok(())
+                smoother.smooth_with_vec(&mut pair_scalar, &mut pair_vector)?;
             }
-        });
-        if let Err(e) = done {
+            Ok(())
+        };
+        if let Err(e) = repetition() {
             eprintln!("smoothing: {e}");
             return ExitCode::FAILURE;
         }
