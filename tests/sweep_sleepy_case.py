@@ -31,6 +31,7 @@ def run(
         f.write(f"{out.name}\n")
     if len(attempts.read_text().splitlines()) <= fail_times:
         raise RuntimeError(f"planned failure at x = {x}")
+    (out / "started").touch()  # lets a test see when this attempt began sleeping
     time.sleep(sleep)
     summary = {"y": x * x, "nested": {"sign": [1 if x >= 0 else -1, x]}, "quick": quick}
     with h5py.File(out / "result.h5", "w") as f:

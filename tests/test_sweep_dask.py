@@ -42,13 +42,15 @@ def _executing(dask_worker: distributed.Worker) -> list[str]:
 
 
 def _fresh_partial(out: Path, name: str) -> bool:
-    """Whether an attempt at point ``name`` made its temporary folder within 0.4 s (so
-    more than 1 s of its 1.5 s sleep is left)."""
+    """Whether an attempt at point ``name`` began its sleep within 0.4 s (so more than
+    1 s of its 1.5 s is left) and has not written its results. The attempt's ``started``
+    marker is read, not its folder's time, which writing the results also changes."""
     for p in (out / ".partial").glob(f"{name}.*"):
         try:
-            if time.time() - p.stat().st_mtime < 0.4:
+            begun = (p / "started").stat().st_mtime
+            if time.time() - begun < 0.4 and not (p / "summary.json").exists():
                 return True
-        except FileNotFoundError:  # renamed into place meanwhile
+        except FileNotFoundError:  # not begun yet, or renamed into place meanwhile
             pass
     return False
 
