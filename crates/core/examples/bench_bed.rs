@@ -31,7 +31,7 @@ use std::time::Instant;
 
 use colloidem_core::Vec3;
 use colloidem_core::domain::Domain;
-use colloidem_core::forces::FORCE_BLOCK;
+use colloidem_core::forces::force_block;
 use colloidem_core::interactions::InteractionSpec;
 use colloidem_core::materials::{self, Material};
 use colloidem_core::neighbor::{NeighborList, morton_order};
@@ -248,7 +248,7 @@ fn reset_peak_rss() {
 
 /// Share of the contact pairs (overlap > 0) of `p` whose two particles lie in different
 /// blocks of `block` consecutive indices, for each block size of `blocks` (the pairs that
-/// the parallel force loop passes through slots, see `forces::FORCE_BLOCK`).
+/// the parallel force loop passes through slots, see `forces::force_block`).
 fn cross_block_shares(domain: &Domain, p: &ParticleSet, blocks: &[usize]) -> Vec<f64> {
     let a_max = p.radius.iter().copied().fold(0.0, f64::max);
     let mut lists = NeighborList::new(1e-3 * a_max).expect("skin");
@@ -408,7 +408,11 @@ fn main() {
     let psps = n as f64 * args.steps as f64 / wall_s;
     let engine_bytes = peak.saturating_sub(rss_base);
     let ke = sim.particles().kinetic_energy();
-    let blocks = [256, 512, 1024, 2048, 4096];
+    let block = force_block(n, threads);
+    let mut blocks = vec![256, 512, 1024, 2048, 4096];
+    if !blocks.contains(&block) {
+        blocks.push(block);
+    }
     let shares = cross_block_shares(&domain, sim.particles(), &blocks);
     println!(
         "bench_bed: {n} particles ({}), {} steps, {threads} thread(s), skin {:e} m{}{}{}",
@@ -446,7 +450,7 @@ fn main() {
         timestep.limited_by
     );
     println!(
-        "  contact pairs across blocks of consecutive indices (the parallel loop's slots; FORCE_BLOCK = {FORCE_BLOCK}): {}",
+        "  contact pairs across blocks of consecutive indices (the parallel loop's slots; its block on {threads} thread(s): {block}): {}",
         blocks
             .iter()
             .zip(&shares)
@@ -473,6 +477,6 @@ fn main() {
         peak as f64 / 1e6,
         engine_bytes as f64 / 1e6,
         engine_bytes as f64 / n as f64,
-        shares[blocks.iter().position(|&b| b == FORCE_BLOCK).unwrap_or(0)],
+        shares[blocks.iter().position(|&b| b == block).unwrap_or(0)],
     );
 }

@@ -237,7 +237,7 @@ pub struct PairSprings {
     layout: Option<u64>,
     /// Springs waiting for the next lists, sorted by (lower id, higher id).
     pending: Vec<KeyedSpring>,
-    /// Per-pair results of the parallel loop's pairs across blocks ([`FORCE_BLOCK`]),
+    /// Per-pair results of the parallel loop's pairs across blocks ([`force_block`]),
     /// slot-aligned with the half list (valid for those pairs, where `active`).
     buffer: Vec<PairOutput>,
     /// Whether the pair of a slot across blocks is in range (a compact array, so that the
@@ -721,18 +721,27 @@ fn wall_forces(
 /// [`ParticleOutput`]; fixed, results never depend on it).
 const CHUNK: usize = 256;
 
-/// Particles per block of the parallel pair loop (see [`compute`]): a pair whose two
-/// particles lie in the same block of consecutive indices is evaluated and scattered by
-/// the task of that block; only a pair across blocks goes through its slot. A fixed
-/// number (a multiple of `CHUNK`), so the result is the same for any thread count.
-/// Chosen on the 10k bed in Morton order (`bench_bed` reports the share; see
-/// `benches/RESULTS.md`): 21.7 / 16.5 / 12.3 % of the contact pairs cross blocks of
-/// 512 / 1024 / 2048, and 1024 was the fastest on 2 threads (5.3–5.7 / 5.8–6.1 / 5.2–5.5
-/// e6 particle-steps/s): larger blocks leave fewer pairs across blocks but too few tasks
-/// to balance (5 blocks of 2048 on 2 threads).
+/// Fewest particles per block of the parallel pair loop ([`force_block`]).
 pub const FORCE_BLOCK: usize = 1024;
 
 const _: () = assert!(FORCE_BLOCK % CHUNK == 0);
+
+/// Particles per block of the parallel pair loop over `n` particles on `threads` threads
+/// (see [`compute`]): a pair whose two particles lie in the same block of consecutive
+/// indices is evaluated and scattered by the task of that block; only a pair across
+/// blocks goes through its slot, at the cost of a second pass. One block per thread
+/// (a multiple of `CHUNK`, at least [`FORCE_BLOCK`]) leaves the fewest such pairs: on the
+/// 10k bed in Morton order 16.5 / 12.3 / 7.8 % of the contact pairs cross blocks of
+/// 1024 / 2048 / 4096 (`bench_bed` prints the shares), and on 2 threads blocks of 5120
+/// ran at 9.8–10.4e6 particle-steps/s against 8.6–9.6e6 for 1024 and 8.5–9.7e6 for 2560
+/// (`benches/RESULTS.md`). The result does not depend on the block: every particle sums
+/// its contributions in the same order whatever the blocks (see [`compute`]).
+pub fn force_block(n: usize, threads: usize) -> usize {
+    n.div_ceil(threads.max(1))
+        .div_ceil(CHUNK)
+        .saturating_mul(CHUNK)
+        .max(FORCE_BLOCK)
+}
 
 /// Every lubricated pair across blocks of `outputs` (as [`compute`] or [`lubricated_pairs`]
 /// left them) with its owner, in owner order.
@@ -862,26 +871,28 @@ impl Split for BlockState<'_> {
     }
 }
 
-/// The pairs across blocks, as the first phase of the parallel loop left them: result and
-/// in-range flag per pair slot (valid for those pairs only).
+/// The pairs across blocks of `block` particles, as the first phase of the parallel loop
+/// left them: result and in-range flag per pair slot (valid for those pairs only).
 #[derive(Clone, Copy)]
 struct Crossing<'a> {
+    block: usize,
     slots: &'a [PairOutput],
     active: &'a [bool],
 }
 
-/// Where the partners of particle `i` in a later [`FORCE_BLOCK`] than its own begin in its
-/// upper list `upper` (ascending); None when it has none (most particles: tested first
-/// on the last entry alone).
+/// Where the partners of particle `i` in a later block of `block` particles than its own
+/// begin in its upper list `upper` (ascending); None when it has none (most particles:
+/// tested first on the last entry alone).
 #[inline(always)]
-fn later_partners(i: usize, upper: &[u32]) -> Option<usize> {
-    let block_end = (i / FORCE_BLOCK + 1) * FORCE_BLOCK;
+fn later_partners(i: usize, upper: &[u32], block: usize) -> Option<usize> {
+    let block_end = (i / block + 1) * block;
     let last = *upper.last()? as usize;
     (last >= block_end).then(|| upper.partition_point(|&j| (j as usize) < block_end))
 }
 
 /// First phase of the parallel loop, on the particles `lo..hi` (their slots and outputs in
-/// `state`): each pair whose partner lies in a later [`FORCE_BLOCK`] into its slot, and
+/// `state`): each pair whose partner lies in a later block of `block` particles into its
+/// slot, and
 /// its lubricated pair into the owner's list (emptied first; untouched for a particle
 /// without such partners).
 fn pairs_across_blocks(
@@ -890,12 +901,13 @@ fn pairs_across_blocks(
     p: &ParticleSet,
     (ctx, near): (&ForceContext<'_>, &Near),
     pending: Option<&[KeyedSpring]>,
+    block: usize,
 ) {
     let half = ctx.neighbors.half_offsets();
     let base = half[lo] as usize;
     for (i, out) in (lo..hi).zip(state.outputs.iter_mut()) {
         let upper = ctx.neighbors.upper_neighbors(i);
-        let Some(inside) = later_partners(i, upper) else {
+        let Some(inside) = later_partners(i, upper, block) else {
             continue;
         };
         // not dirtying the cache line of an empty list (contact-only runs)
@@ -976,7 +988,7 @@ fn evaluate_block(
         let mut lubricated = std::mem::take(&mut outputs[k].lubricated);
         // a block's partners in later blocks are in `crossing`, and the first phase left
         // their lubricated pairs in the list (`hi` is the block's end, or n: no partner)
-        let later = crossing.and_then(|c| Some((c, later_partners(i, upper)?)));
+        let later = crossing.and_then(|c| Some((c, later_partners(i, upper, c.block)?)));
         let (inside, phase_one) = match later {
             Some((_, inside)) => (inside, lubricated.len()),
             None => {
@@ -1061,7 +1073,7 @@ fn evaluate_block(
 /// it, then above it), then its walls one by one, then its weight. The serial loop sweeps
 /// the particles in index order and scatters each pair to both partners ([`evaluate_block`]
 /// on one block of every particle). The parallel loop cuts the particles into blocks of
-/// [`FORCE_BLOCK`]: first the pairs across blocks, in parallel, each into its slot; then
+/// [`force_block`] particles: first the pairs across blocks, in parallel, each into its slot; then
 /// the blocks in parallel, each sweeping its particles in index order, scattering its
 /// own pairs and adding a pair across blocks where the sweep over all particles would have
 /// met it (first the partners in earlier blocks, whose owners come before the block, then
@@ -1105,7 +1117,9 @@ pub fn compute(
     }
     let clearance: &WallClearance = clearance;
     tally.resize(n, Tally::default());
-    let parallel = n >= PARALLEL_THRESHOLD && rayon::current_num_threads() > 1;
+    let threads = rayon::current_num_threads();
+    let parallel = n >= PARALLEL_THRESHOLD && threads > 1;
+    let block = force_block(n, threads);
     let crossing = if parallel {
         buffer.resize(nslots, PairOutput::default());
         active.resize(nslots, false);
@@ -1115,11 +1129,13 @@ pub fn compute(
             active: &mut active[..nslots],
             outputs: &mut outputs[..n],
         };
-        let phase = |range, s| pairs_across_blocks(range, s, state, (ctx, &near), pending_ref);
+        let phase =
+            |range, s| pairs_across_blocks(range, s, state, (ctx, &near), pending_ref, block);
         // the same task tree as the blocks below, so that a block's two phases tend to run
         // on the same thread (the slots and springs it writes stay in that core's cache)
-        in_tasks((0, n), FORCE_BLOCK, half, across, &phase, |(), ()| ());
+        in_tasks((0, n), block, half, across, &phase, |(), ()| ());
         Some(Crossing {
+            block,
             slots: &buffer[..nslots],
             active: &active[..nslots],
         })
@@ -1145,7 +1161,7 @@ pub fn compute(
         )
     };
     let worst = if parallel {
-        in_tasks((0, n), FORCE_BLOCK, half, blocks, &evaluate, f64::max)
+        in_tasks((0, n), block, half, blocks, &evaluate, f64::max)
     } else {
         evaluate((0, n), blocks)
     };

@@ -854,9 +854,10 @@ fn wall_contact_starts_exactly_after_a_long_approach() {
     assert_eq!(first, Some(expected));
 }
 
-/// The parallel pair loop — blocks of `forces::FORCE_BLOCK` particles scattering their own
+/// The parallel pair loop — blocks of `forces::force_block` particles scattering their own
 /// pairs, the pairs across blocks through their slots — leaves the state of the serial
-/// loop bit for bit, on 2 and 3 threads (3 does not divide the 5 blocks): a compressed
+/// loop bit for bit, on 2, 3 and 5 threads (blocks of 2560, 1792 and 1024 particles, the
+/// last 5 blocks on 5 threads): a compressed
 /// bed (every neighbour overlapping by 0.2 % of the diameter, random velocities and spins)
 /// on a floor, with friction and rolling friction (springs across blocks) and, in the
 /// second run, xDLVO and implicit lubrication (colloid forces and lubricated pairs across
@@ -865,7 +866,7 @@ fn wall_contact_starts_exactly_after_a_long_approach() {
 fn parallel_blocks_give_the_serial_state_for_any_thread_count() {
     for colloid in [false, true] {
         let one = blocks_run(1, colloid);
-        for threads in [2, 3] {
+        for threads in [2, 3, 5] {
             let other = blocks_run(threads, colloid);
             assert_eq!(other.len(), one.len());
             let differ = one.iter().zip(&other).filter(|(a, b)| a != b).count();
@@ -880,7 +881,7 @@ fn parallel_blocks_give_the_serial_state_for_any_thread_count() {
 /// State bits (id, x, v, ω, F, T, contacts) after 150 steps of the bed of
 /// [`parallel_blocks_give_the_serial_state_for_any_thread_count`] on `threads` threads.
 fn blocks_run(threads: usize, colloid: bool) -> Vec<(u64, Vec<u64>)> {
-    use colloidem_core::forces::{FORCE_BLOCK, PARALLEL_THRESHOLD};
+    use colloidem_core::forces::{PARALLEL_THRESHOLD, force_block};
     use colloidem_core::neighbor::NeighborList;
     const SIDE: usize = 17;
     let s = 2.0 * A * 0.998;
@@ -931,7 +932,12 @@ fn blocks_run(threads: usize, colloid: bool) -> Vec<(u64, Vec<u64>)> {
             sim.step(150).unwrap();
             let p = sim.particles();
             let n = p.len();
-            assert!(n >= PARALLEL_THRESHOLD.max(4 * FORCE_BLOCK));
+            assert!(n >= PARALLEL_THRESHOLD);
+            if threads == 1 {
+                // the serial loop: one block
+                return state_bits(&sim);
+            }
+            let block = force_block(n, threads);
             // contact pairs across blocks, in the engine's (Morton) order of the last step
             let mut lists = NeighborList::new(1e-3 * A).unwrap();
             lists
@@ -946,24 +952,34 @@ fn blocks_run(threads: usize, colloid: bool) -> Vec<(u64, Vec<u64>)> {
                 })
                 .filter(|&(i, j)| {
                     let d = sim.config().domain.minimum_image(p.x[j] - p.x[i]);
-                    i / FORCE_BLOCK != j / FORCE_BLOCK && d.norm() < p.radius[i] + p.radius[j]
+                    i / block != j / block && d.norm() < p.radius[i] + p.radius[j]
                 })
                 .count();
-            assert!(across > 1000, "{across} contact pairs across blocks");
-            let contacts = sim.contact_counts();
-            let mut state: Vec<(u64, Vec<u64>)> = (0..n)
-                .map(|i| {
-                    let bits = [p.x[i], p.v[i], p.w[i], p.f[i], p.t[i]]
-                        .iter()
-                        .flat_map(|a| a.iter().map(|c| c.to_bits()).collect::<Vec<_>>())
-                        .chain([u64::from(contacts[i])])
-                        .collect();
-                    (p.id[i], bits)
-                })
-                .collect();
-            state.sort();
-            state
+            assert!(
+                across > 500,
+                "{across} contact pairs across blocks of {block}"
+            );
+            state_bits(&sim)
         })
+}
+
+/// Per particle (sorted by id): its id and the bits of x, v, ω, F, T and its contact count.
+fn state_bits(sim: &Simulation) -> Vec<(u64, Vec<u64>)> {
+    let p = sim.particles();
+    let n = p.len();
+    let contacts = sim.contact_counts();
+    let mut state: Vec<(u64, Vec<u64>)> = (0..n)
+        .map(|i| {
+            let bits = [p.x[i], p.v[i], p.w[i], p.f[i], p.t[i]]
+                .iter()
+                .flat_map(|a| a.iter().map(|c| c.to_bits()).collect::<Vec<_>>())
+                .chain([u64::from(contacts[i])])
+                .collect();
+            (p.id[i], bits)
+        })
+        .collect();
+    state.sort();
+    state
 }
 
 /// xDLVO (A_pp = 1.4e-20 J, A_pw = 0.6e-20 J, the other values the defaults) and implicit
