@@ -41,27 +41,95 @@ fn parallel(n: usize) -> bool {
     n >= PARALLEL_THRESHOLD && rayon::current_num_threads() > 1
 }
 
+/// The factors of one particle's half kick over h = dt/2 — φ(γh/m), h/m and h/I — with
+/// the γ, m and I they were computed from.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct KickFactors {
+    gamma: f64,
+    mass: f64,
+    inertia: f64,
+    phi: f64,
+    h_over_m: f64,
+    h_over_i: f64,
+}
+
+impl KickFactors {
+    /// Matches no particle (NaN equals nothing).
+    const NONE: Self = Self {
+        gamma: f64::NAN,
+        mass: f64::NAN,
+        inertia: f64::NAN,
+        phi: f64::NAN,
+        h_over_m: f64::NAN,
+        h_over_i: f64::NAN,
+    };
+
+    /// The factors of drag `gamma` > 0, mass and inertia.
+    fn new(gamma: f64, (mass, inertia): (f64, f64), dt: f64) -> Self {
+        let h = 0.5 * dt;
+        let x = gamma * h / mass;
+        let phi = -(-x).exp_m1() / x;
+        Self {
+            gamma,
+            mass,
+            inertia,
+            phi,
+            h_over_m: h / mass,
+            h_over_i: h / inertia,
+        }
+    }
+}
+
+/// Each particle's [`KickFactors`] of its last kick with drag, reused while its γ, m, I
+/// and the step stay the same: between fluid exchanges a particle's drag coefficient
+/// rarely changes, so the kicks do without the exponential and the three divisions. The
+/// factors are a function of those inputs only, so a reused entry is the value the kick
+/// would compute — whichever particle left it there (after a reordering, insertion or
+/// deletion an entry is simply recomputed when its inputs differ).
+#[derive(Clone, Debug, Default)]
+pub struct KickMemo {
+    dt: f64,
+    entries: Vec<KickFactors>,
+}
+
+impl KickMemo {
+    /// The entries of `n` particles for steps of `dt` (all recomputed when `dt` changed).
+    fn entries(&mut self, n: usize, dt: f64) -> &mut [KickFactors] {
+        if self.dt != dt {
+            self.dt = dt;
+            self.entries.clear();
+        }
+        self.entries.resize(n, KickFactors::NONE);
+        &mut self.entries[..n]
+    }
+}
+
 /// Half kick of one particle: v += (F − γv) dt/(2m) φ(γ dt/(2m)) (module docs; v += F
-/// dt/(2m) when γ = 0), ω += T dt/(2I). Returns the effective force (F − γv₀)φ (F when
-/// γ = 0).
+/// dt/(2m) when γ = 0), ω += T dt/(2I), with drag its factors from `memo`. Returns the
+/// effective force (F − γv₀)φ (F when γ = 0).
 #[inline(always)]
 fn kick(
     v: &mut Vec3,
     w: &mut Vec3,
     (f, t, gamma): (&Vec3, &Vec3, f64),
     (m, inertia): (f64, f64),
-    dt: f64,
+    (dt, memo): (f64, &mut KickFactors),
 ) -> Vec3 {
-    let h = 0.5 * dt;
-    let effective = if gamma > 0.0 {
-        let x = gamma * h / m;
-        (f - *v * gamma) * (-(-x).exp_m1() / x)
+    if gamma > 0.0 {
+        if memo.gamma != gamma || memo.mass != m || memo.inertia != inertia {
+            *memo = KickFactors::new(gamma, (m, inertia), dt);
+        }
+        let effective = (f - *v * gamma) * memo.phi;
+        *v += effective * memo.h_over_m;
+        *w += t * memo.h_over_i;
+        effective
     } else {
+        // without drag the two divisions cost less than the memo's loads
+        let h = 0.5 * dt;
+        *v += f * (h / m);
+        *w += t * (h / inertia);
         *f
-    };
-    *v += effective * (h / m);
-    *w += t * (h / inertia);
-    effective
+    }
 }
 
 /// 0 when every component is finite, NaN otherwise (0 · ±∞ and 0 · NaN are NaN).
@@ -70,11 +138,12 @@ fn probe(a: &Vec3, b: &Vec3, c: &Vec3) -> f64 {
     (a + b + c).sum() * 0.0
 }
 
-/// Applies `body(x, v, w, (f, t, γ), (m, I))` to every particle, in parallel above the
-/// threshold.
-fn for_each_particle<F>(p: &mut ParticleSet, body: F)
+/// Applies `body(x, v, w, (f, t, γ), (m, I), factors)` to every particle, in parallel
+/// above the threshold.
+fn for_each_particle<F>(p: &mut ParticleSet, memo: &mut [KickFactors], body: F)
 where
-    F: Fn(&mut Vec3, &mut Vec3, &mut Vec3, (&Vec3, &Vec3, f64), (f64, f64)) + Sync,
+    F: Fn(&mut Vec3, &mut Vec3, &mut Vec3, (&Vec3, &Vec3, f64), (f64, f64), &mut KickFactors)
+        + Sync,
 {
     let n = p.len();
     let (x, v, w) = (&mut p.x, &mut p.v, &mut p.w);
@@ -84,9 +153,15 @@ where
             .zip(v.par_iter_mut())
             .zip(w.par_iter_mut())
             .zip(f.par_iter().zip(t.par_iter()).zip(g.par_iter()))
-            .zip(m.par_iter().zip(inertia.par_iter()))
+            .zip(
+                m.par_iter()
+                    .zip(inertia.par_iter())
+                    .zip(memo.par_iter_mut()),
+            )
             .with_min_len(CHUNK)
-            .for_each(|((((x, v), w), ((f, t), g)), (m, i))| body(x, v, w, (f, t, *g), (*m, *i)));
+            .for_each(|((((x, v), w), ((f, t), g)), ((m, i), k))| {
+                body(x, v, w, (f, t, *g), (*m, *i), k)
+            });
     } else {
         for k in 0..n {
             body(
@@ -95,6 +170,7 @@ where
                 &mut w[k],
                 (&f[k], &t[k], g[k]),
                 (m[k], inertia[k]),
+                &mut memo[k],
             );
         }
     }
@@ -120,51 +196,67 @@ fn wrap(domain: &Domain, x: &mut Vec3) {
 
 /// Drift x += v dt, then positions wrapped into the box along periodic axes.
 pub fn drift(p: &mut ParticleSet, dt: f64, domain: &Domain) {
-    for_each_particle(p, |x, v, _, _, _| {
+    let body = |x: &mut Vec3, v: &Vec3| {
         *x += *v * dt;
         wrap(domain, x);
-    });
+    };
+    if parallel(p.len()) {
+        p.x.par_iter_mut()
+            .zip(p.v.par_iter())
+            .with_min_len(CHUNK)
+            .for_each(|(x, v)| body(x, v));
+    } else {
+        p.x.iter_mut().zip(&p.v).for_each(|(x, v)| body(x, v));
+    }
 }
 
 /// Half kick of velocity Verlet with the current forces, torques and drag over dt/2.
-pub fn half_kick(p: &mut ParticleSet, dt: f64) {
-    for_each_particle(p, |_, v, w, ft, mi| {
-        kick(v, w, ft, mi, dt);
+pub fn half_kick(p: &mut ParticleSet, dt: f64, memo: &mut KickMemo) {
+    let memo = memo.entries(p.len(), dt);
+    for_each_particle(p, memo, |_, v, w, ft, mi, k| {
+        kick(v, w, ft, mi, (dt, k));
     });
 }
 
 /// [`half_kick`] that also writes each particle's effective force of the kick to
 /// `effective` (the forces the following [`lubricate`] must take when there is drag).
-pub fn half_kick_effective(p: &mut ParticleSet, dt: f64, effective: &mut [Vec3]) {
+pub fn half_kick_effective(
+    p: &mut ParticleSet,
+    dt: f64,
+    memo: &mut KickMemo,
+    effective: &mut [Vec3],
+) {
     let n = p.len();
+    let memo = memo.entries(n, dt);
     let (v, w) = (&mut p.v, &mut p.w);
     let (f, t, g, m, inertia) = (&p.f, &p.t, &p.damping, &p.mass, &p.inertia);
-    let body = |k: usize, v: &mut Vec3, w: &mut Vec3, e: &mut Vec3| {
-        *e = kick(v, w, (&f[k], &t[k], g[k]), (m[k], inertia[k]), dt);
+    let body = |i: usize, v: &mut Vec3, w: &mut Vec3, (e, k): (&mut Vec3, &mut KickFactors)| {
+        *e = kick(v, w, (&f[i], &t[i], g[i]), (m[i], inertia[i]), (dt, k));
     };
     if parallel(n) {
         v.par_iter_mut()
             .zip(w.par_iter_mut())
-            .zip(effective[..n].par_iter_mut())
+            .zip(effective[..n].par_iter_mut().zip(memo.par_iter_mut()))
             .enumerate()
             .with_min_len(CHUNK)
-            .for_each(|(k, ((v, w), e))| body(k, v, w, e));
+            .for_each(|(i, ((v, w), ek))| body(i, v, w, ek));
     } else {
-        for (k, ((v, w), e)) in v
+        for (i, ((v, w), ek)) in v
             .iter_mut()
             .zip(w.iter_mut())
-            .zip(effective.iter_mut())
+            .zip(effective.iter_mut().zip(memo.iter_mut()))
             .enumerate()
         {
-            body(k, v, w, e);
+            body(i, v, w, ek);
         }
     }
 }
 
 /// [`half_kick`] then [`drift`] in one pass (no lubrication between them).
-pub fn kick_drift(p: &mut ParticleSet, dt: f64, domain: &Domain) {
-    for_each_particle(p, |x, v, w, ft, mi| {
-        kick(v, w, ft, mi, dt);
+pub fn kick_drift(p: &mut ParticleSet, dt: f64, domain: &Domain, memo: &mut KickMemo) {
+    let memo = memo.entries(p.len(), dt);
+    for_each_particle(p, memo, |x, v, w, ft, mi, k| {
+        kick(v, w, ft, mi, (dt, k));
         *x += *v * dt;
         wrap(domain, x);
     });
@@ -185,8 +277,9 @@ pub fn is_finite(p: &ParticleSet) -> bool {
 }
 
 /// [`half_kick`] and then [`is_finite`] in one pass.
-pub fn half_kick_is_finite(p: &mut ParticleSet, dt: f64) -> bool {
+pub fn half_kick_is_finite(p: &mut ParticleSet, dt: f64, memo: &mut KickMemo) -> bool {
     let n = p.len();
+    let memo = memo.entries(n, dt);
     let (x, v, w) = (&p.x, &mut p.v, &mut p.w);
     let (f, t, g, m, inertia) = (&p.f, &p.t, &p.damping, &p.mass, &p.inertia);
     let s: f64 = if parallel(n) {
@@ -194,10 +287,14 @@ pub fn half_kick_is_finite(p: &mut ParticleSet, dt: f64) -> bool {
             .zip(w.par_iter_mut())
             .zip(x.par_iter())
             .zip(f.par_iter().zip(t.par_iter()).zip(g.par_iter()))
-            .zip(m.par_iter().zip(inertia.par_iter()))
+            .zip(
+                m.par_iter()
+                    .zip(inertia.par_iter())
+                    .zip(memo.par_iter_mut()),
+            )
             .with_min_len(CHUNK)
-            .map(|((((v, w), x), ((f, t), g)), (m, i))| {
-                kick(v, w, (f, t, *g), (*m, *i), dt);
+            .map(|((((v, w), x), ((f, t), g)), ((m, i), k))| {
+                kick(v, w, (f, t, *g), (*m, *i), (dt, k));
                 probe(x, v, w)
             })
             .sum()
@@ -209,7 +306,7 @@ pub fn half_kick_is_finite(p: &mut ParticleSet, dt: f64) -> bool {
                 &mut w[k],
                 (&f[k], &t[k], g[k]),
                 (m[k], inertia[k]),
-                dt,
+                (dt, &mut memo[k]),
             );
             s += probe(&x[k], &v[k], &w[k]);
         }
@@ -363,7 +460,8 @@ mod tests {
             let gamma = x * m / h;
             let mut p = one(gamma * target, gamma);
             let mut eff = vec![Vec3::zeros()];
-            half_kick_effective(&mut p, dt, &mut eff);
+            let mut memo = KickMemo::default();
+            half_kick_effective(&mut p, dt, &mut memo, &mut eff);
             let want = target * (1.0 - (-x).exp());
             assert!(
                 (p.v[0] - want).norm() < 1e-14 * want.norm(),
@@ -372,14 +470,60 @@ mod tests {
             );
             assert!((eff[0] * (h / m) - p.v[0]).norm() < 1e-14 * want.norm());
             // a second half kick keeps approaching the target, never past it
-            half_kick(&mut p, dt);
+            half_kick(&mut p, dt, &mut memo);
             let want = target * (1.0 - (-2.0 * x).exp());
             assert!((p.v[0] - want).norm() < 1e-14 * want.norm());
         }
         let f = Vec3::new(0.3, 0.7, -1.1);
         let mut p = one(f, 0.0);
-        half_kick(&mut p, dt);
+        half_kick(&mut p, dt, &mut KickMemo::default());
         assert_eq!(p.v[0], f * (h / m));
+    }
+
+    /// A kick with the memoised factors equals one with fresh factors bit for bit: the
+    /// same particles kicked again, after their drag changed, with another step, in
+    /// another order (the entries they find are of a particle of another mass, of
+    /// another inertia, of both) and without drag.
+    #[test]
+    fn memoised_kick_factors_give_the_fresh_kick() {
+        let three = |rotate: bool, gamma: f64| {
+            let mut p = ParticleSet::default();
+            let bodies = [(2.0, 1.0, 0.3), (3.5, 1.0, -1.2), (3.5, 0.4, 0.8)];
+            for k in 0..3 {
+                let (m, i, s) = bodies[(k + usize::from(rotate)) % 3];
+                p.push(
+                    0,
+                    Vec3::zeros(),
+                    Vec3::new(s, 0.1, 0.0),
+                    Vec3::zeros(),
+                    1.0,
+                    m,
+                    i,
+                );
+                p.f[k] = Vec3::new(1.0, -s, 0.5);
+                p.t[k] = Vec3::new(0.0, s, 2.0);
+                p.damping[k] = gamma;
+            }
+            p
+        };
+        let kicked = |p: &mut ParticleSet, dt: f64, memo: &mut KickMemo| {
+            let mut eff = vec![Vec3::zeros(); p.len()];
+            half_kick_effective(p, dt, memo, &mut eff);
+            (p.v.clone(), p.w.clone(), eff)
+        };
+        let mut memo = KickMemo::default();
+        for (swap, gamma, dt) in [
+            (false, 3.0, 0.2),
+            (false, 3.0, 0.2),
+            (false, 7.0, 0.2),
+            (false, 7.0, 0.1),
+            (true, 7.0, 0.1),
+            (true, 0.0, 0.1),
+        ] {
+            let (mut a, mut b) = (three(swap, gamma), three(swap, gamma));
+            let fresh = kicked(&mut b, dt, &mut KickMemo::default());
+            assert_eq!(kicked(&mut a, dt, &mut memo), fresh, "{swap} {gamma} {dt}");
+        }
     }
 
     #[test]

@@ -174,6 +174,8 @@ pub struct Simulation {
     max_overlap_ratio: f64,
     /// Scratch: the effective forces of the last half kick, for the lubrication sweep.
     kicked: Vec<Vec3>,
+    /// Each particle's kick factors, reused while its drag, mass and inertia repeat.
+    kick_memo: integrate::KickMemo,
     hydro_radius: Vec<f64>,
     range: f64,
     time: f64,
@@ -489,6 +491,7 @@ impl Simulation {
             lubrication_explicit: false,
             max_overlap_ratio: 0.0,
             kicked: Vec::new(),
+            kick_memo: integrate::KickMemo::default(),
             hydro_radius: Vec::new(),
             range,
             time: 0.0,
@@ -1047,10 +1050,10 @@ impl Simulation {
         let p = &mut self.particles;
         if self.fluid.is_some() {
             self.kicked.resize(p.len(), Vec3::zeros());
-            integrate::half_kick_effective(p, dt, &mut self.kicked);
+            integrate::half_kick_effective(p, dt, &mut self.kick_memo, &mut self.kicked);
             integrate::lubricate(p, Some(&self.kicked), &self.outputs, 0.5 * dt);
         } else {
-            integrate::half_kick(p, dt);
+            integrate::half_kick(p, dt, &mut self.kick_memo);
             integrate::lubricate(p, None, &self.outputs, 0.5 * dt);
         }
     }
@@ -1077,7 +1080,7 @@ impl Simulation {
                 self.lubricated_half_kick(dt);
                 integrate::drift(&mut self.particles, dt, &domain);
             } else {
-                integrate::kick_drift(&mut self.particles, dt, &domain);
+                integrate::kick_drift(&mut self.particles, dt, &domain, &mut self.kick_memo);
             }
             if self.steps % SORT_EVERY == 0 && self.particles.len() >= SORT_MIN_PARTICLES {
                 self.sort_for_locality()?;
@@ -1087,7 +1090,7 @@ impl Simulation {
                 self.lubricated_half_kick(dt);
                 integrate::is_finite(&self.particles)
             } else {
-                integrate::half_kick_is_finite(&mut self.particles, dt)
+                integrate::half_kick_is_finite(&mut self.particles, dt, &mut self.kick_memo)
             };
             self.steps += 1;
             self.timings.steps += 1;
