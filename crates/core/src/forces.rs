@@ -249,29 +249,42 @@ pub struct PairSprings {
     clearance: WallClearance,
 }
 
-/// Particles out of reach of every wall, so that the wall queries can be skipped: at a
-/// refresh, each particle's slack s = min over its wall contacts of (distance − reach)
-/// (reach = radius + the model's range; s = the skin when none is that close) and its
-/// position x₀. A particle with |x − x₀| < s is still out of reach of every wall, the
-/// distance to a fixed surface changing by at most the displacement (a wrap through a
-/// periodic side is a displacement of a box length: no skip).
+/// Which walls each particle can reach, so that the wall queries can be skipped or
+/// limited: at a refresh, each particle's position x₀, the walls within its reach plus a
+/// margin m (reach = radius + the model's range), and its slack s = min over their
+/// contacts of (distance − reach) (s = m when none is that close). The distance to a
+/// fixed surface changes by at most the displacement, so a particle with |x − x₀| < s is
+/// out of reach of every wall, and one with |x − x₀| < m out of reach of every wall but
+/// those listed (a wrap through a periodic side is a displacement of a box length: every
+/// wall is queried).
 #[derive(Clone, Debug, Default)]
 struct WallClearance {
     /// Positions at the refresh, m.
     origin: Vec<Vec3>,
     /// s² (0: never skip), m².
     slack2: Vec<f64>,
+    /// m², m².
+    margin2: f64,
+    /// `near[offsets[i]..offsets[i + 1]]`: the walls within reach + m of particle i at the
+    /// refresh, ascending.
+    offsets: Vec<u32>,
+    near: Vec<u32>,
     /// Scratch buffer of the wall queries.
     scratch: Vec<WallContact>,
 }
 
 impl WallClearance {
-    /// Recomputes the slacks of every particle (margin: `ctx.neighbors.skin()`).
+    /// Recomputes the walls within reach and the slacks of every particle (margin:
+    /// `ctx.neighbors.skin()`).
     fn refresh(&mut self, p: &ParticleSet, ctx: &ForceContext<'_>) {
         let margin = ctx.neighbors.skin();
+        self.margin2 = margin * margin;
         self.origin.clear();
         self.origin.extend_from_slice(&p.x);
         self.slack2.clear();
+        self.offsets.clear();
+        self.offsets.push(0);
+        self.near.clear();
         for i in 0..p.len() {
             let si = p.species[i] as usize;
             let mut slack = margin;
@@ -279,12 +292,16 @@ impl WallClearance {
                 let model = &ctx.wall_models[si * ctx.walls.len() + w];
                 let reach = p.radius[i] + model.range().max(0.0);
                 wall.contacts(&p.x[i], reach + margin, &mut self.scratch);
+                if !self.scratch.is_empty() {
+                    self.near.push(w as u32);
+                }
                 for c in &self.scratch {
                     slack = slack.min(c.distance - reach);
                 }
             }
             self.slack2
                 .push(if slack > 0.0 { slack * slack } else { 0.0 });
+            self.offsets.push(self.near.len() as u32);
         }
     }
 
@@ -292,6 +309,14 @@ impl WallClearance {
     #[inline(always)]
     fn clear_of_walls(&self, i: usize, x: &Vec3) -> bool {
         (x - self.origin[i]).norm_squared() < self.slack2[i]
+    }
+
+    /// The walls particle `i` at `x` may reach, ascending: those listed at the refresh
+    /// while it is within the margin of where it was then, else None (every wall).
+    #[inline(always)]
+    fn near_walls(&self, i: usize, x: &Vec3) -> Option<&[u32]> {
+        ((x - self.origin[i]).norm_squared() < self.margin2)
+            .then(|| &self.near[self.offsets[i] as usize..self.offsets[i + 1] as usize])
     }
 }
 
@@ -656,11 +681,12 @@ fn wall_and_body_forces(
     (force, torque): (&mut Vec3, &mut Vec3),
     clearance: &WallClearance,
 ) {
-    if !ctx.walls.is_empty() && clearance.clear_of_walls(i, &p.x[i]) {
+    if ctx.walls.is_empty() || clearance.clear_of_walls(i, &p.x[i]) {
         // no wall contact, hence no wall spring
         springs.clear();
     } else {
-        wall_forces(i, p, ctx, out, springs, (force, torque));
+        let near = clearance.near_walls(i, &p.x[i]);
+        wall_forces(i, p, ctx, out, springs, (force, torque), near);
     }
     if ctx.gravity != Vec3::zeros() {
         let volume = 4.0 / 3.0 * std::f64::consts::PI * p.radius[i].powi(3);
@@ -668,7 +694,8 @@ fn wall_and_body_forces(
     }
 }
 
-/// The wall part of [`wall_and_body_forces`].
+/// The wall part of [`wall_and_body_forces`], over the walls `near` (ascending; None:
+/// every wall) — the others are out of reach and contribute nothing.
 fn wall_forces(
     i: usize,
     p: &ParticleSet,
@@ -676,43 +703,58 @@ fn wall_forces(
     out: &mut ParticleOutput,
     springs: &mut Vec<History>,
     (force, torque): (&mut Vec3, &mut Vec3),
+    near: Option<&[u32]>,
 ) {
     std::mem::swap(springs, &mut out.wall_previous);
     springs.clear();
-    let si = p.species[i] as usize;
-    for (w, wall) in ctx.walls.iter().enumerate() {
-        let model = &ctx.wall_models[si * ctx.walls.len() + w];
-        let reach = p.radius[i] + model.range().max(0.0);
-        wall.contacts(&p.x[i], reach, &mut out.wall_scratch);
-        for (k, c) in out.wall_scratch.iter().enumerate() {
-            let gap = c.distance - p.radius[i];
-            let n = c.normal;
-            if let Some(table) = &model.colloid {
-                *force -= table.force(gap) * n;
-            }
-            if gap < 0.0 {
-                out.tally.record(-gap);
-                let key = wall_key(w, k);
-                let mut xi = find(&out.wall_previous, key);
-                let zero = Vec3::zeros();
-                let c = contact_force(
-                    model,
-                    &n,
-                    gap,
-                    (&p.v[i], &zero),
-                    (&p.w[i], &zero),
-                    (p.radius[i], f64::INFINITY),
-                    &mut xi,
-                    ctx.dt,
-                );
-                *force += c.force;
-                // keys grow with (wall, contact): the list stays sorted
-                springs.push(History { key, xi });
-                *torque += (p.radius[i] + 0.5 * gap) * n.cross(&c.tangential) + c.rolling;
-            }
-            if let Some(lp) = lubricated_wall(i, p, model, c, ctx.dt) {
-                out.lubricated.push(lp);
-            }
+    let mut one = |w: usize| wall_contacts((i, w), p, ctx, out, springs, (force, torque));
+    match near {
+        Some(near) => near.iter().for_each(|&w| one(w as usize)),
+        None => (0..ctx.walls.len()).for_each(one),
+    }
+}
+
+/// The contacts of particle `i` with wall `w`: forces and torques added, springs pushed
+/// (from `out.wall_previous`), lubricated pairs appended.
+fn wall_contacts(
+    (i, w): (usize, usize),
+    p: &ParticleSet,
+    ctx: &ForceContext<'_>,
+    out: &mut ParticleOutput,
+    springs: &mut Vec<History>,
+    (force, torque): (&mut Vec3, &mut Vec3),
+) {
+    let model = &ctx.wall_models[p.species[i] as usize * ctx.walls.len() + w];
+    let reach = p.radius[i] + model.range().max(0.0);
+    ctx.walls[w].contacts(&p.x[i], reach, &mut out.wall_scratch);
+    for (k, c) in out.wall_scratch.iter().enumerate() {
+        let gap = c.distance - p.radius[i];
+        let n = c.normal;
+        if let Some(table) = &model.colloid {
+            *force -= table.force(gap) * n;
+        }
+        if gap < 0.0 {
+            out.tally.record(-gap);
+            let key = wall_key(w, k);
+            let mut xi = find(&out.wall_previous, key);
+            let zero = Vec3::zeros();
+            let c = contact_force(
+                model,
+                &n,
+                gap,
+                (&p.v[i], &zero),
+                (&p.w[i], &zero),
+                (p.radius[i], f64::INFINITY),
+                &mut xi,
+                ctx.dt,
+            );
+            *force += c.force;
+            // keys grow with (wall, contact): the list stays sorted
+            springs.push(History { key, xi });
+            *torque += (p.radius[i] + 0.5 * gap) * n.cross(&c.tangential) + c.rolling;
+        }
+        if let Some(lp) = lubricated_wall(i, p, model, c, ctx.dt) {
+            out.lubricated.push(lp);
         }
     }
 }

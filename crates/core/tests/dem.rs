@@ -854,6 +854,50 @@ fn wall_contact_starts_exactly_after_a_long_approach() {
     assert_eq!(first, Some(expected));
 }
 
+/// The force loop queries only the walls each particle could reach at the last neighbour
+/// build (and none for a particle out of reach of every wall): among six box obstacles a
+/// sphere launched at the fourth from 5 skins away touches it exactly when free flight
+/// says, and one flying over all six just out of reach never touches any.
+#[test]
+fn wall_contact_among_many_walls_starts_exactly_after_a_long_approach() {
+    let dt = 1e-9;
+    let top = 5e-6;
+    let boxes = [-17.5e-6, -10.5e-6, -3.5e-6, 3.5e-6, 10.5e-6, 17.5e-6].map(|c| {
+        let mut wall = plane(0.6);
+        wall.shape = WallShape::SolidBox {
+            lo: Vec3::new(c - 1.5e-6, -20e-6, 0.0),
+            hi: Vec3::new(c + 1.5e-6, 20e-6, top),
+        };
+        wall
+    });
+    let mut cfg = config(0.6, boxes.to_vec(), dt);
+    cfg.skin = Some(0.1 * A);
+    let mut sim = Simulation::new(cfg).unwrap();
+    let (gap, speed) = (5.0 * 0.1 * A + 1e-10, 0.05);
+    sim.add_particles(
+        0,
+        &[
+            Vec3::new(3.5e-6, 0.0, top + A + gap),
+            Vec3::new(-19e-6, 10e-6, top + 1.05 * A),
+        ],
+        Some(&[Vec3::new(0.0, 0.0, -speed), Vec3::new(1.8, 0.0, 0.0)]),
+    )
+    .unwrap();
+    let expected = (gap / (speed * dt)).floor() as u64 + 1;
+    // from x = −19 µm past the last box's centre at 17.5 µm
+    assert!(expected as f64 * dt * 1.8 > 36.5e-6);
+    let mut first = None;
+    for n in 1..=expected + 5 {
+        sim.step(1).unwrap();
+        let counts = sim.contact_counts();
+        assert_eq!(counts[1], 0, "the grazing sphere touched at step {n}");
+        if first.is_none() && counts[0] > 0 {
+            first = Some(n);
+        }
+    }
+    assert_eq!(first, Some(expected));
+}
+
 /// The parallel pair loop — blocks of `forces::force_block` particles scattering their own
 /// pairs, the pairs across blocks through their slots — leaves the state of the serial
 /// loop bit for bit, on 2, 3 and 5 threads (blocks of 2560, 1792 and 1024 particles, the
