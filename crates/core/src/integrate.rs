@@ -256,8 +256,10 @@ pub fn half_kick_effective(
 pub fn kick_drift(p: &mut ParticleSet, dt: f64, domain: &Domain, memo: &mut KickMemo) {
     let memo = memo.entries(p.len(), dt);
     for_each_particle(p, memo, |x, v, w, ft, mi, k| {
-        kick(v, w, ft, mi, (dt, k));
-        *x += *v * dt;
+        let mut vk = *v;
+        kick(&mut vk, w, ft, mi, (dt, k));
+        *v = vk;
+        *x += vk * dt;
         wrap(domain, x);
     });
 }
@@ -294,21 +296,27 @@ pub fn half_kick_is_finite(p: &mut ParticleSet, dt: f64, memo: &mut KickMemo) ->
             )
             .with_min_len(CHUNK)
             .map(|((((v, w), x), ((f, t), g)), ((m, i), k))| {
-                kick(v, w, (f, t, *g), (*m, *i), (dt, k));
-                probe(x, v, w)
+                let (mut vk, mut wk) = (*v, *w);
+                kick(&mut vk, &mut wk, (f, t, *g), (*m, *i), (dt, k));
+                (*v, *w) = (vk, wk);
+                probe(x, &vk, &wk)
             })
             .sum()
     } else {
         let mut s = 0.0;
         for k in 0..n {
+            // the kicked values probed from registers (reading them back from the
+            // arrays stalled on the store of each)
+            let (mut vk, mut wk) = (v[k], w[k]);
             kick(
-                &mut v[k],
-                &mut w[k],
+                &mut vk,
+                &mut wk,
                 (&f[k], &t[k], g[k]),
                 (m[k], inertia[k]),
                 (dt, &mut memo[k]),
             );
-            s += probe(&x[k], &v[k], &w[k]);
+            (v[k], w[k]) = (vk, wk);
+            s += probe(&x[k], &vk, &wk);
         }
         s
     };
