@@ -773,8 +773,8 @@ const _: () = assert!(FORCE_BLOCK % CHUNK == 0);
 /// indices is evaluated and scattered by the task of that block; only a pair across
 /// blocks goes through its slot, at the cost of a second pass. One block per thread
 /// (a multiple of `CHUNK`, at least [`FORCE_BLOCK`]) leaves the fewest such pairs: on the
-/// 10k bed in Morton order 16.5 / 12.3 / 7.8 % of the contact pairs cross blocks of
-/// 1024 / 2048 / 4096 (`bench_bed` prints the shares), and on 2 threads blocks of 5120
+/// 10k bed in Morton order 16.5 / 12.3 / 2.9 % of the contact pairs cross blocks of
+/// 1024 / 2048 / 5120 (`bench_bed` prints the shares), and on 2 threads blocks of 5120
 /// ran at 9.8–10.4e6 particle-steps/s against 8.6–9.6e6 for 1024 and 8.5–9.7e6 for 2560
 /// (`benches/RESULTS.md`). The result does not depend on the block: every particle sums
 /// its contributions in the same order whatever the blocks (see [`compute`]).
