@@ -1062,7 +1062,11 @@ impl Simulation {
     /// and cause.
     pub fn step(&mut self, n: u64) -> Result<()> {
         let start = std::time::Instant::now();
-        let out = self.step_untimed(n);
+        // The steps run on a worker of the thread pool (the caller waits once), so that
+        // each parallel loop of a step forks from there: called from outside the pool,
+        // every loop handed its work to the pool and slept until it was done — two
+        // context switches per loop, 20 % of a one-thread study-1 run.
+        let out = rayon::scope(|_| self.step_untimed(n));
         lap(start, &mut self.timings.total);
         out
     }

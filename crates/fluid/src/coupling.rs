@@ -201,6 +201,11 @@ type HeldBlock<'a> = (
 /// so the results do not depend on the split).
 const PARTICLES_PER_TASK: usize = 512;
 
+/// Particles from which the per-step held forces run in parallel (on more than one
+/// thread): a few ns per particle, against a hand-off to the pool and back that costs
+/// two context switches (on one thread they were 20 % of a 2025-particle study-1 run).
+const HELD_PARALLEL: usize = 8192;
+
 /// Fraction of the fluid's time scale per fluid step of the automatic interval.
 const AUTOMATIC_FRACTION: f64 = 0.1;
 
@@ -608,7 +613,7 @@ impl FluidCoupling for CoupledFluid {
                 *t -= (eta8pi * a * a * a) * w;
             }
         };
-        if n > chunk {
+        if n >= HELD_PARALLEL && rayon::current_num_threads() > 1 {
             held.par_chunks_mut(chunk)
                 .zip(force.par_chunks_mut(chunk))
                 .zip(torque.par_chunks_mut(chunk))
@@ -616,7 +621,7 @@ impl FluidCoupling for CoupledFluid {
                 .enumerate()
                 .for_each(block);
         } else {
-            // one block: on this thread (no hand-off to the pool for a few particles)
+            // one block: on this thread (no hand-off to the pool)
             block((0, (((&mut held[..], force), torque), damping)));
         }
         self.held = held;
