@@ -230,24 +230,26 @@ pub fn half_kick_effective(
     let memo = memo.entries(n, dt);
     let (v, w) = (&mut p.v, &mut p.w);
     let (f, t, g, m, inertia) = (&p.f, &p.t, &p.damping, &p.mass, &p.inertia);
-    let body = |i: usize, v: &mut Vec3, w: &mut Vec3, (e, k): (&mut Vec3, &mut KickFactors)| {
-        *e = kick(v, w, (&f[i], &t[i], g[i]), (m[i], inertia[i]), (dt, k));
+    let body = |((v, w), (e, k)): ((&mut Vec3, &mut Vec3), (&mut Vec3, &mut KickFactors)),
+                (((f, t), g), (m, i)): (((&Vec3, &Vec3), &f64), (&f64, &f64))| {
+        *e = kick(v, w, (f, t, *g), (*m, *i), (dt, k));
     };
     if parallel(n) {
         v.par_iter_mut()
             .zip(w.par_iter_mut())
             .zip(effective[..n].par_iter_mut().zip(memo.par_iter_mut()))
-            .enumerate()
+            .zip(f.par_iter().zip(t.par_iter()).zip(g.par_iter()))
+            .zip(m.par_iter().zip(inertia.par_iter()))
             .with_min_len(CHUNK)
-            .for_each(|(i, ((v, w), ek))| body(i, v, w, ek));
+            .for_each(|((out, ftg), mi)| body(out, (ftg, mi)));
     } else {
-        for (i, ((v, w), ek)) in v
+        let outs = v
             .iter_mut()
             .zip(w.iter_mut())
-            .zip(effective.iter_mut().zip(memo.iter_mut()))
-            .enumerate()
-        {
-            body(i, v, w, ek);
+            .zip(effective.iter_mut().zip(memo.iter_mut()));
+        let ins = f.iter().zip(t).zip(g).zip(m.iter().zip(inertia));
+        for (out, input) in outs.zip(ins) {
+            body(out, input);
         }
     }
 }
