@@ -218,6 +218,16 @@ pub fn half_kick(p: &mut ParticleSet, dt: f64, memo: &mut KickMemo) {
     });
 }
 
+/// What [`half_kick_effective`] writes of one particle: v, ω, its effective force and its
+/// kick factors.
+type KickOut<'a> = (
+    (&'a mut Vec3, &'a mut Vec3),
+    (&'a mut Vec3, &'a mut KickFactors),
+);
+
+/// What [`half_kick_effective`] reads of one particle: F, T, γ, m and I.
+type KickIn<'a> = (((&'a Vec3, &'a Vec3), &'a f64), (&'a f64, &'a f64));
+
 /// [`half_kick`] that also writes each particle's effective force of the kick to
 /// `effective` (the forces the following [`lubricate`] must take when there is drag).
 pub fn half_kick_effective(
@@ -230,8 +240,7 @@ pub fn half_kick_effective(
     let memo = memo.entries(n, dt);
     let (v, w) = (&mut p.v, &mut p.w);
     let (f, t, g, m, inertia) = (&p.f, &p.t, &p.damping, &p.mass, &p.inertia);
-    let body = |((v, w), (e, k)): ((&mut Vec3, &mut Vec3), (&mut Vec3, &mut KickFactors)),
-                (((f, t), g), (m, i)): (((&Vec3, &Vec3), &f64), (&f64, &f64))| {
+    let body = |((v, w), (e, k)): KickOut<'_>, (((f, t), g), (m, i)): KickIn<'_>| {
         *e = kick(v, w, (f, t, *g), (*m, *i), (dt, k));
     };
     if parallel(n) {
