@@ -821,6 +821,21 @@ fn explicit_lubrication_follows_squeeze_film_below_its_bound_and_refuses_above()
     }
 }
 
+/// Steps `sim` one step at a time for `steps` steps; returns the first step after which
+/// particle 0 has a contact, and asserts that particle 1 never has one.
+fn first_contact(sim: &mut Simulation, steps: u64) -> Option<u64> {
+    let mut first = None;
+    for n in 1..=steps {
+        sim.step(1).unwrap();
+        let counts = sim.contact_counts();
+        assert_eq!(counts[1], 0, "the grazing sphere touched at step {n}");
+        if first.is_none() && counts[0] > 0 {
+            first = Some(n);
+        }
+    }
+    first
+}
+
 /// The force loop skips the wall queries of particles out of reach of every wall (until
 /// they have moved by their slack): a sphere launched at a plane wall from 5 skins away,
 /// and one flying parallel to it just out of reach, must still touch it exactly when
@@ -842,16 +857,7 @@ fn wall_contact_starts_exactly_after_a_long_approach() {
     .unwrap();
     // free flight: z_n = x0 − n v dt; the first n with z_n < A (an overlap)
     let expected = (gap / (speed * dt)).floor() as u64 + 1;
-    let mut first = None;
-    for n in 1..=expected + 5 {
-        sim.step(1).unwrap();
-        let counts = sim.contact_counts();
-        assert_eq!(counts[1], 0, "the grazing sphere touched at step {n}");
-        if first.is_none() && counts[0] > 0 {
-            first = Some(n);
-        }
-    }
-    assert_eq!(first, Some(expected));
+    assert_eq!(first_contact(&mut sim, expected + 5), Some(expected));
 }
 
 /// The force loop queries only the walls each particle could reach at the last neighbour
@@ -886,16 +892,7 @@ fn wall_contact_among_many_walls_starts_exactly_after_a_long_approach() {
     let expected = (gap / (speed * dt)).floor() as u64 + 1;
     // from x = −19 µm past the last box's centre at 17.5 µm
     assert!(expected as f64 * dt * 1.8 > 36.5e-6);
-    let mut first = None;
-    for n in 1..=expected + 5 {
-        sim.step(1).unwrap();
-        let counts = sim.contact_counts();
-        assert_eq!(counts[1], 0, "the grazing sphere touched at step {n}");
-        if first.is_none() && counts[0] > 0 {
-            first = Some(n);
-        }
-    }
-    assert_eq!(first, Some(expected));
+    assert_eq!(first_contact(&mut sim, expected + 5), Some(expected));
 }
 
 /// The parallel pair loop — blocks of `forces::force_block` particles scattering their own
