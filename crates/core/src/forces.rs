@@ -305,18 +305,18 @@ impl WallClearance {
         }
     }
 
-    /// Whether particle `i` at `x` is out of reach of every wall.
+    /// The walls particle `i` at `x` may reach: Some(none) within its slack of where it
+    /// was at the refresh, Some(those listed then, ascending) within the margin, else None
+    /// (every wall).
     #[inline(always)]
-    fn clear_of_walls(&self, i: usize, x: &Vec3) -> bool {
-        (x - self.origin[i]).norm_squared() < self.slack2[i]
-    }
-
-    /// The walls particle `i` at `x` may reach, ascending: those listed at the refresh
-    /// while it is within the margin of where it was then, else None (every wall).
-    #[inline(always)]
-    fn near_walls(&self, i: usize, x: &Vec3) -> Option<&[u32]> {
-        ((x - self.origin[i]).norm_squared() < self.margin2)
-            .then(|| &self.near[self.offsets[i] as usize..self.offsets[i + 1] as usize])
+    fn walls_in_reach(&self, i: usize, x: &Vec3) -> Option<&[u32]> {
+        let moved2 = (x - self.origin[i]).norm_squared();
+        if moved2 < self.slack2[i] {
+            Some(&[])
+        } else {
+            (moved2 < self.margin2)
+                .then(|| &self.near[self.offsets[i] as usize..self.offsets[i + 1] as usize])
+        }
     }
 }
 
@@ -681,11 +681,15 @@ fn wall_and_body_forces(
     (force, torque): (&mut Vec3, &mut Vec3),
     clearance: &WallClearance,
 ) {
-    if ctx.walls.is_empty() || clearance.clear_of_walls(i, &p.x[i]) {
-        // no wall contact, hence no wall spring
+    let near = if ctx.walls.is_empty() {
+        Some(&[][..])
+    } else {
+        clearance.walls_in_reach(i, &p.x[i])
+    };
+    if near.is_some_and(<[u32]>::is_empty) {
+        // no wall in reach, hence no wall spring
         springs.clear();
     } else {
-        let near = clearance.near_walls(i, &p.x[i]);
         wall_forces(i, p, ctx, out, springs, (force, torque), near);
     }
     if ctx.gravity != Vec3::zeros() {
@@ -934,9 +938,8 @@ fn later_partners(i: usize, upper: &[u32], block: usize) -> Option<usize> {
 
 /// First phase of the parallel loop, on the particles `lo..hi` (their slots and outputs in
 /// `state`): each pair whose partner lies in a later block of `block` particles into its
-/// slot, and
-/// its lubricated pair into the owner's list (emptied first; untouched for a particle
-/// without such partners).
+/// slot, and its lubricated pair into the owner's list (emptied first; untouched for a
+/// particle without such partners).
 fn pairs_across_blocks(
     (lo, hi): (usize, usize),
     state: CrossState<'_>,

@@ -531,7 +531,7 @@ mod tests {
             (p.v.clone(), p.w.clone(), eff)
         };
         let mut memo = KickMemo::default();
-        for (swap, gamma, dt) in [
+        for (rotate, gamma, dt) in [
             (false, 3.0, 0.2),
             (false, 3.0, 0.2),
             (false, 7.0, 0.2),
@@ -539,9 +539,13 @@ mod tests {
             (true, 7.0, 0.1),
             (true, 0.0, 0.1),
         ] {
-            let (mut a, mut b) = (three(swap, gamma), three(swap, gamma));
+            let (mut a, mut b) = (three(rotate, gamma), three(rotate, gamma));
             let fresh = kicked(&mut b, dt, &mut KickMemo::default());
-            assert_eq!(kicked(&mut a, dt, &mut memo), fresh, "{swap} {gamma} {dt}");
+            assert_eq!(
+                kicked(&mut a, dt, &mut memo),
+                fresh,
+                "{rotate} {gamma} {dt}"
+            );
         }
     }
 
