@@ -408,6 +408,19 @@ fn main() {
     let psps = n as f64 * args.steps as f64 / wall_s;
     let engine_bytes = peak.saturating_sub(rss_base);
     let ke = sim.particles().kinetic_energy();
+    // the bits of the final state, to check that a change to the engine leaves the
+    // trajectory unchanged (FNV-1a over positions, velocities and angular velocities)
+    let state = {
+        let p = sim.particles();
+        let bits =
+            p.x.iter()
+                .chain(&p.v)
+                .chain(&p.w)
+                .flat_map(|v| v.iter().map(|c| c.to_bits()));
+        bits.fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+            (h ^ b).wrapping_mul(0x0100_0000_01b3)
+        })
+    };
     let block = force_block(n, threads);
     let mut blocks = vec![256, 512, 1024, 2048, 4096];
     if !blocks.contains(&block) {
@@ -466,7 +479,7 @@ fn main() {
     );
     println!(
         "RESULT tag={} n={n} steps={} threads={threads} colloid={} lubrication={} wall_s={wall_s:.4} psps={psps:.4e} steps_per_s={:.2} \
-         contacts_pair={:.4} contacts_all={:.4} peak_rss_mb={:.2} engine_mb={:.2} engine_b_per_particle={:.1} setup_s={setup_s:.3} cpu_s={cpu_s:.2} cross_block={:.4}",
+         contacts_pair={:.4} contacts_all={:.4} peak_rss_mb={:.2} engine_mb={:.2} engine_b_per_particle={:.1} setup_s={setup_s:.3} cpu_s={cpu_s:.2} cross_block={:.4} state={state:016x}",
         if args.tag.is_empty() { "-" } else { &args.tag },
         args.steps,
         args.colloid as u8,

@@ -37,6 +37,54 @@ pub struct PairModel {
     /// The constants of `hertz` for the contact loop, computed by [`Self::new`] (the loop
     /// reads these, not `hertz`: build a changed model with [`Self::new`]).
     kernel: ContactKernel,
+    /// [`Self::range`], computed by [`Self::new`].
+    range: f64,
+    /// The damper's masses of the pair kind's two bodies ([`Self::with_masses`]).
+    masses: Option<DamperMasses>,
+}
+
+/// Inverse masses (1/m_a, 1/m_b; 0 for a wall, m_b = ∞) and effective mass m* =
+/// 1/(1/m_a + 1/m_b) of a lubricated pair of masses `m_a`, `m_b` (kg).
+#[inline(always)]
+fn damper_masses(m_a: f64, m_b: f64) -> ((f64, f64), f64) {
+    let inv = (1.0 / m_a, if m_b.is_finite() { 1.0 / m_b } else { 0.0 });
+    (inv, 1.0 / (inv.0 + inv.1))
+}
+
+/// [`damper_masses`] of the two bodies of a pair kind, computed once: the lubricated
+/// pairs of the force loop take them instead of three divisions per pair.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct DamperMasses {
+    /// m_a, m_b (kg; ∞ for a wall).
+    mass: (f64, f64),
+    /// 1/m_a, 1/m_b (1/kg).
+    inv: (f64, f64),
+    /// m* (kg).
+    m_eff: f64,
+}
+
+impl DamperMasses {
+    fn new(m_a: f64, m_b: f64) -> Self {
+        let (inv, m_eff) = damper_masses(m_a, m_b);
+        Self {
+            mass: (m_a, m_b),
+            inv,
+            m_eff,
+        }
+    }
+
+    /// [`damper_masses`] of bodies of masses `m_i`, `m_j`: the stored values when these
+    /// are the kind's masses (in either order; m* is symmetric in them), else computed.
+    #[inline(always)]
+    fn of(&self, m_i: f64, m_j: f64) -> ((f64, f64), f64) {
+        if (m_i, m_j) == self.mass {
+            (self.inv, self.m_eff)
+        } else if (m_j, m_i) == self.mass {
+            ((self.inv.1, self.inv.0), self.m_eff)
+        } else {
+            damper_masses(m_i, m_j)
+        }
+    }
 }
 
 impl PairModel {
@@ -49,21 +97,39 @@ impl PairModel {
         lubrication: Option<Lubrication>,
         inertia_eff: f64,
     ) -> Self {
+        let c = colloid.as_ref().map_or(0.0, ForceTable::cutoff);
+        let l = lubrication.as_ref().map_or(0.0, Lubrication::range);
         Self {
             kernel: ContactKernel::new(&hertz, inertia_eff),
             hertz,
             multi_hertz,
             colloid,
             lubrication,
+            range: c.max(l),
+            masses: None,
         }
+    }
+
+    /// The model with the masses of its two bodies, `m_a` and `m_b` (kg; ∞ for a wall),
+    /// so that its lubricated pairs of bodies of these masses need no division for them.
+    pub fn with_masses(mut self, m_a: f64, m_b: f64) -> Self {
+        self.masses = Some(DamperMasses::new(m_a, m_b));
+        self
     }
 
     /// Largest gap at which the pair interacts, m.
     #[inline]
     pub fn range(&self) -> f64 {
-        let c = self.colloid.as_ref().map_or(0.0, |t| t.cutoff());
-        let l = self.lubrication.as_ref().map_or(0.0, |l| l.range());
-        c.max(l)
+        self.range
+    }
+
+    /// [`damper_masses`] of bodies of masses `m_i`, `m_j` of this kind.
+    #[inline(always)]
+    fn damper_masses(&self, m_i: f64, m_j: f64) -> ((f64, f64), f64) {
+        match &self.masses {
+            Some(m) => m.of(m_i, m_j),
+            None => damper_masses(m_i, m_j),
+        }
     }
 }
 
@@ -103,17 +169,16 @@ pub struct LubricatedPair {
 }
 
 impl LubricatedPair {
-    /// The pair of a particle of mass `m_a` with a partner `other` of mass `m_b` (∞: a
-    /// wall) along `normal`, damper `coefficient` (N s/m), step `dt` (s).
-    pub(crate) fn new(
+    /// The pair of a particle with a partner `other` along `normal`, damper `coefficient`
+    /// (N s/m), step `dt` (s), with the inverse masses and effective mass of
+    /// [`damper_masses`].
+    fn new(
         other: usize,
         normal: Vec3,
         coefficient: f64,
-        (m_a, m_b): (f64, f64),
+        (inv_mass, m_eff): ((f64, f64), f64),
         dt: f64,
     ) -> Self {
-        let inv_mass = (1.0 / m_a, if m_b.is_finite() { 1.0 / m_b } else { 0.0 });
-        let m_eff = 1.0 / (inv_mass.0 + inv_mass.1);
         let x = coefficient * (0.5 * dt) / m_eff;
         Self {
             other,
@@ -583,8 +648,10 @@ fn lubricated_pair(
     dt: f64,
 ) -> Option<LubricatedPair> {
     let lub = model.lubrication.as_ref()?;
-    (gap <= lub.range())
-        .then(|| LubricatedPair::new(j, n_ij, lub.coefficient(gap), (p.mass[i], p.mass[j]), dt))
+    (gap <= lub.range()).then(|| {
+        let masses = model.damper_masses(p.mass[i], p.mass[j]);
+        LubricatedPair::new(j, n_ij, lub.coefficient(gap), masses, dt)
+    })
 }
 
 /// The lubricated pair of particle `i` with a wall contact `c` in range of `model`.
@@ -603,7 +670,7 @@ fn lubricated_wall(
             usize::MAX,
             c.normal,
             lub.coefficient(gap),
-            (p.mass[i], f64::INFINITY),
+            model.damper_masses(p.mass[i], f64::INFINITY),
             dt,
         )
     })
@@ -1258,5 +1325,30 @@ pub fn lubricated_pairs(p: &ParticleSet, ctx: &ForceContext<'_>, outputs: &mut [
         if (i + 1) % CHUNK == 0 || i + 1 == n {
             outputs[i - i % CHUNK].lubricated_cross = std::mem::take(&mut cross);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stored_damper_masses_are_the_computed_ones_in_either_order() {
+        let (m_a, m_b) = (6.5e-14, 2.7e-13);
+        let kind = DamperMasses::new(m_a, m_b);
+        assert_eq!(kind.of(m_a, m_b), damper_masses(m_a, m_b));
+        assert_eq!(kind.of(m_b, m_a), damper_masses(m_b, m_a));
+        // masses of another kind are computed, not taken from the stored ones
+        assert_eq!(kind.of(m_a, m_a), damper_masses(m_a, m_a));
+        assert_ne!(kind.of(m_a, m_a), kind.of(m_a, m_b));
+        let wall = DamperMasses::new(m_a, f64::INFINITY);
+        let ((inv_a, inv_wall), m_wall) = wall.of(m_a, f64::INFINITY);
+        assert_eq!(
+            (inv_a, inv_wall, m_wall),
+            (1.0 / m_a, 0.0, 1.0 / (1.0 / m_a))
+        );
+        // m* = m_a m_b/(m_a + m_b) to rounding
+        let (_, m_eff) = kind.of(m_b, m_a);
+        assert!((m_eff - m_a * m_b / (m_a + m_b)).abs() <= 1e-15 * m_eff);
     }
 }

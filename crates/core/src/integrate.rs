@@ -373,38 +373,66 @@ fn lubrication_impulse(lp: &LubricatedPair, u_now: f64, accel: f64, h: f64) -> f
 /// [`lubrication_impulse`] of the pair of particles `a`, `b` (indices of `v`, `f`).
 #[inline(always)]
 fn relax_pair(v: &mut [Vec3], f: &[Vec3], (a, b): (usize, usize), lp: &LubricatedPair, h: f64) {
-    let n = lp.normal;
-    let (inv_a, inv_b) = lp.inv_mass;
-    let u_now = (v[a] - v[b]).dot(&n);
-    let accel = (f[a] * inv_a - f[b] * inv_b).dot(&n);
-    let impulse = lubrication_impulse(lp, u_now, accel, h);
-    v[a] += n * (impulse * inv_a);
-    v[b] -= n * (impulse * inv_b);
+    let (va, vb) = (v[a], v[b]);
+    let (dva, dvb) = pair_impulse(lp, (&va, &vb), (&(f[a] * lp.inv_mass.0), &f[b]), h);
+    v[a] = va + dva;
+    v[b] = vb - dvb;
 }
 
-/// [`lubrication_impulse`] of particle `a` (index of `v`, `f`) with a wall.
+/// The velocity changes of `a` (+) and of the partner (−) from [`lubrication_impulse`] of
+/// the pair `lp` at velocities `va`, `vb`, with `fa_inv` = f_a/m_a and the partner's force
+/// `fb`.
 #[inline(always)]
-fn relax_wall(v: &mut [Vec3], f: &[Vec3], a: usize, lp: &LubricatedPair, h: f64) {
+fn pair_impulse(
+    lp: &LubricatedPair,
+    (va, vb): (&Vec3, &Vec3),
+    (fa_inv, fb): (&Vec3, &Vec3),
+    h: f64,
+) -> (Vec3, Vec3) {
     let n = lp.normal;
-    let inv_a = lp.inv_mass.0;
-    let u_now = v[a].dot(&n);
-    let accel = (f[a] * inv_a).dot(&n);
+    let (inv_a, inv_b) = lp.inv_mass;
+    let u_now = (va - vb).dot(&n);
+    let accel = (fa_inv - fb * inv_b).dot(&n);
     let impulse = lubrication_impulse(lp, u_now, accel, h);
-    v[a] += n * (impulse * inv_a);
+    (n * (impulse * inv_a), n * (impulse * inv_b))
+}
+
+/// The velocity change of a particle at velocity `va` with `fa_inv` = f/m from
+/// [`lubrication_impulse`] of its wall pair `lp`.
+#[inline(always)]
+fn wall_impulse(lp: &LubricatedPair, va: &Vec3, fa_inv: &Vec3, h: f64) -> Vec3 {
+    let n = lp.normal;
+    let u_now = va.dot(&n);
+    let accel = fa_inv.dot(&n);
+    let impulse = lubrication_impulse(lp, u_now, accel, h);
+    n * (impulse * lp.inv_mass.0)
 }
 
 /// The lubricated pairs of the particles `outputs` (indices from `first`) that
 /// [`ParticleOutput::lubricated_in_block`] gives, on the velocities `v` and forces `f` of
-/// those particles.
+/// those particles. An owner's velocity and f/m stay in registers over its pairs (each
+/// partner has a higher index, never the owner itself): the same operations in the same
+/// order as [`relax_pair`] pair by pair.
 fn sweep_block(first: usize, v: &mut [Vec3], f: &[Vec3], outputs: &[ParticleOutput], h: f64) {
     for (a, out) in outputs.iter().enumerate() {
         let (pairs, walls) = out.lubricated_in_block();
+        let Some(inv_a) = pairs.first().or(walls.first()).map(|lp| lp.inv_mass.0) else {
+            continue;
+        };
+        // 1/m_a is the same in each of the owner's pairs
+        let fa_inv = f[a] * inv_a;
+        let mut va = v[a];
         for lp in pairs {
-            relax_pair(v, f, (a, lp.other - first), lp, h);
+            let b = lp.other - first;
+            let vb = v[b];
+            let (dva, dvb) = pair_impulse(lp, (&va, &vb), (&fa_inv, &f[b]), h);
+            va += dva;
+            v[b] = vb - dvb;
         }
         for lp in walls {
-            relax_wall(v, f, a, lp, h);
+            va += wall_impulse(lp, &va, &fa_inv, h);
         }
+        v[a] = va;
     }
 }
 

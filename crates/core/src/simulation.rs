@@ -276,13 +276,10 @@ fn pair_model(
         Some(b) => a.inertia() * b.inertia() / (a.inertia() + b.inertia()),
         None => a.inertia(),
     };
-    Ok(PairModel::new(
-        hertz,
-        multi_hertz,
-        colloid,
-        lubrication,
-        inertia_eff,
-    ))
+    Ok(
+        PairModel::new(hertz, multi_hertz, colloid, lubrication, inertia_eff)
+            .with_masses(ma, b.map_or(f64::INFINITY, Species::mass)),
+    )
 }
 
 /// Stiffness (N/m) that bounds an explicit step for a colloid law: the largest
