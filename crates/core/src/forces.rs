@@ -610,9 +610,10 @@ fn release(xi: &mut Vec3) {
     }
 }
 
-/// Unit normal from i to j, gap (m) and model of the pair (i, j); None when the pair is
-/// out of range (as every force of it: the one test of [`compute`] and
-/// [`lubricated_pairs`]).
+/// Unit normal from i to j, gap (m) and model of the pair (i, j) of i's upper list; None
+/// when the pair is out of range (as every force of it: the one test of [`compute`] and
+/// [`lubricated_pairs`]). The separation of a row far from the periodic faces is its own
+/// minimum image ([`NeighborList::plain_row`]; the image would subtract exact zeros).
 #[inline(always)]
 fn pair_geometry<'c>(
     (i, j): (usize, usize),
@@ -620,7 +621,12 @@ fn pair_geometry<'c>(
     ctx: &ForceContext<'c>,
     near: &Near,
 ) -> Option<(Vec3, f64, &'c PairModel)> {
-    let d = near.image(p.x[j] - p.x[i]);
+    let raw = p.x[j] - p.x[i];
+    let d = if ctx.neighbors.plain_row(i) {
+        raw
+    } else {
+        near.image(raw)
+    };
     let r2 = d.norm_squared();
     // cheap rejection of the skin entries (positions only), the exact test decides below
     if r2 > near.reach2 {
@@ -628,9 +634,13 @@ fn pair_geometry<'c>(
     }
     let r = r2.sqrt();
     let gap = r - p.radius[i] - p.radius[j];
-    let (si, sj) = (p.species[i] as usize, p.species[j] as usize);
-    let (lo, hi) = if si <= sj { (si, sj) } else { (sj, si) };
-    let model = &ctx.pair_models[lo * ctx.n_species + hi];
+    let model = if ctx.n_species == 1 {
+        &ctx.pair_models[0]
+    } else {
+        let (si, sj) = (p.species[i] as usize, p.species[j] as usize);
+        let (lo, hi) = if si <= sj { (si, sj) } else { (sj, si) };
+        &ctx.pair_models[lo * ctx.n_species + hi]
+    };
     if gap > model.range() || r == 0.0 {
         return None;
     }

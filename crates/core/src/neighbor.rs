@@ -289,6 +289,9 @@ pub struct NeighborList {
     stale: bool,
     /// Changes at every build and invalidation (identifies the pair-slot layout).
     generation: u64,
+    /// Per particle: whether it and every partner of its upper list were farther than
+    /// [`Self::image_margin`] from each periodic face at the build ([`Self::plain_row`]).
+    plain: Vec<bool>,
 }
 
 impl NeighborList {
@@ -311,6 +314,7 @@ impl NeighborList {
             fill: Vec::new(),
             stale: false,
             generation: 0,
+            plain: Vec::new(),
         })
     }
 
@@ -327,6 +331,7 @@ impl NeighborList {
         self.half_offsets.push(0);
         self.upper_start.clear();
         self.pair_slot.clear();
+        self.plain.clear();
     }
 
     /// Sets the particle count from which the build runs in parallel (default
@@ -394,12 +399,54 @@ impl NeighborList {
             self.gather_serial(n)?;
         }
         self.build_half(n);
+        self.mark_plain_rows(domain, positions, 2.0 * r_max + range);
         self.reference.clear();
         self.reference.extend_from_slice(positions);
         self.builds += 1;
         self.generation += 1;
         self.stale = false;
         Ok(())
+    }
+
+    /// Distance from the periodic faces (m) beyond which a particle can neither wrap nor
+    /// have a partner across a face before the next build, for pairs interacting within
+    /// `reach` (m): the list's cut-off reach + skin, plus the skin/2 each of the two may
+    /// move before a rebuild, rounded up to two skins.
+    fn image_margin(&self, reach: f64) -> f64 {
+        reach + 2.0 * self.skin
+    }
+
+    /// Marks the rows of the upper lists whose pairs are all between particles farther
+    /// than [`Self::image_margin`] from every periodic face ([`Self::plain_row`]).
+    fn mark_plain_rows(&mut self, domain: &Domain, positions: &[Vec3], reach: f64) {
+        let margin = self.image_margin(reach);
+        let interior = |x: &Vec3| {
+            (0..3).all(|k| {
+                !domain.periodic[k]
+                    || (x[k] - domain.lo[k] > margin && domain.hi[k] - x[k] > margin)
+            })
+        };
+        let mut plain = std::mem::take(&mut self.plain);
+        plain.clear();
+        plain.extend(positions.iter().map(interior));
+        for i in 0..positions.len() {
+            let row = plain[i] && self.upper_neighbors(i).iter().all(|&j| plain[j as usize]);
+            // the partners' own flags (j > i) are still their positions' when read
+            plain[i] = row;
+        }
+        self.plain = plain;
+    }
+
+    /// Whether the separations x_j − x_i of particle `i`'s upper list are their own
+    /// minimum images until the next build: `i` and its partners were farther than the
+    /// list's cut-off plus a skin from every periodic face at the build, so that none of
+    /// them wraps and no pair reaches across a face (each moves less than skin/2 before
+    /// [`Self::needs_rebuild`]), and a separation's components stay below the half box
+    /// (the box is then wider than twice that margin). The pair loop skips the image of
+    /// such a row; the image of any other separation is computed as usual.
+    #[inline]
+    pub fn plain_row(&self, i: usize) -> bool {
+        self.plain.get(i).copied().unwrap_or(false)
     }
 
     /// Numbers the unordered pairs: the pairs (i, j > i) of each particle's (ascending)
@@ -1448,5 +1495,80 @@ mod tests {
                 );
             }
         });
+    }
+
+    #[test]
+    fn plain_rows_need_no_image_until_the_next_build() {
+        // periodic x and y, a wall-bounded z; spheres of unit diameter in a box of 24 × 30 ×
+        // 12 at skin 0.4: a margin of 1 + 0.8 = 1.8 from the periodic faces
+        let d = Domain::new(
+            Vec3::zeros(),
+            Vec3::new(24.0, 30.0, 12.0),
+            [true, true, false],
+        )
+        .unwrap();
+        let mut rng = Rng::new(7);
+        let skin = 0.4;
+        let (mut plain_pairs, mut other_pairs) = (0, 0);
+        for round in 0..20 {
+            let n = 600;
+            let x: Vec<Vec3> = (0..n)
+                .map(|_| {
+                    Vec3::new(
+                        rng.range(0.0, 24.0),
+                        rng.range(0.0, 30.0),
+                        rng.range(0.0, 12.0),
+                    )
+                })
+                .collect();
+            let r = vec![0.5; n];
+            let mut nl = NeighborList::new(skin).unwrap();
+            nl.build(&d, &x, &r, 0.0).unwrap();
+            // every particle moves just under skin/2 and is wrapped as the integrator does
+            let moved: Vec<Vec3> = x
+                .iter()
+                .map(|x0| {
+                    let u = Vec3::new(
+                        rng.range(-1.0, 1.0),
+                        rng.range(-1.0, 1.0),
+                        rng.range(-1.0, 1.0),
+                    );
+                    let mut y = x0 + u * (0.499 * skin / u.norm().max(1e-12));
+                    d.wrap(&mut y);
+                    y
+                })
+                .collect();
+            assert!(!nl.needs_rebuild(&d, &moved), "round {round}");
+            for i in 0..n {
+                for &j in nl.upper_neighbors(i) {
+                    let raw = moved[j as usize] - moved[i];
+                    let image = d.minimum_image(raw);
+                    if nl.plain_row(i) {
+                        assert_eq!(raw, image, "round {round}, pair ({i}, {j})");
+                        plain_pairs += 1;
+                    } else {
+                        other_pairs += 1;
+                    }
+                }
+            }
+        }
+        // both kinds occur, and the rows near the faces are never plain
+        assert!(
+            plain_pairs > 0 && other_pairs > 0,
+            "{plain_pairs} {other_pairs}"
+        );
+        // 0 is within the margin, 1 (its partner) and 2 are not: only row 0 is not plain
+        let x = vec![
+            Vec3::new(1.7, 15.0, 6.0),
+            Vec3::new(2.5, 15.0, 6.0),
+            Vec3::new(12.0, 15.0, 6.0),
+        ];
+        let mut nl = NeighborList::new(skin).unwrap();
+        nl.build(&d, &x, &[0.5; 3], 0.0).unwrap();
+        assert_eq!(nl.upper_neighbors(0), &[1]);
+        assert_eq!(
+            (nl.plain_row(0), nl.plain_row(1), nl.plain_row(2)),
+            (false, true, true)
+        );
     }
 }
