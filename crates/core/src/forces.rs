@@ -840,6 +840,29 @@ fn wall_contacts(
     }
 }
 
+/// Rows ahead of the sweep whose partners' data [`prefetch`] asks for: while particle i's
+/// pairs are evaluated, the positions, velocities, angular velocities, forces and torques
+/// of particle i + 4's partners are fetched. Most partners are near in index (Morton
+/// order), but some lie across a boundary of the curve: with 200k particles their data
+/// no longer stays in cache, and those loads were the hottest instructions of the loop
+/// (10k → 200k: 157 → 230 ns per particle-step on one thread before, 183–196 after).
+const AHEAD: usize = 4;
+
+/// Asks the cache for element `k` of `slice` (no effect on any value; nothing when `k`
+/// is out of bounds or on other architectures).
+#[inline(always)]
+fn prefetch<T>(slice: &[T], k: usize) {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(x) = slice.get(k) {
+        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+        // SAFETY: a prefetch has no architectural effect and never faults; the address is
+        // that of an element in bounds.
+        unsafe { _mm_prefetch::<_MM_HINT_T0>((x as *const T).cast::<i8>()) }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (slice, k);
+}
+
 /// Particles per group of the compact lists of lubricated pairs across blocks (see
 /// [`ParticleOutput`]; fixed, results never depend on it).
 const CHUNK: usize = 256;
@@ -1119,6 +1142,16 @@ fn evaluate_block(
             }
         };
         let first = half[i] as usize - base;
+        if i + AHEAD < hi {
+            for &j in ctx.neighbors.upper_neighbors(i + AHEAD) {
+                let j = j as usize;
+                prefetch(&p.x, j);
+                prefetch(&p.v, j);
+                prefetch(&p.w, j);
+                prefetch(f, j - lo);
+                prefetch(t, j - lo);
+            }
+        }
         for (kk, &j) in upper[..inside].iter().enumerate() {
             let j = j as usize;
             if let Some(po) = pair_forces(
