@@ -841,11 +841,12 @@ fn wall_contacts(
 }
 
 /// Rows ahead of the sweep whose partners' data [`prefetch`] asks for: while particle i's
-/// pairs are evaluated, the positions, velocities, angular velocities, forces and torques
-/// of particle i + 4's partners are fetched. Most partners are near in index (Morton
-/// order), but some lie across a boundary of the curve: with 200k particles their data
-/// no longer stays in cache, and those loads were the hottest instructions of the loop
-/// (10k → 200k: 157 → 230 ns per particle-step on one thread before, 183–196 after).
+/// pairs are evaluated, the positions, velocities, angular velocities, radii, ids,
+/// forces, torques and tallies of particle i + 4's partners are fetched. Most partners
+/// are near in index (Morton order), but some lie across a boundary of the curve: with
+/// 200k particles their data no longer stays in cache, and those loads were the hottest
+/// instructions of the loop (one thread, ns per particle-step at 10k / 200k: 157 / 230
+/// before, 161 / 175 after).
 const AHEAD: usize = 4;
 
 /// Asks the cache for element `k` of `slice` (no effect on any value; nothing when `k`
@@ -1148,8 +1149,11 @@ fn evaluate_block(
                 prefetch(&p.x, j);
                 prefetch(&p.v, j);
                 prefetch(&p.w, j);
+                prefetch(&p.radius, j);
+                prefetch(&p.id, j);
                 prefetch(f, j - lo);
                 prefetch(t, j - lo);
+                prefetch(tally, j - lo);
             }
         }
         for (kk, &j) in upper[..inside].iter().enumerate() {
