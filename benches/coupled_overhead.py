@@ -10,7 +10,8 @@ time-slicing). ``--interval-cfl`` sets the studies' interval (0.1 of a cell of m
 per fluid step; the studies used 2 τ_p before, about 0.005).
 
 Run: ``RAYON_NUM_THREADS=1 python benches/coupled_overhead.py`` (``--steps N``: DEM steps
-timed per case, at least ten exchanges; ``--cases``).
+timed per case, at least ten exchanges; ``--cases``: study cases, or copies of run files
+``*.h5``, measured at their checkpoint: ``--cases clogging chip_150ms.h5``).
 """
 
 from __future__ import annotations
@@ -44,13 +45,10 @@ def cpu_per_step(step: Callable[[int], None], steps: int) -> float:
     return (time.process_time() - t) / steps
 
 
-Case = tuple[cd.Simulation, cd.Simulation, cd.geometry.Geometry, cd.Water, float, int, float]
-
-
-def study_case(name: str) -> Case:
+def study_case(name: str) -> tuple[cd.Simulation, cd.Simulation, int, int]:
     """A study's full-size simulation prefilled with its feed: the coupled simulation,
-    the same particles without the fluid, the geometry, the medium, the DEM step (s),
-    the coupling interval and the inlet velocity (m/s). ``name``: ``clogging`` (study 1,
+    the same particles without the fluid, the fluid cells and the coupling interval.
+    ``name``: ``clogging`` (study 1,
     staggered chip, DLVO), ``clogging_lubrication`` (with lubrication), ``pore`` (study
     2, single pore, xDLVO + lubrication)."""
     d = clog.DIAMETER
@@ -92,23 +90,45 @@ def study_case(name: str) -> Case:
             output=cd.Output(h5, every=2e-5),
             force=True,
         )
-        # the same state without the fluid (adhered pairs overlap beyond what
-        # add_particles accepts, so through a copy of the checkpoint without its fluid)
-        bare = Path(tmp) / "dem.h5"
-        shutil.copy(h5, bare)
-        with h5py.File(bare, "r+") as f:
-            ckpt = f["checkpoint"]
-            config = json.loads(ckpt.attrs["config"])
-            config.pop("fluid", None)
-            ckpt.attrs["config"] = json.dumps(config)
-            del ckpt["fluid"]
-        dem = cd.Simulation.from_checkpoint(bare)
+        dem = without_fluid(h5, Path(tmp))
     every = studies.coupling(dt, 5e-6, speed=velocity).every
-    return sim, dem, geom, water, dt, every, velocity
+    return sim, dem, math.prod(geom.fluid_grid(5e-6).cells), every
+
+
+def without_fluid(h5: Path, tmp: Path) -> cd.Simulation:
+    """The particles of the checkpoint of ``h5`` without the fluid (adhered pairs overlap
+    beyond what ``add_particles`` accepts, so through a copy of the checkpoint without
+    its fluid, in ``tmp``)."""
+    bare = tmp / "dem.h5"
+    shutil.copy(h5, bare)
+    with h5py.File(bare, "r+") as f:
+        ckpt = f["checkpoint"]
+        config = json.loads(ckpt.attrs["config"])
+        config.pop("fluid", None)
+        ckpt.attrs["config"] = json.dumps(config)
+        del ckpt["fluid"]
+    return cd.Simulation.from_checkpoint(bare)
+
+
+def checkpoint_case(h5: Path) -> tuple[cd.Simulation, cd.Simulation, int, int]:
+    """A coupled run's state at the checkpoint of its file ``h5`` (a copy: not a file
+    being written), e.g. a study chip after 150 ms of filtration: the coupled
+    simulation, the same particles without the fluid, the cells and the interval."""
+    with h5py.File(h5, "r") as f:
+        fluid = json.loads(f["checkpoint"].attrs["config"])["fluid"]
+    sim = cd.Simulation.from_checkpoint(h5)
+    with tempfile.TemporaryDirectory() as tmp:
+        dem = without_fluid(h5, Path(tmp))
+    return sim, dem, math.prod(fluid["fluid"]["grid"]["cells"]), int(fluid["coupling"]["every"])
 
 
 def measure(name: str, steps: int) -> dict[str, Any]:
-    sim, dem, geom, water, dt, every, velocity = study_case(name)
+    """The breakdown of study case ``name`` (:func:`study_case`), or of the checkpoint of
+    the run file ``name`` when it ends in ``.h5`` (:func:`checkpoint_case`)."""
+    if name.endswith(".h5"):
+        sim, dem, cells, every = checkpoint_case(Path(name))
+    else:
+        sim, dem, cells, every = study_case(name)
     steps = max(steps, 10 * every)
     sim.step(every)
     dem.step(1)
@@ -127,8 +147,8 @@ def measure(name: str, steps: int) -> dict[str, Any]:
     return {
         "case": name,
         "particles": len(sim),
-        "cells": math.prod(geom.fluid_grid(5e-6).cells),
-        "dt": dt,
+        "cells": cells,
+        "dt": sim.dt,
         "every": every,
         "steps": steps,
         "coupled_cpu_s_per_step": t_coupled,
