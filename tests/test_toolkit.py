@@ -281,6 +281,62 @@ def test_the_feed_enters_with_the_flow() -> None:
     assert 0.5 * 4.5e-3 < float(np.mean(v)) < 2.5 * 4.5e-3
 
 
+def feed_lattice(geom: cd.geometry.Geometry, fill: float) -> NDArray[np.float64]:
+    """Touching spheres on a cubic lattice of pitch D standing on the chip's floor, over
+    the first ``fill`` of the feed region's length: a deposit (attached) grown into it."""
+    lo, hi = (np.asarray(c) for c in geom.feed_region)
+    axes = [np.arange(lo[k] + 0.5 * D, hi[k] - 0.5 * D + 1e-12, D) for k in range(3)]
+    axes[0] = axes[0][: max(1, round(fill * len(axes[0])))]
+    return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+
+
+def test_a_deposit_in_the_feed_region_is_not_feed() -> None:
+    """The feed fraction is that of the suspension: particles of a deposit standing in the
+    feed region (attached through the floor) do not count, the feed is inserted beside
+    them."""
+    geom = small_array("straight")
+    sim = sim_in(geom)
+    sim.add_particles("ps", feed_lattice(geom, 0.5))
+    deposit = len(sim)
+    assert sim.contacts().attached.all()
+    lo, hi = (np.asarray(c) for c in geom.feed_region)
+    target = round(0.05 * float(np.prod(hi - lo)) / (math.pi / 6 * D**3))
+    assert 0 < target < deposit  # counting the deposit would insert nothing
+    sim.run(cd.Filtration(velocity=4.5e-3, feed_fraction=0.05, duration=sim.dt))
+    assert len(sim) - deposit == target
+
+
+def test_a_feed_region_filled_by_the_deposit_warns_and_records_the_shortfall(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """When the missing feed does not fit into the feed region (the engine's insertion
+    gives up: region too full), the filtration goes on without it, warns once and
+    records the shortfall at every interval."""
+    geom = small_array("straight")
+    sim = sim_in(geom)
+    lo, hi = geom.feed_region
+    # the engine's refusal, as the protocol recognises it
+    with pytest.raises(ValueError, match="region too full"):
+        sim.insert_random("ps", lo, hi, count=10_000, max_attempts=1000)
+    assert len(sim) == 0
+
+    def full(*args: object, **kwargs: object) -> None:
+        raise ValueError("insertion: placed 0 of 11 particles in 200000 attempts: region too full")
+
+    monkeypatch.setattr(sim, "insert_random", full)
+    out = tmp_path / "full.h5"
+    every = 5 * sim.dt
+    with pytest.warns(RuntimeWarning, match="do not fit into the feed region") as caught:
+        sim.run(
+            cd.Filtration(velocity=4.5e-3, feed_fraction=0.05, duration=3 * every, every=every),
+            output=cd.Output(out, every=every),
+        )
+    assert len([w for w in caught if "feed region" in str(w.message)]) == 1
+    target = round(0.05 * float(np.prod(np.subtract(hi, lo))) / (math.pi / 6 * D**3))
+    shortfall = cd.open(out).protocol["feed_shortfall"]
+    assert len(shortfall) == 3 and (shortfall == target).all()
+
+
 @pytest.mark.parametrize("topology", cd.geometry.TOPOLOGIES)
 def test_quick_filtration_in_each_topology_deposits(tmp_path: Path, topology: str) -> None:
     geom = small_array(topology)

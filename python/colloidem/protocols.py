@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import math
+import warnings
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any, ClassVar
 
@@ -272,10 +273,18 @@ class Filtration(Protocol):
         self._refill(sim)
 
     def _refill(self, sim: Simulation, region: Any = None) -> int:
-        """Inserts particles in the feed region (or ``region``) up to the feed fraction;
-        returns how many."""
+        """Inserts particles in the feed region (or ``region``) up to the feed fraction
+        of its suspension; returns how many.
+
+        The feed is the suspended particles: a deposit that has grown into the region
+        (attached particles, :attr:`colloidem.analysis.ContactGraph.attached`) is not
+        counted, so the feed keeps coming as a cake grows up to the inlet. When the
+        missing feed no longer fits next to it, nothing is inserted, a
+        :class:`RuntimeWarning` says so once, and the interval's record has the shortfall
+        (``feed_shortfall``)."""
         geom = sim.geometry
         assert geom is not None
+        self.shortfall = 0
         if self.feed_fraction <= 0:
             return 0
         lo, hi = (np.asarray(c, dtype=float) for c in (region or geom.feed_region))
@@ -284,11 +293,30 @@ class Filtration(Protocol):
         volume = float(np.prod(hi - lo))
         target = round(self.feed_fraction * volume / (4.0 / 3.0 * math.pi * a**3))
         x = sim.positions
-        inside = np.all((x >= lo) & (x <= hi), axis=1).sum() if len(x) else 0
-        missing = int(target - inside)
+        inside = np.all((x >= lo) & (x <= hi), axis=1) if len(x) else np.zeros(0, dtype=bool)
+        if inside.any():
+            inside &= ~sim.contacts().attached
+        missing = int(target - inside.sum())
         if missing <= 0:
             return 0
-        return len(sim.insert_random(self._species, lo, hi, count=missing, max_attempts=200_000))
+        try:
+            ids = sim.insert_random(self._species, lo, hi, count=missing, max_attempts=200_000)
+        except ValueError as e:
+            if "region too full" not in str(e):
+                raise
+            self.shortfall = missing
+            if not getattr(self, "_warned_full", False):
+                self._warned_full = True
+                warnings.warn(
+                    f"Filtration: {missing} feed particles do not fit into the feed region "
+                    f"{lo.tolist()}–{hi.tolist()} m at t = {sim.time:.6g} s: the deposit "
+                    "fills it, and the feed stays below feed_fraction while it does "
+                    "(the record's feed_shortfall; a longer feed channel keeps it)",
+                    RuntimeWarning,
+                    stacklevel=2,
+                )
+            return 0
+        return len(ids)
 
     def on_interval(self, sim: Simulation, session: _Session) -> None:
         geom = sim.geometry
@@ -301,6 +329,7 @@ class Filtration(Protocol):
         row: dict[str, tuple[float, str]] = {
             "time": (sim.time, "s"),
             "inserted": (inserted, "1"),
+            "feed_shortfall": (self.shortfall, "1"),
             "removed": (removed, "1"),
             "n_particles": (len(sim), "1"),
             "n_attached": (_attached_count(sim), "1"),
