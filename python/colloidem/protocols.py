@@ -220,6 +220,8 @@ class Filtration(Protocol):
         self.species = species
         self.prefill = bool(prefill)
         self._every = None if every is None else finite("every", every, "s")
+        # set when the feed first does not fit (the warning is given once)
+        self._warned_full = False
         if self._every is not None and self._every <= 0:
             raise ValueError(f"every = {every} s is out of range: valid is > 0 s")
         self.t0 = 0.0
@@ -272,9 +274,9 @@ class Filtration(Protocol):
             self._refill(sim, geom.prefill_region)
         self._refill(sim)
 
-    def _refill(self, sim: Simulation, region: Any = None) -> int:
+    def _refill(self, sim: Simulation, region: Any = None) -> tuple[int, int]:
         """Inserts particles in the feed region (or ``region``) up to the feed fraction
-        of its suspension; returns how many.
+        of its suspension; returns how many, and how many did not fit.
 
         The feed is the suspended particles: a deposit that has grown into the region
         (attached particles, :attr:`colloidem.analysis.ContactGraph.attached`) is not
@@ -284,9 +286,8 @@ class Filtration(Protocol):
         (``feed_shortfall``)."""
         geom = sim.geometry
         assert geom is not None
-        self.shortfall = 0
         if self.feed_fraction <= 0:
-            return 0
+            return 0, 0
         lo, hi = (np.asarray(c, dtype=float) for c in (region or geom.feed_region))
         k = sim._species_index(self._species)
         a = species_radius(sim.config["species"][k])
@@ -298,14 +299,13 @@ class Filtration(Protocol):
             inside &= ~sim.contacts().attached
         missing = int(target - inside.sum())
         if missing <= 0:
-            return 0
+            return 0, 0
         try:
             ids = sim.insert_random(self._species, lo, hi, count=missing, max_attempts=200_000)
         except ValueError as e:
             if "region too full" not in str(e):
                 raise
-            self.shortfall = missing
-            if not getattr(self, "_warned_full", False):
+            if not self._warned_full:
                 self._warned_full = True
                 warnings.warn(
                     f"Filtration: {missing} feed particles do not fit into the feed region "
@@ -315,8 +315,8 @@ class Filtration(Protocol):
                     RuntimeWarning,
                     stacklevel=2,
                 )
-            return 0
-        return len(ids)
+            return 0, missing
+        return len(ids), 0
 
     def on_interval(self, sim: Simulation, session: _Session) -> None:
         geom = sim.geometry
@@ -324,12 +324,12 @@ class Filtration(Protocol):
         removed = 0
         if geom.outlet_region is not None:
             removed = sim.delete_in(*geom.outlet_region)
-        inserted = self._refill(sim)
+        inserted, shortfall = self._refill(sim)
         t = sim.time - self.t0
         row: dict[str, tuple[float, str]] = {
             "time": (sim.time, "s"),
             "inserted": (inserted, "1"),
-            "feed_shortfall": (self.shortfall, "1"),
+            "feed_shortfall": (shortfall, "1"),
             "removed": (removed, "1"),
             "n_particles": (len(sim), "1"),
             "n_attached": (_attached_count(sim), "1"),

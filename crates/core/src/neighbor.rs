@@ -411,7 +411,7 @@ impl NeighborList {
     /// Distance from the periodic faces (m) beyond which a particle can neither wrap nor
     /// have a partner across a face before the next build, for pairs interacting within
     /// `reach` (m): the list's cut-off reach + skin, plus the skin/2 each of the two may
-    /// move before a rebuild, rounded up to two skins.
+    /// move before a rebuild.
     fn image_margin(&self, reach: f64) -> f64 {
         reach + 2.0 * self.skin
     }
