@@ -147,8 +147,17 @@ pub fn wall_key(wall: usize, k: usize) -> u64 {
     (1 << 63) | ((wall as u64) << 8) | k as u64
 }
 
-/// A lubricated pair found by the force loop (for the implicit update of
-/// [`crate::integrate::lubricate`] over half steps h = dt/2).
+/// A lubricated pair found by the force loop, with its exact update over a half step
+/// h = dt/2 in the linear form that [`crate::integrate::lubricate`] applies twice per step.
+///
+/// The pair's relative normal velocity u relaxes under the damper c and the relative
+/// normal acceleration a of the other forces (constant over h) exactly as u(h) = a τ +
+/// (u₀ − a τ) e^{−h/τ}, τ = m*/c (SPEC §1.5, §2.6). With u = u₀ + a h just after the
+/// kick of the other forces, the impulse m* (u(h) − u) on the first body is linear in a
+/// and u: **J = D a − H u**, D = m* [(1 − e^{−h/τ}) τ − e^{−h/τ} h], H = m* (1 − e^{−h/τ}),
+/// both computed here once (in the parallel loop) for the two half-step sweeps, so that a
+/// sweep's chain from one pair to the next is one dot product, one product and one
+/// difference.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LubricatedPair {
     /// Index of the second particle, or `usize::MAX` for a wall.
@@ -159,18 +168,15 @@ pub struct LubricatedPair {
     pub coefficient: f64,
     /// 1/m of the particle and of the partner (0 for a wall), 1/kg.
     pub inv_mass: (f64, f64),
-    /// Effective mass m* = 1/(1/m_a + 1/m_b), kg.
-    pub m_eff: f64,
-    /// Decay e^{−c h/m*} of the relative normal velocity over h = dt/2 (computed here, in
-    /// the parallel loop, once for the two half-step sweeps that use this pair).
-    pub decay: f64,
-    /// Relaxation time m*/c of the damper, s (the quasi-steady speed is a m*/c).
-    pub relaxation: f64,
+    /// D of the impulse J = D a − H u over h, kg s.
+    pub drive: f64,
+    /// H of the impulse J = D a − H u over h, kg.
+    pub hold: f64,
 }
 
 impl LubricatedPair {
     /// The pair of a particle with a partner `other` along `normal`, damper `coefficient`
-    /// (N s/m), step `dt` (s), with the inverse masses and effective mass of
+    /// (N s/m, > 0), step `dt` (s), with the inverse masses and effective mass of
     /// [`damper_masses`].
     fn new(
         other: usize,
@@ -179,15 +185,17 @@ impl LubricatedPair {
         (inv_mass, m_eff): ((f64, f64), f64),
         dt: f64,
     ) -> Self {
-        let x = coefficient * (0.5 * dt) / m_eff;
+        let h = 0.5 * dt;
+        let x = coefficient * h / m_eff;
+        let decay = (-x).exp();
+        let relaxation = m_eff / coefficient;
         Self {
             other,
             normal,
             coefficient,
             inv_mass,
-            m_eff,
-            decay: (-x).exp(),
-            relaxation: m_eff / coefficient,
+            drive: m_eff * ((1.0 - decay) * relaxation - decay * h),
+            hold: m_eff * (1.0 - decay),
         }
     }
 }
@@ -610,28 +618,54 @@ fn release(xi: &mut Vec3) {
     }
 }
 
-/// Unit normal from i to j, gap (m) and model of the pair (i, j) of i's upper list; None
-/// when the pair is out of range (as every force of it: the one test of [`compute`] and
-/// [`lubricated_pairs`]). The separation of a row far from the periodic faces is its own
-/// minimum image ([`NeighborList::plain_row`]; the image would subtract exact zeros).
+/// What the pair loop holds of particle i over its row of the upper list: its position
+/// and whether the row needs no minimum image ([`NeighborList::plain_row`]: the separation
+/// of a row far from the periodic faces is its own minimum image, the image would
+/// subtract exact zeros).
+#[derive(Clone, Copy)]
+struct Row {
+    i: usize,
+    x: Vec3,
+    plain: bool,
+}
+
+impl Row {
+    #[inline(always)]
+    fn new(i: usize, p: &ParticleSet, ctx: &ForceContext<'_>) -> Self {
+        Self {
+            i,
+            x: p.x[i],
+            plain: ctx.neighbors.plain_row(i),
+        }
+    }
+
+    /// The separation x_j − x_i to the partner at `x_j` and its squared length; None for
+    /// a skin entry beyond every interaction (the cheap test on positions alone, which
+    /// most entries of the list fail; [`pair_geometry`] decides exactly).
+    #[inline(always)]
+    fn separation(&self, x_j: &Vec3, near: &Near) -> Option<(Vec3, f64)> {
+        let raw = x_j - self.x;
+        let d = if self.plain { raw } else { near.image(raw) };
+        let r2 = d.norm_squared();
+        if r2 > near.reach2 {
+            None
+        } else {
+            Some((d, r2))
+        }
+    }
+}
+
+/// Unit normal from i to j, gap (m) and model of the pair (i, j) of i's upper list at
+/// separation `d` (squared length `r2`, from [`Row::separation`]); None when the pair is
+/// out of range (as every force of it: the one test of [`compute`] and
+/// [`lubricated_pairs`]).
 #[inline(always)]
 fn pair_geometry<'c>(
     (i, j): (usize, usize),
+    (d, r2): (Vec3, f64),
     p: &ParticleSet,
     ctx: &ForceContext<'c>,
-    near: &Near,
 ) -> Option<(Vec3, f64, &'c PairModel)> {
-    let raw = p.x[j] - p.x[i];
-    let d = if ctx.neighbors.plain_row(i) {
-        raw
-    } else {
-        near.image(raw)
-    };
-    let r2 = d.norm_squared();
-    // cheap rejection of the skin entries (positions only), the exact test decides below
-    if r2 > near.reach2 {
-        return None;
-    }
     let r = r2.sqrt();
     let gap = r - p.radius[i] - p.radius[j];
     let model = if ctx.n_species == 1 {
@@ -686,21 +720,24 @@ fn lubricated_wall(
     })
 }
 
-/// Evaluates the pair (i, j > i) of the half list: contact (in the canonical frame of the
-/// lower id, so that the spring is frame-independent) and colloid forces, with the spring
-/// `xi` of its slot updated in place (or taken from `pending` on new lists), and the
-/// lubricated pair appended to `lubricated`. None when the pair is out of range.
+/// Evaluates the pair (row.i, j > row.i) of the half list: contact (in the canonical frame
+/// of the lower id, so that the spring is frame-independent) and colloid forces, with the
+/// spring `xi` of its slot updated in place (or taken from `pending` on new lists), and
+/// the lubricated pair appended to `lubricated`. None when the pair is out of range.
 #[inline(always)]
 fn pair_forces(
-    (i, j): (usize, usize),
+    (row, j): (&Row, usize),
     p: &ParticleSet,
-    ctx: &ForceContext<'_>,
-    near: &Near,
+    (ctx, near): (&ForceContext<'_>, &Near),
     xi: &mut Vec3,
     pending: Option<&[KeyedSpring]>,
     lubricated: &mut Vec<LubricatedPair>,
 ) -> Option<PairOutput> {
-    let Some((n_ij, gap, model)) = pair_geometry((i, j), p, ctx, near) else {
+    let i = row.i;
+    let Some((n_ij, gap, model)) = row
+        .separation(&p.x[j], near)
+        .and_then(|d| pair_geometry((i, j), d, p, ctx))
+    else {
         release(xi);
         return None;
     };
@@ -849,10 +886,17 @@ fn wall_contacts(
 /// before, 161 / 175 after).
 const AHEAD: usize = 4;
 
+/// Index distance within which a partner's data is taken to be in cache already (the
+/// sweep's recent rows and their partners: 256 particles hold about 40 kB of the arrays
+/// [`prefetch`] would fetch), so that only the partners farther along the curve are
+/// prefetched — they are the ones that missed, and the test costs one comparison for a
+/// row without any.
+const NEAR_INDEX: usize = 256;
+
 /// Asks the cache for element `k` of `slice` (no effect on any value; nothing when `k`
 /// is out of bounds or on other architectures).
 #[inline(always)]
-fn prefetch<T>(slice: &[T], k: usize) {
+pub(crate) fn prefetch<T>(slice: &[T], k: usize) {
     #[cfg(target_arch = "x86_64")]
     if let Some(x) = slice.get(k) {
         use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
@@ -1061,13 +1105,13 @@ fn pairs_across_blocks(
             out.lubricated.clear();
         }
         let first = half[i] as usize - base;
+        let row = Row::new(i, p, ctx);
         for (k, &j) in upper.iter().enumerate().skip(inside) {
             let s = first + k;
             let pair = pair_forces(
-                (i, j as usize),
+                (&row, j as usize),
                 p,
-                ctx,
-                near,
+                (ctx, near),
                 &mut state.xi[s],
                 pending,
                 &mut out.lubricated,
@@ -1144,7 +1188,13 @@ fn evaluate_block(
         };
         let first = half[i] as usize - base;
         if i + AHEAD < hi {
-            for &j in ctx.neighbors.upper_neighbors(i + AHEAD) {
+            // ascending: the far partners last, most rows have none
+            let ahead = ctx.neighbors.upper_neighbors(i + AHEAD);
+            for &j in ahead
+                .iter()
+                .rev()
+                .take_while(|&&j| j as usize > i + AHEAD + NEAR_INDEX)
+            {
                 let j = j as usize;
                 prefetch(&p.x, j);
                 prefetch(&p.v, j);
@@ -1156,17 +1206,12 @@ fn evaluate_block(
                 prefetch(tally, j - lo);
             }
         }
-        for (kk, &j) in upper[..inside].iter().enumerate() {
+        let row = Row::new(i, p, ctx);
+        for (&j, spring) in upper[..inside].iter().zip(&mut xi[first..first + inside]) {
             let j = j as usize;
-            if let Some(po) = pair_forces(
-                (i, j),
-                p,
-                ctx,
-                near,
-                &mut xi[first + kk],
-                pending,
-                &mut lubricated,
-            ) {
+            if let Some(po) =
+                pair_forces((&row, j), p, (ctx, near), spring, pending, &mut lubricated)
+            {
                 f[k] += po.force;
                 t[k] += po.torque_first;
                 f[j - lo] -= po.force;
@@ -1344,9 +1389,11 @@ pub fn lubricated_pairs(p: &ParticleSet, ctx: &ForceContext<'_>, outputs: &mut [
     for i in 0..n {
         let out = &mut outputs[i];
         out.lubricated.clear();
+        let row = Row::new(i, p, ctx);
         for &j in ctx.neighbors.upper_neighbors(i) {
             let j = j as usize;
-            if let Some((n_ij, gap, model)) = pair_geometry((i, j), p, ctx, &near)
+            if let Some(d) = row.separation(&p.x[j], &near)
+                && let Some((n_ij, gap, model)) = pair_geometry((i, j), d, p, ctx)
                 && let Some(lp) = lubricated_pair((i, j), p, model, (n_ij, gap), ctx.dt)
             {
                 out.lubricated.push(lp);

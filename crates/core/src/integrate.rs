@@ -24,7 +24,9 @@ use rayon::prelude::*;
 
 use crate::Vec3;
 use crate::domain::Domain;
-use crate::forces::{LUBRICATION_BLOCK, LubricatedPair, ParticleOutput, lubricated_across_blocks};
+use crate::forces::{
+    LUBRICATION_BLOCK, LubricatedPair, ParticleOutput, lubricated_across_blocks, prefetch,
+};
 use crate::particles::ParticleSet;
 
 /// Particle count from which the kick and drift passes run in parallel (when the pool
@@ -355,26 +357,21 @@ pub fn explicit_lubrication(p: &mut ParticleSet, outputs: &[ParticleOutput]) {
     }
 }
 
-/// The implicit (exact-exponential) update of one lubricated pair over a time `h` (half a
-/// step, the h of [`LubricatedPair::decay`]), the velocities having just received the kick
-/// of the other forces over `h`: the relative normal velocity u goes from u₀ (before that
-/// kick) to a m*/c + (u₀ − a m*/c) e^{−ch/m*}, with a the relative normal acceleration
-/// (`accel`) and u the current relative normal velocity (`u_now`). Returns the impulse
-/// m* (u_new − u_now) on the first body along the normal (−that on the second).
+/// The implicit (exact-exponential) update of one lubricated pair over half a step h, the
+/// velocities having just received the kick of the other forces over h: the impulse J =
+/// D a − H u on the first body along the normal (−that on the second) that takes the
+/// relative normal velocity from u (`u_now`) to where the damper relaxes it under the
+/// relative normal acceleration a (`accel`) over h (see [`LubricatedPair`]).
 #[inline(always)]
-fn lubrication_impulse(lp: &LubricatedPair, u_now: f64, accel: f64, h: f64) -> f64 {
-    // velocity before the kick of the other forces over h
-    let u0 = u_now - accel * h;
-    let steady = accel * lp.relaxation;
-    let u_new = steady + (u0 - steady) * lp.decay;
-    lp.m_eff * (u_new - u_now)
+fn lubrication_impulse(lp: &LubricatedPair, u_now: f64, accel: f64) -> f64 {
+    lp.drive * accel - lp.hold * u_now
 }
 
 /// [`lubrication_impulse`] of the pair of particles `a`, `b` (indices of `v`, `f`).
 #[inline(always)]
-fn relax_pair(v: &mut [Vec3], f: &[Vec3], (a, b): (usize, usize), lp: &LubricatedPair, h: f64) {
+fn relax_pair(v: &mut [Vec3], f: &[Vec3], (a, b): (usize, usize), lp: &LubricatedPair) {
     let (va, vb) = (v[a], v[b]);
-    let (dva, dvb) = pair_impulse(lp, (&va, &vb), (&(f[a] * lp.inv_mass.0), &f[b]), h);
+    let (dva, dvb) = pair_impulse(lp, (&va, &vb), (&(f[a] * lp.inv_mass.0), &f[b]));
     v[a] = va + dva;
     v[b] = vb - dvb;
 }
@@ -387,34 +384,42 @@ fn pair_impulse(
     lp: &LubricatedPair,
     (va, vb): (&Vec3, &Vec3),
     (fa_inv, fb): (&Vec3, &Vec3),
-    h: f64,
 ) -> (Vec3, Vec3) {
     let n = lp.normal;
     let (inv_a, inv_b) = lp.inv_mass;
     let u_now = (va - vb).dot(&n);
     let accel = (fa_inv - fb * inv_b).dot(&n);
-    let impulse = lubrication_impulse(lp, u_now, accel, h);
+    let impulse = lubrication_impulse(lp, u_now, accel);
     (n * (impulse * inv_a), n * (impulse * inv_b))
 }
 
 /// The velocity change of a particle at velocity `va` with `fa_inv` = f/m from
 /// [`lubrication_impulse`] of its wall pair `lp`.
 #[inline(always)]
-fn wall_impulse(lp: &LubricatedPair, va: &Vec3, fa_inv: &Vec3, h: f64) -> Vec3 {
+fn wall_impulse(lp: &LubricatedPair, va: &Vec3, fa_inv: &Vec3) -> Vec3 {
     let n = lp.normal;
     let u_now = va.dot(&n);
     let accel = fa_inv.dot(&n);
-    let impulse = lubrication_impulse(lp, u_now, accel, h);
+    let impulse = lubrication_impulse(lp, u_now, accel);
     n * (impulse * lp.inv_mass.0)
 }
+
+/// Owners ahead of the sweep whose lubricated pairs [`sweep_block`] asks the cache for:
+/// each owner's pairs are a list of their own on the heap, which the hardware does not
+/// see coming, and their loads were the sweep's hottest instructions.
+const SWEEP_AHEAD: usize = 2;
 
 /// The lubricated pairs of the particles `outputs` (indices from `first`) that
 /// [`ParticleOutput::lubricated_in_block`] gives, on the velocities `v` and forces `f` of
 /// those particles. An owner's velocity and f/m stay in registers over its pairs (each
 /// partner has a higher index, never the owner itself): the same operations in the same
 /// order as [`relax_pair`] pair by pair.
-fn sweep_block(first: usize, v: &mut [Vec3], f: &[Vec3], outputs: &[ParticleOutput], h: f64) {
+fn sweep_block(first: usize, v: &mut [Vec3], f: &[Vec3], outputs: &[ParticleOutput]) {
     for (a, out) in outputs.iter().enumerate() {
+        if let Some(ahead) = outputs.get(a + SWEEP_AHEAD) {
+            let (pairs, _) = ahead.lubricated_in_block();
+            (0..pairs.len()).for_each(|k| prefetch(pairs, k));
+        }
         let (pairs, walls) = out.lubricated_in_block();
         let Some(inv_a) = pairs.first().or(walls.first()).map(|lp| lp.inv_mass.0) else {
             continue;
@@ -425,19 +430,19 @@ fn sweep_block(first: usize, v: &mut [Vec3], f: &[Vec3], outputs: &[ParticleOutp
         for lp in pairs {
             let b = lp.other - first;
             let vb = v[b];
-            let (dva, dvb) = pair_impulse(lp, (&va, &vb), (&fa_inv, &f[b]), h);
+            let (dva, dvb) = pair_impulse(lp, (&va, &vb), (&fa_inv, &f[b]));
             va += dva;
             v[b] = vb - dvb;
         }
         for lp in walls {
-            va += wall_impulse(lp, &va, &fa_inv, h);
+            va += wall_impulse(lp, &va, &fa_inv);
         }
         v[a] = va;
     }
 }
 
-/// The implicit (exact-exponential) lubrication update of every lubricated pair over a
-/// time `h` (see `relax_pair`), swept Gauss–Seidel in a fixed order: block by block of
+/// The implicit (exact-exponential) lubrication update of every lubricated pair over half
+/// a step, the h its pairs were built for (see `relax_pair`), swept Gauss–Seidel in a fixed order: block by block of
 /// [`LUBRICATION_BLOCK`] particles (within a block: owner — the lower index — in index
 /// order, then its pairs in the order the force loop listed them, walls last), the blocks
 /// in parallel above the threshold since they share no particle, then the pairs across
@@ -445,11 +450,9 @@ fn sweep_block(first: usize, v: &mut [Vec3], f: &[Vec3], outputs: &[ParticleOutp
 /// is bit-identical for any thread count; every pair's impulse is equal and opposite, so
 /// momentum is conserved exactly.
 ///
-/// [`LubricatedPair::decay`]: crate::forces::LubricatedPair::decay
-///
 /// `kicked`: the effective forces of the preceding half kick ([`half_kick_effective`])
 /// when the particles have drag, None for their forces `p.f`.
-pub fn lubricate(p: &mut ParticleSet, kicked: Option<&[Vec3]>, outputs: &[ParticleOutput], h: f64) {
+pub fn lubricate(p: &mut ParticleSet, kicked: Option<&[Vec3]>, outputs: &[ParticleOutput]) {
     let n = p.len();
     let (v, f) = (&mut p.v, kicked.unwrap_or(&p.f));
     if parallel(n) {
@@ -457,7 +460,7 @@ pub fn lubricate(p: &mut ParticleSet, kicked: Option<&[Vec3]>, outputs: &[Partic
             .zip(f.par_chunks(LUBRICATION_BLOCK))
             .zip(outputs[..n].par_chunks(LUBRICATION_BLOCK))
             .enumerate()
-            .for_each(|(k, ((v, f), out))| sweep_block(k * LUBRICATION_BLOCK, v, f, out, h));
+            .for_each(|(k, ((v, f), out))| sweep_block(k * LUBRICATION_BLOCK, v, f, out));
     } else {
         for (k, ((v, f), out)) in v
             .chunks_mut(LUBRICATION_BLOCK)
@@ -465,11 +468,11 @@ pub fn lubricate(p: &mut ParticleSet, kicked: Option<&[Vec3]>, outputs: &[Partic
             .zip(outputs[..n].chunks(LUBRICATION_BLOCK))
             .enumerate()
         {
-            sweep_block(k * LUBRICATION_BLOCK, v, f, out, h);
+            sweep_block(k * LUBRICATION_BLOCK, v, f, out);
         }
     }
     for (a, lp) in lubricated_across_blocks(&outputs[..n]) {
-        relax_pair(v, f, (*a, lp.other), lp, h);
+        relax_pair(v, f, (*a, lp.other), lp);
     }
 }
 

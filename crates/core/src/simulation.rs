@@ -1048,10 +1048,10 @@ impl Simulation {
         if self.fluid.is_some() {
             self.kicked.resize(p.len(), Vec3::zeros());
             integrate::half_kick_effective(p, dt, &mut self.kick_memo, &mut self.kicked);
-            integrate::lubricate(p, Some(&self.kicked), &self.outputs, 0.5 * dt);
+            integrate::lubricate(p, Some(&self.kicked), &self.outputs);
         } else {
             integrate::half_kick(p, dt, &mut self.kick_memo);
-            integrate::lubricate(p, None, &self.outputs, 0.5 * dt);
+            integrate::lubricate(p, None, &self.outputs);
         }
     }
 
