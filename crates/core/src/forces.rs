@@ -187,16 +187,29 @@ impl LubricatedPair {
     ) -> Self {
         let h = 0.5 * dt;
         let x = coefficient * h / m_eff;
-        let decay = (-x).exp();
-        let relaxation = m_eff / coefficient;
+        // 1 − e^{−x}, accurate however weak the damping
+        let loss = -(-x).exp_m1();
         Self {
             other,
             normal,
             coefficient,
             inv_mass,
-            drive: m_eff * ((1.0 - decay) * relaxation - decay * h),
-            hold: m_eff * (1.0 - decay),
+            drive: m_eff * h * drive_factor(x, loss),
+            hold: m_eff * loss,
         }
+    }
+}
+
+/// D/(m* h) = (1 − e^{−x})/x − e^{−x} at x = h/τ, given `loss` = 1 − e^{−x}: the two terms
+/// cancel to x/2 as x → 0, so below x = 1e-3 it is their series Σ_{m≥1} (−1)^{m+1} m
+/// x^m/(m + 1)! to x⁵ (truncation below 1e-17 relative there; the closed form above it
+/// loses at most 2e-13 relative, ε/x).
+#[inline(always)]
+fn drive_factor(x: f64, loss: f64) -> f64 {
+    if x < 1e-3 {
+        x * (1.0 / 2.0 - x * (1.0 / 3.0 - x * (1.0 / 8.0 - x * (1.0 / 30.0 - x / 144.0))))
+    } else {
+        loss / x - (1.0 - loss)
     }
 }
 
@@ -1444,5 +1457,54 @@ mod tests {
         // m* = m_a m_b/(m_a + m_b) to rounding
         let (_, m_eff) = kind.of(m_b, m_a);
         assert!((m_eff - m_a * m_b / (m_a + m_b)).abs() <= 1e-15 * m_eff);
+    }
+
+    /// The stored linear form J = D a − H u is the exact relaxation of the damper over
+    /// h = dt/2: u(h) = a τ + (u − a h − a τ) e^{−x}, x = h/τ, τ = m*/c, J = m* (u(h) −
+    /// u) = m* [a h g(x) − u (1 − e^{−x})], g = (1 − e^{−x})/x − e^{−x}, from weak (x =
+    /// 1e-8) through moderate (5e-4 and 2e-3, either side of where [`drive_factor`]
+    /// changes form; 0.05, 0.5) to strong (4) damping, approaching and separating. The
+    /// reference g is its Taylor series summed to 30 terms for x ≤ 0.1 (the closed form
+    /// cancels there) and the closed form above. Tolerance: 1e-12 relative to J plus
+    /// 1e-16 of the pair's momentum scale m* (|a| h + |u|) (round-off).
+    #[test]
+    fn stored_impulse_is_the_exact_relaxation_over_half_a_step() {
+        let (m_a, m_b, dt) = (2.0e-14, 3.0e-14, 1e-9);
+        let h = 0.5 * dt;
+        let masses = damper_masses(m_a, m_b);
+        let m_eff = masses.1;
+        let g = |x: f64| {
+            if x > 0.1 {
+                let e = (-x).exp();
+                return (1.0 - e) / x - e;
+            }
+            // Σ_{m≥1} (−1)^{m+1} m x^m/(m + 1)!
+            let (mut sum, mut power, mut factorial) = (0.0, 1.0, 1.0);
+            for m in 1..=30 {
+                power *= -x;
+                factorial *= (m + 1) as f64;
+                sum -= m as f64 * power / factorial;
+            }
+            sum
+        };
+        for x in [1e-8, 5e-4, 2e-3, 0.05, 0.5, 4.0] {
+            let c = x * m_eff / h;
+            let lp = LubricatedPair::new(1, Vec3::new(0.0, 0.0, 1.0), c, masses, dt);
+            let loss = -(-x).exp_m1();
+            for (a, u) in [
+                (3.0e2, -1.0e-3),
+                (-2.0e2, 4.0e-4),
+                (0.0, 2.0e-3),
+                (5.0e1, 0.0),
+            ] {
+                let exact = m_eff * (a * h * g(x) - u * loss);
+                let got = lp.drive * a - lp.hold * u;
+                let scale = m_eff * (a.abs() * h + u.abs());
+                assert!(
+                    (got - exact).abs() <= 1e-12 * exact.abs() + 1e-16 * scale,
+                    "x {x}, a {a}, u {u}: {got:e} against {exact:e}"
+                );
+            }
+        }
     }
 }
