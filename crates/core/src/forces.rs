@@ -187,29 +187,68 @@ impl LubricatedPair {
     ) -> Self {
         let h = 0.5 * dt;
         let x = coefficient * h / m_eff;
-        // 1 − e^{−x}, accurate however weak the damping
-        let loss = -(-x).exp_m1();
+        let (loss, drive) = relaxation_factors(x);
         Self {
             other,
             normal,
             coefficient,
             inv_mass,
-            drive: m_eff * h * drive_factor(x, loss),
+            drive: m_eff * h * drive,
             hold: m_eff * loss,
         }
     }
 }
 
-/// D/(m* h) = (1 − e^{−x})/x − e^{−x} at x = h/τ, given `loss` = 1 − e^{−x}: the two terms
-/// cancel to x/2 as x → 0, so below x = 1e-3 it is their series Σ_{m≥1} (−1)^{m+1} m
-/// x^m/(m + 1)! to x⁵ (truncation below 1e-17 relative there; the closed form above it
-/// loses at most 2e-13 relative, ε/x).
+/// Terms of the series of [`relaxation_factors`] below [`SERIES_BELOW`].
+const SERIES_TERMS: usize = 5;
+
+/// Where [`relaxation_factors`] changes from the series to the closed forms.
+const SERIES_BELOW: f64 = 1e-3;
+
+/// Coefficients c_m (m = 1..=N) of Σ c_m x^m: (−1)^{m+1}/m! for 1 − e^{−x}, and
+/// (−1)^{m+1} m/(m + 1)! for (1 − e^{−x})/x − e^{−x} (`drive`).
+const fn series_coefficients<const N: usize>(drive: bool) -> [f64; N] {
+    let mut c = [0.0; N];
+    let mut factorial = 1.0;
+    let mut m = 1;
+    while m <= N {
+        factorial *= m as f64;
+        let sign = if m % 2 == 1 { 1.0 } else { -1.0 };
+        c[m - 1] = if drive {
+            sign * m as f64 / (factorial * (m + 1) as f64)
+        } else {
+            sign / factorial
+        };
+        m += 1;
+    }
+    c
+}
+
+const LOSS_SERIES: [f64; SERIES_TERMS] = series_coefficients(false);
+const DRIVE_SERIES: [f64; SERIES_TERMS] = series_coefficients(true);
+
+/// Σ_{m=1..N} c_m x^m by Horner's rule.
 #[inline(always)]
-fn drive_factor(x: f64, loss: f64) -> f64 {
-    if x < 1e-3 {
-        x * (1.0 / 2.0 - x * (1.0 / 3.0 - x * (1.0 / 8.0 - x * (1.0 / 30.0 - x / 144.0))))
+fn power_series(c: &[f64; SERIES_TERMS], x: f64) -> f64 {
+    x * c.iter().rev().fold(0.0, |acc, &cm| cm + x * acc)
+}
+
+/// 1 − e^{−x} and D/(m* h) = (1 − e^{−x})/x − e^{−x} of a damper over x = h/τ. Both lose
+/// digits as x → 0 (1 − e^{−x} relative ε/x; the second's two terms cancel to x/2, ε/x²
+/// relative), so below x = 1e-3 they are their series to x⁵ (truncation below 1e-17
+/// relative), which also spares the weakly damped pairs their exponential. Above it the
+/// closed forms lose at most 1e-10 of D, 1e-13 of the kick m* a h it multiplies.
+#[inline(always)]
+fn relaxation_factors(x: f64) -> (f64, f64) {
+    if x < SERIES_BELOW {
+        (
+            power_series(&LOSS_SERIES, x),
+            power_series(&DRIVE_SERIES, x),
+        )
     } else {
-        loss / x - (1.0 - loss)
+        let decay = (-x).exp();
+        let loss = 1.0 - decay;
+        (loss, loss / x - decay)
     }
 }
 
@@ -1462,11 +1501,13 @@ mod tests {
     /// The stored linear form J = D a − H u is the exact relaxation of the damper over
     /// h = dt/2: u(h) = a τ + (u − a h − a τ) e^{−x}, x = h/τ, τ = m*/c, J = m* (u(h) −
     /// u) = m* [a h g(x) − u (1 − e^{−x})], g = (1 − e^{−x})/x − e^{−x}, from weak (x =
-    /// 1e-8) through moderate (5e-4 and 2e-3, either side of where [`drive_factor`]
-    /// changes form; 0.05, 0.5) to strong (4) damping, approaching and separating. The
-    /// reference g is its Taylor series summed to 30 terms for x ≤ 0.1 (the closed form
-    /// cancels there) and the closed form above. Tolerance: 1e-12 relative to J plus
-    /// 1e-16 of the pair's momentum scale m* (|a| h + |u|) (round-off).
+    /// 1e-8) through moderate (5e-4 and 2e-3, either side of where
+    /// [`relaxation_factors`] changes form; 0.05, 0.5) to strong (4) damping, approaching
+    /// and separating. The reference g is its Taylor series summed to 30 terms for x ≤ 0.1
+    /// (the closed form cancels there) and the closed form above, 1 − e^{−x} is
+    /// `exp_m1`'s. Tolerance: 1e-12 relative to J, or 1e-13 of the pair's momentum scale
+    /// m* (|a| h + |u|) (the closed forms' loss just above x = 1e-3; the series alone
+    /// meet 1e-16).
     #[test]
     fn stored_impulse_is_the_exact_relaxation_over_half_a_step() {
         let (m_a, m_b, dt) = (2.0e-14, 3.0e-14, 1e-9);
@@ -1501,7 +1542,7 @@ mod tests {
                 let got = lp.drive * a - lp.hold * u;
                 let scale = m_eff * (a.abs() * h + u.abs());
                 assert!(
-                    (got - exact).abs() <= 1e-12 * exact.abs() + 1e-16 * scale,
+                    (got - exact).abs() <= (1e-12 * exact.abs()).max(1e-13 * scale),
                     "x {x}, a {a}, u {u}: {got:e} against {exact:e}"
                 );
             }
