@@ -136,6 +136,8 @@ def run_one(
         "n_particles": len(sim),
         "n_attached": int(np.count_nonzero(g.attached)),
         "events": cd.analysis.event_counts(sim.events()),
+        # where this process's steps went (from the start, or from the resumed checkpoint)
+        "timings": sim.timings,
         "file": str(h5),
     }
 
