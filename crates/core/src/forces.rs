@@ -176,7 +176,7 @@ pub struct LubricatedPair {
 
 impl LubricatedPair {
     /// The pair of a particle with a partner `other` along `normal`, damper `coefficient`
-    /// (N s/m, > 0), step `dt` (s), with the inverse masses and effective mass of
+    /// (N s/m, ≥ 0), step `dt` (s), with the inverse masses and effective mass of
     /// [`damper_masses`].
     fn new(
         other: usize,
@@ -941,8 +941,10 @@ const AHEAD: usize = 4;
 /// Index distance within which a partner's data is taken to be in cache already (the
 /// sweep's recent rows and their partners: 256 particles hold about 40 kB of the arrays
 /// [`prefetch`] would fetch), so that only the partners farther along the curve are
-/// prefetched — they are the ones that missed, and the test costs one comparison for a
-/// row without any.
+/// prefetched, and a row without any costs one comparison. A trade: against prefetching
+/// every partner, 7 % fewer instructions on the 10k bed and about 1 % less time, but
+/// 2.6 % more time at 200k, where some nearer partners miss too (paired runs, with the
+/// other changes of the same session; `benches/RESULTS.md`).
 const NEAR_INDEX: usize = 256;
 
 /// Asks the cache for element `k` of `slice` (no effect on any value; nothing when `k`

@@ -442,9 +442,10 @@ fn sweep_block(first: usize, v: &mut [Vec3], f: &[Vec3], outputs: &[ParticleOutp
 }
 
 /// The implicit (exact-exponential) lubrication update of every lubricated pair over half
-/// a step, the h its pairs were built for (see `relax_pair`), swept Gauss–Seidel in a fixed order: block by block of
-/// [`LUBRICATION_BLOCK`] particles (within a block: owner — the lower index — in index
-/// order, then its pairs in the order the force loop listed them, walls last), the blocks
+/// a step, the h its pairs were built for (see `relax_pair`), swept Gauss–Seidel in a
+/// fixed order: block by block of [`LUBRICATION_BLOCK`] particles (within a block: owner
+/// — the lower index — in index order, then its pairs in the order the force loop listed
+/// them, walls last), the blocks
 /// in parallel above the threshold since they share no particle, then the pairs across
 /// blocks in owner order. The order depends only on the particle indices, so the result
 /// is bit-identical for any thread count; every pair's impulse is equal and opposite, so
