@@ -39,8 +39,10 @@ pub struct PairModel {
     kernel: ContactKernel,
     /// [`Self::range`], computed by [`Self::new`].
     range: f64,
-    /// The damper's masses of the pair kind's two bodies ([`Self::with_masses`]).
+    /// The damper's masses of the pair kind's two bodies ([`Self::with_damper`]).
     masses: Option<DamperMasses>,
+    /// Its pairs at the minimum gap ([`Self::with_damper`]).
+    held: Option<HeldDamper>,
 }
 
 /// Inverse masses (1/m_a, 1/m_b; 0 for a wall, m_b = ∞) and effective mass m* =
@@ -74,17 +76,35 @@ impl DamperMasses {
     }
 
     /// [`damper_masses`] of bodies of masses `m_i`, `m_j`: the stored values when these
-    /// are the kind's masses (in either order; m* is symmetric in them), else computed.
+    /// are the kind's masses (in either order; m* is symmetric in them), and whether they
+    /// are; else computed.
     #[inline(always)]
-    fn of(&self, m_i: f64, m_j: f64) -> ((f64, f64), f64) {
+    fn of(&self, m_i: f64, m_j: f64) -> (((f64, f64), f64), bool) {
         if (m_i, m_j) == self.mass {
-            (self.inv, self.m_eff)
+            ((self.inv, self.m_eff), true)
         } else if (m_j, m_i) == self.mass {
-            ((self.inv.1, self.inv.0), self.m_eff)
+            (((self.inv.1, self.inv.0), self.m_eff), true)
         } else {
-            damper_masses(m_i, m_j)
+            (damper_masses(m_i, m_j), false)
         }
     }
+}
+
+/// The damper of a lubricated pair of the kind's masses at or below the minimum gap
+/// D_lub,min, where c = c(D_lub,min) is held (SPEC §2.6), over half of the step `dt`: c,
+/// D and H are the same for every such pair (those in contact, about a quarter of the
+/// lubricated pairs of a dense bed), computed once instead of with a division and an
+/// exponential per pair. Symmetric in the two masses, so either order takes it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct HeldDamper {
+    /// The step it is for, s.
+    dt: f64,
+    /// c(D_lub,min), N s/m.
+    coefficient: f64,
+    /// D, kg s.
+    drive: f64,
+    /// H, kg.
+    hold: f64,
 }
 
 impl PairModel {
@@ -107,13 +127,32 @@ impl PairModel {
             lubrication,
             range: c.max(l),
             masses: None,
+            held: None,
         }
     }
 
     /// The model with the masses of its two bodies, `m_a` and `m_b` (kg; ∞ for a wall),
-    /// so that its lubricated pairs of bodies of these masses need no division for them.
-    pub fn with_masses(mut self, m_a: f64, m_b: f64) -> Self {
-        self.masses = Some(DamperMasses::new(m_a, m_b));
+    /// and the step `dt` (s), so that its lubricated pairs of bodies of these masses need
+    /// no division for them, and those at the minimum gap take their damper ready-made.
+    pub fn with_damper(mut self, m_a: f64, m_b: f64, dt: f64) -> Self {
+        let masses = DamperMasses::new(m_a, m_b);
+        self.masses = Some(masses);
+        self.held = self.lubrication.as_ref().map(|lub| {
+            let at = lub.coefficient_and_inverse(lub.min_gap());
+            let lp = LubricatedPair::new(
+                0,
+                Vec3::zeros(),
+                at,
+                (masses.inv, masses.m_eff),
+                &HalfStep::new(dt),
+            );
+            HeldDamper {
+                dt,
+                coefficient: lp.coefficient,
+                drive: lp.drive,
+                hold: lp.hold,
+            }
+        });
         self
     }
 
@@ -123,13 +162,42 @@ impl PairModel {
         self.range
     }
 
-    /// [`damper_masses`] of bodies of masses `m_i`, `m_j` of this kind.
+    /// The lubricated pair with `other` along `normal` at gap `gap` (m, within the range)
+    /// of bodies of masses `m_i`, `m_j` of this kind over the half step `step`.
     #[inline(always)]
-    fn damper_masses(&self, m_i: f64, m_j: f64) -> ((f64, f64), f64) {
-        match &self.masses {
+    fn lubricated(
+        &self,
+        lub: &Lubrication,
+        (other, normal): (usize, Vec3),
+        gap: f64,
+        (m_i, m_j): (f64, f64),
+        step: &HalfStep,
+    ) -> LubricatedPair {
+        let (masses, kind) = match &self.masses {
             Some(m) => m.of(m_i, m_j),
-            None => damper_masses(m_i, m_j),
+            None => (damper_masses(m_i, m_j), false),
+        };
+        if let Some(held) = &self.held
+            && kind
+            && gap <= lub.min_gap()
+            && held.dt == step.dt
+        {
+            return LubricatedPair {
+                other,
+                normal,
+                coefficient: held.coefficient,
+                inv_mass: masses.0,
+                drive: held.drive,
+                hold: held.hold,
+            };
         }
+        LubricatedPair::new(
+            other,
+            normal,
+            lub.coefficient_and_inverse(gap),
+            masses,
+            step,
+        )
     }
 }
 
@@ -175,26 +243,49 @@ pub struct LubricatedPair {
 }
 
 impl LubricatedPair {
-    /// The pair of a particle with a partner `other` along `normal`, damper `coefficient`
-    /// (N s/m, ≥ 0), step `dt` (s), with the inverse masses and effective mass of
-    /// [`damper_masses`].
+    /// The pair of a particle with a partner `other` along `normal`, damper coefficient c
+    /// (N s/m, ≥ 0) and its inverse 1/c (`coefficient`, as
+    /// [`Lubrication::coefficient_and_inverse`] gives them), over the half step `step`,
+    /// with the inverse masses and effective mass of [`damper_masses`]: x = h/τ = c h/m*
+    /// and its inverse by products alone.
     fn new(
         other: usize,
         normal: Vec3,
-        coefficient: f64,
+        (coefficient, inv_coefficient): (f64, f64),
         (inv_mass, m_eff): ((f64, f64), f64),
-        dt: f64,
+        step: &HalfStep,
     ) -> Self {
-        let h = 0.5 * dt;
-        let x = coefficient * h / m_eff;
-        let (loss, drive) = relaxation_factors(x);
+        let x = coefficient * step.h * (inv_mass.0 + inv_mass.1);
+        let inv_x = inv_coefficient * m_eff * step.inv_h;
+        let (loss, drive) = relaxation_factors(x, inv_x);
         Self {
             other,
             normal,
             coefficient,
             inv_mass,
-            drive: m_eff * h * drive,
+            drive: m_eff * step.h * drive,
             hold: m_eff * loss,
+        }
+    }
+}
+
+/// The half step h = dt/2 of the implicit lubrication and 1/h, set once per evaluation.
+#[derive(Clone, Copy, Debug)]
+struct HalfStep {
+    /// dt = 2h, s.
+    dt: f64,
+    /// h, s.
+    h: f64,
+    /// 1/h, 1/s.
+    inv_h: f64,
+}
+
+impl HalfStep {
+    fn new(dt: f64) -> Self {
+        Self {
+            dt,
+            h: 0.5 * dt,
+            inv_h: 2.0 / dt,
         }
     }
 }
@@ -233,13 +324,14 @@ fn power_series(c: &[f64; SERIES_TERMS], x: f64) -> f64 {
     x * c.iter().rev().fold(0.0, |acc, &cm| cm + x * acc)
 }
 
-/// 1 − e^{−x} and D/(m* h) = (1 − e^{−x})/x − e^{−x} of a damper over x = h/τ. Both lose
+/// 1 − e^{−x} and D/(m* h) = (1 − e^{−x})/x − e^{−x} of a damper over x = h/τ (its
+/// inverse `inv_x` given, so that neither needs a division). Both lose
 /// digits as x → 0 (1 − e^{−x} relative ε/x; the second's two terms cancel to x/2, ε/x²
 /// relative), so below x = 1e-3 they are their series to x⁵ (truncation below 1e-17
 /// relative), which also spares the weakly damped pairs their exponential. Above it the
 /// closed forms lose at most 1e-10 of D, 1e-13 of the kick m* a h it multiplies.
 #[inline(always)]
-fn relaxation_factors(x: f64) -> (f64, f64) {
+fn relaxation_factors(x: f64, inv_x: f64) -> (f64, f64) {
     if x < SERIES_BELOW {
         (
             power_series(&LOSS_SERIES, x),
@@ -248,7 +340,7 @@ fn relaxation_factors(x: f64) -> (f64, f64) {
     } else {
         let decay = (-x).exp();
         let loss = 1.0 - decay;
-        (loss, loss / x - decay)
+        (loss, loss * inv_x - decay)
     }
 }
 
@@ -623,6 +715,8 @@ struct Near {
     /// (2 a_max + largest range)² with a margin of 1e-9 relative, m²: no pair beyond
     /// interacts.
     reach2: f64,
+    /// The half step of the lubricated pairs.
+    step: HalfStep,
 }
 
 impl Near {
@@ -642,6 +736,7 @@ impl Near {
             length,
             half,
             reach2: reach * reach * (1.0 + 1e-9),
+            step: HalfStep::new(ctx.dt),
         }
     }
 
@@ -741,13 +836,13 @@ fn lubricated_pair(
     p: &ParticleSet,
     model: &PairModel,
     (n_ij, gap): (Vec3, f64),
-    dt: f64,
+    step: &HalfStep,
 ) -> Option<LubricatedPair> {
     let lub = model.lubrication.as_ref()?;
-    (gap <= lub.range()).then(|| {
-        let masses = model.damper_masses(p.mass[i], p.mass[j]);
-        LubricatedPair::new(j, n_ij, lub.coefficient(gap), masses, dt)
-    })
+    if gap > lub.range() {
+        return None;
+    }
+    Some(model.lubricated(lub, (j, n_ij), gap, (p.mass[i], p.mass[j]), step))
 }
 
 /// The lubricated pair of particle `i` with a wall contact `c` in range of `model`.
@@ -762,20 +857,17 @@ fn lubricated_wall(
     let lub = model.lubrication.as_ref()?;
     let gap = c.distance - p.radius[i];
     (gap <= lub.range()).then(|| {
-        LubricatedPair::new(
-            usize::MAX,
-            c.normal,
-            lub.coefficient(gap),
-            model.damper_masses(p.mass[i], f64::INFINITY),
-            dt,
-        )
+        let masses = (p.mass[i], f64::INFINITY);
+        model.lubricated(lub, (usize::MAX, c.normal), gap, masses, &HalfStep::new(dt))
     })
 }
 
 /// Evaluates the pair (row.i, j > row.i) of the half list: contact (in the canonical frame
 /// of the lower id, so that the spring is frame-independent) and colloid forces, with the
 /// spring `xi` of its slot updated in place (or taken from `pending` on new lists), and
-/// the lubricated pair appended to `lubricated`. None when the pair is out of range.
+/// the lubricated pair appended to `lubricated`. None when the pair has no force to
+/// scatter: out of range, or in range of the damper alone (apart in the damper's range
+/// beyond the colloid table's cut-off, most lubricated pairs of a dense bed).
 #[inline(always)]
 fn pair_forces(
     (row, j): (&Row, usize),
@@ -793,13 +885,21 @@ fn pair_forces(
         release(xi);
         return None;
     };
+    if let Some(lp) = lubricated_pair((i, j), p, model, (n_ij, gap), &near.step) {
+        lubricated.push(lp);
+    }
+    let colloid = model.colloid.as_ref().filter(|table| gap <= table.cutoff());
+    if gap >= 0.0 && colloid.is_none() {
+        release(xi);
+        return None;
+    }
     // canonical frame: a = lower id
     let i_is_a = p.id[i] < p.id[j];
     let (a, b) = if i_is_a { (i, j) } else { (j, i) };
     let sign = if i_is_a { 1.0 } else { -1.0 };
     let n_ab = sign * n_ij;
     let mut f_a = Vec3::zeros();
-    if let Some(table) = &model.colloid {
+    if let Some(table) = colloid {
         f_a -= table.force(gap) * n_ab;
     }
     let mut out = PairOutput::default();
@@ -828,9 +928,6 @@ fn pair_forces(
         out.overlap = -gap;
     } else {
         release(xi);
-    }
-    if let Some(lp) = lubricated_pair((i, j), p, model, (n_ij, gap), ctx.dt) {
-        lubricated.push(lp);
     }
     out.force = sign * f_a;
     Some(out)
@@ -1448,7 +1545,7 @@ pub fn lubricated_pairs(p: &ParticleSet, ctx: &ForceContext<'_>, outputs: &mut [
             let j = j as usize;
             if let Some(d) = row.separation(&p.x[j], &near)
                 && let Some((n_ij, gap, model)) = pair_geometry((i, j), d, p, ctx)
-                && let Some(lp) = lubricated_pair((i, j), p, model, (n_ij, gap), ctx.dt)
+                && let Some(lp) = lubricated_pair((i, j), p, model, (n_ij, gap), &near.step)
             {
                 out.lubricated.push(lp);
             }
@@ -1484,20 +1581,76 @@ mod tests {
     fn stored_damper_masses_are_the_computed_ones_in_either_order() {
         let (m_a, m_b) = (6.5e-14, 2.7e-13);
         let kind = DamperMasses::new(m_a, m_b);
-        assert_eq!(kind.of(m_a, m_b), damper_masses(m_a, m_b));
-        assert_eq!(kind.of(m_b, m_a), damper_masses(m_b, m_a));
+        assert_eq!(kind.of(m_a, m_b), (damper_masses(m_a, m_b), true));
+        assert_eq!(kind.of(m_b, m_a), (damper_masses(m_b, m_a), true));
         // masses of another kind are computed, not taken from the stored ones
-        assert_eq!(kind.of(m_a, m_a), damper_masses(m_a, m_a));
-        assert_ne!(kind.of(m_a, m_a), kind.of(m_a, m_b));
+        assert_eq!(kind.of(m_a, m_a), (damper_masses(m_a, m_a), false));
+        assert_ne!(kind.of(m_a, m_a).0, kind.of(m_a, m_b).0);
         let wall = DamperMasses::new(m_a, f64::INFINITY);
-        let ((inv_a, inv_wall), m_wall) = wall.of(m_a, f64::INFINITY);
+        let (((inv_a, inv_wall), m_wall), _) = wall.of(m_a, f64::INFINITY);
         assert_eq!(
             (inv_a, inv_wall, m_wall),
             (1.0 / m_a, 0.0, 1.0 / (1.0 / m_a))
         );
         // m* = m_a m_b/(m_a + m_b) to rounding
-        let (_, m_eff) = kind.of(m_b, m_a);
+        let ((_, m_eff), _) = kind.of(m_b, m_a);
         assert!((m_eff - m_a * m_b / (m_a + m_b)).abs() <= 1e-15 * m_eff);
+    }
+
+    /// A model of two polystyrene spheres of radii `a`, `b` (mass density 1000 kg/m³)
+    /// with the damper of range a/2 and D_lub,min = 1 nm, for the step `dt`.
+    fn lubricated_model(a: f64, b: f64, dt: f64) -> (PairModel, (f64, f64)) {
+        use crate::colloid::PairGeometry;
+        use crate::materials::Mechanical;
+        let ps = Mechanical {
+            young: 3.6e9,
+            poisson: 0.45,
+            restitution: 0.6,
+            friction: 0.5,
+            rolling_friction: 0.01,
+            density: 1000.0,
+        };
+        let mass = |r: f64| 4.0 / 3.0 * std::f64::consts::PI * r.powi(3) * ps.density;
+        let hertz = HertzPair::new(&ps, a, mass(a), &ps, b, mass(b)).unwrap();
+        let geometry = PairGeometry::sphere_sphere(a, b).unwrap();
+        let lub = Lubrication::new(1e-3, geometry, 1e-9, 0.5 * a).unwrap();
+        let model =
+            PairModel::new(hertz, None, None, Some(lub), 1e-26).with_damper(mass(a), mass(b), dt);
+        (model, (mass(a), mass(b)))
+    }
+
+    /// At or below the minimum gap the model's ready-made damper is the one computed for
+    /// the pair, bit for bit, in either order of the masses; bodies of other masses, or
+    /// another step, get theirs computed (and differ).
+    #[test]
+    fn held_damper_at_the_minimum_gap_is_the_computed_one() {
+        let (a, dt) = (2.5e-6, 1e-8);
+        let (model, (m_a, m_b)) = lubricated_model(a, 1.5 * a, dt);
+        let lub = model.lubrication.unwrap();
+        let n = Vec3::new(0.0, 0.6, 0.8);
+        let step = HalfStep::new(dt);
+        let computed = |gap: f64, masses: (f64, f64), step: &HalfStep| {
+            let at = lub.coefficient_and_inverse(gap);
+            LubricatedPair::new(3, n, at, damper_masses(masses.0, masses.1), step)
+        };
+        for gap in [-2e-8, -1e-10, 0.0, 0.5e-9, 1e-9] {
+            for masses in [(m_a, m_b), (m_b, m_a)] {
+                let got = model.lubricated(&lub, (3, n), gap, masses, &step);
+                assert_eq!(got, computed(gap, masses, &step), "gap {gap:e}");
+                assert_eq!(got, computed(1e-9, masses, &step));
+            }
+        }
+        // above the minimum gap, another mass and another step: computed
+        let (m_c, other) = (2.0 * m_a, HalfStep::new(0.5 * dt));
+        for (gap, masses, step) in [
+            (3e-9, (m_a, m_b), &step),
+            (0.0, (m_c, m_b), &step),
+            (0.0, (m_a, m_b), &other),
+        ] {
+            let got = model.lubricated(&lub, (3, n), gap, masses, step);
+            assert_eq!(got, computed(gap, masses, step));
+            assert_ne!(got.hold, model.held.unwrap().hold);
+        }
     }
 
     /// The stored linear form J = D a − H u is the exact relaxation of the damper over
@@ -1532,7 +1685,8 @@ mod tests {
         };
         for x in [1e-8, 5e-4, 2e-3, 0.05, 0.5, 4.0] {
             let c = x * m_eff / h;
-            let lp = LubricatedPair::new(1, Vec3::new(0.0, 0.0, 1.0), c, masses, dt);
+            let n = Vec3::new(0.0, 0.0, 1.0);
+            let lp = LubricatedPair::new(1, n, (c, 1.0 / c), masses, &HalfStep::new(dt));
             let loss = -(-x).exp_m1();
             for (a, u) in [
                 (3.0e2, -1.0e-3),

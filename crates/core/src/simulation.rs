@@ -277,8 +277,11 @@ fn pair_model(
         None => a.inertia(),
     };
     Ok(
-        PairModel::new(hertz, multi_hertz, colloid, lubrication, inertia_eff)
-            .with_masses(ma, b.map_or(f64::INFINITY, Species::mass)),
+        PairModel::new(hertz, multi_hertz, colloid, lubrication, inertia_eff).with_damper(
+            ma,
+            b.map_or(f64::INFINITY, Species::mass),
+            spec.dt,
+        ),
     )
 }
 

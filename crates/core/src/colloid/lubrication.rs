@@ -20,6 +20,8 @@ use crate::error::{Check, Error, Result};
 pub struct Lubrication {
     /// 6π η R², N s.
     strength: f64,
+    /// 1/(6π η R²), 1/(N s).
+    inv_strength: f64,
     min_gap: f64,
     range: f64,
 }
@@ -40,8 +42,10 @@ impl Lubrication {
             });
         }
         let r = geometry.effective_radius();
+        let strength = 6.0 * PI * eta * r * r;
         Ok(Self {
-            strength: 6.0 * PI * eta * r * r,
+            strength,
+            inv_strength: 1.0 / strength,
             min_gap,
             range,
         })
@@ -54,6 +58,14 @@ impl Lubrication {
         } else {
             self.strength / d.max(self.min_gap)
         }
+    }
+
+    /// [`Self::coefficient`] c(D) and 1/c(D) (s/N·m) for D ≤ range, from one division:
+    /// c = 6π η R² · 1/max(D, D_lub,min), 1/c = max(D, D_lub,min)/(6π η R²).
+    #[inline(always)]
+    pub fn coefficient_and_inverse(&self, d: f64) -> (f64, f64) {
+        let gap = d.max(self.min_gap);
+        (self.strength * (1.0 / gap), gap * self.inv_strength)
     }
 
     /// Normal force c(D)·v (N, positive = repulsive) at approach speed `approach_speed`
@@ -104,6 +116,22 @@ mod tests {
         // Approaching at 1 mm/s: repulsive; separating: attractive, equal magnitude.
         assert_relative_eq!(l.force(1e-8, 1e-3), 2.078_163_540_3e-9, max_relative = 1e-9);
         assert_eq!(l.force(1e-8, -1e-3), -l.force(1e-8, 1e-3));
+    }
+
+    /// The pair of one division is c(D) and 1/c(D) to rounding (2 ulp), held below the
+    /// minimum gap like c.
+    #[test]
+    fn coefficient_and_inverse_are_c_and_its_reciprocal() {
+        let l = Lubrication::new(1e-3, pp(2.1e-6, 2.1e-6), 1e-9, 1.05e-6).unwrap();
+        for d in [-2e-9, 0.5e-9, 1e-9, 3.7e-9, 1e-8, 4.2e-7, 1.05e-6] {
+            let (c, inv_c) = l.coefficient_and_inverse(d);
+            assert_relative_eq!(c, l.coefficient(d), max_relative = 4.5e-16);
+            assert_relative_eq!(c * inv_c, 1.0, max_relative = 4.5e-16);
+        }
+        assert_eq!(
+            l.coefficient_and_inverse(-2e-9),
+            l.coefficient_and_inverse(1e-9)
+        );
     }
 
     #[test]
