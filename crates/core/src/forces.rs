@@ -350,19 +350,199 @@ fn relaxation_factors(x: f64, inv_x: f64) -> (f64, f64) {
 /// fixed number, so the sweep order — and the result — is the same for any thread count.
 pub const LUBRICATION_BLOCK: usize = 1024;
 
+/// The lubricated pairs of a force evaluation, for the implicit update
+/// ([`crate::integrate::lubricate`]): one contiguous list per group of consecutive
+/// particles (a block of the parallel loop, which fills the groups' lists in parallel;
+/// every particle when serial), particle by particle in index order, each particle's
+/// pairs with larger indices (owned by the lower index; normal from it to the partner;
+/// ascending partner index) then its walls. The sweeps, in index order, read them as one
+/// stream (a list per particle on the heap cost a dependent load per owner, the sweep's
+/// hottest instructions).
+#[derive(Clone, Debug, Default)]
+pub struct LubricatedPairs {
+    /// Particles per group.
+    grain: usize,
+    /// The pairs of each group.
+    lists: Vec<Vec<LubricatedPair>>,
+    /// Each particle's pairs in its group's list.
+    ranges: Vec<PairRange>,
+    /// Per group: copies of its pairs across [`LUBRICATION_BLOCK`]s with their owners, in
+    /// owner order (compact, for the serial sweep of those pairs).
+    cross: Vec<Vec<(usize, LubricatedPair)>>,
+}
+
+/// Where a particle's lubricated pairs lie in its group's list: `start..split` those
+/// within its [`LUBRICATION_BLOCK`], `split..pairs` those across blocks, `pairs..end` the
+/// walls.
+#[derive(Clone, Copy, Debug, Default)]
+struct PairRange {
+    start: u32,
+    split: u32,
+    pairs: u32,
+    end: u32,
+}
+
+impl LubricatedPairs {
+    /// Sized for `n` particles in groups of `grain`; the lists are emptied by the
+    /// groups' writers.
+    fn prepare(&mut self, n: usize, grain: usize) {
+        self.grain = grain.max(1);
+        let groups = n.div_ceil(self.grain);
+        self.lists.resize_with(groups, Vec::new);
+        self.cross.resize_with(groups, Vec::new);
+        self.ranges.resize(n, PairRange::default());
+    }
+
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.ranges.len()
+    }
+
+    /// Whether there are no particles.
+    pub fn is_empty(&self) -> bool {
+        self.ranges.is_empty()
+    }
+
+    /// The writers of the groups, with the ranges of their particles.
+    fn writers(&mut self) -> PairWriters<'_> {
+        PairWriters {
+            grain: self.grain,
+            lists: &mut self.lists,
+            cross: &mut self.cross,
+            ranges: &mut self.ranges,
+        }
+    }
+
+    /// Particle `i`'s pairs (of particles and walls) and the list they lie in.
+    #[inline(always)]
+    fn range(&self, i: usize) -> (&[LubricatedPair], PairRange) {
+        (&self.lists[i / self.grain], self.ranges[i])
+    }
+
+    /// The lubricated pairs swept with particle `i`'s block (see [`LUBRICATION_BLOCK`]):
+    /// its pairs within the block, then its walls.
+    #[inline(always)]
+    pub(crate) fn in_block(&self, i: usize) -> (&[LubricatedPair], &[LubricatedPair]) {
+        let (list, r) = self.range(i);
+        (
+            &list[r.start as usize..r.split as usize],
+            &list[r.pairs as usize..r.end as usize],
+        )
+    }
+
+    /// Every lubricated pair of particle `i`: partners, then walls.
+    pub(crate) fn of(&self, i: usize) -> &[LubricatedPair] {
+        let (list, r) = self.range(i);
+        &list[r.start as usize..r.end as usize]
+    }
+
+    /// Every lubricated pair across [`LUBRICATION_BLOCK`]s with its owner, in owner order.
+    pub(crate) fn across_blocks(&self) -> impl Iterator<Item = &(usize, LubricatedPair)> {
+        self.cross.iter().flatten()
+    }
+}
+
+/// The mutable parts of [`LubricatedPairs`] of a range of groups, cut in two for two
+/// tasks like the particles (at a multiple of the grain).
+struct PairWriters<'a> {
+    grain: usize,
+    lists: &'a mut [Vec<LubricatedPair>],
+    cross: &'a mut [Vec<(usize, LubricatedPair)>],
+    ranges: &'a mut [PairRange],
+}
+
+impl<'a> PairWriters<'a> {
+    fn split_at(self, particles: usize) -> (Self, Self) {
+        debug_assert_eq!(particles % self.grain, 0);
+        let groups = particles / self.grain;
+        let (lists, lists_rest) = self.lists.split_at_mut(groups);
+        let (cross, cross_rest) = self.cross.split_at_mut(groups);
+        let (ranges, ranges_rest) = self.ranges.split_at_mut(particles);
+        let grain = self.grain;
+        (
+            Self {
+                grain,
+                lists,
+                cross,
+                ranges,
+            },
+            Self {
+                grain,
+                lists: lists_rest,
+                cross: cross_rest,
+                ranges: ranges_rest,
+            },
+        )
+    }
+
+    /// The writer of the one group of these (emptied).
+    fn group(self) -> GroupWriter<'a> {
+        debug_assert!(self.lists.len() <= 1);
+        let (list, cross) = match (self.lists.first_mut(), self.cross.first_mut()) {
+            (Some(list), Some(cross)) => (list, cross),
+            _ => unreachable!("a task of particles has its group"),
+        };
+        list.clear();
+        cross.clear();
+        GroupWriter {
+            list,
+            cross,
+            ranges: self.ranges,
+        }
+    }
+}
+
+/// Fills one group's list, particle by particle in index order.
+struct GroupWriter<'a> {
+    list: &'a mut Vec<LubricatedPair>,
+    cross: &'a mut Vec<(usize, LubricatedPair)>,
+    ranges: &'a mut [PairRange],
+}
+
+impl GroupWriter<'_> {
+    /// Where the next particle's pairs begin.
+    fn start(&self) -> usize {
+        self.list.len()
+    }
+
+    /// Ends the particle pairs of particle `i` (the `k`-th of the group), begun at
+    /// `start`: marks where they leave its [`LUBRICATION_BLOCK`] and copies those across
+    /// blocks. Its walls come next, until [`Self::close`].
+    #[inline(always)]
+    fn end_pairs(&mut self, (k, i): (usize, usize), start: usize) {
+        let block_end = (i / LUBRICATION_BLOCK + 1) * LUBRICATION_BLOCK;
+        let pairs = self.list.len();
+        let own = &self.list[start..];
+        // most particles have no pair across blocks: tested on the last pair alone
+        let split = if own.last().is_none_or(|lp| lp.other < block_end) {
+            pairs
+        } else {
+            let split = start + own.partition_point(|lp| lp.other < block_end);
+            self.cross
+                .extend(self.list[split..pairs].iter().map(|lp| (i, *lp)));
+            split
+        };
+        self.ranges[k] = PairRange {
+            start: start as u32,
+            split: split as u32,
+            pairs: pairs as u32,
+            end: pairs as u32,
+        };
+    }
+
+    /// Ends the `k`-th particle's walls.
+    fn close(&mut self, k: usize) {
+        self.ranges[k].end = self.list.len() as u32;
+    }
+}
+
 /// Per-particle outputs of the loop.
 #[derive(Clone, Debug, Default)]
 pub struct ParticleOutput {
-    /// Lubricated pairs with a larger index (owned by the lower index; normal from this
-    /// particle to the partner; ascending partner index) and walls, for the implicit update.
-    pub lubricated: Vec<LubricatedPair>,
-    /// `lubricated[..split]`: the pairs within this particle's [`LUBRICATION_BLOCK`];
-    /// `lubricated[split..pairs]` those across blocks; `lubricated[pairs..]` the walls.
-    lubricated_split: (usize, usize),
-    /// On the first particle of each group of `CHUNK` particles: copies of the group's
-    /// lubricated pairs across blocks with their owners, in owner order (compact, so that
-    /// the serial cross-block sweep does not walk every particle's outputs again).
-    lubricated_cross: Vec<(usize, LubricatedPair)>,
+    /// The lubricated pairs of this particle with partners in a later block of the
+    /// parallel loop, from its first phase (the second appends them after the block's
+    /// own; untouched otherwise).
+    later: Vec<LubricatedPair>,
     /// The contacts (overlap > 0) and the largest overlap, m (the ratio's numerator:
     /// dividing once at the end gives the same ratio, division by a positive radius
     /// being monotonic).
@@ -380,27 +560,6 @@ impl ParticleOutput {
     /// Number of contacts (overlap > 0) of the last evaluation.
     pub fn contacts(&self) -> u32 {
         self.tally.contacts
-    }
-
-    /// Marks the end of the particle pairs of `lubricated` (the walls come next) of
-    /// particle `i`, and where its pairs leave its block.
-    fn split_lubricated(&mut self, i: usize) {
-        let block_end = (i / LUBRICATION_BLOCK + 1) * LUBRICATION_BLOCK;
-        let split = self.lubricated.partition_point(|lp| lp.other < block_end);
-        self.lubricated_split = (split, self.lubricated.len());
-    }
-
-    /// The lubricated pairs swept with this particle's block (see [`LUBRICATION_BLOCK`]):
-    /// its pairs within the block, then its walls.
-    pub(crate) fn lubricated_in_block(&self) -> (&[LubricatedPair], &[LubricatedPair]) {
-        let (split, pairs) = self.lubricated_split;
-        (&self.lubricated[..split], &self.lubricated[pairs..])
-    }
-
-    /// Appends this particle's (`owner`) lubricated pairs across blocks to `cross`.
-    fn collect_cross(&self, owner: usize, cross: &mut Vec<(usize, LubricatedPair)>) {
-        let (split, pairs) = self.lubricated_split;
-        cross.extend(self.lubricated[split..pairs].iter().map(|lp| (owner, *lp)));
     }
 
     /// Sets [`Self::max_overlap_ratio`] once every contact of a particle of radius
@@ -934,12 +1093,13 @@ fn pair_forces(
 }
 
 /// Adds the wall forces and torques of particle `i` (wall springs `springs`, replaced by
-/// this step's) and its buoyant weight to `force`, `torque`, one contribution at a time.
+/// this step's) and its buoyant weight to `force`, `torque`, one contribution at a time;
+/// its lubricated wall pairs are appended to `lubricated`.
 fn wall_and_body_forces(
     i: usize,
     p: &ParticleSet,
     ctx: &ForceContext<'_>,
-    out: &mut ParticleOutput,
+    out: (&mut ParticleOutput, &mut Vec<LubricatedPair>),
     springs: &mut Vec<History>,
     (force, torque): (&mut Vec3, &mut Vec3),
     clearance: &WallClearance,
@@ -967,14 +1127,17 @@ fn wall_forces(
     i: usize,
     p: &ParticleSet,
     ctx: &ForceContext<'_>,
-    out: &mut ParticleOutput,
+    (out, lubricated): (&mut ParticleOutput, &mut Vec<LubricatedPair>),
     springs: &mut Vec<History>,
     (force, torque): (&mut Vec3, &mut Vec3),
     near: Option<&[u32]>,
 ) {
     std::mem::swap(springs, &mut out.wall_previous);
     springs.clear();
-    let mut one = |w: usize| wall_contacts((i, w), p, ctx, out, springs, (force, torque));
+    let mut one = |w: usize| {
+        let out = (&mut *out, &mut *lubricated);
+        wall_contacts((i, w), p, ctx, out, springs, (force, torque));
+    };
     match near {
         Some(near) => near.iter().for_each(|&w| one(w as usize)),
         None => (0..ctx.walls.len()).for_each(one),
@@ -982,12 +1145,12 @@ fn wall_forces(
 }
 
 /// The contacts of particle `i` with wall `w`: forces and torques added, springs pushed
-/// (from `out.wall_previous`), lubricated pairs appended.
+/// (from `out.wall_previous`), lubricated pairs appended to `lubricated`.
 fn wall_contacts(
     (i, w): (usize, usize),
     p: &ParticleSet,
     ctx: &ForceContext<'_>,
-    out: &mut ParticleOutput,
+    (out, lubricated): (&mut ParticleOutput, &mut Vec<LubricatedPair>),
     springs: &mut Vec<History>,
     (force, torque): (&mut Vec3, &mut Vec3),
 ) {
@@ -1021,7 +1184,7 @@ fn wall_contacts(
             *torque += (p.radius[i] + 0.5 * gap) * n.cross(&c.tangential) + c.rolling;
         }
         if let Some(lp) = lubricated_wall(i, p, model, c, ctx.dt) {
-            out.lubricated.push(lp);
+            lubricated.push(lp);
         }
     }
 }
@@ -1059,8 +1222,7 @@ pub(crate) fn prefetch<T>(slice: &[T], k: usize) {
     let _ = (slice, k);
 }
 
-/// Particles per group of the compact lists of lubricated pairs across blocks (see
-/// [`ParticleOutput`]; fixed, results never depend on it).
+/// Granularity of the blocks of the parallel pair loop ([`force_block`]).
 const CHUNK: usize = 256;
 
 /// Fewest particles per block of the parallel pair loop ([`force_block`]).
@@ -1083,17 +1245,6 @@ pub fn force_block(n: usize, threads: usize) -> usize {
         .div_ceil(CHUNK)
         .saturating_mul(CHUNK)
         .max(FORCE_BLOCK)
-}
-
-/// Every lubricated pair across blocks of `outputs` (as [`compute`] or [`lubricated_pairs`]
-/// left them) with its owner, in owner order.
-pub(crate) fn lubricated_across_blocks(
-    outputs: &[ParticleOutput],
-) -> impl Iterator<Item = &(usize, LubricatedPair)> {
-    outputs
-        .iter()
-        .step_by(CHUNK)
-        .flat_map(|leader| &leader.lubricated_cross)
 }
 
 /// The mutable state of a range of particles and of their pair slots (the half list's,
@@ -1165,8 +1316,9 @@ impl Split for CrossState<'_> {
     }
 }
 
-/// What the evaluation of a block writes: forces, torques, contact tallies, outputs and
-/// wall springs of its particles, and the springs of their pair slots.
+/// What the evaluation of a block writes: forces, torques, contact tallies, outputs,
+/// wall springs and lubricated pairs of its particles, and the springs of their pair
+/// slots.
 struct BlockState<'a> {
     f: &'a mut [Vec3],
     t: &'a mut [Vec3],
@@ -1174,6 +1326,7 @@ struct BlockState<'a> {
     outputs: &'a mut [ParticleOutput],
     walls: &'a mut [Vec<History>],
     xi: &'a mut [Vec3],
+    lubricated: PairWriters<'a>,
 }
 
 impl Split for BlockState<'_> {
@@ -1185,6 +1338,7 @@ impl Split for BlockState<'_> {
             outputs,
             walls,
             xi,
+            lubricated,
         } = self;
         let (f, f_rest) = f.split_at_mut(particles);
         let (t, t_rest) = t.split_at_mut(particles);
@@ -1192,6 +1346,7 @@ impl Split for BlockState<'_> {
         let (outputs, outputs_rest) = outputs.split_at_mut(particles);
         let (walls, walls_rest) = walls.split_at_mut(particles);
         let (xi, xi_rest) = xi.split_at_mut(slots);
+        let (lubricated, lubricated_rest) = lubricated.split_at(particles);
         (
             Self {
                 f,
@@ -1200,6 +1355,7 @@ impl Split for BlockState<'_> {
                 outputs,
                 walls,
                 xi,
+                lubricated,
             },
             Self {
                 f: f_rest,
@@ -1208,6 +1364,7 @@ impl Split for BlockState<'_> {
                 outputs: outputs_rest,
                 walls: walls_rest,
                 xi: xi_rest,
+                lubricated: lubricated_rest,
             },
         )
     }
@@ -1234,8 +1391,8 @@ fn later_partners(i: usize, upper: &[u32], block: usize) -> Option<usize> {
 
 /// First phase of the parallel loop, on the particles `lo..hi` (their slots and outputs in
 /// `state`): each pair whose partner lies in a later block of `block` particles into its
-/// slot, and its lubricated pair into the owner's list (emptied first; untouched for a
-/// particle without such partners).
+/// slot, and its lubricated pair into the owner's [`ParticleOutput::later`] (emptied
+/// first; untouched for a particle without such partners).
 fn pairs_across_blocks(
     (lo, hi): (usize, usize),
     state: CrossState<'_>,
@@ -1252,8 +1409,8 @@ fn pairs_across_blocks(
             continue;
         };
         // not dirtying the cache line of an empty list (contact-only runs)
-        if !out.lubricated.is_empty() {
-            out.lubricated.clear();
+        if !out.later.is_empty() {
+            out.later.clear();
         }
         let first = half[i] as usize - base;
         let row = Row::new(i, p, ctx);
@@ -1265,7 +1422,7 @@ fn pairs_across_blocks(
                 (ctx, near),
                 &mut state.xi[s],
                 pending,
-                &mut out.lubricated,
+                &mut out.later,
             );
             state.active[s] = pair.is_some();
             if let Some(po) = pair {
@@ -1299,7 +1456,9 @@ fn evaluate_block(
         outputs,
         walls,
         xi,
+        lubricated,
     } = state;
+    let mut lubricated = lubricated.group();
     for (k, i) in (lo..hi).enumerate() {
         let (mut force, mut torque, mut count) = (Vec3::zeros(), Vec3::zeros(), Tally::default());
         if let Some(c) = crossing {
@@ -1322,21 +1481,14 @@ fn evaluate_block(
         t[k] = torque;
         tally[k] = count;
     }
-    let mut cross = Vec::new();
     let mut worst = 0.0f64;
     for (k, i) in (lo..hi).enumerate() {
         let upper = ctx.neighbors.upper_neighbors(i);
-        let mut lubricated = std::mem::take(&mut outputs[k].lubricated);
+        let start = lubricated.start();
         // a block's partners in later blocks are in `crossing`, and the first phase left
-        // their lubricated pairs in the list (`hi` is the block's end, or n: no partner)
+        // their lubricated pairs in `later` (`hi` is the block's end, or n: no partner)
         let later = crossing.and_then(|c| Some((c, later_partners(i, upper, c.block)?)));
-        let (inside, phase_one) = match later {
-            Some((_, inside)) => (inside, lubricated.len()),
-            None => {
-                lubricated.clear();
-                (upper.len(), 0)
-            }
-        };
+        let inside = later.map_or(upper.len(), |(_, inside)| inside);
         let first = half[i] as usize - base;
         if i + AHEAD < hi {
             // ascending: the far partners last, most rows have none
@@ -1361,7 +1513,7 @@ fn evaluate_block(
         for (&j, spring) in upper[..inside].iter().zip(&mut xi[first..first + inside]) {
             let j = j as usize;
             if let Some(po) =
-                pair_forces((&row, j), p, (ctx, near), spring, pending, &mut lubricated)
+                pair_forces((&row, j), p, (ctx, near), spring, pending, lubricated.list)
             {
                 f[k] += po.force;
                 t[k] += po.torque_first;
@@ -1382,23 +1534,10 @@ fn evaluate_block(
                 t[k] += po.torque_first;
                 tally[k].record(po.overlap);
             }
-            // ascending partner index: the pairs within the block first
-            if phase_one > 0 {
-                lubricated.rotate_left(phase_one);
-            }
+            // ascending partner index: the later blocks' partners after the block's own
+            lubricated.list.extend_from_slice(&outputs[k].later);
         }
-        let out = &mut outputs[k];
-        out.lubricated = lubricated;
-        out.split_lubricated(i);
-        // `lo` is a multiple of CHUNK: k and i start the same groups
-        if k % CHUNK == 0 {
-            cross = std::mem::take(&mut out.lubricated_cross);
-            cross.clear();
-        }
-        out.collect_cross(i, &mut cross);
-        if (k + 1) % CHUNK == 0 || i + 1 == hi {
-            outputs[k - k % CHUNK].lubricated_cross = std::mem::take(&mut cross);
-        }
+        lubricated.end_pairs((k, i), start);
         let out = &mut outputs[k];
         out.tally = tally[k];
         let (mut force, mut torque) = (f[k], t[k]);
@@ -1406,11 +1545,12 @@ fn evaluate_block(
             i,
             p,
             ctx,
-            out,
+            (&mut *out, &mut *lubricated.list),
             &mut walls[k],
             (&mut force, &mut torque),
             clearance,
         );
+        lubricated.close(k);
         f[k] = force;
         t[k] = torque;
         // particle i has all its contributions now
@@ -1420,8 +1560,9 @@ fn evaluate_block(
 }
 
 /// Computes contact, colloid and wall forces, torques and buoyant weights of every
-/// particle into `p.f`, `p.t` (overwritten), the per-particle outputs, and advances the
-/// pair springs `springs` and the wall springs `wall_springs` (one list per particle).
+/// particle into `p.f`, `p.t` (overwritten), the per-particle outputs and the lubricated
+/// pairs `lubricated`, and advances the pair springs `springs` and the wall springs
+/// `wall_springs` (one list per particle).
 ///
 /// Each pair of the half list is evaluated once, and every particle sums its
 /// contributions in one fixed order: its pairs in ascending partner index (partners below
@@ -1441,7 +1582,7 @@ pub fn compute(
     p: &mut ParticleSet,
     ctx: &ForceContext<'_>,
     springs: &mut PairSprings,
-    outputs: &mut [ParticleOutput],
+    (outputs, lubricated): (&mut [ParticleOutput], &mut LubricatedPairs),
     wall_springs: &mut [Vec<History>],
 ) -> f64 {
     let n = p.len();
@@ -1475,6 +1616,7 @@ pub fn compute(
     let threads = rayon::current_num_threads();
     let parallel = n >= PARALLEL_THRESHOLD && threads > 1;
     let block = force_block(n, threads);
+    lubricated.prepare(n, if parallel { block } else { n });
     let crossing = if parallel {
         buffer.resize(nslots, PairOutput::default());
         active.resize(nslots, false);
@@ -1504,6 +1646,7 @@ pub fn compute(
         outputs: &mut outputs[..n],
         walls: &mut wall_springs[..n],
         xi: &mut xi[..nslots],
+        lubricated: lubricated.writers(),
     };
     let evaluate = |range, s| {
         evaluate_block(
@@ -1529,17 +1672,18 @@ pub fn compute(
     worst
 }
 
-/// Recomputes the lubricated pairs of every particle into `outputs` exactly as the last
+/// Recomputes the lubricated pairs of every particle into `lubricated` exactly as the last
 /// [`compute`] at the same positions listed them (same pairs, order, values and blocks),
 /// without evaluating any force: after a restart, for the first implicit lubrication
 /// sweep, which uses the pairs of the force evaluation that precedes the checkpoint.
-pub fn lubricated_pairs(p: &ParticleSet, ctx: &ForceContext<'_>, outputs: &mut [ParticleOutput]) {
+pub fn lubricated_pairs(p: &ParticleSet, ctx: &ForceContext<'_>, lubricated: &mut LubricatedPairs) {
     let near = Near::new(ctx, p);
     let n = p.len();
-    let mut cross = Vec::new();
+    lubricated.prepare(n, n);
+    let mut group = lubricated.writers().group();
+    let mut contacts = Vec::new();
     for i in 0..n {
-        let out = &mut outputs[i];
-        out.lubricated.clear();
+        let start = group.start();
         let row = Row::new(i, p, ctx);
         for &j in ctx.neighbors.upper_neighbors(i) {
             let j = j as usize;
@@ -1547,29 +1691,22 @@ pub fn lubricated_pairs(p: &ParticleSet, ctx: &ForceContext<'_>, outputs: &mut [
                 && let Some((n_ij, gap, model)) = pair_geometry((i, j), d, p, ctx)
                 && let Some(lp) = lubricated_pair((i, j), p, model, (n_ij, gap), &near.step)
             {
-                out.lubricated.push(lp);
+                group.list.push(lp);
             }
         }
-        out.split_lubricated(i);
-        if i % CHUNK == 0 {
-            cross = std::mem::take(&mut out.lubricated_cross);
-            cross.clear();
-        }
-        out.collect_cross(i, &mut cross);
+        group.end_pairs((i, i), start);
         let si = p.species[i] as usize;
         for (w, wall) in ctx.walls.iter().enumerate() {
             let model = &ctx.wall_models[si * ctx.walls.len() + w];
             let reach = p.radius[i] + model.range().max(0.0);
-            wall.contacts(&p.x[i], reach, &mut out.wall_scratch);
-            for c in &out.wall_scratch {
+            wall.contacts(&p.x[i], reach, &mut contacts);
+            for c in &contacts {
                 if let Some(lp) = lubricated_wall(i, p, model, c, ctx.dt) {
-                    out.lubricated.push(lp);
+                    group.list.push(lp);
                 }
             }
         }
-        if (i + 1) % CHUNK == 0 || i + 1 == n {
-            outputs[i - i % CHUNK].lubricated_cross = std::mem::take(&mut cross);
-        }
+        group.close(i);
     }
 }
 

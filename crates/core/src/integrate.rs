@@ -24,9 +24,7 @@ use rayon::prelude::*;
 
 use crate::Vec3;
 use crate::domain::Domain;
-use crate::forces::{
-    LUBRICATION_BLOCK, LubricatedPair, ParticleOutput, lubricated_across_blocks, prefetch,
-};
+use crate::forces::{LUBRICATION_BLOCK, LubricatedPair, LubricatedPairs};
 use crate::particles::ParticleSet;
 
 /// Particle count from which the kick and drift passes run in parallel (when the pool
@@ -339,9 +337,9 @@ pub fn half_kick_is_finite(p: &mut ParticleSet, dt: f64, memo: &mut KickMemo) ->
 /// The explicit squeeze-film force F = −c (v_a − v_b)·n n on every lubricated pair, equal
 /// and opposite, added to the forces of the current evaluation (SPEC §2.6); stable only
 /// for dt < m*/c (SPEC §1.5, reported by the time-step bounds).
-pub fn explicit_lubrication(p: &mut ParticleSet, outputs: &[ParticleOutput]) {
-    for (a, out) in outputs.iter().enumerate() {
-        for lp in &out.lubricated {
+pub fn explicit_lubrication(p: &mut ParticleSet, lubricated: &LubricatedPairs) {
+    for a in 0..lubricated.len() {
+        for lp in lubricated.of(a) {
             let n = lp.normal;
             let vb = if lp.other == usize::MAX {
                 Vec3::zeros()
@@ -404,23 +402,14 @@ fn wall_impulse(lp: &LubricatedPair, va: &Vec3, fa_inv: &Vec3) -> Vec3 {
     n * (impulse * lp.inv_mass.0)
 }
 
-/// Owners ahead of the sweep whose lubricated pairs [`sweep_block`] asks the cache for:
-/// each owner's pairs are a list of their own on the heap, which the hardware does not
-/// see coming, and their loads were the sweep's hottest instructions.
-const SWEEP_AHEAD: usize = 2;
-
-/// The lubricated pairs of the particles `outputs` (indices from `first`) that
-/// [`ParticleOutput::lubricated_in_block`] gives, on the velocities `v` and forces `f` of
-/// those particles. An owner's velocity and f/m stay in registers over its pairs (each
-/// partner has a higher index, never the owner itself): the same operations in the same
-/// order as [`relax_pair`] pair by pair.
-fn sweep_block(first: usize, v: &mut [Vec3], f: &[Vec3], outputs: &[ParticleOutput]) {
-    for (a, out) in outputs.iter().enumerate() {
-        if let Some(ahead) = outputs.get(a + SWEEP_AHEAD) {
-            let (pairs, _) = ahead.lubricated_in_block();
-            (0..pairs.len()).for_each(|k| prefetch(pairs, k));
-        }
-        let (pairs, walls) = out.lubricated_in_block();
+/// The lubricated pairs of the particles `first..first + v.len()` that
+/// [`LubricatedPairs::in_block`] gives, on the velocities `v` and forces `f` of those
+/// particles. An owner's velocity and f/m stay in registers over its pairs (each partner
+/// has a higher index, never the owner itself): the same operations in the same order as
+/// [`relax_pair`] pair by pair.
+fn sweep_block(first: usize, v: &mut [Vec3], f: &[Vec3], lubricated: &LubricatedPairs) {
+    for a in 0..v.len() {
+        let (pairs, walls) = lubricated.in_block(first + a);
         let Some(inv_a) = pairs.first().or(walls.first()).map(|lp| lp.inv_mass.0) else {
             continue;
         };
@@ -453,26 +442,25 @@ fn sweep_block(first: usize, v: &mut [Vec3], f: &[Vec3], outputs: &[ParticleOutp
 ///
 /// `kicked`: the effective forces of the preceding half kick ([`half_kick_effective`])
 /// when the particles have drag, None for their forces `p.f`.
-pub fn lubricate(p: &mut ParticleSet, kicked: Option<&[Vec3]>, outputs: &[ParticleOutput]) {
+pub fn lubricate(p: &mut ParticleSet, kicked: Option<&[Vec3]>, lubricated: &LubricatedPairs) {
     let n = p.len();
+    debug_assert_eq!(lubricated.len(), n);
     let (v, f) = (&mut p.v, kicked.unwrap_or(&p.f));
     if parallel(n) {
         v.par_chunks_mut(LUBRICATION_BLOCK)
             .zip(f.par_chunks(LUBRICATION_BLOCK))
-            .zip(outputs[..n].par_chunks(LUBRICATION_BLOCK))
             .enumerate()
-            .for_each(|(k, ((v, f), out))| sweep_block(k * LUBRICATION_BLOCK, v, f, out));
+            .for_each(|(k, (v, f))| sweep_block(k * LUBRICATION_BLOCK, v, f, lubricated));
     } else {
-        for (k, ((v, f), out)) in v
+        for (k, (v, f)) in v
             .chunks_mut(LUBRICATION_BLOCK)
             .zip(f.chunks(LUBRICATION_BLOCK))
-            .zip(outputs[..n].chunks(LUBRICATION_BLOCK))
             .enumerate()
         {
-            sweep_block(k * LUBRICATION_BLOCK, v, f, out);
+            sweep_block(k * LUBRICATION_BLOCK, v, f, lubricated);
         }
     }
-    for (a, lp) in lubricated_across_blocks(&outputs[..n]) {
+    for (a, lp) in lubricated.across_blocks() {
         relax_pair(v, f, (*a, lp.other), lp);
     }
 }

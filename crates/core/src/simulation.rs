@@ -13,7 +13,9 @@ use crate::contact::multi_hertz::MultiHertz;
 use crate::domain::Domain;
 use crate::error::{Check, Error, Result};
 use crate::flow::{CouplingView, Flow, FluidCoupling};
-use crate::forces::{self, ForceContext, History, PairModel, PairSprings, ParticleOutput};
+use crate::forces::{
+    self, ForceContext, History, LubricatedPairs, PairModel, PairSprings, ParticleOutput,
+};
 use crate::integrate;
 use crate::interactions::InteractionSpec;
 use crate::materials::Material;
@@ -165,6 +167,8 @@ pub struct Simulation {
     /// Tangential springs of each particle's wall contacts, sorted by key.
     wall_springs: Vec<Vec<History>>,
     outputs: Vec<ParticleOutput>,
+    /// The lubricated pairs of the last force evaluation.
+    lubricated_pairs: LubricatedPairs,
     /// Some pair or wall model has lubrication (integrated implicitly unless
     /// `lubrication_explicit`).
     lubricated: bool,
@@ -487,6 +491,7 @@ impl Simulation {
             springs: PairSprings::default(),
             wall_springs: Vec::new(),
             outputs: Vec::new(),
+            lubricated_pairs: LubricatedPairs::default(),
             lubricated: false,
             lubrication_explicit: false,
             max_overlap_ratio: 0.0,
@@ -907,7 +912,7 @@ impl Simulation {
             self.range,
         )?;
         let ctx = force_context!(self);
-        forces::lubricated_pairs(&self.particles, &ctx, &mut self.outputs);
+        forces::lubricated_pairs(&self.particles, &ctx, &mut self.lubricated_pairs);
         Ok(())
     }
 
@@ -1015,7 +1020,7 @@ impl Simulation {
             &mut self.particles,
             &ctx,
             &mut self.springs,
-            &mut self.outputs,
+            (&mut self.outputs, &mut self.lubricated_pairs),
             &mut self.wall_springs,
         );
         t = lap(t, &mut self.timings.pairs);
@@ -1039,7 +1044,7 @@ impl Simulation {
             lap(t, &mut self.timings.fluid_forces);
         }
         if self.lubricated && self.lubrication_explicit {
-            integrate::explicit_lubrication(&mut self.particles, &self.outputs);
+            integrate::explicit_lubrication(&mut self.particles, &self.lubricated_pairs);
         }
         Ok(())
     }
@@ -1051,10 +1056,10 @@ impl Simulation {
         if self.fluid.is_some() {
             self.kicked.resize(p.len(), Vec3::zeros());
             integrate::half_kick_effective(p, dt, &mut self.kick_memo, &mut self.kicked);
-            integrate::lubricate(p, Some(&self.kicked), &self.outputs);
+            integrate::lubricate(p, Some(&self.kicked), &self.lubricated_pairs);
         } else {
             integrate::half_kick(p, dt, &mut self.kick_memo);
-            integrate::lubricate(p, None, &self.outputs);
+            integrate::lubricate(p, None, &self.lubricated_pairs);
         }
     }
 
