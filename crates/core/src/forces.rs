@@ -186,7 +186,7 @@ impl PairModel {
                 other,
                 normal,
                 coefficient: held.coefficient,
-                inv_mass: masses.0,
+                partner_inv_mass: masses.0.1,
                 drive: held.drive,
                 hold: held.hold,
             };
@@ -234,8 +234,9 @@ pub struct LubricatedPair {
     pub normal: Vec3,
     /// Damping coefficient c (N s/m) at the current gap.
     pub coefficient: f64,
-    /// 1/m of the particle and of the partner (0 for a wall), 1/kg.
-    pub inv_mass: (f64, f64),
+    /// 1/m of the partner (0 for a wall), 1/kg; the particle's is its
+    /// [`LubricatedPairs`] range's (the same in all its pairs: 64 bytes a pair).
+    pub partner_inv_mass: f64,
     /// D of the impulse J = D a − H u over h, kg s.
     pub drive: f64,
     /// H of the impulse J = D a − H u over h, kg.
@@ -262,7 +263,7 @@ impl LubricatedPair {
             other,
             normal,
             coefficient,
-            inv_mass,
+            partner_inv_mass: inv_mass.1,
             drive: m_eff * step.h * drive,
             hold: m_eff * loss,
         }
@@ -368,18 +369,21 @@ pub struct LubricatedPairs {
     ranges: Vec<PairRange>,
     /// Per group: copies of its pairs across [`LUBRICATION_BLOCK`]s with their owners, in
     /// owner order (compact, for the serial sweep of those pairs).
-    cross: Vec<Vec<(usize, LubricatedPair)>>,
+    cross: Vec<Vec<(usize, f64, LubricatedPair)>>,
 }
 
 /// Where a particle's lubricated pairs lie in its group's list: `start..split` those
 /// within its [`LUBRICATION_BLOCK`], `split..pairs` those across blocks, `pairs..end` the
 /// walls.
+/// Also the particle's 1/m.
 #[derive(Clone, Copy, Debug, Default)]
 struct PairRange {
     start: u32,
     split: u32,
     pairs: u32,
     end: u32,
+    /// 1/m of the particle, 1/kg.
+    inv_mass: f64,
 }
 
 impl LubricatedPairs {
@@ -420,13 +424,14 @@ impl LubricatedPairs {
     }
 
     /// The lubricated pairs swept with particle `i`'s block (see [`LUBRICATION_BLOCK`]):
-    /// its pairs within the block, then its walls.
+    /// its pairs within the block, then its walls; and its 1/m (1/kg).
     #[inline(always)]
-    pub(crate) fn in_block(&self, i: usize) -> (&[LubricatedPair], &[LubricatedPair]) {
+    pub(crate) fn in_block(&self, i: usize) -> (&[LubricatedPair], &[LubricatedPair], f64) {
         let (list, r) = self.range(i);
         (
             &list[r.start as usize..r.split as usize],
             &list[r.pairs as usize..r.end as usize],
+            r.inv_mass,
         )
     }
 
@@ -436,8 +441,9 @@ impl LubricatedPairs {
         &list[r.start as usize..r.end as usize]
     }
 
-    /// Every lubricated pair across [`LUBRICATION_BLOCK`]s with its owner, in owner order.
-    pub(crate) fn across_blocks(&self) -> impl Iterator<Item = &(usize, LubricatedPair)> {
+    /// Every lubricated pair across [`LUBRICATION_BLOCK`]s with its owner and the owner's
+    /// 1/m (1/kg), in owner order.
+    pub(crate) fn across_blocks(&self) -> impl Iterator<Item = &(usize, f64, LubricatedPair)> {
         self.cross.iter().flatten()
     }
 }
@@ -447,7 +453,7 @@ impl LubricatedPairs {
 struct PairWriters<'a> {
     grain: usize,
     lists: &'a mut [Vec<LubricatedPair>],
-    cross: &'a mut [Vec<(usize, LubricatedPair)>],
+    cross: &'a mut [Vec<(usize, f64, LubricatedPair)>],
     ranges: &'a mut [PairRange],
 }
 
@@ -495,7 +501,7 @@ impl<'a> PairWriters<'a> {
 /// Fills one group's list, particle by particle in index order.
 struct GroupWriter<'a> {
     list: &'a mut Vec<LubricatedPair>,
-    cross: &'a mut Vec<(usize, LubricatedPair)>,
+    cross: &'a mut Vec<(usize, f64, LubricatedPair)>,
     ranges: &'a mut [PairRange],
 }
 
@@ -505,11 +511,13 @@ impl GroupWriter<'_> {
         self.list.len()
     }
 
-    /// Ends the particle pairs of particle `i` (the `k`-th of the group), begun at
-    /// `start`: marks where they leave its [`LUBRICATION_BLOCK`] and copies those across
-    /// blocks. Its walls come next, until [`Self::close`].
+    /// Ends the particle pairs of particle `i` (the `k`-th of the group, of mass `mass`,
+    /// kg), begun at `start`: marks where they leave its [`LUBRICATION_BLOCK`] and copies
+    /// those across blocks. Its walls come next, until [`Self::close`].
     #[inline(always)]
-    fn end_pairs(&mut self, (k, i): (usize, usize), start: usize) {
+    fn end_pairs(&mut self, (k, i): (usize, usize), start: usize, mass: f64) {
+        // as `damper_masses`' 1/m_a, bit for bit
+        let inv_mass = 1.0 / mass;
         let block_end = (i / LUBRICATION_BLOCK + 1) * LUBRICATION_BLOCK;
         let pairs = self.list.len();
         let own = &self.list[start..];
@@ -519,7 +527,7 @@ impl GroupWriter<'_> {
         } else {
             let split = start + own.partition_point(|lp| lp.other < block_end);
             self.cross
-                .extend(self.list[split..pairs].iter().map(|lp| (i, *lp)));
+                .extend(self.list[split..pairs].iter().map(|lp| (i, inv_mass, *lp)));
             split
         };
         self.ranges[k] = PairRange {
@@ -527,6 +535,7 @@ impl GroupWriter<'_> {
             split: split as u32,
             pairs: pairs as u32,
             end: pairs as u32,
+            inv_mass,
         };
     }
 
@@ -1537,7 +1546,7 @@ fn evaluate_block(
             // ascending partner index: the later blocks' partners after the block's own
             lubricated.list.extend_from_slice(&outputs[k].later);
         }
-        lubricated.end_pairs((k, i), start);
+        lubricated.end_pairs((k, i), start, p.mass[i]);
         let out = &mut outputs[k];
         out.tally = tally[k];
         let (mut force, mut torque) = (f[k], t[k]);
@@ -1694,7 +1703,7 @@ pub fn lubricated_pairs(p: &ParticleSet, ctx: &ForceContext<'_>, lubricated: &mu
                 group.list.push(lp);
             }
         }
-        group.end_pairs((i, i), start);
+        group.end_pairs((i, i), start, p.mass[i]);
         let si = p.species[i] as usize;
         for (w, wall) in ctx.walls.iter().enumerate() {
             let model = &ctx.wall_models[si * ctx.walls.len() + w];

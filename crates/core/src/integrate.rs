@@ -365,41 +365,48 @@ fn lubrication_impulse(lp: &LubricatedPair, u_now: f64, accel: f64) -> f64 {
     lp.drive * accel - lp.hold * u_now
 }
 
-/// [`lubrication_impulse`] of the pair of particles `a`, `b` (indices of `v`, `f`).
+/// [`lubrication_impulse`] of the pair of particles `a` (1/m_a `inv_a`), `b` (indices of
+/// `v`, `f`).
 #[inline(always)]
-fn relax_pair(v: &mut [Vec3], f: &[Vec3], (a, b): (usize, usize), lp: &LubricatedPair) {
+fn relax_pair(
+    v: &mut [Vec3],
+    f: &[Vec3],
+    ((a, inv_a), b): ((usize, f64), usize),
+    lp: &LubricatedPair,
+) {
     let (va, vb) = (v[a], v[b]);
-    let (dva, dvb) = pair_impulse(lp, (&va, &vb), (&(f[a] * lp.inv_mass.0), &f[b]));
+    let (dva, dvb) = pair_impulse(lp, inv_a, (&va, &vb), (&(f[a] * inv_a), &f[b]));
     v[a] = va + dva;
     v[b] = vb - dvb;
 }
 
-/// The velocity changes of `a` (+) and of the partner (−) from [`lubrication_impulse`] of
-/// the pair `lp` at velocities `va`, `vb`, with `fa_inv` = f_a/m_a and the partner's force
-/// `fb`.
+/// The velocity changes of `a` (+; 1/m_a `inv_a`) and of the partner (−) from
+/// [`lubrication_impulse`] of the pair `lp` at velocities `va`, `vb`, with `fa_inv` =
+/// f_a/m_a and the partner's force `fb`.
 #[inline(always)]
 fn pair_impulse(
     lp: &LubricatedPair,
+    inv_a: f64,
     (va, vb): (&Vec3, &Vec3),
     (fa_inv, fb): (&Vec3, &Vec3),
 ) -> (Vec3, Vec3) {
     let n = lp.normal;
-    let (inv_a, inv_b) = lp.inv_mass;
+    let inv_b = lp.partner_inv_mass;
     let u_now = (va - vb).dot(&n);
     let accel = (fa_inv - fb * inv_b).dot(&n);
     let impulse = lubrication_impulse(lp, u_now, accel);
     (n * (impulse * inv_a), n * (impulse * inv_b))
 }
 
-/// The velocity change of a particle at velocity `va` with `fa_inv` = f/m from
-/// [`lubrication_impulse`] of its wall pair `lp`.
+/// The velocity change of a particle (1/m `inv_a`) at velocity `va` with `fa_inv` = f/m
+/// from [`lubrication_impulse`] of its wall pair `lp`.
 #[inline(always)]
-fn wall_impulse(lp: &LubricatedPair, va: &Vec3, fa_inv: &Vec3) -> Vec3 {
+fn wall_impulse(lp: &LubricatedPair, inv_a: f64, va: &Vec3, fa_inv: &Vec3) -> Vec3 {
     let n = lp.normal;
     let u_now = va.dot(&n);
     let accel = fa_inv.dot(&n);
     let impulse = lubrication_impulse(lp, u_now, accel);
-    n * (impulse * lp.inv_mass.0)
+    n * (impulse * inv_a)
 }
 
 /// The lubricated pairs of the particles `first..first + v.len()` that
@@ -409,22 +416,21 @@ fn wall_impulse(lp: &LubricatedPair, va: &Vec3, fa_inv: &Vec3) -> Vec3 {
 /// [`relax_pair`] pair by pair.
 fn sweep_block(first: usize, v: &mut [Vec3], f: &[Vec3], lubricated: &LubricatedPairs) {
     for a in 0..v.len() {
-        let (pairs, walls) = lubricated.in_block(first + a);
-        let Some(inv_a) = pairs.first().or(walls.first()).map(|lp| lp.inv_mass.0) else {
+        let (pairs, walls, inv_a) = lubricated.in_block(first + a);
+        if pairs.is_empty() && walls.is_empty() {
             continue;
-        };
-        // 1/m_a is the same in each of the owner's pairs
+        }
         let fa_inv = f[a] * inv_a;
         let mut va = v[a];
         for lp in pairs {
             let b = lp.other - first;
             let vb = v[b];
-            let (dva, dvb) = pair_impulse(lp, (&va, &vb), (&fa_inv, &f[b]));
+            let (dva, dvb) = pair_impulse(lp, inv_a, (&va, &vb), (&fa_inv, &f[b]));
             va += dva;
             v[b] = vb - dvb;
         }
         for lp in walls {
-            va += wall_impulse(lp, &va, &fa_inv);
+            va += wall_impulse(lp, inv_a, &va, &fa_inv);
         }
         v[a] = va;
     }
@@ -460,8 +466,8 @@ pub fn lubricate(p: &mut ParticleSet, kicked: Option<&[Vec3]>, lubricated: &Lubr
             sweep_block(k * LUBRICATION_BLOCK, v, f, lubricated);
         }
     }
-    for (a, lp) in lubricated.across_blocks() {
-        relax_pair(v, f, (*a, lp.other), lp);
+    for (a, inv_a, lp) in lubricated.across_blocks() {
+        relax_pair(v, f, ((*a, *inv_a), lp.other), lp);
     }
 }
 
