@@ -618,6 +618,8 @@ pub type KeyedSpring = (u64, u64, Vec3);
 pub struct PairSprings {
     /// ξ per pair slot (frame of the lower id), m.
     xi: Vec<Vec3>,
+    /// Per pair slot: whether ξ may be non-zero (false: it is zero), see [`Spring`].
+    engaged: Vec<bool>,
     /// Generation of the neighbour lists whose slots `xi` follows (None: see `pending`).
     layout: Option<u64>,
     /// Springs waiting for the next lists, sorted by (lower id, higher id).
@@ -762,6 +764,7 @@ impl PairSprings {
         self.pending = springs;
         self.layout = None;
         self.xi.clear();
+        self.engaged.clear();
     }
 
     /// The non-zero springs as (lower id, higher id, ξ), for particles with ids `ids`
@@ -923,13 +926,78 @@ impl Near {
     }
 }
 
-/// Zeroes the spring of a pair out of contact, writing only when it is not zero yet (most
-/// slots are skin entries, whose springs are zero: not dirtying their cache lines saves
-/// the memory traffic of writing them back).
-#[inline(always)]
-fn release(xi: &mut Vec3) {
-    if *xi != Vec3::zeros() {
-        *xi = Vec3::zeros();
+/// A pair slot's spring ξ and whether it may be non-zero (false: ξ = 0). Most slots are
+/// skin entries or pairs apart, whose springs are zero: releasing them reads a byte
+/// instead of ξ's 24 (the load the pair loop waited on most), and writes nothing (not
+/// dirtying their cache lines saves the memory traffic of writing them back).
+struct Spring<'a> {
+    xi: &'a mut Vec3,
+    engaged: &'a mut bool,
+}
+
+impl Spring<'_> {
+    /// ξ (m).
+    #[inline(always)]
+    fn get(&self) -> Vec3 {
+        if *self.engaged {
+            *self.xi
+        } else {
+            Vec3::zeros()
+        }
+    }
+
+    /// Sets ξ (m) of a pair in contact.
+    #[inline(always)]
+    fn set(&mut self, xi: Vec3) {
+        *self.xi = xi;
+        *self.engaged = true;
+    }
+
+    /// Zeroes the spring of a pair out of contact.
+    #[inline(always)]
+    fn release(&mut self) {
+        if *self.engaged {
+            *self.xi = Vec3::zeros();
+            *self.engaged = false;
+        }
+    }
+}
+
+/// The springs of a range of pair slots.
+struct SpringSlots<'a> {
+    xi: &'a mut [Vec3],
+    engaged: &'a mut [bool],
+}
+
+impl<'a> SpringSlots<'a> {
+    fn split_at(self, slots: usize) -> (Self, Self) {
+        let (xi, xi_rest) = self.xi.split_at_mut(slots);
+        let (engaged, engaged_rest) = self.engaged.split_at_mut(slots);
+        (
+            Self { xi, engaged },
+            Self {
+                xi: xi_rest,
+                engaged: engaged_rest,
+            },
+        )
+    }
+
+    /// The spring of slot `s`.
+    #[inline(always)]
+    fn slot(&mut self, s: usize) -> Spring<'_> {
+        Spring {
+            xi: &mut self.xi[s],
+            engaged: &mut self.engaged[s],
+        }
+    }
+
+    /// The springs of the slots `range`, in order.
+    #[inline(always)]
+    fn slots(&mut self, range: std::ops::Range<usize>) -> impl Iterator<Item = Spring<'_>> {
+        let (xi, engaged) = (&mut self.xi[range.clone()], &mut self.engaged[range]);
+        xi.iter_mut()
+            .zip(engaged)
+            .map(|(xi, engaged)| Spring { xi, engaged })
     }
 }
 
@@ -1041,7 +1109,7 @@ fn pair_forces(
     (row, j): (&Row, usize),
     p: &ParticleSet,
     (ctx, near): (&ForceContext<'_>, &Near),
-    xi: &mut Vec3,
+    mut xi: Spring<'_>,
     pending: Option<&[KeyedSpring]>,
     lubricated: &mut Vec<LubricatedPair>,
 ) -> Option<PairOutput> {
@@ -1050,7 +1118,7 @@ fn pair_forces(
         .separation(&p.x[j], near)
         .and_then(|d| pair_geometry((i, j), d, p, ctx))
     else {
-        release(xi);
+        xi.release();
         return None;
     };
     if let Some(lp) = lubricated_pair((i, j), p, model, (n_ij, gap), &near.step) {
@@ -1058,7 +1126,7 @@ fn pair_forces(
     }
     let colloid = model.colloid.as_ref().filter(|table| gap <= table.cutoff());
     if gap >= 0.0 && colloid.is_none() {
-        release(xi);
+        xi.release();
         return None;
     }
     // canonical frame: a = lower id
@@ -1073,7 +1141,7 @@ fn pair_forces(
     let mut out = PairOutput::default();
     if gap < 0.0 {
         let mut spring = match pending {
-            None => *xi,
+            None => xi.get(),
             Some(list) => find_keyed(list, pair_key(p.id[i], p.id[j])),
         };
         let c = contact_force(
@@ -1086,7 +1154,7 @@ fn pair_forces(
             &mut spring,
             ctx.dt,
         );
-        *xi = spring;
+        xi.set(spring);
         f_a += c.force;
         // torque on k: arm_k n_ab × F_t,a + sign_k M_r,a (SPEC §1.2–1.3)
         let m = n_ab.cross(&c.tangential);
@@ -1095,7 +1163,7 @@ fn pair_forces(
         out.torque_second = (p.radius[j] + 0.5 * gap) * m - m_r;
         out.overlap = -gap;
     } else {
-        release(xi);
+        xi.release();
     }
     out.force = sign * f_a;
     Some(out)
@@ -1290,7 +1358,7 @@ fn in_tasks<S: Split, R: Send>(
 /// What the first phase of the parallel loop writes: springs, results and in-range flags
 /// of the pair slots, and the particles' outputs.
 struct CrossState<'a> {
-    xi: &'a mut [Vec3],
+    xi: SpringSlots<'a>,
     slots: &'a mut [PairOutput],
     active: &'a mut [bool],
     outputs: &'a mut [ParticleOutput],
@@ -1304,7 +1372,7 @@ impl Split for CrossState<'_> {
             active,
             outputs,
         } = self;
-        let (xi, xi_rest) = xi.split_at_mut(slots);
+        let (xi, xi_rest) = xi.split_at(slots);
         let (results, results_rest) = results.split_at_mut(slots);
         let (active, active_rest) = active.split_at_mut(slots);
         let (outputs, outputs_rest) = outputs.split_at_mut(particles);
@@ -1334,7 +1402,7 @@ struct BlockState<'a> {
     tally: &'a mut [Tally],
     outputs: &'a mut [ParticleOutput],
     walls: &'a mut [Vec<History>],
-    xi: &'a mut [Vec3],
+    xi: SpringSlots<'a>,
     lubricated: PairWriters<'a>,
 }
 
@@ -1354,7 +1422,7 @@ impl Split for BlockState<'_> {
         let (tally, tally_rest) = tally.split_at_mut(particles);
         let (outputs, outputs_rest) = outputs.split_at_mut(particles);
         let (walls, walls_rest) = walls.split_at_mut(particles);
-        let (xi, xi_rest) = xi.split_at_mut(slots);
+        let (xi, xi_rest) = xi.split_at(slots);
         let (lubricated, lubricated_rest) = lubricated.split_at(particles);
         (
             Self {
@@ -1404,7 +1472,7 @@ fn later_partners(i: usize, upper: &[u32], block: usize) -> Option<usize> {
 /// first; untouched for a particle without such partners).
 fn pairs_across_blocks(
     (lo, hi): (usize, usize),
-    state: CrossState<'_>,
+    mut state: CrossState<'_>,
     p: &ParticleSet,
     (ctx, near): (&ForceContext<'_>, &Near),
     pending: Option<&[KeyedSpring]>,
@@ -1429,7 +1497,7 @@ fn pairs_across_blocks(
                 (&row, j as usize),
                 p,
                 (ctx, near),
-                &mut state.xi[s],
+                state.xi.slot(s),
                 pending,
                 &mut out.later,
             );
@@ -1464,7 +1532,7 @@ fn evaluate_block(
         tally,
         outputs,
         walls,
-        xi,
+        mut xi,
         lubricated,
     } = state;
     let mut lubricated = lubricated.group();
@@ -1519,7 +1587,7 @@ fn evaluate_block(
             }
         }
         let row = Row::new(i, p, ctx);
-        for (&j, spring) in upper[..inside].iter().zip(&mut xi[first..first + inside]) {
+        for (&j, spring) in upper[..inside].iter().zip(xi.slots(first..first + inside)) {
             let j = j as usize;
             if let Some(po) =
                 pair_forces((&row, j), p, (ctx, near), spring, pending, lubricated.list)
@@ -1600,6 +1668,7 @@ pub fn compute(
     let nslots = half[n] as usize;
     let PairSprings {
         xi,
+        engaged,
         layout,
         pending,
         buffer,
@@ -1611,6 +1680,8 @@ pub fn compute(
     if fresh {
         xi.clear();
         xi.resize(nslots, Vec3::zeros());
+        engaged.clear();
+        engaged.resize(nslots, false);
     }
     let pending_ref = fresh.then_some(&pending[..]);
     let mut f = std::mem::take(&mut p.f);
@@ -1630,7 +1701,10 @@ pub fn compute(
         buffer.resize(nslots, PairOutput::default());
         active.resize(nslots, false);
         let across = CrossState {
-            xi: &mut xi[..nslots],
+            xi: SpringSlots {
+                xi: &mut xi[..nslots],
+                engaged: &mut engaged[..nslots],
+            },
             slots: &mut buffer[..nslots],
             active: &mut active[..nslots],
             outputs: &mut outputs[..n],
@@ -1654,7 +1728,10 @@ pub fn compute(
         tally: &mut tally[..n],
         outputs: &mut outputs[..n],
         walls: &mut wall_springs[..n],
-        xi: &mut xi[..nslots],
+        xi: SpringSlots {
+            xi: &mut xi[..nslots],
+            engaged: &mut engaged[..nslots],
+        },
         lubricated: lubricated.writers(),
     };
     let evaluate = |range, s| {
