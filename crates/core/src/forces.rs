@@ -1010,6 +1010,10 @@ struct Row {
     i: usize,
     x: Vec3,
     plain: bool,
+    /// Radius (m), mass (kg) and id of particle i.
+    radius: f64,
+    mass: f64,
+    id: u64,
 }
 
 impl Row {
@@ -1019,6 +1023,9 @@ impl Row {
             i,
             x: p.x[i],
             plain: ctx.neighbors.plain_row(i),
+            radius: p.radius[i],
+            mass: p.mass[i],
+            id: p.id[i],
         }
     }
 
@@ -1038,23 +1045,23 @@ impl Row {
     }
 }
 
-/// Unit normal from i to j, gap (m) and model of the pair (i, j) of i's upper list at
-/// separation `d` (squared length `r2`, from [`Row::separation`]); None when the pair is
-/// out of range (as every force of it: the one test of [`compute`] and
+/// Unit normal from i to j, gap (m) and model of the pair (i = row.i, j) of i's upper
+/// list at separation `d` (squared length `r2`, from [`Row::separation`]); None when the
+/// pair is out of range (as every force of it: the one test of [`compute`] and
 /// [`lubricated_pairs`]).
 #[inline(always)]
 fn pair_geometry<'c>(
-    (i, j): (usize, usize),
+    (row, j): (&Row, usize),
     (d, r2): (Vec3, f64),
     p: &ParticleSet,
     ctx: &ForceContext<'c>,
 ) -> Option<(Vec3, f64, &'c PairModel)> {
     let r = r2.sqrt();
-    let gap = r - p.radius[i] - p.radius[j];
+    let gap = r - row.radius - p.radius[j];
     let model = if ctx.n_species == 1 {
         &ctx.pair_models[0]
     } else {
-        let (si, sj) = (p.species[i] as usize, p.species[j] as usize);
+        let (si, sj) = (p.species[row.i] as usize, p.species[j] as usize);
         let (lo, hi) = if si <= sj { (si, sj) } else { (sj, si) };
         &ctx.pair_models[lo * ctx.n_species + hi]
     };
@@ -1065,10 +1072,10 @@ fn pair_geometry<'c>(
     Some((d * (1.0 / r), gap, model))
 }
 
-/// The lubricated pair (i, j) at unit normal `n_ij` and gap `gap`, if in range.
+/// The lubricated pair (i = row.i, j) at unit normal `n_ij` and gap `gap`, if in range.
 #[inline(always)]
 fn lubricated_pair(
-    (i, j): (usize, usize),
+    (row, j): (&Row, usize),
     p: &ParticleSet,
     model: &PairModel,
     (n_ij, gap): (Vec3, f64),
@@ -1078,7 +1085,7 @@ fn lubricated_pair(
     if gap > lub.range() {
         return None;
     }
-    Some(model.lubricated(lub, (j, n_ij), gap, (p.mass[i], p.mass[j]), step))
+    Some(model.lubricated(lub, (j, n_ij), gap, (row.mass, p.mass[j]), step))
 }
 
 /// The lubricated pair of particle `i` with a wall contact `c` in range of `model`.
@@ -1116,12 +1123,12 @@ fn pair_forces(
     let i = row.i;
     let Some((n_ij, gap, model)) = row
         .separation(&p.x[j], near)
-        .and_then(|d| pair_geometry((i, j), d, p, ctx))
+        .and_then(|d| pair_geometry((row, j), d, p, ctx))
     else {
         xi.release();
         return None;
     };
-    if let Some(lp) = lubricated_pair((i, j), p, model, (n_ij, gap), &near.step) {
+    if let Some(lp) = lubricated_pair((row, j), p, model, (n_ij, gap), &near.step) {
         lubricated.push(lp);
     }
     let colloid = model.colloid.as_ref().filter(|table| gap <= table.cutoff());
@@ -1130,7 +1137,7 @@ fn pair_forces(
         return None;
     }
     // canonical frame: a = lower id
-    let i_is_a = p.id[i] < p.id[j];
+    let i_is_a = row.id < p.id[j];
     let (a, b) = if i_is_a { (i, j) } else { (j, i) };
     let sign = if i_is_a { 1.0 } else { -1.0 };
     let n_ab = sign * n_ij;
@@ -1142,7 +1149,7 @@ fn pair_forces(
     if gap < 0.0 {
         let mut spring = match pending {
             None => xi.get(),
-            Some(list) => find_keyed(list, pair_key(p.id[i], p.id[j])),
+            Some(list) => find_keyed(list, pair_key(row.id, p.id[j])),
         };
         let c = contact_force(
             model,
@@ -1159,7 +1166,7 @@ fn pair_forces(
         // torque on k: arm_k n_ab × F_t,a + sign_k M_r,a (SPEC §1.2–1.3)
         let m = n_ab.cross(&c.tangential);
         let m_r = sign * c.rolling;
-        out.torque_first = (p.radius[i] + 0.5 * gap) * m + m_r;
+        out.torque_first = (row.radius + 0.5 * gap) * m + m_r;
         out.torque_second = (p.radius[j] + 0.5 * gap) * m - m_r;
         out.overlap = -gap;
     } else {
@@ -1774,8 +1781,8 @@ pub fn lubricated_pairs(p: &ParticleSet, ctx: &ForceContext<'_>, lubricated: &mu
         for &j in ctx.neighbors.upper_neighbors(i) {
             let j = j as usize;
             if let Some(d) = row.separation(&p.x[j], &near)
-                && let Some((n_ij, gap, model)) = pair_geometry((i, j), d, p, ctx)
-                && let Some(lp) = lubricated_pair((i, j), p, model, (n_ij, gap), &near.step)
+                && let Some((n_ij, gap, model)) = pair_geometry((&row, j), d, p, ctx)
+                && let Some(lp) = lubricated_pair((&row, j), p, model, (n_ij, gap), &near.step)
             {
                 group.list.push(lp);
             }
