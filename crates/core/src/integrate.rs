@@ -24,7 +24,7 @@ use rayon::prelude::*;
 
 use crate::Vec3;
 use crate::domain::Domain;
-use crate::forces::{LUBRICATION_BLOCK, LubricatedPair, LubricatedPairs};
+use crate::lubricated_pairs::{LUBRICATION_BLOCK, LubricatedPair, LubricatedPairs};
 use crate::particles::ParticleSet;
 
 /// Particle count from which the kick and drift passes run in parallel (when the pool

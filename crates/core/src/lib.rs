@@ -37,6 +37,7 @@ pub mod forces;
 pub mod integrate;
 pub mod interactions;
 pub mod io;
+pub mod lubricated_pairs;
 pub mod materials;
 pub mod neighbor;
 pub mod overlap;

@@ -13,11 +13,10 @@ use crate::contact::multi_hertz::MultiHertz;
 use crate::domain::Domain;
 use crate::error::{Check, Error, Result};
 use crate::flow::{CouplingView, Flow, FluidCoupling};
-use crate::forces::{
-    self, ForceContext, History, LubricatedPairs, PairModel, PairSprings, ParticleOutput,
-};
+use crate::forces::{self, ForceContext, History, PairModel, PairSprings, ParticleOutput};
 use crate::integrate;
 use crate::interactions::InteractionSpec;
+use crate::lubricated_pairs::LubricatedPairs;
 use crate::materials::Material;
 use crate::neighbor::NeighborList;
 use crate::overlap::CentreHash;

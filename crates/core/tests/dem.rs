@@ -572,7 +572,7 @@ fn restart_and_threads_identical_across_reordering() {
 
 /// The same with xDLVO colloid forces and implicit lubrication on, in a bed of 8192
 /// particles: above the parallel thresholds of the lubrication sweep (several blocks of
-/// `forces::LUBRICATION_BLOCK`, pairs across blocks), so the 2-thread restarted run
+/// `lubricated_pairs::LUBRICATION_BLOCK`, pairs across blocks), so the 2-thread restarted run
 /// sweeps in parallel; the restart recomputes the lubricated pairs of the checkpoint's
 /// force evaluation for its first half-step sweep. (≈ 20 s in release mode.)
 #[test]
@@ -583,8 +583,8 @@ fn lubricated_colloid_restart_and_threads_identical() {
 /// Restart == uninterrupted and 1 thread == 2 threads (bit-identical state) for a
 /// 32 × 32 × `layers` bed, with colloid forces and lubrication if `colloid`.
 fn restart_and_threads_identical(layers: usize, colloid: bool) {
-    use colloidem_core::forces::LUBRICATION_BLOCK;
     use colloidem_core::integrate;
+    use colloidem_core::lubricated_pairs::LUBRICATION_BLOCK;
     use colloidem_core::simulation::{SORT_EVERY, SORT_MIN_PARTICLES};
     let build = || {
         let mut cfg = config(0.6, vec![plane(0.6)], 2e-10);
