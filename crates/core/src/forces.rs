@@ -894,13 +894,14 @@ fn wall_contacts(
 const AHEAD: usize = 4;
 
 /// Index distance within which a partner's data is taken to be in cache already (the
-/// sweep's recent rows and their partners: 256 particles hold about 40 kB of the arrays
+/// sweep's recent rows and their partners: 64 particles hold about 10 kB of the arrays
 /// [`prefetch`] would fetch), so that only the partners farther along the curve are
-/// prefetched, and a row without any costs one comparison. A trade: against prefetching
-/// every partner, 7 % fewer instructions on the 10k bed and about 1 % less time, but
-/// 2.6 % more time at 200k, where some nearer partners miss too (paired runs, with the
-/// other changes of the same session; `benches/RESULTS.md`).
-const NEAR_INDEX: usize = 256;
+/// prefetched, and a row without any costs one comparison. A trade measured in paired
+/// runs (`benches/RESULTS.md`): 256 gave 7 % fewer instructions than prefetching every
+/// partner on the 10k bed, but 2.6 % more time at 200k, where nearer partners miss too;
+/// 64 against 256: 4–5 % less time at 200k (eight rounds), 1.3 % more instructions and
+/// no measurable time at 10k.
+const NEAR_INDEX: usize = 64;
 
 /// Asks the cache for element `k` of `slice` (no effect on any value; nothing when `k`
 /// is out of bounds or on other architectures).
