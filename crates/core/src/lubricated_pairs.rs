@@ -241,11 +241,12 @@ struct PairRange {
 }
 
 impl LubricatedPairs {
-    /// Sized for `n` particles in groups of `grain`; the lists are emptied by the
-    /// groups' writers.
+    /// Sized for `n` particles in groups of `grain` (one group at least, also without
+    /// particles: the serial loop's one task has its group); the lists are emptied by
+    /// the groups' writers.
     pub(crate) fn prepare(&mut self, n: usize, grain: usize) {
         self.grain = grain.max(1);
-        let groups = n.div_ceil(self.grain);
+        let groups = n.div_ceil(self.grain).max(1);
         self.lists.resize_with(groups, Vec::new);
         self.cross.resize_with(groups, Vec::new);
         self.ranges.resize(n, PairRange::default());

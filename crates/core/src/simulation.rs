@@ -1326,6 +1326,24 @@ mod tests {
             .collect()
     }
 
+    /// A simulation whose particles have all been deleted steps on, with and without
+    /// lubrication, and takes new particles again.
+    #[test]
+    fn steps_without_particles() {
+        for lubricated in [false, true] {
+            let mut sim = bed(6, 0.1 * A, lubricated);
+            sim.step(2).unwrap();
+            let n = sim.particles().len();
+            let (lo, hi) = (sim.config().domain.lo, sim.config().domain.hi);
+            assert_eq!(sim.delete_in(lo, hi), n);
+            sim.step(3).unwrap();
+            assert!(sim.particles().is_empty());
+            sim.add_particles(0, &[0.5 * (lo + hi)], None).unwrap();
+            sim.step(3).unwrap();
+            assert_eq!(sim.particles().len(), 1);
+        }
+    }
+
     /// Each pair is evaluated once and acts on both partners with opposite forces, so the
     /// total momentum of a closed periodic system only changes by the rounding of the
     /// sums: ≤ 1e-12 of Σ m|v| (a one-sided or mis-signed pair changes it by O(1)).
