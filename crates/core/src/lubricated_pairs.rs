@@ -52,9 +52,10 @@ impl DamperMasses {
 
 /// The damper of a lubricated pair of the kind's masses at or below the minimum gap
 /// D_lub,min, where c = c(D_lub,min) is held (SPEC §2.6), over half of the step `dt`: c,
-/// D and H are the same for every such pair (those in contact, about a quarter of the
-/// lubricated pairs of a dense bed), computed once instead of with a division and an
-/// exponential per pair. Symmetric in the two masses, so either order takes it.
+/// D and H are the same for every such pair (those in contact or closer than D_lub,min:
+/// half of the lubricated pairs of the 10k benchmark bed, D_lub,min = 1 nm), computed
+/// once instead of with a division and an exponential per pair. Symmetric in the two
+/// masses, so either order takes it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct HeldDamper {
     /// The step it is for, s.
