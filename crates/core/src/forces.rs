@@ -80,19 +80,9 @@ impl PairModel {
         self.masses = Some(masses);
         self.held = self.lubrication.as_ref().map(|lub| {
             let at = lub.coefficient_and_inverse(lub.min_gap());
-            let lp = LubricatedPair::new(
-                0,
-                Vec3::zeros(),
-                at,
-                (masses.inv, masses.m_eff),
-                &HalfStep::new(dt),
-            );
-            HeldDamper {
-                dt,
-                coefficient: lp.coefficient,
-                drive: lp.drive,
-                hold: lp.hold,
-            }
+            let (mass, step) = ((masses.inv, masses.m_eff), HalfStep::new(dt));
+            let pair = LubricatedPair::new(0, Vec3::zeros(), at, mass, &step);
+            HeldDamper { dt, pair }
         });
         self
     }
@@ -126,10 +116,8 @@ impl PairModel {
             return LubricatedPair {
                 other,
                 normal,
-                coefficient: held.coefficient,
                 partner_inv_mass: masses.0.1,
-                drive: held.drive,
-                hold: held.hold,
+                ..held.pair
             };
         }
         LubricatedPair::new(
@@ -906,7 +894,7 @@ const NEAR_INDEX: usize = 64;
 /// Asks the cache for element `k` of `slice` (no effect on any value; nothing when `k`
 /// is out of bounds or on other architectures).
 #[inline(always)]
-pub(crate) fn prefetch<T>(slice: &[T], k: usize) {
+fn prefetch<T>(slice: &[T], k: usize) {
     #[cfg(target_arch = "x86_64")]
     if let Some(x) = slice.get(k) {
         use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
@@ -1233,7 +1221,7 @@ fn evaluate_block(
             // ascending partner index: the later blocks' partners after the block's own
             lubricated.list.extend_from_slice(&outputs[k].later);
         }
-        lubricated.end_pairs((k, i), start, p.mass[i]);
+        lubricated.end_pairs((k, i), start);
         let out = &mut outputs[k];
         out.tally = tally[k];
         let (mut force, mut torque) = (f[k], t[k]);
@@ -1246,7 +1234,7 @@ fn evaluate_block(
             (&mut force, &mut torque),
             clearance,
         );
-        lubricated.close(k);
+        lubricated.close(k, p.mass[i]);
         f[k] = force;
         t[k] = torque;
         // particle i has all its contributions now
@@ -1399,7 +1387,7 @@ pub fn lubricated_pairs(p: &ParticleSet, ctx: &ForceContext<'_>, lubricated: &mu
                 group.list.push(lp);
             }
         }
-        group.end_pairs((i, i), start, p.mass[i]);
+        group.end_pairs((i, i), start);
         let si = p.species[i] as usize;
         for (w, wall) in ctx.walls.iter().enumerate() {
             let model = &ctx.wall_models[si * ctx.walls.len() + w];
@@ -1411,7 +1399,7 @@ pub fn lubricated_pairs(p: &ParticleSet, ctx: &ForceContext<'_>, lubricated: &mu
                 }
             }
         }
-        group.close(i);
+        group.close(i, p.mass[i]);
     }
 }
 
@@ -1471,7 +1459,7 @@ mod tests {
         ] {
             let got = model.lubricated(&lub, (3, n), gap, masses, step);
             assert_eq!(got, computed(gap, masses, step));
-            assert_ne!(got.hold, model.held.unwrap().hold);
+            assert_ne!(got.hold, model.held.unwrap().pair.hold);
         }
     }
 }

@@ -440,9 +440,8 @@ fn sweep_block(first: usize, v: &mut [Vec3], f: &[Vec3], lubricated: &Lubricated
 /// a step, the h its pairs were built for (see `relax_pair`), swept Gauss–Seidel in a
 /// fixed order: block by block of [`LUBRICATION_BLOCK`] particles (within a block: owner
 /// — the lower index — in index order, then its pairs in the order the force loop listed
-/// them, walls last), the blocks
-/// in parallel above the threshold since they share no particle, then the pairs across
-/// blocks in owner order. The order depends only on the particle indices, so the result
+/// them, walls last), the blocks in parallel above the threshold since they share no
+/// particle, then the pairs across blocks in owner order. The order depends only on the particle indices, so the result
 /// is bit-identical for any thread count; every pair's impulse is equal and opposite, so
 /// momentum is conserved exactly.
 ///
@@ -467,7 +466,7 @@ pub fn lubricate(p: &mut ParticleSet, kicked: Option<&[Vec3]>, lubricated: &Lubr
         }
     }
     for (a, inv_a, lp) in lubricated.across_blocks() {
-        relax_pair(v, f, ((*a, *inv_a), lp.other), lp);
+        relax_pair(v, f, ((a, inv_a), lp.other), lp);
     }
 }
 

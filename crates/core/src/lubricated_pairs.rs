@@ -60,12 +60,9 @@ impl DamperMasses {
 pub(crate) struct HeldDamper {
     /// The step it is for, s.
     pub(crate) dt: f64,
-    /// c(D_lub,min), N s/m.
-    pub(crate) coefficient: f64,
-    /// D, kg s.
-    pub(crate) drive: f64,
-    /// H, kg.
-    pub(crate) hold: f64,
+    /// The pair at D_lub,min (its c, D and H; partner, normal and partner's 1/m are each
+    /// pair's own).
+    pub(crate) pair: LubricatedPair,
 }
 
 /// A lubricated pair found by the force loop, with its exact update over a half step
@@ -224,20 +221,19 @@ pub struct LubricatedPairs {
     ranges: Vec<PairRange>,
     /// Per group: copies of its pairs across [`LUBRICATION_BLOCK`]s with their owners, in
     /// owner order (compact, for the serial sweep of those pairs).
-    cross: Vec<Vec<(usize, f64, LubricatedPair)>>,
+    cross: Vec<Vec<(usize, LubricatedPair)>>,
 }
 
-/// Where a particle's lubricated pairs lie in its group's list: `start..split` those
+/// Where a particle's lubricated pairs lie in its group's list (`start..split` those
 /// within its [`LUBRICATION_BLOCK`], `split..pairs` those across blocks, `pairs..end` the
-/// walls.
-/// Also the particle's 1/m.
+/// walls), and its 1/m.
 #[derive(Clone, Copy, Debug, Default)]
 struct PairRange {
     start: u32,
     split: u32,
     pairs: u32,
     end: u32,
-    /// 1/m of the particle, 1/kg.
+    /// 1/m of the particle, 1/kg (0 when it has no lubricated pair).
     inv_mass: f64,
 }
 
@@ -299,8 +295,11 @@ impl LubricatedPairs {
 
     /// Every lubricated pair across [`LUBRICATION_BLOCK`]s with its owner and the owner's
     /// 1/m (1/kg), in owner order.
-    pub(crate) fn across_blocks(&self) -> impl Iterator<Item = &(usize, f64, LubricatedPair)> {
-        self.cross.iter().flatten()
+    pub(crate) fn across_blocks(&self) -> impl Iterator<Item = (usize, f64, &LubricatedPair)> {
+        self.cross
+            .iter()
+            .flatten()
+            .map(|(a, lp)| (*a, self.ranges[*a].inv_mass, lp))
     }
 }
 
@@ -309,7 +308,7 @@ impl LubricatedPairs {
 pub(crate) struct PairWriters<'a> {
     grain: usize,
     lists: &'a mut [Vec<LubricatedPair>],
-    cross: &'a mut [Vec<(usize, f64, LubricatedPair)>],
+    cross: &'a mut [Vec<(usize, LubricatedPair)>],
     ranges: &'a mut [PairRange],
 }
 
@@ -357,7 +356,7 @@ impl<'a> PairWriters<'a> {
 /// Fills one group's list, particle by particle in index order.
 pub(crate) struct GroupWriter<'a> {
     pub(crate) list: &'a mut Vec<LubricatedPair>,
-    cross: &'a mut Vec<(usize, f64, LubricatedPair)>,
+    cross: &'a mut Vec<(usize, LubricatedPair)>,
     ranges: &'a mut [PairRange],
 }
 
@@ -367,13 +366,11 @@ impl GroupWriter<'_> {
         self.list.len()
     }
 
-    /// Ends the particle pairs of particle `i` (the `k`-th of the group, of mass `mass`,
-    /// kg), begun at `start`: marks where they leave its [`LUBRICATION_BLOCK`] and copies
-    /// those across blocks. Its walls come next, until [`Self::close`].
+    /// Ends the particle pairs of particle `i` (the `k`-th of the group), begun at
+    /// `start`: marks where they leave its [`LUBRICATION_BLOCK`] and copies those across
+    /// blocks. Its walls come next, until [`Self::close`].
     #[inline(always)]
-    pub(crate) fn end_pairs(&mut self, (k, i): (usize, usize), start: usize, mass: f64) {
-        // as `damper_masses`' 1/m_a, bit for bit
-        let inv_mass = 1.0 / mass;
+    pub(crate) fn end_pairs(&mut self, (k, i): (usize, usize), start: usize) {
         let block_end = (i / LUBRICATION_BLOCK + 1) * LUBRICATION_BLOCK;
         let pairs = self.list.len();
         let own = &self.list[start..];
@@ -383,7 +380,7 @@ impl GroupWriter<'_> {
         } else {
             let split = start + own.partition_point(|lp| lp.other < block_end);
             self.cross
-                .extend(self.list[split..pairs].iter().map(|lp| (i, inv_mass, *lp)));
+                .extend(self.list[split..pairs].iter().map(|lp| (i, *lp)));
             split
         };
         self.ranges[k] = PairRange {
@@ -391,13 +388,20 @@ impl GroupWriter<'_> {
             split: split as u32,
             pairs: pairs as u32,
             end: pairs as u32,
-            inv_mass,
+            inv_mass: 0.0,
         };
     }
 
-    /// Ends the `k`-th particle's walls.
-    pub(crate) fn close(&mut self, k: usize) {
-        self.ranges[k].end = self.list.len() as u32;
+    /// Ends the walls of the `k`-th particle, of mass `mass` (kg): with its 1/m when it
+    /// has any lubricated pair (no division for the others, every particle of a run
+    /// without lubrication).
+    pub(crate) fn close(&mut self, k: usize, mass: f64) {
+        let r = &mut self.ranges[k];
+        r.end = self.list.len() as u32;
+        if r.end > r.start {
+            // as `damper_masses`' 1/m_a, bit for bit
+            r.inv_mass = 1.0 / mass;
+        }
     }
 }
 

@@ -572,8 +572,8 @@ fn restart_and_threads_identical_across_reordering() {
 
 /// The same with xDLVO colloid forces and implicit lubrication on, in a bed of 8192
 /// particles: above the parallel thresholds of the lubrication sweep (several blocks of
-/// `lubricated_pairs::LUBRICATION_BLOCK`, pairs across blocks), so the 2-thread restarted run
-/// sweeps in parallel; the restart recomputes the lubricated pairs of the checkpoint's
+/// `lubricated_pairs::LUBRICATION_BLOCK`, pairs across blocks), so the 2-thread restarted
+/// run sweeps in parallel; the restart recomputes the lubricated pairs of the checkpoint's
 /// force evaluation for its first half-step sweep. (≈ 20 s in release mode.)
 #[test]
 fn lubricated_colloid_restart_and_threads_identical() {
