@@ -447,6 +447,23 @@ impl CoupledFluid {
         )
     }
 
+    /// The exchange field K_raw of the raw coefficients `self.beta` into `self.k_raw`
+    /// (kg m⁻³ s⁻¹): the K of [`Self::deposit_exchange`] alone, which is all the
+    /// self-induced correction reads of it (its smoothing the scalar one, bit for bit
+    /// the same as in lockstep with β u_p, at a quarter of the passes' work).
+    fn deposit_raw_exchange(&mut self, view: &CouplingView<'_>) -> Result<()> {
+        let grid = self.solver.grid();
+        deposit(grid, view.x, &self.beta, &mut self.k_raw);
+        if let Some(s) = &mut self.smoother {
+            s.smooth(&mut self.k_raw)?;
+        }
+        let v_cell = grid.cell_volume();
+        for k in &mut self.k_raw {
+            *k /= v_cell;
+        }
+        Ok(())
+    }
+
     /// Deposits `self.beta` (and β u_p) into K (kg m⁻³ s⁻¹, into `self.exchange`) and the
     /// β-weighted particle velocity, smoothed if set.
     fn deposit_exchange(&mut self, view: &CouplingView<'_>) -> Result<()> {
@@ -501,8 +518,7 @@ impl FluidCoupling for CoupledFluid {
             .map(|i| self.raw_coefficient(view, i, &Stencil::new(grid, &view.x[i])))
             .collect();
         if self.correction.is_some() {
-            self.deposit_exchange(view)?;
-            self.k_raw.copy_from_slice(&self.exchange);
+            self.deposit_raw_exchange(view)?;
             let corrected: Vec<(f64, f64)> = (0..n)
                 .into_par_iter()
                 .with_min_len(PARTICLES_PER_TASK)
@@ -870,6 +886,42 @@ mod tests {
             self_induced_correction: false,
         };
         (cfg, coupling)
+    }
+
+    /// The self-induced correction's K_raw, deposited and smoothed alone, is the exchange
+    /// field of the full deposit (K with β u_p in lockstep) bit for bit.
+    #[test]
+    fn raw_exchange_is_the_full_deposit_s_exchange_field() {
+        let (cfg, mut coupling) = stokes_channel(
+            Vec3::new(40e-6, 20e-6, 10e-6),
+            [16, 8, 4],
+            [false, true, true],
+        );
+        coupling.smoothing_length = Some(5e-6);
+        let mut c =
+            CoupledFluid::new(FluidSolver::new(cfg, &[]).unwrap(), coupling, 1e-9, 1000.0).unwrap();
+        let x: Vec<Vec3> = (0..7)
+            .map(|k| Vec3::new(3e-6 + 5.1e-6 * k as f64, 2e-6 + 2.3e-6 * k as f64, 7e-6))
+            .collect();
+        let v: Vec<Vec3> = (0..7)
+            .map(|k| Vec3::new(1e-4, -2e-5 * k as f64, 3e-6))
+            .collect();
+        let (w, radius, m) = (vec![Vec3::zeros(); 7], vec![1e-6; 7], vec![4e-15; 7]);
+        let view = CouplingView {
+            x: &x,
+            v: &v,
+            w: &w,
+            hydrodynamic_radius: &radius,
+            mass: &m,
+            dt: 1e-9,
+            viscosity: 1e-3,
+        };
+        c.beta = (0..7).map(|k| 1e-8 * (1.0 + k as f64)).collect();
+        c.deposit_raw_exchange(&view).unwrap();
+        c.deposit_exchange(&view).unwrap();
+        assert!(c.k_raw.iter().any(|&k| k > 0.0));
+        let bits = |f: &[f64]| f.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&c.k_raw), bits(&c.exchange));
     }
 
     /// Between exchanges the held force follows the particle's velocity with the local
