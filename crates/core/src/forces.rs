@@ -687,20 +687,21 @@ fn lubricated_pair(
     Some(model.lubricated(lub, (j, n_ij), gap, (row.mass, p.mass[j]), step))
 }
 
-/// The lubricated pair of particle `i` with a wall contact `c` in range of `model`.
+/// The lubricated pair of particle `i` with a wall contact `c` in range of `model`, over
+/// the half step `step`.
 #[inline(always)]
 fn lubricated_wall(
     i: usize,
     p: &ParticleSet,
     model: &PairModel,
     c: &WallContact,
-    dt: f64,
+    step: &HalfStep,
 ) -> Option<LubricatedPair> {
     let lub = model.lubrication.as_ref()?;
     let gap = c.distance - p.radius[i];
     (gap <= lub.range()).then(|| {
         let masses = (p.mass[i], f64::INFINITY);
-        model.lubricated(lub, (usize::MAX, c.normal), gap, masses, &HalfStep::new(dt))
+        model.lubricated(lub, (usize::MAX, c.normal), gap, masses, step)
     })
 }
 
@@ -777,11 +778,11 @@ fn pair_forces(
 
 /// Adds the wall forces and torques of particle `i` (wall springs `springs`, replaced by
 /// this step's) and its buoyant weight to `force`, `torque`, one contribution at a time;
-/// its lubricated wall pairs are appended to `lubricated`.
+/// its lubricated wall pairs (over the half step `step`) are appended to `lubricated`.
 fn wall_and_body_forces(
     i: usize,
     p: &ParticleSet,
-    ctx: &ForceContext<'_>,
+    (ctx, step): (&ForceContext<'_>, &HalfStep),
     out: (&mut ParticleOutput, &mut Vec<LubricatedPair>),
     springs: &mut Vec<History>,
     (force, torque): (&mut Vec3, &mut Vec3),
@@ -796,7 +797,7 @@ fn wall_and_body_forces(
         // no wall in reach, hence no wall spring
         springs.clear();
     } else {
-        wall_forces(i, p, ctx, out, springs, (force, torque), near);
+        wall_forces(i, p, (ctx, step), out, springs, (force, torque), near);
     }
     if ctx.gravity != Vec3::zeros() {
         let volume = 4.0 / 3.0 * std::f64::consts::PI * p.radius[i].powi(3);
@@ -809,7 +810,7 @@ fn wall_and_body_forces(
 fn wall_forces(
     i: usize,
     p: &ParticleSet,
-    ctx: &ForceContext<'_>,
+    (ctx, step): (&ForceContext<'_>, &HalfStep),
     (out, lubricated): (&mut ParticleOutput, &mut Vec<LubricatedPair>),
     springs: &mut Vec<History>,
     (force, torque): (&mut Vec3, &mut Vec3),
@@ -819,7 +820,7 @@ fn wall_forces(
     springs.clear();
     let mut one = |w: usize| {
         let out = (&mut *out, &mut *lubricated);
-        wall_contacts((i, w), p, ctx, out, springs, (force, torque));
+        wall_contacts((i, w), p, (ctx, step), out, springs, (force, torque));
     };
     match near {
         Some(near) => near.iter().for_each(|&w| one(w as usize)),
@@ -828,11 +829,12 @@ fn wall_forces(
 }
 
 /// The contacts of particle `i` with wall `w`: forces and torques added, springs pushed
-/// (from `out.wall_previous`), lubricated pairs appended to `lubricated`.
+/// (from `out.wall_previous`), lubricated pairs (over the half step `step`) appended to
+/// `lubricated`.
 fn wall_contacts(
     (i, w): (usize, usize),
     p: &ParticleSet,
-    ctx: &ForceContext<'_>,
+    (ctx, step): (&ForceContext<'_>, &HalfStep),
     (out, lubricated): (&mut ParticleOutput, &mut Vec<LubricatedPair>),
     springs: &mut Vec<History>,
     (force, torque): (&mut Vec3, &mut Vec3),
@@ -866,7 +868,7 @@ fn wall_contacts(
             springs.push(History { key, xi });
             *torque += (p.radius[i] + 0.5 * gap) * n.cross(&c.tangential) + c.rolling;
         }
-        if let Some(lp) = lubricated_wall(i, p, model, c, ctx.dt) {
+        if let Some(lp) = lubricated_wall(i, p, model, c, step) {
             lubricated.push(lp);
         }
     }
@@ -1228,7 +1230,7 @@ fn evaluate_block(
         wall_and_body_forces(
             i,
             p,
-            ctx,
+            (ctx, &near.step),
             (&mut *out, &mut *lubricated.list),
             &mut walls[k],
             (&mut force, &mut torque),
@@ -1394,7 +1396,7 @@ pub fn lubricated_pairs(p: &ParticleSet, ctx: &ForceContext<'_>, lubricated: &mu
             let reach = p.radius[i] + model.range().max(0.0);
             wall.contacts(&p.x[i], reach, &mut contacts);
             for c in &contacts {
-                if let Some(lp) = lubricated_wall(i, p, model, c, ctx.dt) {
+                if let Some(lp) = lubricated_wall(i, p, model, c, &near.step) {
                     group.list.push(lp);
                 }
             }
