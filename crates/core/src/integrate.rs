@@ -441,9 +441,9 @@ fn sweep_block(first: usize, v: &mut [Vec3], f: &[Vec3], lubricated: &Lubricated
 /// fixed order: block by block of [`LUBRICATION_BLOCK`] particles (within a block: owner
 /// — the lower index — in index order, then its pairs in the order the force loop listed
 /// them, walls last), the blocks in parallel above the threshold since they share no
-/// particle, then the pairs across blocks in owner order. The order depends only on the particle indices, so the result
-/// is bit-identical for any thread count; every pair's impulse is equal and opposite, so
-/// momentum is conserved exactly.
+/// particle, then the pairs across blocks in owner order. The order depends only on the
+/// particle indices, so the result is bit-identical for any thread count; every pair's
+/// impulse is equal and opposite, so momentum is conserved exactly.
 ///
 /// `kicked`: the effective forces of the preceding half kick ([`half_kick_effective`])
 /// when the particles have drag, None for their forces `p.f`.
