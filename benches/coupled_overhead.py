@@ -11,7 +11,9 @@ per fluid step; the studies used 2 τ_p before, about 0.005).
 
 Run: ``RAYON_NUM_THREADS=1 python benches/coupled_overhead.py`` (``--steps N``: DEM steps
 timed per case, at least ten exchanges; ``--cases``: study cases, or copies of run files
-``*.h5``, measured at their checkpoint: ``--cases clogging chip_150ms.h5``).
+``*.h5``, measured at their checkpoint: ``--cases clogging chip_150ms.h5``; ``--run-ms T``:
+instead the overhead over T ms of each study case's filtration from its prefill, the
+measure over a run rather than at its dilute start).
 """
 
 from __future__ import annotations
@@ -45,12 +47,15 @@ def cpu_per_step(step: Callable[[int], None], steps: int) -> float:
     return (time.process_time() - t) / steps
 
 
-def study_case(name: str) -> tuple[cd.Simulation, cd.Simulation, int, int]:
+def study_case(name: str) -> tuple[
+    cd.Simulation, cd.Simulation, int, int, Callable[[float], cd.Filtration]
+]:
     """A study's full-size simulation prefilled with its feed: the coupled simulation,
     the same particles without the fluid, the fluid cells and the coupling interval.
     ``name``: ``clogging`` (study 1,
     staggered chip, DLVO), ``clogging_lubrication`` (with lubrication), ``pore`` (study
-    2, single pore, xDLVO + lubrication)."""
+    2, single pore, xDLVO + lubrication); and the study's filtration protocol over a
+    duration to be set (``--run-ms``)."""
     d = clog.DIAMETER
     ps = polystyrene("aps", zeta=-37e-3)
     pdms = cd.materials.get("pdms").with_(zeta=-23e-3, young=8.7e6)
@@ -92,7 +97,11 @@ def study_case(name: str) -> tuple[cd.Simulation, cd.Simulation, int, int]:
         )
         dem = without_fluid(h5, Path(tmp))
     every = studies.coupling(dt, 5e-6, speed=velocity).every
-    return sim, dem, math.prod(geom.fluid_grid(5e-6).cells), every
+
+    def filtration(duration: float) -> cd.Filtration:
+        return cd.Filtration(velocity=velocity, feed_fraction=feed, duration=duration)
+
+    return sim, dem, math.prod(geom.fluid_grid(5e-6).cells), every, filtration
 
 
 def without_fluid(h5: Path, tmp: Path) -> cd.Simulation:
@@ -128,7 +137,7 @@ def measure(name: str, steps: int) -> dict[str, Any]:
     if name.endswith(".h5"):
         sim, dem, cells, every = checkpoint_case(Path(name))
     else:
-        sim, dem, cells, every = study_case(name)
+        sim, dem, cells, every, _ = study_case(name)
     steps = max(steps, 10 * every)
     sim.step(every)
     dem.step(1)
@@ -166,13 +175,64 @@ def measure(name: str, steps: int) -> dict[str, Any]:
     }
 
 
+def measure_run(name: str, duration: float) -> dict[str, Any]:
+    """The overhead over a whole stretch of study case ``name``'s filtration: ``duration``
+    (s) from its prefilled first state, the feed kept entering and the deposit growing
+    (as a study run: its dilute start, the worst state, is one part of it)."""
+    sim, _, cells, every, filtration = study_case(name)
+    protocol = filtration(duration)
+    before = sim.timings
+    t = time.process_time()
+    with tempfile.TemporaryDirectory() as tmp:
+        sim.run(protocol, output=cd.Output(Path(tmp) / "run.h5", every=duration), force=True)
+    cpu = time.process_time() - t
+    after = sim.timings
+    part = {k: after[k] - before[k] for k in ("steps", "total", "pairs", "exchange", "fluid_forces")}
+    c0, c1 = before["coupling"], after["coupling"]
+    solve = c1["fluid_solve"] - c0["fluid_solve"]
+    overhead = part["exchange"] - solve + part["fluid_forces"]
+    return {
+        "case": name,
+        "run_s": duration,
+        "particles_end": len(sim),
+        "cells": cells,
+        "every": every,
+        "steps": part["steps"],
+        "cpu_s": cpu,
+        "wall_s": {**{k: v for k, v in part.items() if k != "steps"}, "fluid_solve": solve},
+        "overhead_over_pairs": overhead / part["pairs"],
+        "overhead_over_total": overhead / part["total"],
+        "threads": os.environ.get("RAYON_NUM_THREADS", "default"),
+    }
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=2000)
     ap.add_argument("--cases", nargs="+", default=["clogging", "clogging_lubrication", "pore"])
     ap.add_argument("--interval-cfl", type=float, default=studies.INTERVAL_CFL)
+    ap.add_argument(
+        "--run-ms",
+        type=float,
+        default=None,
+        help="instead: the overhead over this many ms of each case's filtration",
+    )
     args = ap.parse_args()
     studies.INTERVAL_CFL = args.interval_cfl
+    if args.run_ms is not None:
+        for name in args.cases:
+            r = measure_run(name, args.run_ms * 1e-3)
+            print(json.dumps(r))
+            w = r["wall_s"]
+            print(
+                f"{name}, {args.run_ms:g} ms of filtration ({r['steps']} steps, "
+                f"{r['particles_end']} particles at the end): pairs {w['pairs']:.1f} s, "
+                f"exchange {w['exchange']:.1f} s (solve {w['fluid_solve']:.1f}), forces "
+                f"{w['fluid_forces']:.1f} s of {w['total']:.1f} s; overhead "
+                f"{100 * r['overhead_over_pairs']:.1f} % of the pair loop, "
+                f"{100 * r['overhead_over_total']:.1f} % of the run"
+            )
+        return
     for name in args.cases:
         r = measure(name, args.steps)
         print(json.dumps(r))

@@ -802,8 +802,16 @@ impl Simulation {
     /// Where the steps' time went since the simulation was built or restored
     /// ([`crate::timing`]).
     pub fn timings(&self) -> StepTimings {
+        let current = self.fluid.as_ref().and_then(|f| f.timings());
+        let coupling = match (self.timings.coupling, current) {
+            (Some(mut retired), Some(c)) => {
+                retired += c;
+                Some(retired)
+            }
+            (retired, c) => c.or(retired),
+        };
         StepTimings {
-            coupling: self.fluid.as_ref().and_then(|f| f.timings()),
+            coupling,
             ..self.timings
         }
     }
@@ -918,6 +926,9 @@ impl Simulation {
     /// Couples a fluid (e.g. the finite-volume solver of `colloidem-fluid`), replacing the
     /// prescribed flow of the configuration.
     pub fn set_fluid(&mut self, fluid: Box<dyn FluidCoupling>) {
+        // the replaced fluid's exchanges stay in the timings (`timings.coupling` holds
+        // those of the fluids before the current one)
+        self.timings.coupling = self.timings().coupling;
         self.fluid = Some(fluid);
         self.forces_valid = false;
     }

@@ -24,6 +24,17 @@ pub struct CouplingTimings {
     pub interpolation: f64,
 }
 
+impl std::ops::AddAssign for CouplingTimings {
+    /// The sum of two couplings' parts (a run's fluid replaced by the next stage's).
+    fn add_assign(&mut self, other: Self) {
+        self.exchanges += other.exchanges;
+        self.fluid_solve += other.fluid_solve;
+        self.voidage += other.voidage;
+        self.drag += other.drag;
+        self.interpolation += other.interpolation;
+    }
+}
+
 /// Seconds the simulation spent in the parts of its steps.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct StepTimings {
@@ -40,7 +51,9 @@ pub struct StepTimings {
     pub exchange: f64,
     /// The hydrodynamic forces on the particles at every step, s.
     pub fluid_forces: f64,
-    /// The coupling's own breakdown of `exchange` (None without a solved fluid).
+    /// The coupling's own breakdown of `exchange` (None without a solved fluid), over
+    /// every fluid the simulation was coupled to (a protocol stage that replaces the
+    /// fluid, e.g. a filtration setting its inlet, keeps the parts of the one before).
     pub coupling: Option<CouplingTimings>,
 }
 

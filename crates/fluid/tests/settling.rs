@@ -189,3 +189,37 @@ fn exchange_balances_the_drag_on_the_particles() {
         );
     }
 }
+
+/// A fluid replaced by the next stage's (as a protocol stage setting its inlet does)
+/// keeps its exchanges in the simulation's timings: after 4 exchanges of the first fluid
+/// and 3 of the second, the breakdown counts 7 and its solve time does not go back, so
+/// the overhead over a run (exchange − solve + forces, over the pairs) stays that of the
+/// whole run. Exact counts: each step with `every = 1` exchanges once.
+#[test]
+fn timings_keep_the_exchanges_of_a_replaced_fluid() {
+    let d = 10e-6;
+    let case = Case {
+        d,
+        cells: 4,
+        h: 3.0 * d,
+        positions: vec![],
+        drag: DragLaw::DiFelice,
+        smoothing_length: None,
+        smoothing_scheme: SmoothingScheme::Implicit,
+        correction: false,
+        every: 1,
+    };
+    let (mut sim, _) = coupled::build(&case, 0.05);
+    sim.step(4).unwrap();
+    let first = sim.timings().coupling.unwrap();
+    assert_eq!(first.exchanges, 4);
+    let (eta, rho_f, dt) = (sim.water().viscosity, sim.water().density, sim.config().dt);
+    sim.set_fluid(Box::new(coupled::fluid(&case, 0.0, eta, rho_f, dt)));
+    assert_eq!(sim.timings().coupling.unwrap().exchanges, 4);
+    sim.step(3).unwrap();
+    let t = sim.timings();
+    let both = t.coupling.unwrap();
+    assert_eq!(both.exchanges, 7);
+    assert!(both.fluid_solve > first.fluid_solve);
+    assert!(t.exchange >= both.fluid_solve + both.voidage + both.drag);
+}
