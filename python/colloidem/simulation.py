@@ -479,7 +479,9 @@ class Simulation:
         pair loop: contact, colloid and lubrication forces, walls included),
         ``exchange`` (the fluid exchanges, solve included), ``fluid_forces`` (the
         hydrodynamic forces at every step), ``coupling`` (with a solved fluid: its
-        ``exchanges``, ``fluid_solve``, ``voidage``, ``drag``, ``interpolation``) and
+        ``exchanges``, ``fluid_solve``, ``voidage``, ``drag``, ``interpolation``, summed
+        over the fluids of the run: a protocol stage that replaces the fluid keeps the
+        parts of the one before) and
         ``coupling_overhead``, the coupling without the fluid solve over the pair loop
         (None without a solved fluid)."""
         result: dict[str, Any] = json.loads(self._sim.timings())
