@@ -89,16 +89,10 @@ pub const HELD_REACH: f64 = 0.01;
 
 /// The drag on one particle held from the exchange: where it was, its drag coefficient,
 /// the fluid velocity it sees, its pressure-gradient force and how that force responds
-/// to the particle's velocity; with the linear form F₀ − γ v the DEM step reads, made
-/// once by [`Held::new`] (the fields first, the ones every step reads).
+/// to the particle's velocity. The DEM step reads its linear form ([`HeldForces`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-#[repr(C)]
 struct Held {
     x: Vec3,
-    /// F₀ = β u_seen − V_p ∇p_n + R v₀ (N).
-    force0: Vec3,
-    /// γ = β + R (N s/m).
-    gamma: f64,
     /// β (N s/m).
     beta: f64,
     /// u_seen at x (m/s).
@@ -112,24 +106,69 @@ struct Held {
     v0: Vec3,
 }
 
+/// What every DEM step reads of the held drags, per particle index: where each was held
+/// (for the reach test) and its linear form F(v) = F₀ − γ v ([`Held::linear`]), in
+/// arrays of their own. A step is then two streaming passes, the reach test and the
+/// additions (a loop over the whole [`Held`] records, 144 B each, took ~80 instructions
+/// and ~13 ns per particle, a quarter of a dilute chip's pair loop).
+#[derive(Clone, Debug, Default)]
+struct HeldForces {
+    x: Vec<Vec3>,
+    /// F₀ (N).
+    force0: Vec<Vec3>,
+    /// γ (N s/m).
+    gamma: Vec<f64>,
+}
+
+impl HeldForces {
+    fn of(held: &[Held]) -> Self {
+        let mut out = Self::default();
+        for h in held {
+            let (f0, gamma) = h.linear();
+            out.x.push(h.x);
+            out.force0.push(f0);
+            out.gamma.push(gamma);
+        }
+        out
+    }
+
+    fn resize(&mut self, n: usize) {
+        self.x.resize(n, Vec3::zeros());
+        self.force0.resize(n, Vec3::zeros());
+        self.gamma.resize(n, 0.0);
+    }
+
+    fn clear(&mut self) {
+        self.x.clear();
+        self.force0.clear();
+        self.gamma.clear();
+    }
+}
+
 impl Held {
     /// Values per particle in the checkpoint (the linear form is made from them).
     const LEN: usize = 14;
 
     /// The held drag at `x` with coefficient `beta`, seen velocity `u_seen`, pressure
-    /// force `pressure`, response `response` and velocity at the exchange `v0`, and its
-    /// linear form F(v) = F₀ − γ v: γ = β + R, F₀ = β u_seen − V_p ∇p_n + R v₀.
+    /// force `pressure`, response `response` and velocity at the exchange `v0`.
     fn new(x: Vec3, beta: f64, u_seen: Vec3, pressure: Vec3, response: f64, v0: Vec3) -> Self {
         Self {
             x,
-            force0: beta * u_seen + pressure + response * v0,
-            gamma: beta + response,
             beta,
             u_seen,
             pressure,
             response,
             v0,
         }
+    }
+
+    /// The linear form F(v) = F₀ − γ v: (F₀, γ), γ = β + R, F₀ = β u_seen − V_p ∇p_n +
+    /// R v₀.
+    fn linear(&self) -> (Vec3, f64) {
+        (
+            self.beta * self.u_seen + self.pressure + self.response * self.v0,
+            self.beta + self.response,
+        )
     }
 
     /// The drag at the exchange's fields, β (u_seen − v) (N).
@@ -190,12 +229,15 @@ impl Held {
     }
 }
 
-/// A block of the per-particle arrays of [`CoupledFluid::add_forces`]: held drag, force,
-/// torque and damping.
-type HeldBlock<'a> = (
+/// A block of [`CoupledFluid::add_forces`]'s refresh: held drags, their positions, F₀
+/// and γ.
+type RefreshBlock<'a> = (
     ((&'a mut [Held], &'a mut [Vec3]), &'a mut [Vec3]),
     &'a mut [f64],
 );
+
+/// A block of [`CoupledFluid::add_forces`]'s additions: force, torque and damping.
+type AddBlock<'a> = ((&'a mut [Vec3], &'a mut [Vec3]), &'a mut [f64]);
 
 /// Particles per parallel task of the per-particle loops (each particle is independent,
 /// so the results do not depend on the split).
@@ -261,6 +303,8 @@ pub struct CoupledFluid {
     beta: Vec<f64>,
     /// The drag held for each particle index (empty after insertion or deletion).
     held: Vec<Held>,
+    /// Their linear forms, what every step reads.
+    forces: HeldForces,
     /// Squared reach of the held drag, m².
     reach2: f64,
     scratch_beta_v: Vec<Vec3>,
@@ -329,6 +373,7 @@ impl CoupledFluid {
             k_raw: vec![0.0; n],
             beta: Vec::new(),
             held: Vec::new(),
+            forces: HeldForces::default(),
             reach2: {
                 let h = grid.spacing();
                 (HELD_REACH * h.x.min(h.y).min(h.z)).powi(2)
@@ -570,6 +615,7 @@ impl FluidCoupling for CoupledFluid {
                 self.held_with(view, i, &st, self.beta[i], view.v[i])
             })
             .collect();
+        self.forces = HeldForces::of(&self.held);
         // summed in particle order: the same for any thread count
         let (mut drag, mut pressure_force) = (Vec3::zeros(), Vec3::zeros());
         for (h, v) in self.held.iter().zip(view.v) {
@@ -601,46 +647,78 @@ impl FluidCoupling for CoupledFluid {
         torque: &mut [Vec3],
         damping: &mut [f64],
     ) {
-        let mut held = std::mem::take(&mut self.held);
+        let (mut held, mut forces) = (
+            std::mem::take(&mut self.held),
+            std::mem::take(&mut self.forces),
+        );
         let n = view.x.len();
         let fresh = held.len() != n;
         if fresh {
             held.clear();
             held.resize(n, Held::default());
+            forces.clear();
         }
+        forces.resize(n);
         let this = &*self;
-        let eta8pi = 8.0 * PI * view.viscosity;
+        let parallel = n >= HELD_PARALLEL && rayon::current_num_threads() > 1;
         let chunk = PARTICLES_PER_TASK;
-        let block = |(k, (((hs, fs), ts), gs)): (usize, HeldBlock<'_>)| {
+        // the drags out of reach (all of them when fresh) held anew
+        let refresh = |(k, (((hs, xs), f0s), gs)): (usize, RefreshBlock<'_>)| {
             let first = k * chunk;
-            let span = first..first + hs.len();
-            let particle = view.x[span.clone()]
-                .iter()
-                .zip(&view.w[span.clone()])
-                .zip(&view.hydrodynamic_radius[span]);
-            let out = hs.iter_mut().zip(fs).zip(ts).zip(gs);
-            for (j, ((((h, f), t), g), ((x, w), a))) in out.zip(particle).enumerate() {
-                if fresh || (h.x - x).norm_squared() > this.reach2 {
+            let out = hs.iter_mut().zip(xs).zip(f0s).zip(gs);
+            for (j, ((((h, xh), f0), g), x)) in out.zip(&view.x[first..]).enumerate() {
+                if fresh || (*xh - x).norm_squared() > this.reach2 {
                     let i = first + j;
                     *h = this.held_at(view, i, if fresh { view.v[i] } else { h.v0 });
+                    *xh = h.x;
+                    (*f0, *g) = h.linear();
                 }
-                *f += h.force0;
-                *g += h.gamma;
+            }
+        };
+        let (xs, f0s, gs) = (&mut forces.x, &mut forces.force0, &mut forces.gamma);
+        if parallel {
+            held.par_chunks_mut(chunk)
+                .zip(xs.par_chunks_mut(chunk))
+                .zip(f0s.par_chunks_mut(chunk))
+                .zip(gs.par_chunks_mut(chunk))
+                .enumerate()
+                .for_each(refresh);
+        } else {
+            // one block: on this thread (no hand-off to the pool)
+            refresh((
+                0,
+                (((&mut held[..], &mut xs[..]), &mut f0s[..]), &mut gs[..]),
+            ));
+        }
+        // F₀ and γ added, and the rotational Stokes torque
+        let eta8pi = 8.0 * PI * view.viscosity;
+        let add = |(k, ((f, t), g)): (usize, AddBlock<'_>)| {
+            let span = k * chunk..k * chunk + f.len();
+            for (f, f0) in f.iter_mut().zip(&forces.force0[span.clone()]) {
+                *f += f0;
+            }
+            for (g, gamma) in g.iter_mut().zip(&forces.gamma[span.clone()]) {
+                *g += gamma;
+            }
+            let rotation = view.w[span.clone()]
+                .iter()
+                .zip(&view.hydrodynamic_radius[span]);
+            for (t, (w, a)) in t.iter_mut().zip(rotation) {
                 *t -= (eta8pi * a * a * a) * w;
             }
         };
-        if n >= HELD_PARALLEL && rayon::current_num_threads() > 1 {
-            held.par_chunks_mut(chunk)
-                .zip(force.par_chunks_mut(chunk))
+        if parallel {
+            force
+                .par_chunks_mut(chunk)
                 .zip(torque.par_chunks_mut(chunk))
                 .zip(damping.par_chunks_mut(chunk))
                 .enumerate()
-                .for_each(block);
+                .for_each(add);
         } else {
-            // one block: on this thread (no hand-off to the pool)
-            block((0, (((&mut held[..], force), torque), damping)));
+            add((0, ((force, torque), damping)));
         }
         self.held = held;
+        self.forces = forces;
     }
 
     fn interval(&self) -> u64 {
@@ -719,17 +797,20 @@ impl FluidCoupling for CoupledFluid {
                 .collect(),
             Err(_) => Vec::new(),
         };
+        self.forces = HeldForces::of(&self.held);
         self.hold_fluid_fields()
     }
 
     fn particles_changed(&mut self) {
         self.particles_changed = true;
         self.held.clear();
+        self.forces.clear();
     }
 
     fn particles_reordered(&mut self, order: &[u32]) {
         if self.held.len() == order.len() {
             self.held = order.iter().map(|&k| self.held[k as usize]).collect();
+            self.forces = HeldForces::of(&self.held);
         }
     }
 
@@ -1049,7 +1130,7 @@ mod tests {
         assert!((moved[1] - at_exchange[1]).norm() > 1e-3 * at_exchange[1].norm());
         let fresh = |c: &CoupledFluid, x: &[Vec3], i: usize| {
             let h = c.held_at(&view_of(x, &v, &rest), i, v[i]);
-            let (f0, gamma) = (h.force0, h.gamma);
+            let (f0, gamma) = h.linear();
             f0 - gamma * v[i]
         };
         assert_eq!(moved[1], fresh(&c, &x, 1));
