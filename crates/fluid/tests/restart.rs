@@ -71,35 +71,44 @@ fn coupled_restart_continues_the_same_trajectory() {
 }
 
 /// The coupled run is bit-identical on 1 and 2 threads (the per-particle loops are
-/// parallel, the sums over particles and cells are in fixed order).
+/// parallel, the sums over particles and cells are in fixed order): ~1.1k spheres of
+/// 10 µm, and ~9k of 5 µm in 12³ cells, enough for the held forces' parallel passes
+/// (from 8192 particles).
 #[test]
 fn coupled_run_is_identical_for_any_thread_count() {
-    let case = suspension(DragLaw::DiFelice, 5);
-    let run = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| {
-            let (mut sim, _) = build(&case, 0.1);
-            sim.step(60).unwrap();
-            let p = sim.particles();
-            let mut state: Vec<(u64, [f64; 6])> = (0..p.len())
-                .map(|i| {
-                    (
-                        p.id[i],
-                        [p.x[i].x, p.x[i].y, p.x[i].z, p.v[i].x, p.v[i].y, p.v[i].z],
-                    )
-                })
-                .collect();
-            state.sort_by_key(|s| s.0);
-            let fields = sim.fluid().and_then(|f| f.fields()).unwrap();
-            (state, fields.pressure.to_vec())
-        })
+    let large = Case {
+        d: 5e-6,
+        cells: 12,
+        h: 15e-6,
+        ..suspension(DragLaw::Gidaspow, 5)
     };
-    let (a, pa) = run(1);
-    let (b, pb) = run(2);
-    assert!(a.len() > 500);
-    assert_eq!(a, b);
-    assert_eq!(pa, pb);
+    for (case, least) in [(suspension(DragLaw::DiFelice, 5), 500), (large, 8192)] {
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                let (mut sim, _) = build(&case, 0.1);
+                sim.step(60).unwrap();
+                let p = sim.particles();
+                let mut state: Vec<(u64, [f64; 6])> = (0..p.len())
+                    .map(|i| {
+                        (
+                            p.id[i],
+                            [p.x[i].x, p.x[i].y, p.x[i].z, p.v[i].x, p.v[i].y, p.v[i].z],
+                        )
+                    })
+                    .collect();
+                state.sort_by_key(|s| s.0);
+                let fields = sim.fluid().and_then(|f| f.fields()).unwrap();
+                (state, fields.pressure.to_vec())
+            })
+        };
+        let (a, pa) = run(1);
+        let (b, pb) = run(2);
+        assert!(a.len() > least, "{} particles", a.len());
+        assert_eq!(a, b);
+        assert_eq!(pa, pb);
+    }
 }
