@@ -632,7 +632,7 @@ impl FluidCoupling for CoupledFluid {
         Ok(())
     }
 
-    /// F₀ into `force` and γ into `damping` ([`Held::new`]); the rotational Stokes
+    /// F₀ into `force` and γ into `damping` ([`Held::linear`]); the rotational Stokes
     /// torque −8πηa³ω explicitly (its relaxation time, m/(20πηa), is far above the step).
     ///
     /// A particle that left the reach of its held drag gets the drag at its current
