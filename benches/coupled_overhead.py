@@ -47,9 +47,9 @@ def cpu_per_step(step: Callable[[int], None], steps: int) -> float:
     return (time.process_time() - t) / steps
 
 
-def study_case(name: str) -> tuple[
-    cd.Simulation, cd.Simulation, int, int, Callable[[float], cd.Filtration]
-]:
+def study_case(
+    name: str,
+) -> tuple[cd.Simulation, cd.Simulation, int, int, Callable[[float], cd.Filtration]]:
     """A study's full-size simulation prefilled with its feed: the coupled simulation,
     the same particles without the fluid, the fluid cells and the coupling interval.
     ``name``: ``clogging`` (study 1,
@@ -187,7 +187,9 @@ def measure_run(name: str, duration: float) -> dict[str, Any]:
         sim.run(protocol, output=cd.Output(Path(tmp) / "run.h5", every=duration), force=True)
     cpu = time.process_time() - t
     after = sim.timings
-    part = {k: after[k] - before[k] for k in ("steps", "total", "pairs", "exchange", "fluid_forces")}
+    part = {
+        k: after[k] - before[k] for k in ("steps", "total", "pairs", "exchange", "fluid_forces")
+    }
     c0, c1 = before["coupling"], after["coupling"]
     solve = c1["fluid_solve"] - c0["fluid_solve"]
     overhead = part["exchange"] - solve + part["fluid_forces"]
