@@ -1,16 +1,23 @@
 #!/usr/bin/env python3
 """Helper of benches/compare_liggghts.sh.
 
-liggghts_data.py log LOG              -> "loop_time_s memory_mb contacts_per_particle" of a LIGGGHTS log
-liggghts_data.py summary RUNS [PROF]  -> markdown tables, ratios and verdicts from runs.tsv (+ profile text)
+liggghts_data.py log LOG              -> "loop_time_s memory_mb contacts_per_particle" \
+of a LIGGGHTS log
+liggghts_data.py summary RUNS [PROF]  -> markdown tables, ratios and verdicts from runs.tsv \
+(+ profile text)
 """
+
+from __future__ import annotations
 
 import csv
 import math
 import sys
+from typing import Any
+
+Row = dict[str, Any]
 
 
-def parse_log(path):
+def parse_log(path: str) -> tuple[float, float | None, float | None]:
     wall = mem = cn = None
     in_thermo = False
     for line in open(path):
@@ -32,19 +39,19 @@ def parse_log(path):
     return wall, mem, cn
 
 
-def gmean(xs):
+def gmean(xs: list[float]) -> float:
     xs = [x for x in xs if x and x > 0]
     return math.exp(sum(map(math.log, xs)) / len(xs)) if xs else float("nan")
 
 
-def fmt(x, digits=3):
+def fmt(x: float | None, digits: int = 3) -> str:
     if x is None or (isinstance(x, float) and math.isnan(x)):
         return "–"
     return f"{x:.{digits}g}" if abs(x) < 1e3 else f"{x:.{digits}e}".replace("e+0", "e")
 
 
-def summary(runs_path, prof_path=None):
-    rows = list(csv.DictReader(open(runs_path), delimiter="\t"))
+def summary(runs_path: str, prof_path: str | None = None) -> None:
+    rows: list[Row] = list(csv.DictReader(open(runs_path), delimiter="\t"))
     for r in rows:
         r["psps"] = float(r["psps"])
         r["N"] = int(r["N"])
@@ -53,33 +60,36 @@ def summary(runs_path, prof_path=None):
             r["cpu"] = r["N"] * r["steps"] / float(r.get("cpu_s") or "nan")
         except (ValueError, ZeroDivisionError):
             r["cpu"] = float("nan")
-    by = {}
+    by: dict[tuple[str, str, str], Row] = {}
     for r in rows:
         by[(r["program"], r["tag"], r["repeat"])] = r
     repeats = sorted({r["repeat"] for r in rows if r["tag"] == "10k_1t"}, key=int)
 
-    def get(prog, tag, rep):
+    def get(prog: str, tag: str, rep: str) -> Row | None:
         return by.get((prog, tag, rep))
 
-    def psps(prog, tag, rep):
+    def psps(prog: str, tag: str, rep: str) -> float:
         r = get(prog, tag, rep)
         return r["psps"] if r else float("nan")
 
-    def load(prog, tag, rep):
+    def load(prog: str, tag: str, rep: str) -> str:
         r = get(prog, tag, rep)
         return r["load1"] if r else "–"
 
-    out = []
+    out: list[str] = []
     w = out.append
     w(
-        "## Throughput, particle-steps/s (same bed, same model, same dt, same steps; run loop only)\n"
+        "## Throughput, particle-steps/s "
+        "(same bed, same model, same dt, same steps; run loop only)\n"
     )
     w(
-        "| N | repeat | ours 1 thread | LIGGGHTS 1 core | ours / LIGGGHTS | ours 2 threads | LIGGGHTS 2 ranks | ours / LIGGGHTS | ours 2t / 1t | LIGGGHTS 2r / 1c | load1 before (o1, L1, o2, L2) | other jobs busy before (o1, L1, o2, L2) |"
+        "| N | repeat | ours 1 thread | LIGGGHTS 1 core | ours / LIGGGHTS "
+        "| ours 2 threads | LIGGGHTS 2 ranks | ours / LIGGGHTS | ours 2t / 1t | LIGGGHTS 2r / 1c "
+        "| load1 before (o1, L1, o2, L2) | other jobs busy before (o1, L1, o2, L2) |"
     )
     w("|---|---|---|---|---|---|---|---|---|---|---|---|")
     quiet_speedups = []
-    ratios = {}
+    ratios: dict[tuple[str, str], list[float]] = {}
     for n in ("10k", "50k"):
         for rep in repeats:
             o1, l1 = psps("ours", f"{n}_1t", rep), psps("liggghts", f"{n}_1c", rep)
@@ -94,39 +104,47 @@ def summary(runs_path, prof_path=None):
             if busy[0] == "none" and busy[2] == "none":
                 quiet_speedups.append(o2 / o1)
             w(
-                f"| {n} | {rep} | {fmt(o1)} | {fmt(l1)} | **{o1 / l1:.2f}** | {fmt(o2)} | {fmt(l2)} | **{o2 / l2:.2f}** | {o2 / o1:.2f} | {l2 / l1:.2f} | {loads} | {'; '.join(busy)} |"
+                f"| {n} | {rep} | {fmt(o1)} | {fmt(l1)} | **{o1 / l1:.2f}** "
+                f"| {fmt(o2)} | {fmt(l2)} | **{o2 / l2:.2f}** | {o2 / o1:.2f} | {l2 / l1:.2f} "
+                f"| {loads} | {'; '.join(busy)} |"
             )
         w(
-            f"| {n} | geo. mean | | | **{gmean(ratios[(n, 'r1')]):.2f}** | | | **{gmean(ratios[(n, 'r2')]):.2f}** | {gmean(ratios[(n, 's_ours')]):.2f} | {gmean(ratios[(n, 's_lig')]):.2f} | | |"
+            f"| {n} | geo. mean | | | **{gmean(ratios[(n, 'r1')]):.2f}** "
+            f"| | | **{gmean(ratios[(n, 'r2')]):.2f}** "
+            f"| {gmean(ratios[(n, 's_ours')]):.2f} | {gmean(ratios[(n, 's_lig')]):.2f} | | |"
         )
     w(
-        "\nThe same runs per CPU second of the run loop (particle-steps per second of process CPU time; immune to time-slicing"
+        "\nThe same runs per CPU second of the run loop "
+        "(particle-steps per second of process CPU time; immune to time-slicing"
     )
     w(
-        "by other jobs; LIGGGHTS: process user+sys minus that of a 0-step run of the same input). 2 threads: cores busy = CPU time / wall time.\n"
+        "by other jobs; LIGGGHTS: process user+sys minus that of a 0-step run of the same input). "
+        "2 threads: cores busy = CPU time / wall time.\n"
     )
     w(
-        "| N | repeat | ours 1 thread | LIGGGHTS 1 core | ours / LIGGGHTS | ours 2 threads: cores busy |"
+        "| N | repeat | ours 1 thread | LIGGGHTS 1 core | ours / LIGGGHTS "
+        "| ours 2 threads: cores busy |"
     )
     w("|---|---|---|---|---|---|")
     cpu_ratios = []
     for n in ("10k", "50k"):
         for rep in repeats:
-            o, l, o2 = (
+            o, lg, o2 = (
                 get("ours", f"{n}_1t", rep),
                 get("liggghts", f"{n}_1c", rep),
                 get("ours", f"{n}_2t", rep),
             )
-            if not (o and l):
+            if not (o and lg):
                 continue
-            cpu_ratios.append(o["cpu"] / l["cpu"])
+            cpu_ratios.append(o["cpu"] / lg["cpu"])
             busy2 = (
                 float(o2["cpu_s"]) / float(o2["wall_s"])
                 if o2 and o2.get("cpu_s") not in (None, "", "-")
                 else float("nan")
             )
             w(
-                f"| {n} | {rep} | {fmt(o['cpu'])} | {fmt(l['cpu'])} | **{o['cpu'] / l['cpu']:.2f}** | {busy2:.2f} |"
+                f"| {n} | {rep} | {fmt(o['cpu'])} | {fmt(lg['cpu'])} "
+                f"| **{o['cpu'] / lg['cpu']:.2f}** | {busy2:.2f} |"
             )
     contacts = {r["tag"]: r["contacts"] for r in rows if r["repeat"] == "1"}
     w("")
@@ -141,10 +159,12 @@ def summary(runs_path, prof_path=None):
     )
 
     w(
-        "\n## Colloid forces (xDLVO) + lubrication vs contact-only, ours, N = 10k (same repeat, back to back)\n"
+        "\n## Colloid forces (xDLVO) + lubrication vs contact-only, ours, N = 10k "
+        "(same repeat, back to back)\n"
     )
     w(
-        "| repeat | contact 1t | xDLVO+lub 1t | slowdown 1t | contact 2t | xDLVO+lub 2t | slowdown 2t | xDLVO+lub 2t / 1t |"
+        "| repeat | contact 1t | xDLVO+lub 1t | slowdown 1t "
+        "| contact 2t | xDLVO+lub 2t | slowdown 2t | xDLVO+lub 2t / 1t |"
     )
     w("|---|---|---|---|---|---|---|---|")
     sl1, sl2, scl = [], [], []
@@ -153,7 +173,8 @@ def summary(runs_path, prof_path=None):
         c2, x2 = psps("ours", "10k_2t", rep), psps("ours", "10k_2t_cl", rep)
         sl1.append(c1 / x1), sl2.append(c2 / x2), scl.append(x2 / x1)
         w(
-            f"| {rep} | {fmt(c1)} | {fmt(x1)} | **{c1 / x1:.2f}×** | {fmt(c2)} | {fmt(x2)} | **{c2 / x2:.2f}×** | {x2 / x1:.2f} |"
+            f"| {rep} | {fmt(c1)} | {fmt(x1)} | **{c1 / x1:.2f}×** "
+            f"| {fmt(c2)} | {fmt(x2)} | **{c2 / x2:.2f}×** | {x2 / x1:.2f} |"
         )
     w(f"| geo. mean | | | **{gmean(sl1):.2f}×** | | | **{gmean(sl2):.2f}×** | {gmean(scl):.2f} |")
     slc = [
@@ -162,7 +183,8 @@ def summary(runs_path, prof_path=None):
         if get("ours", "10k_1t", rep) and get("ours", "10k_1t_cl", rep)
     ]
     w(
-        f"\nPer CPU second (1 thread): slowdown {', '.join(f'{x:.2f}×' for x in slc)} (geo. mean {gmean(slc):.2f}×)."
+        f"\nPer CPU second (1 thread): slowdown {', '.join(f'{x:.2f}×' for x in slc)} "
+        f"(geo. mean {gmean(slc):.2f}×)."
     )
 
     w("\n## Scaling of ours with N (contact-only; best repeat at 10k/50k, one run at 200k)\n")
@@ -181,20 +203,24 @@ def summary(runs_path, prof_path=None):
     ref = [r for r in rows if r["tag"] == "10k_1t_skin_engine"]
     if ref:
         w(
-            f"\nReference: 10k, 1 thread with the engine's default skin (0.1 a = 0.25 µm instead of LIGGGHTS' 1.25 µm): "
+            "\nReference: 10k, 1 thread with the engine's default skin "
+            "(0.1 a = 0.25 µm instead of LIGGGHTS' 1.25 µm): "
             f"{fmt(ref[0]['psps'])} particle-steps/s (load before {ref[0]['load1']})."
         )
 
     w("\n## Memory\n")
     w(
-        "| N | ours peak RSS, MB | ours engine bytes/particle (peak − RSS before the engine) | LIGGGHTS peak RSS (1 core), MB | LIGGGHTS 'Memory usage per processor', MB |"
+        "| N | ours peak RSS, MB | ours engine bytes/particle (peak − RSS before the engine) "
+        "| LIGGGHTS peak RSS (1 core), MB | LIGGGHTS 'Memory usage per processor', MB |"
     )
     w("|---|---|---|---|---|")
     for n, nn in (("1k", 1000), ("10k", 10000), ("50k", 50000), ("200k", 200000)):
         o = get("ours", f"{n}_1t", "1")
-        l = get("liggghts", f"{n}_1c", "1")
+        lg = get("liggghts", f"{n}_1c", "1")
         w(
-            f"| {nn} | {o['peak_rss_mb'] if o else '–'} | {o['engine_b_per_particle'] if o else '–'} | {l['peak_rss_mb'] if l else '–'} | {l['liggghts_mem_mb'] if l else '–'} |"
+            f"| {nn} | {o['peak_rss_mb'] if o else '–'} "
+            f"| {o['engine_b_per_particle'] if o else '–'} "
+            f"| {lg['peak_rss_mb'] if lg else '–'} | {lg['liggghts_mem_mb'] if lg else '–'} |"
         )
     o50, o200 = get("ours", "50k_1t", "1"), get("ours", "200k_1t", "1")
     if o50 and o200:
@@ -207,24 +233,28 @@ def summary(runs_path, prof_path=None):
 
     w("\n## 1k bed (LIGGGHTS: contact only, it has no colloid forces), steps/s\n")
     w(
-        "| repeat | LIGGGHTS 1 core, contact | ours 1t, contact | ratio | ours 1t, xDLVO+lub | ratio to LIGGGHTS | ours 2t, xDLVO+lub |"
+        "| repeat | LIGGGHTS 1 core, contact | ours 1t, contact | ratio "
+        "| ours 1t, xDLVO+lub | ratio to LIGGGHTS | ours 2t, xDLVO+lub |"
     )
     w("|---|---|---|---|---|---|---|")
+
+    def sps(r: Row) -> float:
+        return r["psps"] / r["N"]
+
     r1k, r1kc = [], []
     for rep in repeats:
-        g = lambda p, t: get(p, t, rep)
-        l, o, oc, oc2 = (
-            g("liggghts", "1k_1c"),
-            g("ours", "1k_1t"),
-            g("ours", "1k_1t_cl"),
-            g("ours", "1k_2t_cl"),
+        lg, o, oc, oc2 = (
+            get("liggghts", "1k_1c", rep),
+            get("ours", "1k_1t", rep),
+            get("ours", "1k_1t_cl", rep),
+            get("ours", "1k_2t_cl", rep),
         )
-        if not (l and o and oc):
+        if not (lg and o and oc):
             continue
-        sps = lambda r: r["psps"] / r["N"]
-        r1k.append(sps(o) / sps(l)), r1kc.append(sps(oc) / sps(l))
+        r1k.append(sps(o) / sps(lg)), r1kc.append(sps(oc) / sps(lg))
         w(
-            f"| {rep} | {sps(l):.0f} | {sps(o):.0f} | {sps(o) / sps(l):.2f} | {sps(oc):.0f} | **{sps(oc) / sps(l):.2f}** | {sps(oc2):.0f} |"
+            f"| {rep} | {sps(lg):.0f} | {sps(o):.0f} | {sps(o) / sps(lg):.2f} "
+            f"| {sps(oc):.0f} | **{sps(oc) / sps(lg):.2f}** | {sps(oc2):.0f} |"
             if oc2
             else ""
         )
@@ -241,7 +271,8 @@ def summary(runs_path, prof_path=None):
     ]
     if c1k:
         w(
-            f"\nPer CPU second, ours / LIGGGHTS: contact {gmean([a for a, _ in c1k]):.2f}, xDLVO+lub {gmean([b for _, b in c1k]):.2f}."
+            f"\nPer CPU second, ours / LIGGGHTS: contact {gmean([a for a, _ in c1k]):.2f}, "
+            f"xDLVO+lub {gmean([b for _, b in c1k]):.2f}."
         )
 
     w("\n## Verdict per target (geometric means of the side-by-side ratios above)\n")
@@ -258,24 +289,32 @@ def summary(runs_path, prof_path=None):
             for n in ("10k", "200k")
         }
         lin.append(vals["10k"] / vals["200k"])
-    yes = lambda ok: "MET" if ok else "NOT MET"
+
+    def yes(ok: bool) -> str:
+        return "MET" if ok else "NOT MET"
+
     rc = gmean(cpu_ratios)
     w(
-        f"- ≥ 2× LIGGGHTS per core (history + rolling friction): ours/LIGGGHTS = {r1:.2f} (wall), {rc:.2f} (per CPU second) → **{yes(r1 >= 2 and rc >= 2)}**"
+        "- ≥ 2× LIGGGHTS per core (history + rolling friction): "
+        f"ours/LIGGGHTS = {r1:.2f} (wall), {rc:.2f} (per CPU second) "
+        f"→ **{yes(r1 >= 2 and rc >= 2)}**"
     )
     if quiet_speedups:
         q = gmean(quiet_speedups)
         w(
-            f"- ≥ 1.5× speed-up from 1 to 2 threads: {q:.2f} over the {len(quiet_speedups)} pairs run with no other job busy "
-            f"({s:.2f} over all pairs) → **{yes(q >= 1.5)}**"
+            f"- ≥ 1.5× speed-up from 1 to 2 threads: {q:.2f} over the {len(quiet_speedups)} "
+            f"pairs run with no other job busy ({s:.2f} over all pairs) → **{yes(q >= 1.5)}**"
         )
     else:
         w(
-            f"- ≥ 1.5× speed-up from 1 to 2 threads: {s:.2f} (no pair ran on a quiet machine) → **{yes(s >= 1.5)}**"
+            f"- ≥ 1.5× speed-up from 1 to 2 threads: {s:.2f} (no pair ran on a quiet machine) "
+            f"→ **{yes(s >= 1.5)}**"
         )
     slow_cpu = gmean(slc)
     w(
-        f"- xDLVO + lubrication ≤ 2× slower than contact-only: {slow:.2f}× (wall), {slow_cpu:.2f}× (per CPU second), 1 thread, 10k → **{yes(max(slow, slow_cpu if slow_cpu == slow_cpu else 0) <= 2)}**"
+        f"- xDLVO + lubrication ≤ 2× slower than contact-only: {slow:.2f}× (wall), "
+        f"{slow_cpu:.2f}× (per CPU second), 1 thread, 10k "
+        f"→ **{yes(max(slow, slow_cpu if slow_cpu == slow_cpu else 0) <= 2)}**"
     )
     cpu_best = {
         n: max(
@@ -290,12 +329,15 @@ def summary(runs_path, prof_path=None):
     }
     lin_cpu = cpu_best["10k"] / cpu_best["200k"]
     w(
-        f"- time per particle-step linear in N, 10k → 200k: ns/particle-step at 200k / at 10k = {lin[0]:.2f} (wall), "
-        f"{lin_cpu:.2f} (per CPU second; 50k → 200k: {cpu_best['50k'] / cpu_best['200k']:.2f}) (1.00 = linear) → "
+        "- time per particle-step linear in N, 10k → 200k: "
+        f"ns/particle-step at 200k / at 10k = {lin[0]:.2f} (wall), "
+        f"{lin_cpu:.2f} (per CPU second; 50k → 200k: {cpu_best['50k'] / cpu_best['200k']:.2f}) "
+        "(1.00 = linear) → "
         f"**{yes(max(lin[0], lin_cpu if lin_cpu == lin_cpu else 0) <= 1.25)}** (within 25 %)"
     )
     w(
-        f"- 1k system with xDLVO + lubrication vs LIGGGHTS contact-only: {gmean(r1kc):.2f} of LIGGGHTS' steps/s (reported, no target)"
+        "- 1k system with xDLVO + lubrication vs LIGGGHTS contact-only: "
+        f"{gmean(r1kc):.2f} of LIGGGHTS' steps/s (reported, no target)"
     )
     if prof_path:
         text = open(prof_path).read().strip()
