@@ -13,7 +13,8 @@ Run: ``RAYON_NUM_THREADS=1 python benches/coupled_overhead.py`` (``--steps N``: 
 timed per case, at least ten exchanges; ``--cases``: study cases, or copies of run files
 ``*.h5``, measured at their checkpoint: ``--cases clogging chip_150ms.h5``; ``--run-ms T``:
 instead the overhead over T ms of each study case's filtration from its prefill, the
-measure over a run rather than at its dilute start).
+measure over a run rather than at its dilute start; ``--backwash F``: over a study-2
+backwash of the clog left by F ms of filtration).
 """
 
 from __future__ import annotations
@@ -208,6 +209,47 @@ def measure_run(name: str, duration: float) -> dict[str, Any]:
     }
 
 
+def measure_backwash(filtration: float) -> dict[str, Any]:
+    """The overhead over a study-2 backwash: the full pore filtered for ``filtration`` (s)
+    as the study does (its last clog state), then the study's backwash of that clog
+    (reference interactions, the whole velocity schedule) with the study's coupling."""
+    p = {k: float(v.default) for k, v in pore.PARAMETERS.items()}
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp)
+        state = pore.filtration(out, False, p | {"filtration_time": filtration})[-1]
+        dt = cd.open(state).config["dt"]
+        schedule = cd.Backwash.STUDY_STEPS
+        c = studies.coupling(
+            dt,
+            5e-6,
+            speed=max(u for _, u in schedule),
+            changes=studies.shortest_change(schedule),
+        )
+        sim = cd.Simulation.from_checkpoint(
+            state, fluid_cell=5e-6, coupling=c, interactions=pore._interactions(1.0, 1.0)
+        )
+        bw = cd.Backwash(schedule)
+        before = sim.timings
+        sim.run(bw, output=cd.Output(out / "backwash.h5", every=bw.duration), force=True)
+        after = sim.timings
+    part = {
+        k: after[k] - before[k] for k in ("steps", "total", "pairs", "exchange", "fluid_forces")
+    }
+    solve = after["coupling"]["fluid_solve"] - (before["coupling"] or {}).get("fluid_solve", 0.0)
+    overhead = part["exchange"] - solve + part["fluid_forces"]
+    return {
+        "case": "pore_backwash",
+        "filtration_s": filtration,
+        "attached": bw.n0,
+        "every": c.every,
+        "steps": part["steps"],
+        "wall_s": {**{k: v for k, v in part.items() if k != "steps"}, "fluid_solve": solve},
+        "overhead_over_pairs": overhead / part["pairs"],
+        "overhead_over_total": overhead / part["total"],
+        "threads": os.environ.get("RAYON_NUM_THREADS", "default"),
+    }
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=2000)
@@ -219,8 +261,27 @@ def main() -> None:
         default=None,
         help="instead: the overhead over this many ms of each case's filtration",
     )
+    ap.add_argument(
+        "--backwash",
+        type=float,
+        default=None,
+        metavar="FILTRATION_MS",
+        help="instead: the overhead over a study-2 backwash of the clog after this filtration",
+    )
     args = ap.parse_args()
     studies.INTERVAL_CFL = args.interval_cfl
+    if args.backwash is not None:
+        r = measure_backwash(args.backwash * 1e-3)
+        print(json.dumps(r))
+        w = r["wall_s"]
+        print(
+            f"pore backwash of {r['attached']} attached particles ({r['steps']} steps, fluid "
+            f"every {r['every']}): pairs {w['pairs']:.1f} s, exchange {w['exchange']:.1f} s "
+            f"(solve {w['fluid_solve']:.1f}), forces {w['fluid_forces']:.1f} s of "
+            f"{w['total']:.1f} s; overhead {100 * r['overhead_over_pairs']:.0f} % of the pair "
+            f"loop, {100 * r['overhead_over_total']:.1f} % of the run"
+        )
+        return
     if args.run_ms is not None:
         for name in args.cases:
             r = measure_run(name, args.run_ms * 1e-3)
