@@ -7,7 +7,7 @@ mod coupled;
 use colloidem_core::simulation::Simulation;
 use colloidem_fluid::drag::DragLaw;
 use colloidem_fluid::smoothing::SmoothingScheme;
-use coupled::{Case, body_force, build, fluid};
+use coupled::{Case, body_force, build, fluid, on_threads};
 
 /// Spheres of 10 µm in a periodic box of 6³ cells of 3 d, smoothing over a cell, the
 /// self-induced correction on, the fluid every `every` DEM steps.
@@ -84,11 +84,7 @@ fn coupled_run_is_identical_for_any_thread_count() {
     };
     for (case, least) in [(suspension(DragLaw::DiFelice, 5), 500), (large, 8192)] {
         let run = |threads: usize| {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap();
-            pool.install(|| {
+            on_threads(threads, || {
                 let (mut sim, _) = build(&case, 0.1);
                 sim.step(60).unwrap();
                 let p = sim.particles();

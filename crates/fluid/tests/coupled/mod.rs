@@ -229,3 +229,12 @@ pub fn settle_filled(case: &Case, fill: f64, distance: f64) -> Settled {
 pub fn settle(case: &Case, distance: f64) -> Settled {
     settle_filled(case, 0.0, distance)
 }
+
+/// `f` run on a pool of `threads` rayon threads.
+pub fn on_threads<R: Send>(threads: usize, f: impl FnOnce() -> R + Send) -> R {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(f)
+}
