@@ -176,6 +176,34 @@ def measure(name: str, steps: int) -> dict[str, Any]:
     }
 
 
+def run_breakdown(before: dict[str, Any], after: dict[str, Any]) -> dict[str, Any]:
+    """Issue 4's ratio between two readings of ``sim.timings`` around a run: its steps,
+    the wall-clock seconds of its parts (the fluid solve among the exchanges), and the
+    overhead (exchange without the solve, plus the held forces) over the pair loop and
+    over the run."""
+    part = {k: after[k] - before[k] for k in ("total", "pairs", "exchange", "fluid_forces")}
+    solve = after["coupling"]["fluid_solve"] - (before["coupling"] or {}).get("fluid_solve", 0.0)
+    overhead = part["exchange"] - solve + part["fluid_forces"]
+    return {
+        "steps": after["steps"] - before["steps"],
+        "wall_s": {**part, "fluid_solve": solve},
+        "overhead_over_pairs": overhead / part["pairs"],
+        "overhead_over_total": overhead / part["total"],
+        "threads": os.environ.get("RAYON_NUM_THREADS", "default"),
+    }
+
+
+def describe_run(r: dict[str, Any]) -> str:
+    """The parts and ratios of a :func:`run_breakdown` in one line."""
+    w = r["wall_s"]
+    return (
+        f"pairs {w['pairs']:.1f} s, exchange {w['exchange']:.1f} s (solve "
+        f"{w['fluid_solve']:.1f}), forces {w['fluid_forces']:.1f} s of {w['total']:.1f} s; "
+        f"overhead {100 * r['overhead_over_pairs']:.1f} % of the pair loop, "
+        f"{100 * r['overhead_over_total']:.1f} % of the run"
+    )
+
+
 def measure_run(name: str, duration: float) -> dict[str, Any]:
     """The overhead over a whole stretch of study case ``name``'s filtration: ``duration``
     (s) from its prefilled first state, the feed kept entering and the deposit growing
@@ -187,25 +215,14 @@ def measure_run(name: str, duration: float) -> dict[str, Any]:
     with tempfile.TemporaryDirectory() as tmp:
         sim.run(protocol, output=cd.Output(Path(tmp) / "run.h5", every=duration), force=True)
     cpu = time.process_time() - t
-    after = sim.timings
-    part = {
-        k: after[k] - before[k] for k in ("steps", "total", "pairs", "exchange", "fluid_forces")
-    }
-    c0, c1 = before["coupling"], after["coupling"]
-    solve = c1["fluid_solve"] - c0["fluid_solve"]
-    overhead = part["exchange"] - solve + part["fluid_forces"]
     return {
         "case": name,
         "run_s": duration,
         "particles_end": len(sim),
         "cells": cells,
         "every": every,
-        "steps": part["steps"],
         "cpu_s": cpu,
-        "wall_s": {**{k: v for k, v in part.items() if k != "steps"}, "fluid_solve": solve},
-        "overhead_over_pairs": overhead / part["pairs"],
-        "overhead_over_total": overhead / part["total"],
-        "threads": os.environ.get("RAYON_NUM_THREADS", "default"),
+        **run_breakdown(before, sim.timings),
     }
 
 
@@ -232,21 +249,12 @@ def measure_backwash(filtration: float) -> dict[str, Any]:
         before = sim.timings
         sim.run(bw, output=cd.Output(out / "backwash.h5", every=bw.duration), force=True)
         after = sim.timings
-    part = {
-        k: after[k] - before[k] for k in ("steps", "total", "pairs", "exchange", "fluid_forces")
-    }
-    solve = after["coupling"]["fluid_solve"] - (before["coupling"] or {}).get("fluid_solve", 0.0)
-    overhead = part["exchange"] - solve + part["fluid_forces"]
     return {
         "case": "pore_backwash",
         "filtration_s": filtration,
         "attached": bw.n0,
         "every": c.every,
-        "steps": part["steps"],
-        "wall_s": {**{k: v for k, v in part.items() if k != "steps"}, "fluid_solve": solve},
-        "overhead_over_pairs": overhead / part["pairs"],
-        "overhead_over_total": overhead / part["total"],
-        "threads": os.environ.get("RAYON_NUM_THREADS", "default"),
+        **run_breakdown(before, after),
     }
 
 
@@ -273,27 +281,18 @@ def main() -> None:
     if args.backwash is not None:
         r = measure_backwash(args.backwash * 1e-3)
         print(json.dumps(r))
-        w = r["wall_s"]
         print(
             f"pore backwash of {r['attached']} attached particles ({r['steps']} steps, fluid "
-            f"every {r['every']}): pairs {w['pairs']:.1f} s, exchange {w['exchange']:.1f} s "
-            f"(solve {w['fluid_solve']:.1f}), forces {w['fluid_forces']:.1f} s of "
-            f"{w['total']:.1f} s; overhead {100 * r['overhead_over_pairs']:.0f} % of the pair "
-            f"loop, {100 * r['overhead_over_total']:.1f} % of the run"
+            f"every {r['every']}): {describe_run(r)}"
         )
         return
     if args.run_ms is not None:
         for name in args.cases:
             r = measure_run(name, args.run_ms * 1e-3)
             print(json.dumps(r))
-            w = r["wall_s"]
             print(
                 f"{name}, {args.run_ms:g} ms of filtration ({r['steps']} steps, "
-                f"{r['particles_end']} particles at the end): pairs {w['pairs']:.1f} s, "
-                f"exchange {w['exchange']:.1f} s (solve {w['fluid_solve']:.1f}), forces "
-                f"{w['fluid_forces']:.1f} s of {w['total']:.1f} s; overhead "
-                f"{100 * r['overhead_over_pairs']:.1f} % of the pair loop, "
-                f"{100 * r['overhead_over_total']:.1f} % of the run"
+                f"{r['particles_end']} particles at the end): {describe_run(r)}"
             )
         return
     for name in args.cases:
