@@ -229,25 +229,23 @@ def test_preflight_refuses_an_explicit_lubrication_step_above_its_bound() -> Non
 # --- protocols running --------------------------------------------------------------------
 
 
-def test_filtration_keeps_the_feed_fraction_and_deletes_at_the_outlet(tmp_path: Path) -> None:
+def test_filtration_feeds_its_flux(tmp_path: Path) -> None:
+    """The particles entering over the run are the flux's φ u A t / V_p (to the one
+    particle carried), inserted in the inlet slab."""
     geom = cd.geometry.single_pore(
         20e-6, 30e-6, 20e-6, wall=PDMS, pitch=40e-6, upstream=30e-6, downstream=20e-6
     )
     sim = sim_in(geom)
     out = tmp_path / "f.h5"
-    sim.run(
-        cd.Filtration(velocity=20e-3, feed_fraction=0.05, duration=2e-3, every=1e-4),
-        output=cd.Output(out, every=5e-4),
-    )
+    u, t = 20e-3, 2e-3
+    f = cd.Filtration(velocity=u, feed_fraction=0.05, duration=t, every=1e-4)
+    sim.run(f, output=cd.Output(out, every=5e-4))
     run = cd.open(out)
-    lo, hi = (np.asarray(c) for c in geom.feed_region)
-    v_feed = float(np.prod(hi - lo))
-    n_target = round(0.05 * v_feed / (math.pi / 6 * D**3))
-    x = sim.positions
-    in_feed = np.all((x >= lo) & (x <= hi), axis=1).sum()
-    # refilled at the last interval; some have since moved on by ≤ u·every = 2 µm
-    assert 0.6 * n_target <= in_feed <= n_target
-    assert run.protocol["inserted"].sum() > n_target  # the feed was replenished
+    owed = 0.05 * u * geom.inlet_area * t / (math.pi / 6 * D**3)
+    assert 0 <= owed - run.protocol["inserted"].sum() < 1.0
+    assert run.protocol["inserted"].sum() - run.protocol["removed"].sum() == len(sim)
+    lo, hi = f.inlet_slab(sim)
+    assert hi[0] - lo[0] == pytest.approx(cd.protocols.FEED_SLAB_DIAMETERS * D)
     assert run.protocol["superficial_velocity"][-1] == pytest.approx(20e-3, rel=1e-3)
     assert run.run["protocols"][0]["kind"] == "filtration"
     assert "protocol: filtration" in run.info()
@@ -281,37 +279,48 @@ def test_the_feed_enters_with_the_flow() -> None:
     assert 0.5 * 4.5e-3 < float(np.mean(v)) < 2.5 * 4.5e-3
 
 
-def feed_lattice(geom: cd.geometry.Geometry, fill: float) -> NDArray[np.float64]:
+def feed_lattice(geom: cd.geometry.Geometry, start: float) -> NDArray[np.float64]:
     """Touching spheres on a cubic lattice of pitch D standing on the chip's floor, over
-    the first ``fill`` of the feed region's length: a deposit (attached) grown into it."""
+    the feed region's length from ``start`` (m along the flow) on: a deposit (attached)
+    grown into it."""
     lo, hi = (np.asarray(c) for c in geom.feed_region)
     axes = [np.arange(lo[k] + 0.5 * D, hi[k] - 0.5 * D + 1e-12, D) for k in range(3)]
-    axes[0] = axes[0][: max(1, round(fill * len(axes[0])))]
+    axes[0] = axes[0][axes[0] - 0.5 * D >= start]
     return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
 
 
-def test_a_deposit_in_the_feed_region_is_not_feed() -> None:
-    """The feed fraction is that of the suspension: particles of a deposit standing in the
-    feed region (attached through the floor) do not count, the feed is inserted beside
-    them."""
-    geom = small_array("straight")
-    sim = sim_in(geom)
-    sim.add_particles("ps", feed_lattice(geom, 0.5))
-    deposit = len(sim)
-    assert sim.contacts().attached.all()
-    lo, hi = (np.asarray(c) for c in geom.feed_region)
-    target = round(0.05 * float(np.prod(hi - lo)) / (math.pi / 6 * D**3))
-    assert 0 < target < deposit  # counting the deposit would insert nothing
-    sim.run(cd.Filtration(velocity=4.5e-3, feed_fraction=0.05, duration=sim.dt))
-    assert len(sim) - deposit == target
+def test_a_deposit_in_the_feed_region_does_not_change_the_feed() -> None:
+    """The feed is a flux (SPEC §10): a deposit standing in the feed region downstream of
+    the inlet slab (attached through the floor) changes nothing of what enters, the
+    particles φ u A t / V_p owed by the flow (the old top-up counted the region's
+    suspension and inserted by the deposit's gaps instead)."""
+    geom = cd.geometry.microchannel_array(
+        "straight", wall=PDMS, rows=2, passages=2, depth=20e-6, passage_width=15e-6,
+        pillar_width=15e-6, feed_length=60e-6, outlet_length=20e-6,
+    )  # fmt: skip
+    slab = cd.protocols.FEED_SLAB_DIAMETERS * D
+    assert geom.feed_region[1][0] > slab + D
+    u, t = 0.045, 2e-4
+    counts = []
+    for deposit in (False, True):
+        sim = sim_in(geom)
+        if deposit:
+            sim.add_particles("ps", feed_lattice(geom, slab))
+            assert len(sim) > 0 and sim.contacts().attached.all()
+        n0 = len(sim)
+        f = cd.Filtration(velocity=u, feed_fraction=0.05, duration=t, every=t / 4)
+        sim.run(f)
+        counts.append(len(sim) - n0)
+    owed = int(0.05 * u * geom.inlet_area * t / (math.pi / 6 * D**3))
+    assert counts == [owed, owed], (counts, owed)
 
 
-def test_a_feed_region_filled_by_the_deposit_warns_and_records_the_shortfall(
+def test_a_feed_that_does_not_fit_warns_and_records_the_shortfall(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """When the missing feed does not fit into the feed region (the engine's insertion
-    gives up: region too full), the filtration goes on without it, warns once and
-    records the shortfall at every interval."""
+    """When the feed owed no longer fits into the inlet slab (the engine's insertion
+    gives up: region too full, as when a deposit reaches the inlet), the filtration goes
+    on without it, warns once and records what did not enter at every interval."""
     geom = small_array("straight")
     sim = sim_in(geom)
     lo, hi = geom.feed_region
@@ -325,16 +334,17 @@ def test_a_feed_region_filled_by_the_deposit_warns_and_records_the_shortfall(
 
     monkeypatch.setattr(sim, "insert_random", full)
     out = tmp_path / "full.h5"
-    every = 5 * sim.dt
-    with pytest.warns(RuntimeWarning, match="do not fit into the feed region") as caught:
+    u, every = 0.045, 1e-4
+    with pytest.warns(RuntimeWarning, match="do not fit into the inlet slab") as caught:
         sim.run(
-            cd.Filtration(velocity=4.5e-3, feed_fraction=0.05, duration=3 * every, every=every),
+            cd.Filtration(velocity=u, feed_fraction=0.05, duration=3 * every, every=every),
             output=cd.Output(out, every=every),
         )
-    assert len([w for w in caught if "feed region" in str(w.message)]) == 1
-    target = round(0.05 * float(np.prod(np.subtract(hi, lo))) / (math.pi / 6 * D**3))
+    assert len([w for w in caught if "inlet slab" in str(w.message)]) == 1
+    owed = 0.05 * u * geom.inlet_area * 3 * every / (math.pi / 6 * D**3)
     shortfall = cd.open(out).protocol["feed_shortfall"]
-    assert len(shortfall) == 3 and (shortfall == target).all()
+    assert len(shortfall) == 3 and (shortfall > 0).all()
+    assert abs(shortfall.sum() - owed) < 1.0, (shortfall, owed)
 
 
 @pytest.mark.parametrize("topology", cd.geometry.TOPOLOGIES)

@@ -17,6 +17,7 @@ from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ._validate import finite
 from .preflight import species_radius
@@ -53,6 +54,22 @@ def value_at(points: Schedule, t: float) -> float:
     ts = [p[0] for p in points]
     vs = [p[1] for p in points]
     return float(np.interp(t, ts, vs))
+
+
+def integral(points: Schedule, t_a: float, t_b: float) -> float:
+    """∫ value dt over [t_a, t_b] of the piecewise-linear schedule (held constant outside
+    its times), exact."""
+    if t_b <= t_a:
+        return 0.0
+    ts = [p[0] for p in points]
+    knots = sorted({t_a, t_b, *(t for t in ts if t_a < t < t_b)})
+    vals = [value_at(points, t) for t in knots]
+    return float(
+        sum(
+            0.5 * (v0 + v1) * (t1 - t0)
+            for t0, t1, v0, v1 in zip(knots, knots[1:], vals, vals[1:], strict=False)
+        )
+    )
 
 
 def _shift(points: Schedule, t0: float, scale: float = 1.0) -> list[tuple[float, float]]:
@@ -183,14 +200,34 @@ class _Window:
         }
 
 
+#: Thickness of the inlet slab the feed enters through, in particle diameters.
+FEED_SLAB_DIAMETERS = 3.0
+
+
 class Filtration(Protocol):
     """Filtration for ``duration`` (s) at a mean inlet ``velocity`` (m/s) or a
-    transmembrane ``pressure`` (Pa), each a constant or a schedule, with the feed kept at
-    ``feed_fraction`` (volume fraction of ``species``) in the geometry's feed region by
-    random insertion, and particles deleted in its outlet region, every ``every`` s
-    (default: the time the flow needs to cross half the feed region, at most
-    :data:`RECORD_EVERY`). ``prefill=True`` starts with the geometry's prefill region
-    (upstream of the pores, or above the membrane) full of feed."""
+    transmembrane ``pressure`` (Pa), each a constant or a schedule, fed with a suspension
+    of ``feed_fraction`` (volume fraction of ``species``), with particles deleted in the
+    geometry's outlet region, every ``every`` s (default: the time the flow needs to cross
+    half the feed region, at most :data:`RECORD_EVERY`). ``prefill=True`` starts with the
+    geometry's prefill region (upstream of the pores, or above the membrane) full of feed
+    at rest in the flow.
+
+    The feed is a flux (SPEC §10): over each interval, φ Q dt of particle volume enters,
+    Q = u A the flow rate through the inlet face (A its area; u the mean inlet velocity
+    of the schedule, integrated exactly, or under a pressure the mean superficial
+    velocity of the interval's fluid steps). The suspension moves at u (the coupled
+    fluid conserves the volume of fluid and particles together), so downstream of the
+    inlet it holds the feed fraction φ. The particles are placed in the inlet slab (the
+    :data:`FEED_SLAB_DIAMETERS` diameters of the feed region next to the inlet face) at
+    random non-overlapping positions weighted by the local flux u·n, moving with the
+    fluid there, so that downstream of the slab the suspension has the feed fraction
+    everywhere, also where no-slip walls slow the flow. The fractional particle owed is
+    carried to the next interval. Nothing already in the channel is counted: a deposit
+    does not change the feed. When the feed no longer fits into the slab (a deposit
+    reaching the inlet), a :class:`RuntimeWarning` says so once and the records carry the
+    particles that did not enter (``feed_shortfall``) and the attached particles in the
+    slab (``deposit_at_inlet``)."""
 
     def __init__(
         self,
@@ -222,6 +259,10 @@ class Filtration(Protocol):
         self._every = None if every is None else finite("every", every, "s")
         # set when the feed first does not fit (the warning is given once)
         self._warned_full = False
+        # particles owed to the feed (fraction carried over) and the stage time (s) the
+        # feed has been delivered up to
+        self._owed = 0.0
+        self._fed_until = 0.0
         if self._every is not None and self._every <= 0:
             raise ValueError(f"every = {every} s is out of range: valid is > 0 s")
         self.t0 = 0.0
@@ -270,52 +311,72 @@ class Filtration(Protocol):
         else:
             self.every = self._every
         self._species = species
-        if self.prefill and geom.prefill_region is not None:
-            self._refill(sim, geom.prefill_region)
-        self._refill(sim)
+        self._owed, self._fed_until = 0.0, 0.0
+        if self.prefill and geom.prefill_region is not None and self.feed_fraction > 0:
+            lo, hi = geom.prefill_region
+            sim.insert_random(
+                species, lo, hi, volume_fraction=self.feed_fraction, max_attempts=10**7
+            )
 
-    def _refill(self, sim: Simulation, region: Any = None) -> tuple[int, int]:
-        """Inserts particles in the feed region (or ``region``) up to the feed fraction
-        of its suspension; returns how many, and how many did not fit.
-
-        The feed is the suspended particles: a deposit that has grown into the region
-        (attached particles, :attr:`colloidem.analysis.ContactGraph.attached`) is not
-        counted, so the feed keeps coming as a cake grows up to the inlet. When the
-        missing feed no longer fits next to it, nothing is inserted, a
-        :class:`RuntimeWarning` says so once, and the interval's record has the shortfall
-        (``feed_shortfall``)."""
+    def inlet_slab(self, sim: Simulation) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The box (lo, hi) m the feed enters through: the feed region's
+        :data:`FEED_SLAB_DIAMETERS` particle diameters next to the inlet face (all of it
+        when it is thinner)."""
         geom = sim.geometry
         assert geom is not None
-        if self.feed_fraction <= 0:
+        lo, hi = (np.array(c, dtype=float) for c in geom.feed_region)
+        k = geom.flow_axis
+        a = species_radius(sim.config["species"][sim._species_index(self._species)])
+        h = min(FEED_SLAB_DIAMETERS * 2.0 * a, hi[k] - lo[k])
+        if geom.flow_sign > 0:
+            hi[k] = lo[k] + h
+        else:
+            lo[k] = hi[k] - h
+        return lo, hi
+
+    def _feed(self, sim: Simulation, t: float, mean_u: float) -> tuple[int, int]:
+        """Delivers the feed of the stage times (``_fed_until``, ``t``] s: φ Q dt of
+        particle volume into the inlet slab (``mean_u`` m/s: the interval's mean
+        superficial velocity under a pressure); returns how many particles entered, and
+        how many did not fit."""
+        geom = sim.geometry
+        assert geom is not None
+        t_a, self._fed_until = self._fed_until, t
+        if self.feed_fraction <= 0 or t <= t_a:
             return 0, 0
-        lo, hi = (np.asarray(c, dtype=float) for c in (region or geom.feed_region))
-        k = sim._species_index(self._species)
-        a = species_radius(sim.config["species"][k])
-        volume = float(np.prod(hi - lo))
-        target = round(self.feed_fraction * volume / (4.0 / 3.0 * math.pi * a**3))
-        x = sim.positions
-        inside = np.all((x >= lo) & (x <= hi), axis=1) if len(x) else np.zeros(0, dtype=bool)
-        if inside.any():
-            inside &= ~sim.contacts().attached
-        missing = int(target - inside.sum())
-        if missing <= 0:
+        if self.velocity is not None:
+            travel = integral(self.velocity, t_a, t)
+        else:
+            travel = (mean_u if math.isfinite(mean_u) else 0.0) * (t - t_a)
+        a = species_radius(sim.config["species"][sim._species_index(self._species)])
+        volume = self.feed_fraction * max(travel, 0.0) * geom.inlet_area
+        self._owed += volume / (4.0 / 3.0 * math.pi * a**3)
+        count = int(self._owed)
+        if count <= 0:
             return 0, 0
+        self._owed -= count
+        lo, hi = self.inlet_slab(sim)
+        along = [0.0, 0.0, 0.0]
+        along[geom.flow_axis] = float(geom.flow_sign)
         try:
-            ids = sim.insert_random(self._species, lo, hi, count=missing, max_attempts=200_000)
+            ids = sim.insert_random(
+                self._species, lo, hi, count=count, max_attempts=200_000, along=along
+            )
         except ValueError as e:
             if "region too full" not in str(e):
                 raise
             if not self._warned_full:
                 self._warned_full = True
                 warnings.warn(
-                    f"Filtration: {missing} feed particles do not fit into the feed region "
+                    f"Filtration: {count} feed particles do not fit into the inlet slab "
                     f"{lo.tolist()}–{hi.tolist()} m at t = {sim.time:.6g} s: the deposit "
-                    "fills it, and the feed stays below feed_fraction while it does "
-                    "(the record's feed_shortfall; a longer feed channel keeps it)",
+                    "has reached the inlet, and the feed falls short while it fills the "
+                    "slab (the records' feed_shortfall and deposit_at_inlet; a longer "
+                    "feed channel avoids it)",
                     RuntimeWarning,
                     stacklevel=2,
                 )
-            return 0, missing
+            return 0, count
         return len(ids), 0
 
     def on_interval(self, sim: Simulation, session: _Session) -> None:
@@ -324,16 +385,24 @@ class Filtration(Protocol):
         removed = 0
         if geom.outlet_region is not None:
             removed = sim.delete_in(*geom.outlet_region)
-        inserted, shortfall = self._refill(sim)
         t = sim.time - self.t0
+        window = self._window.row(sim)
+        inserted, shortfall = self._feed(sim, t, window["superficial_velocity"][0])
+        attached = (
+            np.asarray(sim.contacts().attached, dtype=bool) if len(sim) else np.zeros(0, bool)
+        )
+        lo, hi = self.inlet_slab(sim)
+        x = sim.positions
+        in_slab = np.all((x >= lo) & (x <= hi), axis=1) if len(x) else np.zeros(0, bool)
         row: dict[str, tuple[float, str]] = {
             "time": (sim.time, "s"),
             "inserted": (inserted, "1"),
             "feed_shortfall": (shortfall, "1"),
+            "deposit_at_inlet": (int(np.count_nonzero(attached & in_slab)), "1"),
             "removed": (removed, "1"),
             "n_particles": (len(sim), "1"),
-            "n_attached": (_attached_count(sim), "1"),
-            **self._window.row(sim),
+            "n_attached": (int(np.count_nonzero(attached)), "1"),
+            **window,
         }
         if self.velocity is not None:
             row["velocity_setpoint"] = (value_at(self.velocity, t), "m/s")
@@ -348,12 +417,18 @@ class Filtration(Protocol):
             "every": self.every,
             "species": getattr(self, "_species", None),
             "window": None if sim is None else self._window.last,
+            "feed_owed": self._owed,
+            "fed_until": self._fed_until,
+            "warned_full": self._warned_full,
         }
 
     def restore(self, state: dict[str, Any]) -> None:
         self.t0, self.every = float(state["t0"]), float(state["every"])
         self._species = state["species"]
         self._window = _Window.resumed(state["window"])
+        self._owed = float(state.get("feed_owed", 0.0))
+        self._fed_until = float(state.get("fed_until", 0.0))
+        self._warned_full = bool(state.get("warned_full", False))
 
     def describe(self) -> dict[str, Any]:
         return {

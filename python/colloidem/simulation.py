@@ -445,11 +445,19 @@ class Simulation:
         volume_fraction: float | None = None,
         count: int | None = None,
         max_attempts: int = 100_000,
+        along: Sequence[float] | None = None,
     ) -> NDArray[np.uint64]:
         """Inserts particles at random non-overlapping positions in the box [lo, hi] (m),
-        ``count`` of them or enough to reach ``volume_fraction`` in it (seeded RNG)."""
+        ``count`` of them or enough to reach ``volume_fraction`` in it (seeded RNG),
+        moving with the fluid where they are. With ``along`` (the flow direction, a
+        vector) the positions are weighted by the local flux u·n through planes normal to
+        it, as a suspension entering with the flow (needs a fluid or a flow)."""
         if (volume_fraction is None) == (count is None):
             raise ValueError("give exactly one of volume_fraction or count")
+        if along is not None:
+            along = [finite(f"along[{k}]", c, "1") for k, c in enumerate(along)]
+            if len(along) != 3:
+                raise ValueError(f"along: give 3 components, got {len(along)}")
         return np.asarray(
             self._sim.insert_random(
                 self._species_index(species),
@@ -460,6 +468,7 @@ class Simulation:
                 else finite("volume_fraction", volume_fraction, "1"),
                 -1 if count is None else int(count),
                 int(max_attempts),
+                None if along is None else [float(c) for c in along],
             ),
             dtype=np.uint64,
         )

@@ -690,6 +690,26 @@ impl Simulation {
         target: InsertionTarget,
         max_attempts: u64,
     ) -> Result<Vec<u64>> {
+        self.insert_into_flow(species, lo, hi, target, max_attempts, None)
+    }
+
+    /// As [`Simulation::insert_random`], with the positions distributed as the flux of a
+    /// uniform suspension through planes normal to `along` (the flow direction), when
+    /// given: a candidate x is kept with probability max(0, u(x)·n) / w_max, u the fluid
+    /// velocity there and w_max its largest value in the box (from 256 draws, raised when
+    /// a candidate exceeds it). A suspension of volume fraction φ entering with a
+    /// non-uniform flow carries φ u(x)·n per unit area (SPEC §10, the feed as a flux);
+    /// placed uniformly instead, the particles crowd where the flow is slow (near no-slip
+    /// walls) once they move off. Needs a flow into the box along `along`.
+    pub fn insert_into_flow(
+        &mut self,
+        species: usize,
+        lo: Vec3,
+        hi: Vec3,
+        target: InsertionTarget,
+        max_attempts: u64,
+        along: Option<Vec3>,
+    ) -> Result<Vec<u64>> {
         let s = self.species(species)?;
         let a = s.radius();
         let region = Domain::new(lo, hi, [false; 3])?;
@@ -725,6 +745,8 @@ impl Simulation {
         let mut new = Vec::with_capacity(count);
         let mut attempts = 0;
         let mut scratch: Vec<WallContact> = Vec::new();
+        let flux = self.flux_weight(lo, hi, along, count)?;
+        let mut w_max = flux.as_ref().map_or(0.0, |f| f.1);
         while new.len() < count {
             attempts += 1;
             if attempts > max_attempts {
@@ -745,6 +767,16 @@ impl Simulation {
             if !domain.contains(&x) || !grid.free(&x, a) {
                 continue;
             }
+            if let Some((n, _)) = flux {
+                let w = self
+                    .fluid
+                    .as_ref()
+                    .map_or(0.0, |f| f.velocity_at(&x).dot(&n));
+                w_max = w_max.max(w);
+                if w <= 0.0 || w < w_max * self.rng.random::<f64>() {
+                    continue;
+                }
+            }
             let clear_of_walls = self.walls.iter().all(|w| {
                 w.contacts(&x, a, &mut scratch);
                 scratch.iter().all(|c| c.distance >= a)
@@ -759,6 +791,50 @@ impl Simulation {
             None => vec![Vec3::zeros(); new.len()],
         };
         self.add_particles(species, &new, Some(&v))
+    }
+
+    /// The flow direction of a flux-weighted insertion and the largest flux u·n over 256
+    /// draws in the box [lo, hi] (None: positions uniform).
+    fn flux_weight(
+        &mut self,
+        lo: Vec3,
+        hi: Vec3,
+        along: Option<Vec3>,
+        count: usize,
+    ) -> Result<Option<(Vec3, f64)>> {
+        let Some(n) = along else { return Ok(None) };
+        let norm = n.norm();
+        if !(norm.is_finite() && norm > 0.0) {
+            return Err(Error::Invalid {
+                parameter: "along".into(),
+                reason: format!("the flow direction {n:?} must be a finite non-zero vector"),
+            });
+        }
+        let n = n / norm;
+        if count == 0 {
+            return Ok(Some((n, 0.0)));
+        }
+        let Some(f) = self.fluid.as_ref() else {
+            return Err(Error::Invalid {
+                parameter: "along".into(),
+                reason: "a flux-weighted insertion needs a fluid or a prescribed flow".into(),
+            });
+        };
+        let mut w_max: f64 = 0.0;
+        for _ in 0..256 {
+            let x: Vec3 = Vec3::from_fn(|k, _| lo[k] + (hi[k] - lo[k]) * self.rng.random::<f64>());
+            w_max = w_max.max(f.velocity_at(&x).dot(&n));
+        }
+        if w_max <= 0.0 {
+            return Err(Error::Invalid {
+                parameter: "along".into(),
+                reason: format!(
+                    "no flow enters the insertion box along {:?} (largest u·n {w_max:e} m/s)",
+                    n.as_slice()
+                ),
+            });
+        }
+        Ok(Some((n, w_max)))
     }
 
     /// Deletes the particles whose centre lies in the box [lo, hi] (an outlet region);

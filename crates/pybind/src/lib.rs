@@ -274,6 +274,8 @@ impl PySimulation {
             .map_err(py_err)
     }
 
+    #[pyo3(signature = (species, lo, hi, volume_fraction, count, max_attempts, along=None))]
+    #[allow(clippy::too_many_arguments)]
     fn insert_random(
         &mut self,
         species: usize,
@@ -282,6 +284,7 @@ impl PySimulation {
         volume_fraction: f64,
         count: i64,
         max_attempts: u64,
+        along: Option<[f64; 3]>,
     ) -> PyResult<Vec<u64>> {
         let target = if count >= 0 {
             InsertionTarget::Count(count as usize)
@@ -289,12 +292,13 @@ impl PySimulation {
             InsertionTarget::VolumeFraction(volume_fraction)
         };
         self.sim
-            .insert_random(
+            .insert_into_flow(
                 species,
                 Vec3::from(lo),
                 Vec3::from(hi),
                 target,
                 max_attempts,
+                along.map(Vec3::from),
             )
             .map_err(py_err)
     }
