@@ -1,18 +1,22 @@
 """Study 1 (SPEC §9.1): clogging of microchannel membrane mimics by 5 µm polystyrene in
-100 mM KCl at 4.5 mm/s and 5 vol % feed — straight, connected and staggered pillars.
+100 mM KCl at 4.5 mm/s and a 5 vol % feed entering with the flow — straight, connected
+and staggered pillars. Inputs from ``conditions.toml`` (Table 4.1: e = 0.95, μ = μ_r = 0.5,
+the study's reduced 3.6e6 Pa).
 
-The chip starts with its feed channel full of the 5 vol % suspension. Variants (full
-size; ``--quick`` runs the base variant on a small chip for 5 ms):
-``base`` DLVO with a 0.4 nm closest approach; ``dmin_0.16nm``; ``lubrication`` (minimum
-gap 10 nm); ``lubrication_x0.1`` (interactions scaled by 0.1); ``xdlvo_lubrication``
-(xDLVO with PS γ⁻ = 25 mJ/m², the value that removes the pp barrier at the 200 mM
-critical coagulation concentration, and lubrication).
+The chip starts with its feed channel full of the 5 vol % suspension. Full size: the
+base variant on the three chips to 0.9 s (about 30,000 particles entering each; the
+statistics also at 0.6 s), the other variants on the staggered chip to 0.2 s;
+``--quick`` runs the base variant on small chips for 5 ms. Variants: ``base`` DLVO with a
+0.4 nm closest approach; ``dmin_0.16nm``; ``lubrication`` (minimum gap 10 nm);
+``lubrication_x0.1`` (interactions scaled by 0.1); ``xdlvo_lubrication`` (xDLVO with PS
+γ⁻ = 25 mJ/m², the value that removes the pp barrier at the 200 mM critical coagulation
+concentration, and lubrication).
 
-Writes per variant and topology an HDF5 run, a deposit picture over time, pressure drop
-against time, the coordination distribution and the event counts, and ``summary.json``
-with, per topology (base variant at the top level, every variant under ``variants``):
-``blocked_passages``, ``open_passages``, ``pressure_drop_final`` (Pa),
-``clog_solid_fraction``, ``coordination_histogram`` and ``events``.
+Writes per variant and topology an HDF5 run, a deposit picture, the coordination
+distribution and the event counts, and ``summary.json`` with, per topology (base variant
+at the top level, every variant under ``variants``): ``blocked_passages``,
+``open_passages``, ``pressure_drop_final`` (Pa), ``clog_solid_fraction``,
+``coordination_histogram``, ``events``, and ``at`` (the same at each statistics time).
 """
 
 from __future__ import annotations
@@ -25,6 +29,7 @@ import numpy as np
 import colloidem as cd
 from colloidem.studies import (
     blocked_throats,
+    conditions,
     coupling,
     output,
     polystyrene,
@@ -34,22 +39,41 @@ from colloidem.studies import (
 )
 from colloidem.sweep import Parameter
 
+#: The study's inputs (SPEC §10, Table 4.1) and this case's departures from them.
+CONDITIONS = conditions(Path(__file__).with_name("conditions.toml"), "clogging_topologies")
+C = CONDITIONS
+
 PARAMETERS = {
-    "velocity": Parameter(4.5e-3, "m/s", doc="mean inlet velocity"),
-    "feed_fraction": Parameter(0.05, "1", doc="feed volume fraction"),
-    "salt_mM": Parameter(100.0, "mM", doc="KCl concentration"),
+    "velocity": Parameter(C["velocity"], "m/s", doc="mean inlet velocity"),
+    "feed_fraction": Parameter(C["feed_fraction"], "1", doc="feed volume fraction"),
+    "salt_mM": Parameter(C["salt_mM"], "mM", doc="KCl concentration"),
     "celsius": Parameter(20.0, "degC", doc="temperature"),
-    "duration": Parameter(30e-3, "s", doc="filtration time (quick: at most 5 ms)"),
+    "duration": Parameter(C["duration"], "s", doc="base filtration time (quick: at most 5 ms)"),
+    "variant_duration": Parameter(
+        C["variant_duration"], "s", doc="the variants' filtration time (staggered chip)"
+    ),
 }
 
-DIAMETER = 5e-6
+DIAMETER = C["particle_diameter"]
+FEED_LENGTH = next(d["value"] for d in C["departures"] if d["input"] == "feed_length")
 QUICK_DURATION = 5e-3
 VARIANTS: dict[str, dict[str, Any]] = {
-    "base": {"closest_approach": 0.4e-9},
+    "base": {"closest_approach": C["closest_approach"]},
     "dmin_0.16nm": {"closest_approach": 0.16e-9},
-    "lubrication": {"closest_approach": 0.4e-9, "lubrication": 10e-9},
-    "lubrication_x0.1": {"closest_approach": 0.4e-9, "lubrication": 10e-9, "scale": 0.1},
-    "xdlvo_lubrication": {"closest_approach": 0.4e-9, "lubrication": 10e-9, "xdlvo": True},
+    "lubrication": {
+        "closest_approach": C["closest_approach"],
+        "lubrication": C["variant_lubrication_min_gap"],
+    },
+    "lubrication_x0.1": {
+        "closest_approach": C["closest_approach"],
+        "lubrication": C["variant_lubrication_min_gap"],
+        "scale": 0.1,
+    },
+    "xdlvo_lubrication": {
+        "closest_approach": C["closest_approach"],
+        "lubrication": C["variant_lubrication_min_gap"],
+        "xdlvo": True,
+    },
 }
 
 
@@ -57,8 +81,8 @@ def _interactions(v: dict[str, Any]) -> cd.DLVO | cd.XDLVO:
     scale = v.get("scale", 1.0)
     common = {
         "closest_approach": v["closest_approach"],
-        "hamaker_pp": 1.4e-20,
-        "hamaker_pw": 1.4e-20,
+        "hamaker_pp": C["hamaker_pp"],
+        "hamaker_pw": C["hamaker_pw"],
         "scale_pp": scale,
         "scale_pw": scale,
     }
@@ -71,12 +95,23 @@ def run_one(
     water = cd.Water(celsius=p["celsius"], millimolar=p["salt_mM"])
     # xDLVO variant: PS γ⁻ = 25 mJ/m², γ^LW and γ⁺ as in study 2 (the APS values, SPEC §4)
     surface = {"gamma_minus": 25e-3} if variant.get("xdlvo") else {}
-    ps = polystyrene("aps", zeta=-37e-3, **surface)
-    pdms = cd.materials.get("pdms").with_(zeta=-23e-3, young=8.7e6)
+    ps = polystyrene(
+        "aps",
+        zeta=C["particle_zeta"],
+        young=C["particle_young"],
+        poisson=C["poisson"],
+        restitution=C["restitution"],
+        friction=C["friction"],
+        rolling_friction=C["rolling_friction"],
+        **surface,
+    )
+    pdms = cd.materials.get("pdms").with_(
+        zeta=C["wall_zeta"], young=C["wall_young"], poisson=C["poisson"]
+    )
     size = (
         {"rows": 2, "passages": 2, "depth": 20e-6, "feed_length": 25e-6, "outlet_length": 20e-6}
         if quick
-        else {"rows": 6, "passages": 4, "depth": 50e-6, "feed_length": 80e-6}
+        else {"rows": 6, "passages": 4, "depth": 50e-6, "feed_length": FEED_LENGTH}
     )
     geom = cd.geometry.microchannel_array(topology, wall=pdms, **size)
     lub = variant.get("lubrication")
@@ -96,9 +131,11 @@ def run_one(
         )
 
     sim = build(stable_dt(build, speed=10 * p["velocity"]))
-    duration = min(p["duration"], QUICK_DURATION) if quick else p["duration"]
+    length = p["duration"] if variant is VARIANTS["base"] else p["variant_duration"]
+    duration = min(length, QUICK_DURATION) if quick else length
     h5 = out / f"{topology}.h5"
-    frames = 6 if quick else 30
+    # a frame every 30 ms at full size (the statistics times are frames), 6 quick
+    frames = 6 if quick else max(1, round(duration / 30e-3))
     sim.run(
         cd.Filtration(
             velocity=p["velocity"],
@@ -108,37 +145,54 @@ def run_one(
         ),
         output=output(h5, every=duration / frames),
     )
-    g = sim.contacts()
-    x, a = sim.positions, sim.radii
+    run = cd.open(h5)
+    result = _statistics(geom, sim.positions, sim.radii, sim.contacts())
+    result["at"] = {}
+    for t in C["statistics_at"]:
+        times = [run.frame(k)["time"] for k in range(len(run.frame_names))]
+        k = int(np.argmin(np.abs(np.asarray(times) - t)))
+        if abs(times[k] - t) < 0.5 * duration / frames and t < duration:
+            fr = run.frame(k)
+            g = cd.analysis.contacts(
+                fr["position"], fr["radius"], domain=geom.domain, walls=geom.walls
+            )
+            result["at"][f"{t:g}"] = _statistics(geom, fr["position"], fr["radius"], g)
+    dp = run.protocol.get("pressure_drop", np.array([np.nan]))
+    cd.plots.snapshot(
+        geom,
+        sim.positions,
+        sim.radii,
+        graph=sim.contacts(),
+        path=str(out / f"{topology}_deposit.png"),
+        title=f"{topology}, t = {sim.time * 1e3:.3g} ms (red: attached)",
+    )
+    return result | {
+        "pressure_drop_final": float(dp[-1]),
+        "pressure_drop_initial": float(dp[0]),
+        "n_particles": len(sim),
+        "events": cd.analysis.event_counts(sim.events()),
+        # where this process's steps went (from the start, or from the resumed checkpoint)
+        "timings": sim.timings,
+        "duration": duration,
+        "file": str(h5),
+    }
+
+
+def _statistics(geom: cd.geometry.Geometry, x: Any, a: Any, g: Any) -> dict[str, Any]:
+    """Blocked and open throats, the clog's solid fraction in the blocked ones, the
+    coordination histogram and the attached count of one state."""
     blocked = blocked_throats(geom, x, a)
     inside = [(lo, hi) for (lo, hi), b in zip(throats(geom), blocked, strict=True) if b]
     solid = sum(
         cd.analysis.solid_fraction(x, a, lo, hi) * np.prod(np.subtract(hi, lo)) for lo, hi in inside
     )
     volume = sum(float(np.prod(np.subtract(hi, lo))) for lo, hi in inside)
-    run = cd.open(h5)
-    dp = run.protocol.get("pressure_drop", np.array([np.nan]))
-    cd.plots.snapshot(
-        geom,
-        x,
-        a,
-        graph=g,
-        path=str(out / f"{topology}_deposit.png"),
-        title=f"{topology}, t = {sim.time * 1e3:.3g} ms (red: attached)",
-    )
     return {
         "blocked_passages": int(blocked.sum()),
         "open_passages": int((~blocked).sum()),
-        "pressure_drop_final": float(dp[-1]),
-        "pressure_drop_initial": float(dp[0]),
         "clog_solid_fraction": float(solid / volume) if volume > 0 else 0.0,
         "coordination_histogram": [float(v) for v in g.coordination_histogram()],
-        "n_particles": len(sim),
         "n_attached": int(np.count_nonzero(g.attached)),
-        "events": cd.analysis.event_counts(sim.events()),
-        # where this process's steps went (from the start, or from the resumed checkpoint)
-        "timings": sim.timings,
-        "file": str(h5),
     }
 
 
@@ -149,7 +203,8 @@ def run(out: Path, quick: bool = False, **params: float) -> dict[str, Any]:
     for name in variants:
         folder = out / name
         folder.mkdir(parents=True, exist_ok=True)
-        per = {t: run_one(folder, t, VARIANTS[name], quick, p) for t in cd.geometry.TOPOLOGIES}
+        chips = cd.geometry.TOPOLOGIES if name == "base" else ("staggered",)
+        per = {t: run_one(folder, t, VARIANTS[name], quick, p) for t in chips}
         result["variants"][name] = per
         cd.plots.coordination(
             {t: r["coordination_histogram"] for t, r in per.items()},

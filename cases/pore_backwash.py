@@ -1,16 +1,18 @@
-"""Study 2 (SPEC §9.2): backwash of a clogged single pore. 4.2 µm polystyrene on PDMS in
-100 mM, xDLVO (A_pp = 1.4e-20 J, A_pw = 0.6e-20 J, ζ = −37 / −23 mV) and lubrication
-(minimum gap 10 nm); filtration at 4.5 mm/s and 5 vol % to a clog, saved at three times
-(the three clog states); from each, a backwash keeping only the attached particles along
-the study's stepped velocity schedule (SPEC §7), for the reference interactions and with
-pp or pw scaled by 0.5 and 0.1.
+"""Study 2 (SPEC §9.2): backwash of a clogged single pore. 4.2 µm polystyrene
+(Y = 3.6e9 Pa) on PDMS in 100 mM, xDLVO (A_pp = 1.4e-20 J, A_pw = 0.6e-20 J, ζ = −37 /
+−23 mV) and lubrication (minimum gap 1 nm), inputs from ``conditions.toml`` (Table 5.1);
+filtration at 4.5 mm/s with a 5 vol % feed entering with the flow, the clog saved at 20,
+25 and 30 ms (the three clog states); from each, a backwash keeping only the attached
+particles along the study's stepped velocity schedule (SPEC §7), for the reference
+interactions and with pp or pw scaled by 0.5 and 0.1.
 
 Writes the filtration and backwash runs (HDF5), the backwash efficiency against velocity
 for every variant (mean and spread over the clog states), snapshots of the clog during
 the backwash, and ``summary.json``: per variant and clog state ``velocity`` (m/s per
 step), ``efficiency``, ``attached_initial`` and ``attached_final`` (a backwash that blows up
 is recorded as ``{"failed": diagnostic}``, the means are over the states that did not).
-``--quick``: a 60 µm pore, one clog state after 4 ms, the schedule compressed 20×.
+``--quick``: a 60 µm pore, one clog state after 4 ms, the schedule compressed 20×, at the
+reduced modulus 3.6e6 Pa (the quick departures of ``conditions.toml``).
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ import numpy as np
 import colloidem as cd
 from colloidem.studies import (
     attempt,
+    conditions,
     coupling,
     output,
     polystyrene,
@@ -32,14 +35,19 @@ from colloidem.studies import (
 )
 from colloidem.sweep import Parameter
 
+#: The study's inputs (SPEC §10, Table 5.1) and this case's departures from them.
+C = CONDITIONS = conditions(Path(__file__).with_name("conditions.toml"), "pore_backwash")
+
 PARAMETERS = {
-    "velocity": Parameter(4.5e-3, "m/s", doc="filtration mean inlet velocity"),
-    "feed_fraction": Parameter(0.05, "1", doc="feed volume fraction"),
-    "salt_mM": Parameter(100.0, "mM", doc="salt concentration"),
-    "filtration_time": Parameter(30e-3, "s", doc="filtration time to the last clog state"),
+    "velocity": Parameter(C["velocity"], "m/s", doc="filtration mean inlet velocity"),
+    "feed_fraction": Parameter(C["feed_fraction"], "1", doc="feed volume fraction"),
+    "salt_mM": Parameter(C["salt_mM"], "mM", doc="salt concentration"),
+    "filtration_time": Parameter(C["duration"], "s", doc="filtration time to the last clog state"),
 }
 
-DIAMETER = 4.2e-6
+DIAMETER = C["particle_diameter"]
+#: The quick size's modulus (Pa): the study's reduced one, with a step 31× longer.
+QUICK_YOUNG = next(d["value"] for d in C["quick_departures"] if d["input"] == "particle_young")
 VARIANTS = {
     "reference": (1.0, 1.0),
     "pp_x0.5": (0.5, 1.0),
@@ -51,16 +59,18 @@ VARIANTS = {
 
 def _interactions(scale_pp: float, scale_pw: float) -> cd.XDLVO:
     return cd.XDLVO(
-        closest_approach=0.158e-9,
-        hamaker_pp=1.4e-20,
-        hamaker_pw=0.6e-20,
+        closest_approach=C["closest_approach"],
+        hamaker_pp=C["hamaker_pp"],
+        hamaker_pw=C["hamaker_pw"],
         scale_pp=scale_pp,
         scale_pw=scale_pw,
     )
 
 
 def _geometry(quick: bool) -> cd.geometry.Geometry:
-    pdms = cd.materials.get("pdms").with_(zeta=-23e-3, young=8.7e6)
+    pdms = cd.materials.get("pdms").with_(
+        zeta=C["wall_zeta"], young=C["wall_young"], poisson=C["poisson"]
+    )
     if quick:
         return cd.geometry.single_pore(
             20e-6, 60e-6, 20e-6, wall=pdms, pitch=40e-6, upstream=30e-6, downstream=15e-6
@@ -72,7 +82,15 @@ def filtration(out: Path, quick: bool, p: dict[str, float]) -> list[Path]:
     """Filters to a clog and saves the clog states; returns their files."""
     geom = _geometry(quick)
     water = cd.Water(celsius=20, millimolar=p["salt_mM"])
-    ps = polystyrene("aps", zeta=-37e-3)
+    ps = polystyrene(
+        "aps",
+        zeta=C["particle_zeta"],
+        young=QUICK_YOUNG if quick else C["particle_young"],
+        poisson=C["poisson"],
+        restitution=C["restitution"],
+        friction=C["friction"],
+        rolling_friction=C["rolling_friction"],
+    )
 
     def build(dt: float) -> cd.Simulation:
         return cd.Simulation(
@@ -80,7 +98,7 @@ def filtration(out: Path, quick: bool, p: dict[str, float]) -> list[Path]:
             medium=water,
             species=[cd.Species("ps", diameter=DIAMETER, material=ps)],
             interactions=_interactions(1.0, 1.0),
-            lubrication=cd.Lubrication(min_gap=10e-9),
+            lubrication=cd.Lubrication(min_gap=C["lubrication_min_gap"]),
             dt=dt,
             seed=2,
             fluid_cell=5e-6,
@@ -95,7 +113,8 @@ def filtration(out: Path, quick: bool, p: dict[str, float]) -> list[Path]:
         / (geom.open_area or geom.inlet_area)
     )
     sim = build(stable_dt(build, speed=pore_speed))
-    states = [4e-3] if quick else [p["filtration_time"] * k / 3 for k in (1, 2, 3)]
+    scale = p["filtration_time"] / C["duration"]
+    states = [4e-3] if quick else [scale * t for t in C["clog_states"]]
     files, t_prev = [], 0.0
     for k, t in enumerate(states):
         f = out / f"clog_state{k + 1}.h5"

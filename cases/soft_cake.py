@@ -1,18 +1,20 @@
 """Study 4 (SPEC §9.4): soft cakes. Microgels (multi-Hertz core–shell contact, SPEC §1.4;
 5 µm shell, 4.15 µm core, shell modulus 50 / 100 / 200 kPa, core 1000 kPa, hydrodynamic
-radius 0.975 a, minimum cell voidage 0.1) against 5 µm hard polystyrene spheres
-(Y = 3.6e8 Pa), filtered at constant TMP 10 / 100 / 300 mbar onto the porous membrane
-(R_M = 2.4e9 1/m over 15 µm) from a 30 vol % feed, then the two pressure-step protocols (dense cake
-300 → 10 → 300 mbar, loose cake 10 → 300 → 10 mbar, SPEC §7). Contact forces only (the
-study's soft-cake runs are hydrodynamics and contact mechanics).
+radius 0.975 a, minimum cell voidage 0.1) against 5 µm hard spheres (Y = 1e9 Pa), filtered
+at constant TMP 10 / 100 / 300 mbar onto the porous membrane (R_M = 2.4e9 1/m over 15 µm)
+from a 30 vol % feed entering with the flow until the cake is 40 µm high, then the two
+pressure-step protocols (dense cake 300 → 10 → 300 mbar, loose cake 10 → 300 → 10 mbar,
+SPEC §7) with insertion off, on the 100 kPa gel cake (the study's) and on the hard cake.
+Contact forces and lubrication (minimum gap 10 nm); inputs from ``conditions.toml``
+(Table 8.1).
 
 Writes every run (HDF5), contact-distance and coordination profiles against the distance
 to the membrane, flux and cake resistance over time, the TMP–flux curve, and
 ``summary.json``: per particle kind and TMP ``solid_fraction``, ``flux`` (m/s),
-``cake_resistance`` and ``membrane_resistance`` (1/m), ``coordination_mean``,
-``coordination_profile`` and ``contact_distance_profile`` ([[z, value], ...]); for the
-pressure-step runs the same ``before`` and ``after``. A run that blows up is recorded as
-``{"failed": diagnostic}`` and the others go on.
+``cake_resistance`` and ``membrane_resistance`` (1/m), ``cake_height`` (m),
+``coordination_mean``, ``coordination_profile`` and ``contact_distance_profile`` ([[z,
+value], ...]); for the pressure-step runs the same ``before`` and ``after``. A run that
+blows up is recorded as ``{"failed": diagnostic}`` and the others go on.
 ``--quick``: a 20 µm cell, 100 kPa gels and hard spheres at 10, 100 and 300 mbar, 3 ms
 filtrations, steps (hard cake only) compressed 50× in time and to a third in pressure.
 """
@@ -28,6 +30,7 @@ import colloidem as cd
 from colloidem.studies import (
     attempt,
     cake_resistance,
+    conditions,
     coupling,
     output,
     polystyrene,
@@ -37,25 +40,55 @@ from colloidem.studies import (
 )
 from colloidem.sweep import Parameter
 
+#: The study's inputs (SPEC §10, Table 8.1) and this case's departures from them.
+C = CONDITIONS = conditions(Path(__file__).with_name("conditions.toml"), "soft_cake")
+
 PARAMETERS = {
-    "feed_fraction": Parameter(0.30, "1", doc="feed volume fraction"),
-    "duration": Parameter(20e-3, "s", doc="filtration time per TMP (quick: at most 3 ms)"),
+    "feed_fraction": Parameter(C["feed_fraction"], "1", doc="feed volume fraction"),
+    "duration": Parameter(
+        C["duration"], "s", doc="longest filtration per TMP (quick: at most 3 ms)"
+    ),
+    "cake_height": Parameter(C["cake_height"], "m", doc="the filtration stops at this cake height"),
 }
 
-DIAMETER = 5e-6
+DIAMETER = C["particle_diameter"]
+#: Simulated time between the cake-height checks of a full-size filtration, s.
+HEIGHT_CHECK_EVERY = 2e-3
 R_M = 2.4e9
 MBAR = 100.0  # Pa
 QUICK_DURATION = 3e-3
 
 
 def _species(kind: str, shell_young: float) -> cd.Species:
+    mech = {
+        "poisson": C["poisson"],
+        "restitution": C["restitution"],
+        "friction": C["friction"],
+        "rolling_friction": C["rolling_friction"],
+    }
     if kind == "hard":
-        # Y = 3.6e8 Pa: a tenth of PS's, 3600× the gel shell's; at 300 mbar the cake's
-        # contact forces (≈ Δp d²) overlap it by < 2 % of a radius, while the study's
-        # reduced 3.6e6 Pa would squash it by a third
-        return cd.Species("hard", diameter=DIAMETER, material=polystyrene("aps", young=3.6e8))
-    gel = cd.Microgel(shell_diameter=DIAMETER, core_diameter=4.15e-6, shell_young=shell_young)
-    return cd.Species("gel", material=polystyrene("aps", young=1e6, poisson=0.3), microgel=gel)
+        hard = polystyrene("aps", young=C["particle_young"], **mech)
+        return cd.Species("hard", diameter=DIAMETER, material=hard)
+    gel = cd.Microgel(
+        shell_diameter=C["shell_diameter"],
+        core_diameter=C["core_diameter"],
+        shell_young=shell_young,
+        core_young=C["core_young"],
+    )
+    return cd.Species(
+        "gel", material=polystyrene("aps", young=C["core_young"], **mech), microgel=gel
+    )
+
+
+def _cake_height(sim: cd.Simulation, geom: cd.geometry.Geometry) -> float:
+    """Height (m) of the attached particles' top above the membrane."""
+    z_m = geom.parameters["membrane_surface"]
+    if len(sim) == 0:
+        return 0.0
+    g = sim.contacts()
+    if not np.any(g.attached):
+        return 0.0
+    return float(np.max(sim.positions[g.attached, 2] + sim.radii[g.attached])) - z_m
 
 
 def _cake_state(sim: cd.Simulation, geom: cd.geometry.Geometry, h5: Path) -> dict[str, Any]:
@@ -108,7 +141,7 @@ def run_one(
     steps: str | None = None,
 ) -> dict[str, Any]:
     water = cd.Water(celsius=20, millimolar=100)
-    wall = cd.materials.get("pa").with_(young=1e9, poisson=0.3)
+    wall = cd.materials.get("pa").with_(young=1e9, poisson=C["poisson"])
     w = 20e-6 if quick else 40e-6
     geom = cd.geometry.cake_cell(
         width=w,
@@ -127,6 +160,7 @@ def run_one(
             species=[_species(kind, shell_young)],
             dt=dt,
             seed=4,
+            lubrication=cd.Lubrication(min_gap=C["lubrication_min_gap"]),
             fluid_cell=DIAMETER,
             # gels: SPEC §5's 0.1 (permeable); hard spheres: 0.2, below the voidage of any
             # sphere packing (FCC 0.26) averaged over a cell (with cells of one diameter
@@ -162,11 +196,23 @@ def run_one(
     # a steps run's filtration has its own file: its step follows the schedule's highest
     # pressure, so it is not the plain filtration at its starting pressure
     first = out / (f"{name}.h5" if steps is None else f"{name}_{steps}_filtration.h5")
-    sim.run(filt, output=output(first, every=duration / 10))
+    if quick:
+        sim.run(filt, output=output(first, every=duration / 10))
+    else:
+        # in stretches, until the cake reaches its height (or the filtration its end)
+        t_stop = HEIGHT_CHECK_EVERY
+        sim.run(filt, output=output(first, every=duration / 30), stop_at=t_stop)
+        while _cake_height(sim, geom) < p["cake_height"] and sim.time < duration - 0.5 * sim.dt:
+            t_stop += HEIGHT_CHECK_EVERY
+            sim = cd.Simulation.resume(first, filt, stop_at=t_stop)
     result = _cake_state(sim, geom, first)
     result["file"] = str(first)
     if steps is not None:
-        ps = cd.PressureSteps([(t, scale * p) for t, p in schedule], time_scale=time_scale)
+        ps = cd.PressureSteps(
+            [(t, scale * p) for t, p in schedule],
+            time_scale=time_scale,
+            feed_fraction=C["steps_feed_fraction"],
+        )
         h5 = out / f"{name}_{steps}_steps.h5"
         sim.run(ps, output=output(h5, every=ps.duration / 20))
         result = {"before": result, "after": _cake_state(sim, geom, h5), "file": str(h5)}

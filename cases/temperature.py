@@ -1,14 +1,16 @@
 """Study 3 (SPEC §9.3): temperature. Anionic PS on PDMS at 50 mM and cationic PS on
 polyamide at 10 mM, at 20 and 80 °C, every property from the temperature models (water
 viscosity, permittivity, density and surface tensions, Lifshitz Hamaker constants, ζ(c,
-T)); 4.2 µm particles, 1 vol % feed at 5 mm/s through the single pore, xDLVO and
-lubrication (minimum gap 10 nm, as in study 2).
+T)); 4.2 µm particles (Y = 3.6e9 Pa), feed entering with the flow at 5 mm/s through the
+single pore at 5 vol % (Table 6.1) and, at full size, also at 1 vol % (the text), xDLVO
+and lubrication (minimum gap 1 nm, as in study 2); inputs from ``conditions.toml``.
 
 Writes the force profiles per family (pp and pw), the deposition over time, a deposit
 picture per run, and ``summary.json``: per system and temperature ``barrier_kT_pp``,
-``barrier_kT_pw``, ``deposited`` (attached particles at the end) and ``clogged``.
-``--quick``: a 60 µm pore for 12 ms at a feed of at least 5 vol % (5× the study's, so that
-about 100 particles pass the pore in a minute).
+``barrier_kT_pw``, ``deposited`` (attached particles at the end) and ``clogged`` at the
+5 % feed, and the same under ``feed 0.01`` for the 1 % feed.
+``--quick``: a 60 µm pore for 12 ms at the 5 % feed, at the reduced modulus 3.6e6 Pa (the
+quick departures of ``conditions.toml``).
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ import numpy as np
 import colloidem as cd
 from colloidem.studies import (
     blocked_throats,
+    conditions,
     coupling,
     output,
     polystyrene,
@@ -29,18 +32,20 @@ from colloidem.studies import (
 )
 from colloidem.sweep import Parameter
 
+#: The study's inputs (SPEC §10, Table 6.1) and this case's departures from them.
+C = CONDITIONS = conditions(Path(__file__).with_name("conditions.toml"), "temperature")
+
 PARAMETERS = {
-    "velocity": Parameter(5e-3, "m/s", doc="mean inlet velocity"),
-    "feed_fraction": Parameter(0.01, "1", doc="feed volume fraction"),
-    "duration": Parameter(30e-3, "s", doc="filtration time (quick: at most 12 ms)"),
+    "velocity": Parameter(C["velocity"], "m/s", doc="mean inlet velocity"),
+    "feed_fraction": Parameter(C["feed_fraction"], "1", doc="feed volume fraction"),
+    "duration": Parameter(C["duration"], "s", doc="filtration time (quick: at most 12 ms)"),
 }
 
-DIAMETER = 4.2e-6
+DIAMETER = C["particle_diameter"]
+QUICK_YOUNG = next(d["value"] for d in C["quick_departures"] if d["input"] == "particle_young")
 SYSTEMS = {"APS-PDMS 50 mM": ("aps", "pdms", 50.0), "CPS-PA 10 mM": ("cps", "pa", 10.0)}
 TEMPERATURES = (20.0, 80.0)
 QUICK_DURATION = 12e-3
-#: Feed of the quick size (the study's 1 % brings about 10 particles to the quick pore).
-QUICK_FEED_FRACTION = 0.05
 
 
 def _barrier(p: cd.Profile) -> float:
@@ -51,8 +56,15 @@ def run_one(
     out: Path, particle: str, wall: str, mm: float, celsius: float, quick: bool, p: dict[str, float]
 ) -> dict[str, Any]:
     water = cd.Water(celsius=celsius, millimolar=mm)
-    ps = polystyrene(particle)
-    wall_m = cd.materials.get(wall).with_(young=8.7e6, poisson=0.45)
+    ps = polystyrene(
+        particle,
+        young=QUICK_YOUNG if quick else C["particle_young"],
+        poisson=C["poisson"],
+        restitution=C["restitution"],
+        friction=C["friction"],
+        rolling_friction=C["rolling_friction"],
+    )
+    wall_m = cd.materials.get(wall).with_(young=C["wall_young"], poisson=C["poisson"])
     a = DIAMETER / 2
     pp = cd.profile(ps, ps, water, radius=a, geometry="sphere-sphere")
     pw = cd.profile(ps, wall_m, water, radius=a)
@@ -68,8 +80,8 @@ def run_one(
             geometry=geom,
             medium=water,
             species=[cd.Species("ps", diameter=DIAMETER, material=ps)],
-            interactions=cd.XDLVO(closest_approach=0.158e-9),
-            lubrication=cd.Lubrication(min_gap=10e-9),
+            interactions=cd.XDLVO(closest_approach=C["closest_approach"]),
+            lubrication=cd.Lubrication(min_gap=C["lubrication_min_gap"]),
             dt=dt,
             seed=3,
             fluid_cell=5e-6,
@@ -79,14 +91,12 @@ def run_one(
 
     sim = build(stable_dt(build, speed=10 * p["velocity"]))
     duration = min(p["duration"], QUICK_DURATION) if quick else p["duration"]
-    tag = f"{particle}_{wall}_{celsius:g}C"
+    tag = f"{particle}_{wall}_{celsius:g}C_feed{p['feed_fraction']:g}"
     h5 = out / f"{tag}.h5"
     sim.run(
         cd.Filtration(
             velocity=p["velocity"],
-            feed_fraction=max(p["feed_fraction"], QUICK_FEED_FRACTION)
-            if quick
-            else p["feed_fraction"],
+            feed_fraction=p["feed_fraction"],
             duration=duration,
             prefill=True,
         ),
@@ -127,6 +137,16 @@ def run(out: Path, quick: bool = False, **params: float) -> dict[str, Any]:
         result[name] = {}
         for celsius in TEMPERATURES:
             r = run_one(out, particle, wall, mm, celsius, quick, p)
+            if not quick:  # the text's 1 % feed beside the table's 5 %
+                for phi in C["feed_fractions"]:
+                    if phi != p["feed_fraction"]:
+                        other = run_one(
+                            out, particle, wall, mm, celsius, quick, p | {"feed_fraction": phi}
+                        )
+                        other.pop("profiles")
+                        result.setdefault(f"feed {phi:g}", {}).setdefault(name, {})[
+                            f"{celsius:g}"
+                        ] = other
             profiles = r.pop("profiles")
             for col, kind in enumerate(("pp", "pw")):
                 profiles[kind].plot(axes[row, col], what="force", label=f"{celsius:g} °C")

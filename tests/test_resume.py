@@ -286,3 +286,40 @@ def test_a_case_stopped_by_a_full_disk_resumes_to_the_same_run(tmp_path: Path) -
     assert cd.sweep.run_case(CASE, out, resume=True) == straight
     assert (out / "filtration.h5.damaged").exists()
     assert_same_rows(tmp_path / "straight" / "filtration.h5", out / "filtration.h5")
+
+
+def test_a_carried_run_continues_on_another_machine(tmp_path: Path) -> None:
+    """A run written with a carry folder keeps a compact copy of its checkpoint there while
+    under way (no frames; much smaller than the file); with the run's file gone (another
+    machine: only the repository survives) it continues from that copy to the same state,
+    protocol table and events as the run done in one go, and the copy is removed when the
+    run finishes. Checked to fail with the packed layout left at the file's frames (the
+    continued file then refuses: "frames recorded by its checkpoint are missing")."""
+    whole = pore_sim()
+    whole.run(filtration(), output=cd.Output(tmp_path / "whole.h5", every=3e-4))
+
+    out, carry = tmp_path / "out", tmp_path / "repo" / "in_progress"
+    path = out / "part.h5"
+    out.mkdir()
+    token = studies.CARRY.set((out, carry))
+    try:
+        pore_sim().run(filtration(), output=studies.output(path, 2e-4), stop_at=0.55e-3)
+        packed = carry / "part.h5.xz"
+        assert packed.exists() and packed.stat().st_size < 0.5 * path.stat().st_size
+        path.unlink()  # the machine is gone; the repository's copy is not
+        resumed = studies.RESUME.set(True)
+        try:
+            sim = pore_sim()
+            sim.run(filtration(), output=studies.output(path, 2e-4))
+        finally:
+            studies.RESUME.reset(resumed)
+    finally:
+        studies.CARRY.reset(token)
+    assert_same_state(sim, whole)
+    assert_same_rows(path, tmp_path / "whole.h5")
+    run = cd.open(path)
+    assert run.finished is True
+    np.testing.assert_array_equal(run.events()["step"], whole.events()["step"])
+    # the continued file's frames start with the first one due after the stop at 0.55 ms
+    assert run.frame(0)["time"] == pytest.approx(0.6e-3)
+    assert not packed.exists()

@@ -16,7 +16,7 @@ from .interactions import DLVO, XDLVO
 from .medium import Water
 from .profile import Profile, profile
 from .sweep import case_main as case_main
-from .sweep.case import RESUME_HELP
+from .sweep.case import CARRY_HELP, RESUME_HELP
 
 
 def _profile_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -120,6 +120,7 @@ def _run_parsers(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-
     p.add_argument("--quick", action="store_true", help="the case's small, fast size")
     p.add_argument("--out", help="output folder (default out/<case name>)")
     p.add_argument("--resume", action="store_true", help=RESUME_HELP)
+    p.add_argument("--carry", metavar="DIR", help=CARRY_HELP)
     p.add_argument(
         "--set", action="append", default=[], metavar="NAME=VALUE", help="a case parameter"
     )
@@ -146,7 +147,9 @@ def _run_case(args: argparse.Namespace) -> int:
         if not sep or not name.strip():
             raise ValueError(f"--set {item!r}: write NAME=VALUE")
         given[name.strip()] = value.strip()
-    summary = run_case(case, out, quick=args.quick, params=given, resume=args.resume)
+    summary = run_case(
+        case, out, quick=args.quick, params=given, resume=args.resume, carry=args.carry
+    )
     print(json.dumps(summary, indent=2, default=str))
     return 0
 

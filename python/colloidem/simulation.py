@@ -10,7 +10,7 @@ import json
 import os
 import sys
 import time as _time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Literal
 
@@ -151,13 +151,17 @@ class Output:
     the file's last checkpoint, whatever was written after that checkpoint is dropped, and
     frames, series, ``/protocol`` rows and events are appended from there (a finished run
     is left as it is). The file must have been written by the same configuration and
-    protocol; without a file the run starts as usual."""
+    protocol; without a file the run starts as usual.
+
+    ``after_checkpoint`` is called with the file's path after every checkpoint is on disk
+    (e.g. to keep a copy off the machine, :func:`colloidem.studies.pack`)."""
 
     path: str | os.PathLike[str]
     every: float
     checkpoint_every: float | None = None
     fluid_every: float | None = None
     resume: bool = False
+    after_checkpoint: Callable[[str], None] | None = None
 
 
 class _Stopped(Exception):
@@ -777,6 +781,8 @@ class _Session:
 
     def write_checkpoint(self) -> None:
         self.sim._sim.write_checkpoint(json.dumps(self.state()))
+        if self.output is not None and self.output.after_checkpoint is not None:
+            self.output.after_checkpoint(os.fspath(self.output.path))
 
     def write_frame(self) -> None:
         """Writes a frame, with the fluid's fields if due."""

@@ -4,7 +4,12 @@ whether deposits block them, and the summary file.
 
 Long runs: every case writes its runs through :func:`output`, which checkpoints with every
 frame and, when the case runs with ``--resume`` (:data:`RESUME`), continues each run whose
-file exists and is unfinished and skips each finished one.
+file exists and is unfinished and skips each finished one. With ``--carry DIR``
+(:data:`CARRY`) each run also keeps, while under way, a compact compressed copy of its
+latest checkpoint in ``DIR`` (:func:`pack`: everything but the frames, xz-compressed),
+removed when the run finishes; on a machine where the run's file is missing,
+``--resume --carry DIR`` continues from that copy (:func:`unpack`). The continued file
+then holds the frames from the restart on, and the whole run's tables and events.
 
 A throat is the narrowest open channel between two neighbouring pillars of a row (or the
 pore itself); it is **blocked** when, at some cross-section along it, particles cover at
@@ -40,12 +45,111 @@ if TYPE_CHECKING:
 RESUME: ContextVar[bool] = ContextVar("colloidem_studies_resume", default=False)
 
 
+def conditions(path: str | os.PathLike[str], study: str) -> dict[str, Any]:
+    """A study's own inputs (SPEC §10) from the conditions file ``path``
+    (``cases/conditions.toml``): the table ``study``, with its ``departures`` (each
+    ``input``, the ``value`` used, the ``study``'s value and the ``reason``)."""
+    import tomllib
+
+    with open(path, "rb") as f:
+        table = tomllib.load(f)
+    if study not in table:
+        raise ValueError(f"{path}: no study {study!r} (defined: {sorted(table)})")
+    result: dict[str, Any] = dict(table[study])
+    result.setdefault("departures", [])
+    return result
+
+
+#: ``(output folder, carry folder)`` while a case runs with ``--carry`` (see the module
+#: documentation): a run file ``output folder/REL`` is carried as ``carry folder/REL.xz``.
+CARRY: ContextVar[tuple[Path, Path] | None] = ContextVar("colloidem_studies_carry", default=None)
+
+
 def output(path: str | os.PathLike[str], every: float, **kw: Any) -> Output:
     """The cases' run output: a frame and a checkpoint every ``every`` s (a killed run
     loses at most one interval), continuing the file's run with :data:`RESUME` (a finished
-    one is left as it is: its run is a no-op that takes the simulation to its end state);
-    ``kw`` as for :class:`colloidem.Output`."""
+    one is left as it is: its run is a no-op that takes the simulation to its end state),
+    carried with :data:`CARRY`; ``kw`` as for :class:`colloidem.Output`."""
+    carry = CARRY.get()
+    if carry is not None:
+        packed = carried_path(path, *carry)
+        if RESUME.get() and not Path(path).exists() and packed.exists():
+            unpack(packed, path)
+        kw["after_checkpoint"] = lambda p: _carry(p, packed)
     return Output(path, every=every, checkpoint_every=every, resume=RESUME.get(), **kw)
+
+
+def carried_path(
+    path: str | os.PathLike[str], out: str | os.PathLike[str], carry: str | os.PathLike[str]
+) -> Path:
+    """Where the run file ``path`` in the output folder ``out`` is carried in ``carry``."""
+    try:
+        rel = Path(path).resolve().relative_to(Path(out).resolve())
+    except ValueError:
+        raise ValueError(f"{path}: a carried run's file must lie inside {out}") from None
+    return Path(carry) / f"{rel}.xz"
+
+
+def _carry(path: str, packed: Path) -> None:
+    """After a checkpoint of a carried run: its packed copy, or none once it finished."""
+    if not pack(path, packed):
+        packed.unlink(missing_ok=True)
+
+
+def pack(path: str | os.PathLike[str], dest: str | os.PathLike[str]) -> bool:
+    """Writes ``dest``: the run file ``path`` without its frames (its configuration, run
+    record, tables, events and last checkpoint, whose record of the file's frames is set
+    to none), xz-compressed, replaced atomically; or nothing when the run has finished.
+    Returns whether it wrote. The file is read from a byte copy taken after its
+    checkpoint was flushed (the writer keeps it open and locked)."""
+    import lzma
+    import shutil
+    import tempfile
+
+    import h5py
+
+    from .simulation import stored_session
+
+    dest = Path(dest)
+    with tempfile.TemporaryDirectory() as tmp:
+        copy, slim = Path(tmp) / "copy.h5", Path(tmp) / "slim.h5"
+        shutil.copyfile(path, copy)
+        if stored_session(copy).get("finished"):
+            return False
+        with h5py.File(copy, "r") as src, h5py.File(slim, "w") as dst:
+            for k, v in src.attrs.items():
+                dst.attrs[k] = v
+            for name in src:
+                if name in ("frames", "checkpoint_next"):
+                    continue
+                src.copy(src[name], dst, name)
+            dst.create_group("frames")
+            ckpt = dst["checkpoint"]
+            layout = json.loads(ckpt.attrs["layout"])
+            layout["frames"] = 0
+            ckpt.attrs["layout"] = json.dumps(layout)
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        part = dest.with_name(dest.name + ".part")
+        with open(slim, "rb") as f, lzma.open(part, "wb", preset=6) as z:
+            shutil.copyfileobj(f, z)
+        part.replace(dest)
+    return True
+
+
+def unpack(src: str | os.PathLike[str], path: str | os.PathLike[str]) -> None:
+    """Writes the run file ``path`` from a copy :func:`pack` wrote (never over an existing
+    file): continuing it (``resume``) takes the run on from the packed checkpoint."""
+    import lzma
+    import shutil
+
+    path = Path(path)
+    if path.exists():
+        raise ValueError(f"{path} exists: a carried run is unpacked only where its file is missing")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    part = path.with_name(path.name + ".part")
+    with lzma.open(src, "rb") as z, open(part, "wb") as f:
+        shutil.copyfileobj(z, f)
+    part.replace(path)
 
 
 #: Area fraction of a throat's cross-section covered by particles above which it is blocked.

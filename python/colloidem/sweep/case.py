@@ -35,6 +35,10 @@ POINT_FILE = "point.h5"
 RESUME_HELP = (
     "continue the runs whose files in the output folder are unfinished, skip finished ones"
 )
+CARRY_HELP = (
+    "keep a compact compressed copy of each unfinished run's latest checkpoint in DIR "
+    "(e.g. in a repository); with --resume, a run whose file is missing continues from it"
+)
 SUMMARY_FILE = "summary.json"
 # Cases imported by this process (a Dask worker runs many points of one case), by path,
 # with the file's (mtime, size) when imported: an edited file is imported again.
@@ -175,6 +179,7 @@ def run_case(
     quick: bool = False,
     params: Mapping[str, Any] | None = None,
     resume: bool = False,
+    carry: str | os.PathLike[str] | None = None,
 ) -> dict[str, Any]:
     """Runs one point of a case into ``out`` and returns its summary.
 
@@ -183,19 +188,24 @@ def run_case(
     case did not) and ``point.h5``. A ValueError names a bad parameter before the case
     runs. ``resume=True``: the case's runs written through
     :func:`colloidem.studies.output` continue their files in ``out`` (finished ones are
-    skipped, unfinished ones continue from their last checkpoint).
+    skipped, unfinished ones continue from their last checkpoint). ``carry``: a folder
+    where each such run keeps a compact copy of its latest checkpoint while under way (in
+    a repository, so that a run longer than a machine's life goes on elsewhere with
+    ``resume``; :data:`colloidem.studies.CARRY`).
     """
-    from ..studies import RESUME
+    from ..studies import CARRY, RESUME
 
     case = path if isinstance(path, Case) else load_case(path)
     values = case.resolve(params or {})
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
     token = RESUME.set(bool(resume))
+    carried = CARRY.set(None if carry is None else (folder, Path(carry)))
     try:
         summary = case.function(folder, quick=quick, **values)
     finally:
         RESUME.reset(token)
+        CARRY.reset(carried)
     text = _json(summary, case.name)
     js = folder / SUMMARY_FILE
     if js.exists():
@@ -231,6 +241,7 @@ def case_main(path: str | os.PathLike[str], argv: Sequence[str] | None = None) -
     ap.add_argument("--out", default=f"out/{case.name}", help="output folder")
     ap.add_argument("--quick", action="store_true", help="the quick size (minutes; tests)")
     ap.add_argument("--resume", action="store_true", help=RESUME_HELP)
+    ap.add_argument("--carry", metavar="DIR", help=CARRY_HELP)
     ap.add_argument(
         "--set",
         action="append",
@@ -250,5 +261,5 @@ def case_main(path: str | os.PathLike[str], argv: Sequence[str] | None = None) -
     except ValueError as e:
         print(f"{prog}: error: {e}", file=sys.stderr)
         raise SystemExit(2) from None
-    run_case(case, args.out, quick=args.quick, params=given, resume=args.resume)
+    run_case(case, args.out, quick=args.quick, params=given, resume=args.resume, carry=args.carry)
     print(f"wrote {args.out}")
