@@ -28,12 +28,17 @@ import numpy as np
 
 import colloidem as cd
 from colloidem.studies import (
+    BLOCKED_FLOW_FRACTION,
     blocked_throats,
     conditions,
     coupling,
+    numerics,
     output,
     polystyrene,
     stable_dt,
+    throat_coverage,
+    throat_flow,
+    throat_rows,
     throats,
     write_summary,
 )
@@ -52,11 +57,11 @@ PARAMETERS = {
     "variant_duration": Parameter(
         C["variant_duration"], "s", doc="the variants' filtration time (staggered chip)"
     ),
-}
+} | numerics(seed=1)
 
 DIAMETER = C["particle_diameter"]
 FEED_LENGTH = next(d["value"] for d in C["departures"] if d["input"] == "feed_length")
-QUICK_DURATION = 5e-3
+QUICK_DURATION = 60e-3
 VARIANTS: dict[str, dict[str, Any]] = {
     "base": {"closest_approach": C["closest_approach"]},
     "dmin_0.16nm": {"closest_approach": 0.16e-9},
@@ -124,13 +129,13 @@ def run_one(
             interactions=_interactions(variant),
             lubrication=None if lub is None else cd.Lubrication(min_gap=lub),
             dt=dt,
-            seed=1,
+            seed=int(p["seed"]),
             fluid_cell=DIAMETER,
-            coupling=coupling(dt, DIAMETER, speed=p["velocity"]),
+            coupling=coupling(dt, DIAMETER, speed=p["velocity"], cfl=p["coupling_cfl"]),
             events=cd.Events(every=200),
         )
 
-    sim = build(stable_dt(build, speed=10 * p["velocity"]))
+    sim = build(stable_dt(build, speed=10 * p["velocity"], fraction=p["dt_fraction"]))
     length = p["duration"] if variant is VARIANTS["base"] else p["variant_duration"]
     duration = min(length, QUICK_DURATION) if quick else length
     h5 = out / f"{topology}.h5"
@@ -143,20 +148,36 @@ def run_one(
             duration=duration,
             prefill=True,
         ),
-        output=output(h5, every=duration / frames),
+        output=output(h5, every=duration / frames, fluid_every=duration / frames),
     )
     run = cd.open(h5)
-    result = _statistics(geom, sim.positions, sim.radii, sim.contacts())
+    fluid_frames = [k for k in range(len(run.frame_names)) if "fluid" in run.frame(k)]
+    clean = clean_flow(geom, run.frame(fluid_frames[0])) if fluid_frames else None
+    last = run.frame(-1)
+    result = _statistics(geom, sim.positions, sim.radii, sim.contacts(), last.get("fluid"), clean)
     result["at"] = {}
     for t in C["statistics_at"]:
-        times = [run.frame(k)["time"] for k in range(len(run.frame_names))]
-        k = int(np.argmin(np.abs(np.asarray(times) - t)))
-        if abs(times[k] - t) < 0.5 * duration / frames and t < duration:
+        k = int(np.argmin(np.abs(run.frame_times - t)))
+        if abs(run.frame_times[k] - t) < 0.5 * duration / frames and t < duration:
             fr = run.frame(k)
             g = cd.analysis.contacts(
                 fr["position"], fr["radius"], domain=geom.domain, walls=geom.walls
             )
-            result["at"][f"{t:g}"] = _statistics(geom, fr["position"], fr["radius"], g)
+            result["at"][f"{t:g}"] = _statistics(
+                geom, fr["position"], fr["radius"], g, fr.get("fluid"), clean
+            )
+    # blocking from the flow, per pillar row, at every frame with the fluid
+    rows = throat_rows(geom)
+    over_time: dict[str, list[Any]] = {"time": [], "blocked_by_flow_per_row": []}
+    if clean is not None:
+        for k in fluid_frames:
+            fr = run.frame(k)
+            blocked = throat_flow(geom, fr["fluid"]) < BLOCKED_FLOW_FRACTION * clean
+            over_time["time"].append(fr["time"])
+            over_time["blocked_by_flow_per_row"].append(
+                [int(blocked[rows == r].sum()) for r in range(int(rows.max()) + 1)]
+            )
+    result["flow_blocking_over_time"] = over_time
     dp = run.protocol.get("pressure_drop", np.array([np.nan]))
     cd.plots.snapshot(
         geom,
@@ -171,6 +192,8 @@ def run_one(
         "pressure_drop_initial": float(dp[0]),
         "n_particles": len(sim),
         "events": cd.analysis.event_counts(sim.events()),
+        # wall attachments into the primary minimum that followed a particle contact
+        "attributed": cd.analysis.attributed(sim.events()),
         # where this process's steps went (from the start, or from the resumed checkpoint)
         "timings": sim.timings,
         "duration": duration,
@@ -178,9 +201,35 @@ def run_one(
     }
 
 
-def _statistics(geom: cd.geometry.Geometry, x: Any, a: Any, g: Any) -> dict[str, Any]:
-    """Blocked and open throats, the clog's solid fraction in the blocked ones, the
-    coordination histogram and the attached count of one state."""
+def clean_flow(geom: cd.geometry.Geometry, frame: dict[str, Any]) -> Any:
+    """Per throat, its flow in the clean chip: that of the first fluid frame, written when
+    the filtration begins (the feed then fills the feed channel only)."""
+    return throat_flow(geom, frame["fluid"])
+
+
+def _statistics(
+    geom: cd.geometry.Geometry,
+    x: Any,
+    a: Any,
+    g: Any,
+    fluid: dict[str, Any] | None = None,
+    clean: Any = None,
+) -> dict[str, Any]:
+    """Blocked and open throats (by coverage, and by flow when the fluid is given: below
+    5 % of the clean chip's flow through the throat), the flow fractions per throat and
+    row, the clog's solid fraction in the blocked ones, the coordination histogram and the
+    attached count of one state."""
+    flow: dict[str, Any] = {}
+    if fluid is not None and clean is not None:
+        fraction = throat_flow(geom, fluid) / clean
+        rows = throat_rows(geom)
+        flow = {
+            "throat_flow_fraction": fraction.tolist(),
+            "blocked_by_flow": int((fraction < BLOCKED_FLOW_FRACTION).sum()),
+            "row_flow_fraction": [
+                float(fraction[rows == r].mean()) for r in range(int(rows.max()) + 1)
+            ],
+        }
     blocked = blocked_throats(geom, x, a)
     inside = [(lo, hi) for (lo, hi), b in zip(throats(geom), blocked, strict=True) if b]
     solid = sum(
@@ -193,7 +242,8 @@ def _statistics(geom: cd.geometry.Geometry, x: Any, a: Any, g: Any) -> dict[str,
         "clog_solid_fraction": float(solid / volume) if volume > 0 else 0.0,
         "coordination_histogram": [float(v) for v in g.coordination_histogram()],
         "n_attached": int(np.count_nonzero(g.attached)),
-    }
+        "coverage": throat_coverage(geom, x, a).tolist(),
+    } | flow
 
 
 def run(out: Path, quick: bool = False, **params: float) -> dict[str, Any]:

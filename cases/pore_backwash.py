@@ -11,8 +11,9 @@ for every variant (mean and spread over the clog states), snapshots of the clog 
 the backwash, and ``summary.json``: per variant and clog state ``velocity`` (m/s per
 step), ``efficiency``, ``attached_initial`` and ``attached_final`` (a backwash that blows up
 is recorded as ``{"failed": diagnostic}``, the means are over the states that did not).
-``--quick``: a 60 µm pore, one clog state after 4 ms, the schedule compressed 20×, at the
-reduced modulus 3.6e6 Pa (the quick departures of ``conditions.toml``).
+``--quick``: a 60 µm pore, one clog state after 15 ms, the schedule compressed 20×, on the
+study's inputs (at the reduced modulus 3.6e6 Pa the xDLVO adhesion at D0 = 0.158 nm sinks
+particles to half their radius into one another and the run stops).
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ from colloidem.studies import (
     attempt,
     conditions,
     coupling,
+    numerics,
     output,
     polystyrene,
     shortest_change,
@@ -43,11 +45,12 @@ PARAMETERS = {
     "feed_fraction": Parameter(C["feed_fraction"], "1", doc="feed volume fraction"),
     "salt_mM": Parameter(C["salt_mM"], "mM", doc="salt concentration"),
     "filtration_time": Parameter(C["duration"], "s", doc="filtration time to the last clog state"),
-}
+} | numerics(seed=2)
 
 DIAMETER = C["particle_diameter"]
-#: The quick size's modulus (Pa): the study's reduced one, with a step 31× longer.
-QUICK_YOUNG = next(d["value"] for d in C["quick_departures"] if d["input"] == "particle_young")
+#: The quick size's clog state, s: long enough that a dozen or more particles attach, so
+#: that the variants' efficiencies differ.
+QUICK_STATE = 15e-3
 VARIANTS = {
     "reference": (1.0, 1.0),
     "pp_x0.5": (0.5, 1.0),
@@ -85,7 +88,7 @@ def filtration(out: Path, quick: bool, p: dict[str, float]) -> list[Path]:
     ps = polystyrene(
         "aps",
         zeta=C["particle_zeta"],
-        young=QUICK_YOUNG if quick else C["particle_young"],
+        young=C["particle_young"],
         poisson=C["poisson"],
         restitution=C["restitution"],
         friction=C["friction"],
@@ -100,9 +103,9 @@ def filtration(out: Path, quick: bool, p: dict[str, float]) -> list[Path]:
             interactions=_interactions(1.0, 1.0),
             lubrication=cd.Lubrication(min_gap=C["lubrication_min_gap"]),
             dt=dt,
-            seed=2,
+            seed=int(p["seed"]),
             fluid_cell=5e-6,
-            coupling=coupling(dt, 5e-6, speed=p["velocity"]),
+            coupling=coupling(dt, 5e-6, speed=p["velocity"], cfl=p["coupling_cfl"]),
             events=cd.Events(every=200),
         )
 
@@ -112,9 +115,9 @@ def filtration(out: Path, quick: bool, p: dict[str, float]) -> list[Path]:
         * geom.inlet_area
         / (geom.open_area or geom.inlet_area)
     )
-    sim = build(stable_dt(build, speed=pore_speed))
+    sim = build(stable_dt(build, speed=pore_speed, fraction=p["dt_fraction"]))
     scale = p["filtration_time"] / C["duration"]
-    states = [4e-3] if quick else [scale * t for t in C["clog_states"]]
+    states = [QUICK_STATE] if quick else [scale * t for t in C["clog_states"]]
     files, t_prev = [], 0.0
     for k, t in enumerate(states):
         f = out / f"clog_state{k + 1}.h5"
@@ -133,8 +136,11 @@ def filtration(out: Path, quick: bool, p: dict[str, float]) -> list[Path]:
     return files
 
 
-def backwash(state: Path, out: Path, scales: tuple[float, float], quick: bool) -> dict[str, Any]:
-    """Backwashes one clog state with the given (pp, pw) scales."""
+def backwash(
+    state: Path, out: Path, scales: tuple[float, float], quick: bool, cfl: float | None = None
+) -> dict[str, Any]:
+    """Backwashes one clog state with the given (pp, pw) scales (``cfl``: the fluid step,
+    :func:`colloidem.studies.coupling_every`)."""
     stored = cd.open(state).config
     dt = stored["dt"]
     time_scale = 0.05 if quick else 1.0
@@ -147,6 +153,7 @@ def backwash(state: Path, out: Path, scales: tuple[float, float], quick: bool) -
             5e-6,
             speed=max(u for _, u in schedule),
             changes=shortest_change(schedule, time_scale),
+            cfl=cfl,
         ),
         interactions=_interactions(*scales),
     )
@@ -171,7 +178,12 @@ def run(out: Path, quick: bool = False, **params: float) -> dict[str, Any]:
     for name, scales in VARIANTS.items():
         per = {
             f"state{k + 1}": attempt(
-                backwash, s, out / f"backwash_{name}_state{k + 1}.h5", scales, quick
+                backwash,
+                s,
+                out / f"backwash_{name}_state{k + 1}.h5",
+                scales,
+                quick,
+                p["coupling_cfl"],
             )
             for k, s in enumerate(states)
         }

@@ -16,7 +16,8 @@ to the membrane, flux and cake resistance over time, the TMP–flux curve, and
 value], ...]); for the pressure-step runs the same ``before`` and ``after``. A run that
 blows up is recorded as ``{"failed": diagnostic}`` and the others go on.
 ``--quick``: a 20 µm cell, 100 kPa gels and hard spheres at 10, 100 and 300 mbar, 3 ms
-filtrations, steps (hard cake only) compressed 50× in time and to a third in pressure.
+filtrations, steps (100 kPa gel and hard cakes) compressed 50× in time and to a third in
+pressure.
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ from colloidem.studies import (
     cake_resistance,
     conditions,
     coupling,
+    numerics,
     output,
     polystyrene,
     shortest_change,
@@ -49,7 +51,7 @@ PARAMETERS = {
         C["duration"], "s", doc="longest filtration per TMP (quick: at most 3 ms)"
     ),
     "cake_height": Parameter(C["cake_height"], "m", doc="the filtration stops at this cake height"),
-}
+} | numerics(seed=4)
 
 DIAMETER = C["particle_diameter"]
 #: Simulated time between the cake-height checks of a full-size filtration, s.
@@ -159,7 +161,7 @@ def run_one(
             medium=water,
             species=[_species(kind, shell_young)],
             dt=dt,
-            seed=4,
+            seed=int(p["seed"]),
             lubrication=cd.Lubrication(min_gap=C["lubrication_min_gap"]),
             fluid_cell=DIAMETER,
             # gels: SPEC §5's 0.1 (permeable); hard spheres: 0.2, below the voidage of any
@@ -171,6 +173,7 @@ def run_one(
                 speed=speed,
                 changes=changes,
                 min_voidage=0.1 if kind == "gel" else 0.2,
+                cfl=p["coupling_cfl"],
                 # over one diameter (SPEC §5: λ ≈ d); the 300 mbar gel cake needed two
                 # before the held fields followed the particles with continuity and the
                 # drag was integrated exactly (tests/test_studies.py)
@@ -186,7 +189,7 @@ def run_one(
     speed = highest / (water.viscosity * R_M)
     # the shortest ramp or hold of the pressure steps
     changes = shortest_change(schedule, time_scale) if steps is not None else None
-    sim = build(stable_dt(build, speed=max(10 * speed, 0.05)))
+    sim = build(stable_dt(build, speed=max(10 * speed, 0.05), fraction=p["dt_fraction"]))
     duration = min(p["duration"], QUICK_DURATION) if quick else p["duration"]
     name = f"{kind}{'' if kind == 'hard' else f'_{shell_young / 1e3:g}kPa'}_{tmp / MBAR:g}mbar"
     # the 30 vol % suspension fills the cell above the membrane at the start
@@ -241,8 +244,9 @@ def run(out: Path, quick: bool = False, **params: float) -> dict[str, Any]:
             ax_prof.plot(
                 prof[:, 0] * 1e6, prof[:, 1], "o-", label=f"{label}, {tmps[-1] / MBAR:g} mbar"
             )
-    # quick: the gel cake blows up in the pressure steps of the 20 µm cell (open problem)
-    steps_kinds = [("hard", 0.0)] + ([] if quick else [("gel", moduli[len(moduli) // 2])])
+    # the study's steps are on gel cakes (conditions: steps_kind); the hard cake's beside them
+    assert C["steps_kind"] == "gel"
+    steps_kinds = [("hard", 0.0), ("gel", moduli[len(moduli) // 2])]
     top = 100 * MBAR if quick else 300 * MBAR
     for steps, tmp0 in (("dense", top), ("loose", 10 * MBAR)):
         for kind, e in steps_kinds:

@@ -9,8 +9,9 @@ Writes the force profiles per family (pp and pw), the deposition over time, a de
 picture per run, and ``summary.json``: per system and temperature ``barrier_kT_pp``,
 ``barrier_kT_pw``, ``deposited`` (attached particles at the end) and ``clogged`` at the
 5 % feed, and the same under ``feed 0.01`` for the 1 % feed.
-``--quick``: a 60 µm pore for 12 ms at the 5 % feed, at the reduced modulus 3.6e6 Pa (the
-quick departures of ``conditions.toml``).
+``--quick``: a 60 µm pore for 12 ms at the 5 % feed, on the study's inputs (at the
+reduced modulus 3.6e6 Pa the xDLVO adhesion at D0 = 0.158 nm sinks particles to half
+their radius into the wall and the run stops).
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from colloidem.studies import (
     blocked_throats,
     conditions,
     coupling,
+    numerics,
     output,
     polystyrene,
     stable_dt,
@@ -39,10 +41,9 @@ PARAMETERS = {
     "velocity": Parameter(C["velocity"], "m/s", doc="mean inlet velocity"),
     "feed_fraction": Parameter(C["feed_fraction"], "1", doc="feed volume fraction"),
     "duration": Parameter(C["duration"], "s", doc="filtration time (quick: at most 12 ms)"),
-}
+} | numerics(seed=3)
 
 DIAMETER = C["particle_diameter"]
-QUICK_YOUNG = next(d["value"] for d in C["quick_departures"] if d["input"] == "particle_young")
 SYSTEMS = {"APS-PDMS 50 mM": ("aps", "pdms", 50.0), "CPS-PA 10 mM": ("cps", "pa", 10.0)}
 TEMPERATURES = (20.0, 80.0)
 QUICK_DURATION = 12e-3
@@ -58,7 +59,7 @@ def run_one(
     water = cd.Water(celsius=celsius, millimolar=mm)
     ps = polystyrene(
         particle,
-        young=QUICK_YOUNG if quick else C["particle_young"],
+        young=C["particle_young"],
         poisson=C["poisson"],
         restitution=C["restitution"],
         friction=C["friction"],
@@ -83,13 +84,13 @@ def run_one(
             interactions=cd.XDLVO(closest_approach=C["closest_approach"]),
             lubrication=cd.Lubrication(min_gap=C["lubrication_min_gap"]),
             dt=dt,
-            seed=3,
+            seed=int(p["seed"]),
             fluid_cell=5e-6,
-            coupling=coupling(dt, 5e-6, speed=p["velocity"]),
+            coupling=coupling(dt, 5e-6, speed=p["velocity"], cfl=p["coupling_cfl"]),
             events=cd.Events(every=200),
         )
 
-    sim = build(stable_dt(build, speed=10 * p["velocity"]))
+    sim = build(stable_dt(build, speed=10 * p["velocity"], fraction=p["dt_fraction"]))
     duration = min(p["duration"], QUICK_DURATION) if quick else p["duration"]
     tag = f"{particle}_{wall}_{celsius:g}C_feed{p['feed_fraction']:g}"
     h5 = out / f"{tag}.h5"

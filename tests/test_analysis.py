@@ -201,3 +201,36 @@ def test_bad_input_is_refused_with_the_parameter() -> None:
         cd.analysis.solid_fraction(x, a, (0, 0, 1), (1, 1, 0))
     with pytest.raises(ValueError, match="bins"):
         cd.analysis.event_counts(np.zeros(0, dtype=cd.analysis.EVENT_DTYPE), bins=[1.0, 0.0])
+
+
+def test_wilson_interval_and_the_attributed_share() -> None:
+    """The Wilson score interval against hand-computed values (5 of 10: 0.2366–0.7634 at
+    95 %; none of 0: the whole range), and the share of wall attachments into the primary
+    minimum that followed a contact: a secondary attachment, an attachment through a
+    particle (other = −1) and a later detach are not counted."""
+    from colloidem import analysis
+
+    lo, hi = analysis.wilson_interval(5, 10)
+    assert lo == pytest.approx(0.2366, abs=1e-4) and hi == pytest.approx(0.7634, abs=1e-4)
+    assert analysis.wilson_interval(0, 0) == (0.0, 1.0)
+    table = analysis.events_table(
+        {
+            "time": [1.0, 2.0, 3.0, 4.0, 5.0, 6.0],
+            "step": [1, 2, 3, 4, 5, 6],
+            "kind": [0, 0, 7, 1, 0, 2],
+            "particle": [1, 2, 3, 4, 5, 1],
+            "other": [0, 0, 1, 0, -1, -1],
+            "gap": [np.nan] * 6,
+            "partner": [9, -1, 8, 7, 6, -1],
+            "partner_time": [0.5, np.nan, 2.5, 3.5, 4.5, np.nan],
+        }
+    )
+    assert list(table["kind"][:3]) == ["attach_primary", "attach_primary", "secondary_to_primary"]
+    a = analysis.attributed(table)
+    assert (a["n"], a["caused"], a["fraction"]) == (3, 2, pytest.approx(2 / 3))
+    assert a["interval"] == pytest.approx(analysis.wilson_interval(2, 3))
+    # a log written before attachments were attributed reads with no causes
+    old = analysis.events_table(
+        {k: table[k] for k in ("time", "step", "particle", "other", "gap")} | {"kind": [0] * 6}
+    )
+    assert (old["partner"] == -1).all() and np.isnan(old["partner_time"]).all()

@@ -125,3 +125,18 @@ def test_the_soft_cake_microgel_is_the_study_s() -> None:
     assert math.isclose(gel["shell_young"], cond["shell_young"])
     assert math.isclose(gel["core_young"], cond["core_young"])
     assert math.isclose(species["material"]["mechanical"]["poisson"], cond["poisson"])
+
+
+def test_the_report_prints_the_departures_of_the_conditions_file() -> None:
+    """docs/validation.md holds, between its ``departures`` markers, exactly the table
+    :func:`colloidem.studies.departures_table` makes of cases/conditions.toml (regenerate
+    with ``python -c "from colloidem import studies; print(studies.departures_table(
+    'cases/conditions.toml'))"``); each departure has a reason."""
+    report = (CASES.parent / "docs" / "validation.md").read_text()
+    begin, end = "<!-- departures: begin -->\n", "<!-- departures: end -->"
+    assert begin in report and end in report
+    printed = report.split(begin, 1)[1].split(end, 1)[0]
+    table = studies.departures_table(CASES / "conditions.toml")
+    assert printed == table
+    rows = table.splitlines()[2:]
+    assert rows and all(r.rstrip(" |").split(" | ")[-1].strip() for r in rows)

@@ -14,6 +14,7 @@ well for walls (see the README, "Analysis and events").
 from __future__ import annotations
 
 import json
+import math
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -37,10 +38,12 @@ EVENT_DTYPE = np.dtype(
     [
         ("time", "f8"),
         ("step", "u8"),
-        ("kind", "U16"),
+        ("kind", "U24"),
         ("particle", "i8"),
         ("other", "i8"),
         ("gap", "f8"),
+        ("partner", "i8"),
+        ("partner_time", "f8"),
     ]
 )
 
@@ -50,12 +53,15 @@ class Events:
     """The microscopic event log of a simulation: observe every ``every`` steps; contact
     thresholds ``bond_gap`` (pairs) and ``wall_gap`` (walls; default ``bond_gap``), m,
     None for the profile defaults; ``glide_speed`` (m/s) above which an attached particle
-    touching a wall glides."""
+    touching a wall glides; ``cause_window``: an attachment's cause is the particle whose
+    contact with it began within this many observations, this one included (its
+    ``partner`` and ``partner_time`` in the log; :func:`attributed`)."""
 
     every: int = 100
     bond_gap: float | None = None
     wall_gap: float | None = None
     glide_speed: float = 1e-4
+    cause_window: int = 2
 
     def to_config(self) -> dict[str, Any]:
         every = int(self.every)
@@ -73,7 +79,14 @@ class Events:
         speed = finite("events.glide_speed", self.glide_speed, "m/s")
         if speed <= 0:
             raise ValueError(f"events.glide_speed = {speed} m/s is out of range: valid is > 0 m/s")
-        return {"every": every, **gaps, "glide_speed": speed}
+        window = int(self.cause_window)
+        if window < 1 or window != self.cause_window:
+            raise ValueError(
+                f"events.cause_window = {self.cause_window} observations is out of range: "
+                "valid is an integer >= 1"
+            )
+        extra = {} if window == 2 else {"cause_window": window}
+        return {"every": every, **gaps, "glide_speed": speed, **extra}
 
 
 class ContactGraph:
@@ -265,6 +278,9 @@ def events_table(data: dict[str, Any]) -> NDArray[np.void]:
         raise ValueError(f"event kind codes must be 0..{len(EVENT_KINDS) - 1}")
     for field in ("time", "step", "particle", "other", "gap"):
         table[field] = np.asarray(data[field])
+    # logs written before attachments were attributed have no cause
+    table["partner"] = np.asarray(data["partner"]) if "partner" in data else -1
+    table["partner_time"] = np.asarray(data["partner_time"]) if "partner" in data else np.nan
     table["kind"] = names[codes] if codes.size else []
     return table
 
@@ -278,11 +294,10 @@ def read_events(path: str | os.PathLike[str]) -> NDArray[np.void]:
             return np.zeros(0, dtype=EVENT_DTYPE)
         g = f["events"]
         names = str(g["kind"].attrs["names"]).split(",")
-        if tuple(names) != EVENT_KINDS:
+        if tuple(names) != EVENT_KINDS[: len(names)]:
             raise ValueError(f"{os.fspath(path)}: unknown event kinds {names}")
-        return events_table(
-            {k: g[k][()] for k in ("time", "step", "kind", "particle", "other", "gap")}
-        )
+        columns = ("time", "step", "kind", "particle", "other", "gap", "partner", "partner_time")
+        return events_table({k: g[k][()] for k in columns if k in g})
 
 
 def event_counts(
@@ -304,3 +319,37 @@ def event_counts(
     out: dict[str, Any] = {k: np.histogram(times[kinds == k], bins=edges)[0] for k in EVENT_KINDS}
     out["edges"] = edges
     return out
+
+
+def wilson_interval(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """The Wilson score interval of a binomial fraction k/n (``z`` = 1.96: 95 %); (0, 1)
+    when n = 0."""
+    if n == 0:
+        return (0.0, 1.0)
+    p = k / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+def attributed(
+    events: NDArray[np.void],
+    kinds: Sequence[str] = ("attach_primary", "secondary_to_primary"),
+    walls_only: bool = True,
+) -> dict[str, Any]:
+    """How many of the attachments of ``kinds`` (by default those into the primary
+    minimum; ``walls_only``: at a wall, ``other`` ≥ 0) followed a particle contact that
+    began within the cause window (:class:`Events`): ``n``, ``caused``, ``fraction`` and
+    its 95 % Wilson interval ``interval`` (SPEC §9.1: collisions push particles over the
+    wall's barrier)."""
+    sel = np.isin(events["kind"], list(kinds))
+    if walls_only:
+        sel &= events["other"] >= 0
+    n = int(sel.sum())
+    k = int((events["partner"][sel] >= 0).sum())
+    return {
+        "n": n,
+        "caused": k,
+        "fraction": k / n if n else float("nan"),
+        "interval": wilson_interval(k, n),
+    }

@@ -41,7 +41,9 @@ class Run:
 
     def frame(self, k: int) -> dict[str, Any]:
         """Frame ``k`` (negative counts from the end): ``time``, ``step`` and the
-        particle datasets (``position``, ``velocity``, ``radius``, ``id``, ...)."""
+        particle datasets (``position``, ``velocity``, ``radius``, ``id``, ...), and its
+        ``fluid`` when it has one (``velocity``, ``pressure``, ``voidage`` and the grid's
+        ``origin``, ``spacing``, ``cells``, ``time``)."""
         if not self.frame_names:
             raise ValueError(f"{self.path} holds no frames")
         name = self.frame_names[k]
@@ -53,7 +55,10 @@ class Run:
             for key, ds in g["particles"].items():
                 out[key] = ds[()]
             if "fluid" in g:
-                out["fluid"] = {key: ds[()] for key, ds in g["fluid"].items()}
+                fl = g["fluid"]
+                out["fluid"] = {key: ds[()] for key, ds in fl.items()}
+                out["fluid"] |= {key: fl.attrs[key] for key in ("origin", "spacing", "cells")}
+                out["fluid"]["time"] = float(fl.attrs["time"])
         return out
 
     def frame_at(self, time: float) -> dict[str, Any]:

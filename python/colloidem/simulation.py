@@ -561,6 +561,7 @@ class Simulation:
                 if not session.begun:
                     session.stage, session.busy = k, True
                     stage.begin(self)
+                    session.write_fluid()  # the fluid the stage attached, with the frame
                     self.run_info.setdefault("protocols", []).append(stage.describe())
                     session.write_run_info()
                     session.next_hook = self.time + stage.every
@@ -693,8 +694,11 @@ class _Session:
             self.resume()
             return
         if out.fluid_every is not None:
-            if "fluid" not in self.sim.config:
-                raise ValueError("fluid_every: the simulation has no fluid")
+            if "fluid" not in self.sim.config and self.sim.fluid_cell is None:
+                raise ValueError(
+                    "fluid_every: the simulation has no fluid, nor a fluid_cell for a "
+                    "protocol to attach one"
+                )
             self.next_fluid = self.sim.time
         self.sim._sim.open_output(os.fspath(out.path), json.dumps(self.sim.run_info))
         self.write_frame()
@@ -789,9 +793,21 @@ class _Session:
         sim = self.sim
         sim._sim.write_frame()
         self.last_frame = sim.steps
-        if sim.time >= self.next_fluid - 0.5 * sim.dt:
+        self.write_fluid()
+
+    def write_fluid(self) -> None:
+        """Adds the fluid's fields to the frame just written, if due and there is a fluid
+        (a protocol that attaches one at its start adds them to the frame of that time)."""
+        sim = self.sim
+        if (
+            self.output is not None
+            and self.output.fluid_every is not None
+            and "fluid" in sim.config
+            and self.last_frame == sim.steps
+            and sim.time >= self.next_fluid - 0.5 * sim.dt
+        ):
             sim._sim.write_fluid_frame()
-            every = float(self.output.fluid_every or 0.0) if self.output else 0.0
+            every = float(self.output.fluid_every)
             while self.next_fluid <= sim.time + 0.5 * sim.dt:
                 self.next_fluid += every
 

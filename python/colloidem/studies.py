@@ -65,6 +65,36 @@ def conditions(path: str | os.PathLike[str], study: str) -> dict[str, Any]:
 CARRY: ContextVar[tuple[Path, Path] | None] = ContextVar("colloidem_studies_carry", default=None)
 
 
+#: The study names of ``cases/conditions.toml``, in SPEC §9's order, with their titles.
+STUDY_TITLES = {
+    "clogging_topologies": "1 clogging",
+    "pore_backwash": "2 backwash",
+    "temperature": "3 temperature",
+    "soft_cake": "4 soft cake",
+}
+
+
+def departures_table(path: str | os.PathLike[str]) -> str:
+    """The departures of every study of the conditions file ``path`` from the study's own
+    inputs, as a Markdown table (study, size, input, value used, study's value, reason):
+    what the validation report prints."""
+    import tomllib
+
+    with open(path, "rb") as f:
+        table = tomllib.load(f)
+    lines = [
+        "| study | size | input | used | study's | reason |",
+        "|---|---|---|---|---|---|",
+    ]
+    for study, title in STUDY_TITLES.items():
+        for size, key in (("full", "departures"), ("quick", "quick_departures")):
+            for d in table.get(study, {}).get(key, []):
+                cells = [title, size, d["input"], d["value"], d["study"], d["reason"]]
+                text = [f"{c:g}" if isinstance(c, float) else str(c) for c in cells]
+                lines.append("| " + " | ".join(t.replace("|", "/") for t in text) + " |")
+    return "\n".join(lines) + "\n"
+
+
 def output(path: str | os.PathLike[str], every: float, **kw: Any) -> Output:
     """The cases' run output: a frame and a checkpoint every ``every`` s (a killed run
     loses at most one interval), continuing the file's run with :data:`RESUME` (a finished
@@ -198,7 +228,30 @@ SMOOTHING_SCHEME = "implicit"
 STEPS_PER_SCHEDULE_CHANGE = 20
 
 
-def coupling_every(dt: float, cell: float, speed: float, changes: float | None = None) -> int:
+def numerics(seed: int) -> dict[str, Any]:
+    """The numerical parameters every case takes (``--set``), for the convergence table:
+    ``seed`` (the feed's random placement; default the case's ``seed``),
+    ``dt_fraction`` (the step as a fraction of the stable bound, :func:`stable_dt`) and
+    ``coupling_cfl`` (the fluid step, :func:`coupling_every`)."""
+    from .sweep import Parameter
+
+    return {
+        "seed": Parameter(float(seed), "1", valid=(0, 2**32), doc="random seed of the feed"),
+        "dt_fraction": Parameter(
+            0.5, "1", valid=(1e-3, 1.0), doc="DEM step as a fraction of the stable bound"
+        ),
+        "coupling_cfl": Parameter(
+            INTERVAL_CFL,
+            "1",
+            valid=(1e-3, 1.0),
+            doc="fluid step: the fastest mean flow crosses this fraction of a cell",
+        ),
+    }
+
+
+def coupling_every(
+    dt: float, cell: float, speed: float, changes: float | None = None, cfl: float | None = None
+) -> int:
     """DEM steps of ``dt`` (s) per fluid step so that the run's fastest mean flow
     ``speed`` (m/s) moves :data:`INTERVAL_CFL` of a ``cell`` (m) per fluid step: the
     voidage and exchange the fluid sees lag the particles by at most that, and the
@@ -218,10 +271,10 @@ def coupling_every(dt: float, cell: float, speed: float, changes: float | None =
     cake compacts beyond (−8 % at 0.15, −17 % at 0.2, measured before the feed entered
     with its flow; the hard cake within 0.5 % up to 0.2), ``tests/test_studies.py``. At
     the studies' filtration speeds this is 30–80 τ_p; at the backwash's 450 mm/s about
-    one τ_p."""
+    one τ_p. ``cfl`` replaces :data:`INTERVAL_CFL` (a convergence study)."""
     if not (speed > 0 and math.isfinite(speed)):
         raise ValueError(f"speed = {speed!r} m/s: the run's fastest mean flow must be > 0")
-    t = INTERVAL_CFL * cell / speed
+    t = (INTERVAL_CFL if cfl is None else cfl) * cell / speed
     if changes is not None:
         if not (changes > 0 and math.isfinite(changes)):
             raise ValueError(f"changes = {changes!r} s: the shortest schedule change must be > 0")
@@ -244,13 +297,14 @@ def coupling(
     min_voidage: float = 0.1,
     smoothing_cells: float = 1.0,
     smoothing_scheme: str | None = None,
+    cfl: float | None = None,
 ) -> Coupling:
     """The studies' coupling: Gidaspow drag, divided voidage smoothed over
     ``smoothing_cells`` × ``cell`` (m), a fluid step every :func:`coupling_every` DEM
     steps of ``dt`` (s) for the run's fastest mean flow ``speed`` (m/s) and shortest
-    schedule change ``changes`` (s)."""
+    schedule change ``changes`` (s); ``cfl`` as for :func:`coupling_every`."""
     return Coupling(
-        every=coupling_every(dt, cell, speed, changes),
+        every=coupling_every(dt, cell, speed, changes, cfl),
         drag="gidaspow",
         voidage="divided",
         smoothing_length=smoothing_cells * cell,
@@ -322,6 +376,43 @@ def throat_coverage(
             best = max(best, covered / area)
         out.append(min(best, 1.0))
     return np.asarray(out)
+
+
+#: Fraction of its clean-chip flow below which a throat is blocked by the flow measure.
+BLOCKED_FLOW_FRACTION = 0.05
+
+
+def throat_flow(geom: Geometry, fluid: dict[str, Any]) -> NDArray[np.float64]:
+    """Per throat (:func:`throats`), the volume flow through its cross-section, m³/s:
+    Σ ε u_x Δy Δz (superficial velocity, SPEC §5) over the fluid cells of the layer
+    holding the throat's middle whose centres lie inside the throat's y–z extent
+    (periodic across y). ``fluid`` is a frame's fluid (:meth:`colloidem.Run.frame`:
+    ``velocity`` (nz, ny, nx, 3), ``voidage``, ``origin``, ``spacing``, ``cells``). At the
+    studies' 5 µm cells a throat is a few cells wide: the flow is the resolved one."""
+    origin, h = np.asarray(fluid["origin"]), np.asarray(fluid["spacing"])
+    nx, ny, nz = (int(c) for c in fluid["cells"])
+    u = np.asarray(fluid["velocity"])[..., 0]
+    eps = np.asarray(fluid["voidage"])
+    yc = origin[1] + (np.arange(ny) + 0.5) * h[1]
+    zc = origin[2] + (np.arange(nz) + 0.5) * h[2]
+    ly = geom.domain.hi[1] - geom.domain.lo[1]
+    out = []
+    for lo, hi in throats(geom):
+        i = int(np.clip((0.5 * (lo[0] + hi[0]) - origin[0]) // h[0], 0, nx - 1))
+        in_y = np.mod(yc - lo[1], ly) < hi[1] - lo[1]
+        in_z = (zc >= lo[2]) & (zc <= hi[2])
+        sel = np.ix_(in_z, in_y)
+        flux = (eps[:, :, i] * u[:, :, i])[sel]
+        out.append(float(flux.sum() * h[1] * h[2]))
+    return np.asarray(out)
+
+
+def throat_rows(geom: Geometry) -> NDArray[np.int64]:
+    """Per throat (:func:`throats`), its pillar row (a straight array's channels: row 0)."""
+    p = geom.parameters
+    if p.get("topology") == "straight" or geom.name == "single_pore":
+        return np.zeros(len(throats(geom)), dtype=np.int64)
+    return np.repeat(np.arange(p["rows"]), p["passages"])
 
 
 def blocked_throats(geom: Geometry, positions: Any, radii: Any) -> NDArray[np.bool_]:

@@ -217,6 +217,22 @@ pub(crate) fn simulation_events<'py>(
             .collect::<Vec<_>>()
             .into_pyarray(py),
     )?;
+    d.set_item(
+        "partner",
+        events
+            .iter()
+            .map(|e| e.partner)
+            .collect::<Vec<_>>()
+            .into_pyarray(py),
+    )?;
+    d.set_item(
+        "partner_time",
+        events
+            .iter()
+            .map(|e| e.partner_time.unwrap_or(f64::NAN))
+            .collect::<Vec<_>>()
+            .into_pyarray(py),
+    )?;
     d.set_item("kinds", event_kinds())?;
     Ok(d)
 }

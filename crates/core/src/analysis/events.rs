@@ -13,6 +13,17 @@
 //! | `cluster_break` | the members of a cluster of ≥ 2 (still present) now lie in ≥ 2 clusters; one event per split cluster | its old label | number of pieces | none |
 //! | `cluster_attach` | an attached cluster of ≥ 2 none of whose members was attached, two of which were already in one cluster | its label | its size | none |
 //! | `glide` | an attached particle touching a wall moves along it (velocity minus its wall-normal part) faster than `glide_speed`; once when it starts | its id | wall index | its wall gap |
+//! | `secondary_to_primary` | an attached particle held in the secondary minimum now sits in the primary one (its gap fell below the barrier) | its id | wall index, or −1 through a particle | its gap |
+//!
+//! Attributed attachments (SPEC §9.1, "collisions push particles over the barrier"): an
+//! `attach_primary`, `attach_secondary` or `secondary_to_primary` event carries in
+//! `partner` the id of the particle whose contact with it began most recently, and in
+//! `partner_time` the observation at which it began, when that contact began within the
+//! last `cause_window` observations (this one included); otherwise `partner` is −1. A
+//! contact is a pair of the contact graph (within its bond gap); it begins at the first
+//! observation that sees the pair (pairs present at the baseline never begin). For an
+//! attachment through a particle the attaching contact is itself the cause; for a wall
+//! attachment or a crossing of the wall's barrier it is a collision.
 //!
 //! Primary or secondary: the gap is compared with the position of the energy barrier of
 //! the particle–wall (or particle–particle) kind ([`super::contacts::KindRule::barrier`]):
@@ -33,6 +44,8 @@ use crate::error::{Check, Error, Result};
 
 /// Default glide threshold, m/s.
 pub const DEFAULT_GLIDE_SPEED: f64 = 1e-4;
+/// Default window of an attachment's cause, observations (this one and the previous).
+pub const DEFAULT_CAUSE_WINDOW: u64 = 2;
 
 /// Event detection settings (part of the simulation configuration).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -51,10 +64,29 @@ pub struct EventSpec {
     /// Tangential speed above which an attached particle glides, m/s.
     #[serde(default = "default_glide_speed")]
     pub glide_speed: f64,
+    /// Observations back within which a contact that began is an attachment's cause (≥ 1;
+    /// stored only when not the default, so that older configurations read the same).
+    #[serde(
+        default = "default_cause_window",
+        skip_serializing_if = "is_default_cause_window"
+    )]
+    pub cause_window: u64,
 }
 
 fn default_glide_speed() -> f64 {
     DEFAULT_GLIDE_SPEED
+}
+
+fn default_cause_window() -> u64 {
+    DEFAULT_CAUSE_WINDOW
+}
+
+fn is_default_cause_window(w: &u64) -> bool {
+    *w == DEFAULT_CAUSE_WINDOW
+}
+
+fn no_partner() -> i64 {
+    -1
 }
 
 impl EventSpec {
@@ -75,6 +107,14 @@ impl EventSpec {
             Check::new("events.wall_gap", "m", g).non_negative()?;
         }
         Check::new("events.glide_speed", "m/s", self.glide_speed).positive()?;
+        if self.cause_window == 0 {
+            return Err(Error::OutOfRange {
+                parameter: "events.cause_window".into(),
+                unit: "observations",
+                value: 0.0,
+                valid: ">= 1 observations".into(),
+            });
+        }
         Ok(self)
     }
 }
@@ -97,11 +137,13 @@ pub enum EventKind {
     ClusterAttach,
     /// Started gliding along a wall.
     Glide,
+    /// Moved from the secondary into the primary minimum while attached.
+    SecondaryToPrimary,
 }
 
 impl EventKind {
     /// Every kind, in code order (the HDF5 `kind` code is the index).
-    pub const ALL: [EventKind; 7] = [
+    pub const ALL: [EventKind; 8] = [
         Self::AttachPrimary,
         Self::AttachSecondary,
         Self::Detach,
@@ -109,6 +151,7 @@ impl EventKind {
         Self::ClusterBreak,
         Self::ClusterAttach,
         Self::Glide,
+        Self::SecondaryToPrimary,
     ];
 
     /// The name used in files and in Python.
@@ -121,6 +164,7 @@ impl EventKind {
             Self::ClusterBreak => "cluster_break",
             Self::ClusterAttach => "cluster_attach",
             Self::Glide => "glide",
+            Self::SecondaryToPrimary => "secondary_to_primary",
         }
     }
 
@@ -145,6 +189,13 @@ pub struct Event {
     pub other: i64,
     /// Surface gap, m, where it has one.
     pub gap: Option<f64>,
+    /// An attachment's cause: the particle whose contact began within the cause window,
+    /// or −1 (module documentation).
+    #[serde(default = "no_partner")]
+    pub partner: i64,
+    /// Time at which the cause's contact began, s.
+    #[serde(default)]
+    pub partner_time: Option<f64>,
 }
 
 /// What the detector remembers of a particle from the previous observation.
@@ -158,6 +209,22 @@ pub struct Observed {
     pub gliding: bool,
     /// Cluster label.
     pub cluster: u64,
+    /// Attached in the primary minimum (false when detached or in the secondary one).
+    #[serde(default)]
+    pub primary: bool,
+}
+
+/// The most recent contact of a particle that began: with whom, at which observation.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Touch {
+    /// Particle id.
+    pub id: u64,
+    /// The partner's id.
+    pub partner: u64,
+    /// Observation number at which the contact began.
+    pub observation: u64,
+    /// Its time, s.
+    pub time: f64,
 }
 
 /// A detached particle waiting to be re-entrained.
@@ -182,6 +249,15 @@ pub struct EventState {
     pub detached: Vec<Detached>,
     /// Every event so far.
     pub events: Vec<Event>,
+    /// Observations made so far (the baseline is number 0).
+    #[serde(default)]
+    pub observations: u64,
+    /// The previous observation's contact pairs, as (smaller id, larger id), sorted.
+    #[serde(default)]
+    pub contacts: Vec<[u64; 2]>,
+    /// Each present particle's most recent contact that began, by ascending id.
+    #[serde(default)]
+    pub touched: Vec<Touch>,
 }
 
 /// The event detector of a simulation.
@@ -190,6 +266,17 @@ pub struct EventDetector {
     spec: EventSpec,
     rules: BondRules,
     state: EventState,
+}
+
+/// Where an attached particle is held.
+#[derive(Clone, Copy, Debug)]
+struct Minimum {
+    /// Wall index, or −1 through a particle.
+    other: i64,
+    /// Its gap, m (NaN when attached without a direct contact).
+    gap: f64,
+    /// In the primary minimum.
+    primary: bool,
 }
 
 /// The particle's direct wall contact with the smallest gap: (wall, gap, normal).
@@ -283,6 +370,7 @@ impl EventDetector {
                     })
             })
             .collect();
+        let minimum = self.minima(state, &graph, &cl, &wall);
         let current: Vec<Observed> = order
             .iter()
             .map(|&i| Observed {
@@ -290,15 +378,100 @@ impl EventDetector {
                 attached: cl.attached[i],
                 gliding: gliding[i],
                 cluster: cl.label[i],
+                primary: minimum[i].is_some_and(|m| m.primary),
             })
             .collect();
+        let mut contacts: Vec<[u64; 2]> = graph
+            .pairs
+            .iter()
+            .map(|&[i, j]| {
+                let (a, b) = (state.ids[i as usize], state.ids[j as usize]);
+                [a.min(b), a.max(b)]
+            })
+            .collect();
+        contacts.sort_unstable();
+        contacts.dedup();
         if self.state.observed {
-            let new = self.compare(step, time, state, &graph, &cl, &wall, &order, &current);
+            self.state.observations += 1;
+            self.touch(time, &contacts, &current);
+            let new = self.compare(step, time, state, &cl, &minimum, &wall, &order, &current);
             self.state.events.extend(new);
         }
+        self.state.contacts = contacts;
         self.state.particles = current;
         self.state.observed = true;
         Ok(())
+    }
+
+    /// Where each attached particle is held: through its closest wall contact, else
+    /// through its closest attached partner, and whether in the primary minimum (its gap
+    /// below the kind's barrier, or a kind without one).
+    fn minima(
+        &self,
+        state: &State<'_>,
+        graph: &ContactGraph,
+        cl: &Clusters,
+        wall: &[Option<(u32, f64, Vec3)>],
+    ) -> Vec<Option<Minimum>> {
+        // smallest gap to a partner in the attached set: (gap, partner species)
+        let mut partner: Vec<Option<(f64, u16)>> = vec![None; graph.n];
+        for (&[i, j], &gap) in graph.pairs.iter().zip(&graph.gaps) {
+            for (a, b) in [(i as usize, j as usize), (j as usize, i as usize)] {
+                if cl.attached[b] && partner[a].is_none_or(|(g, _)| gap < g) {
+                    partner[a] = Some((gap, state.species[b]));
+                }
+            }
+        }
+        (0..graph.n)
+            .map(|i| {
+                if !cl.attached[i] {
+                    return None;
+                }
+                let si = state.species[i] as usize;
+                let (other, gap, barrier) = match (wall[i], partner[i]) {
+                    (Some((w, gap, _)), _) => {
+                        (w as i64, gap, self.rules.wall(si, w as usize).barrier)
+                    }
+                    (None, Some((gap, sj))) => (-1, gap, self.rules.pair(si, sj as usize).barrier),
+                    (None, None) => (-1, f64::NAN, None),
+                };
+                let primary = !matches!(barrier, Some(b) if gap >= b);
+                Some(Minimum {
+                    other,
+                    gap,
+                    primary,
+                })
+            })
+            .collect()
+    }
+
+    /// Records the contacts that began since the previous observation (pairs of
+    /// `contacts` it did not have) as each member's most recent one, and forgets the
+    /// particles no longer present.
+    fn touch(&mut self, time: f64, contacts: &[[u64; 2]], current: &[Observed]) {
+        let obs = self.state.observations;
+        let mut touched: std::collections::BTreeMap<u64, Touch> =
+            self.state.touched.iter().map(|t| (t.id, *t)).collect();
+        for &[a, b] in contacts {
+            if self.state.contacts.binary_search(&[a, b]).is_ok() {
+                continue;
+            }
+            for (id, partner) in [(a, b), (b, a)] {
+                touched.insert(
+                    id,
+                    Touch {
+                        id,
+                        partner,
+                        observation: obs,
+                        time,
+                    },
+                );
+            }
+        }
+        self.state.touched = touched
+            .into_values()
+            .filter(|t| current.binary_search_by_key(&t.id, |o| o.id).is_ok())
+            .collect();
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -307,8 +480,8 @@ impl EventDetector {
         step: u64,
         time: f64,
         state: &State<'_>,
-        graph: &ContactGraph,
         cl: &Clusters,
+        minimum: &[Option<Minimum>],
         wall: &[Option<(u32, f64, Vec3)>],
         order: &[usize],
         current: &[Observed],
@@ -320,6 +493,26 @@ impl EventDetector {
             particle,
             other,
             gap,
+            partner: -1,
+            partner_time: None,
+        };
+        // the cause of an attachment of `particle` now: (partner, time its contact began)
+        let (touched, obs, window) = (
+            self.state.touched.clone(),
+            self.state.observations,
+            self.spec.cause_window,
+        );
+        let cause_of = |id: u64| {
+            let t = touched[touched.binary_search_by_key(&id, |t| t.id).ok()?];
+            (obs - t.observation < window).then_some((t.partner, t.time))
+        };
+        let attributed = |kind, particle, other, gap: f64| {
+            let cause = cause_of(particle);
+            Event {
+                partner: cause.map_or(-1, |(p, _)| p as i64),
+                partner_time: cause.map(|(_, t)| t),
+                ..event(kind, particle, other, gap.is_finite().then_some(gap))
+            }
         };
         let previous = std::mem::take(&mut self.state.particles);
         let prev = |id: u64| {
@@ -328,35 +521,28 @@ impl EventDetector {
                 .ok()
                 .map(|k| previous[k])
         };
-        // smallest gap to a partner in the attached set: (gap, partner species)
-        let mut partner: Vec<Option<(f64, u16)>> = vec![None; graph.n];
-        for (&[i, j], &gap) in graph.pairs.iter().zip(&graph.gaps) {
-            for (a, b) in [(i as usize, j as usize), (j as usize, i as usize)] {
-                if cl.attached[b] && partner[a].is_none_or(|(g, _)| gap < g) {
-                    partner[a] = Some((gap, state.species[b]));
-                }
-            }
-        }
         let mut out = Vec::new();
         let mut detached = std::mem::take(&mut self.state.detached);
         for (&i, now) in order.iter().zip(current) {
             let before = prev(now.id);
             let was_attached = before.is_some_and(|o| o.attached);
-            let si = state.species[i] as usize;
-            if now.attached && !was_attached {
-                let (other, gap, barrier) = match (wall[i], partner[i]) {
-                    (Some((w, gap, _)), _) => {
-                        (w as i64, gap, self.rules.wall(si, w as usize).barrier)
-                    }
-                    (None, Some((gap, sj))) => (-1, gap, self.rules.pair(si, sj as usize).barrier),
-                    (None, None) => (-1, f64::NAN, None),
-                };
-                let kind = match barrier {
-                    Some(b) if gap >= b => EventKind::AttachSecondary,
-                    _ => EventKind::AttachPrimary,
-                };
-                out.push(event(kind, now.id, other, gap.is_finite().then_some(gap)));
-                detached.retain(|d| d.id != now.id);
+            if let Some(m) = minimum[i] {
+                if !was_attached {
+                    let kind = if m.primary {
+                        EventKind::AttachPrimary
+                    } else {
+                        EventKind::AttachSecondary
+                    };
+                    out.push(attributed(kind, now.id, m.other, m.gap));
+                    detached.retain(|d| d.id != now.id);
+                } else if m.primary && !before.is_some_and(|o| o.primary) {
+                    out.push(attributed(
+                        EventKind::SecondaryToPrimary,
+                        now.id,
+                        m.other,
+                        m.gap,
+                    ));
+                }
             }
             if was_attached && !now.attached {
                 out.push(event(EventKind::Detach, now.id, -1, None));
@@ -493,6 +679,7 @@ mod tests {
                 bond_gap: None,
                 wall_gap: None,
                 glide_speed: 1e-4,
+                cause_window: DEFAULT_CAUSE_WINDOW,
             };
             Self {
                 domain: Domain::new(Vec3::repeat(-50.0), Vec3::repeat(50.0), [false; 3]).unwrap(),
@@ -564,6 +751,48 @@ mod tests {
             assert_eq!(kinds(&e), vec![EventKind::ClusterBreak]);
             assert_eq!((e[0].particle, e[0].other, e[0].gap), (4, 2, None));
             assert!(b.observe(&ids, &x, &v).is_empty(), "one event per split");
+        }
+    }
+
+    /// SPEC §9.1's mechanism, attributed. Particle 1 rests in the wall's secondary minimum
+    /// (gap 0.35); particle 2 arrives and touches it; later particle 1 sits in the primary
+    /// minimum (gap 0.1): one `secondary_to_primary` event whose partner is 2, with the
+    /// time their contact began, when the crossing follows within the cause window (2
+    /// observations). Without the collision, or with the collision 2 observations before
+    /// the crossing, it has no cause. Checked to fail with the window test written `<=`
+    /// (the old collision is then blamed).
+    #[test]
+    fn a_crossing_after_a_collision_is_attributed_to_it() {
+        let far = at(10.0, 0.0, 5.0);
+        let touching = at(2.0, 0.0, 1.35);
+        for (collide_at, cross_at, blamed) in [(2, 3, true), (2, 4, false), (99, 3, false)] {
+            let mut b = Bench::new();
+            let ids = [1, 2];
+            let v = vec![Vec3::zeros(); 2];
+            b.observe(&ids, &[at(0.0, 0.0, 5.0), far], &v);
+            let e = b.observe(&ids, &[at(0.0, 0.0, 1.35), far], &v);
+            assert_eq!(kinds(&e), vec![EventKind::AttachSecondary]);
+            assert_eq!(e[0].partner, -1, "it arrived alone");
+            let mut crossing = Vec::new();
+            for obs in 2..=cross_at {
+                let z = if obs == cross_at { 1.1 } else { 1.35 };
+                let x2 = if obs == collide_at { touching } else { far };
+                let e = b.observe(&ids, &[at(0.0, 0.0, z), x2], &v);
+                // (the pair's cluster breaking is labelled 1 too)
+                crossing.extend(
+                    e.into_iter()
+                        .filter(|e| e.particle == 1 && e.kind != EventKind::ClusterBreak),
+                );
+            }
+            assert_eq!(kinds(&crossing), vec![EventKind::SecondaryToPrimary]);
+            let c = crossing[0];
+            assert_eq!((c.other, c.gap.map(|g| (g * 1e6).round())), (0, Some(1e5)));
+            if blamed {
+                // observations are at step × 1 ms: the contact began at the third one
+                assert_eq!((c.partner, c.partner_time), (2, Some(3e-3)));
+            } else {
+                assert_eq!((c.partner, c.partner_time), (-1, None));
+            }
         }
     }
 
@@ -698,6 +927,7 @@ mod tests {
             bond_gap: None,
             wall_gap: None,
             glide_speed: 1e-4,
+            cause_window: DEFAULT_CAUSE_WINDOW,
         }
         .validated()
         .unwrap_err();

@@ -4,7 +4,7 @@
 //! for one and two threads.
 
 use super::contacts::{State, contact_graph};
-use super::events::{Event, EventDetector, EventKind, EventSpec};
+use super::events::{DEFAULT_CAUSE_WINDOW, Event, EventDetector, EventKind, EventSpec};
 use super::thresholds::{default_rules, rules_with};
 use super::{backwash_efficiency, clusters};
 use crate::Vec3;
@@ -142,6 +142,7 @@ fn profile_thresholds_tell_primary_from_secondary() {
         bond_gap: None,
         wall_gap: None,
         glide_speed: 1e-4,
+        cause_window: DEFAULT_CAUSE_WINDOW,
     };
     let mut detector = EventDetector::new(spec, rules).unwrap();
     let observe = |d: &mut EventDetector, step: u64, gaps: [f64; 2]| {
@@ -178,6 +179,7 @@ fn glide_is_logged_once_in_a_run() {
         bond_gap: None,
         wall_gap: None,
         glide_speed: 1e-4,
+        cause_window: DEFAULT_CAUSE_WINDOW,
     };
     let mut cfg = secondary_minimum_config(Some(spec));
     cfg.gravity = Vec3::new(1e6, 0.0, 0.0);
@@ -223,6 +225,7 @@ fn lattice_run(threads: usize, restart_at: Option<u64>) -> Vec<Event> {
         bond_gap: Some(s - 2.0 * A + 3e-10),
         wall_gap: Some(0.05 * A - 3e-10),
         glide_speed: 1e-4,
+        cause_window: DEFAULT_CAUSE_WINDOW,
     };
     let cfg = config(2e-10, Some(spec));
     let pool = rayon::ThreadPoolBuilder::new()
@@ -289,6 +292,7 @@ fn event_state_through_an_hdf5_checkpoint() {
         bond_gap: None,
         wall_gap: None,
         glide_speed: 1e-4,
+        cause_window: DEFAULT_CAUSE_WINDOW,
     };
     let spec = EventSpec {
         wall_gap: Some(0.01 * A - 1e-9),

@@ -1,7 +1,8 @@
 //! The analysis part of a run file (DESIGN "HDF5 layout"): the event log
-//! `/events/{time, step, kind, particle, other, gap}` (appended, flushed at every call;
-//! `kind` is a `u8` code whose attribute `names` lists the kinds in code order, comma
-//! separated; `gap` is NaN where an event has none), the series `/series/n_attached` and
+//! `/events/{time, step, kind, particle, other, gap, partner, partner_time}` (appended,
+//! flushed at every call; `kind` is a `u8` code whose attribute `names` lists the kinds in
+//! code order, comma separated; `gap` and `partner_time` are NaN where an event has none,
+//! `partner` −1; a file begun before `partner` existed gets the columns filled so), the series `/series/n_attached` and
 //! `/series/n_clusters` (one row per frame), the per-frame particle datasets `attached`
 //! (u8, 0/1) and `cluster` (u64 label), and the event detector's state in `/checkpoint`
 //! (attribute `events`, JSON).
@@ -15,13 +16,15 @@ use crate::analysis::events::{Event, EventKind, EventState};
 use crate::error::{Error, Result};
 
 /// Datasets of `/events` with their units.
-pub const EVENT_FIELDS: [(&str, &str); 6] = [
+pub const EVENT_FIELDS: [(&str, &str); 8] = [
     ("time", "s"),
     ("step", "1"),
     ("kind", "1"),
     ("particle", "1"),
     ("other", "1"),
     ("gap", "m"),
+    ("partner", "1"),
+    ("partner_time", "s"),
 ];
 
 fn text_attr(loc: &hdf5::Location, name: &str, value: &str) -> hdf5::Result<()> {
@@ -55,7 +58,14 @@ fn append<T: H5Type + Copy>(ds: &Dataset, values: &[T]) -> hdf5::Result<()> {
 
 fn events_group(file: &hdf5::File) -> hdf5::Result<Group> {
     if file.link_exists("events") {
-        return file.group("events");
+        let g = file.group("events")?;
+        if !g.link_exists("partner") {
+            // a log begun before events were attributed: none of its events has a cause
+            let n = g.dataset("time")?.shape()[0];
+            append(&column::<i64>(&g, "partner", "1")?, &vec![-1; n])?;
+            append(&column::<f64>(&g, "partner_time", "s")?, &vec![f64::NAN; n])?;
+        }
+        return Ok(g);
     }
     let g = file.create_group("events")?;
     let names: Vec<&str> = EventKind::ALL.iter().map(|k| k.name()).collect();
@@ -66,6 +76,8 @@ fn events_group(file: &hdf5::File) -> hdf5::Result<Group> {
     column::<i64>(&g, "particle", "1")?;
     column::<i64>(&g, "other", "1")?;
     column::<f64>(&g, "gap", "m")?;
+    column::<i64>(&g, "partner", "1")?;
+    column::<f64>(&g, "partner_time", "s")?;
     Ok(g)
 }
 
@@ -88,12 +100,19 @@ impl RunWriter {
             let particle: Vec<i64> = events.iter().map(|e| e.particle as i64).collect();
             let other: Vec<i64> = events.iter().map(|e| e.other).collect();
             let gap: Vec<f64> = events.iter().map(|e| e.gap.unwrap_or(f64::NAN)).collect();
+            let partner: Vec<i64> = events.iter().map(|e| e.partner).collect();
+            let partner_time: Vec<f64> = events
+                .iter()
+                .map(|e| e.partner_time.unwrap_or(f64::NAN))
+                .collect();
             append(&g.dataset("time")?, &time)?;
             append(&g.dataset("step")?, &step)?;
             append(&g.dataset("kind")?, &kind)?;
             append(&g.dataset("particle")?, &particle)?;
             append(&g.dataset("other")?, &other)?;
             append(&g.dataset("gap")?, &gap)?;
+            append(&g.dataset("partner")?, &partner)?;
+            append(&g.dataset("partner_time")?, &partner_time)?;
             file.flush()
         })()
         .map_err(io_err(self))
