@@ -23,7 +23,7 @@ use crate::overlap::CentreHash;
 use crate::particles::ParticleSet;
 use crate::properties::{Water, WaterConfig};
 use crate::species::{Body, Species};
-use crate::timestep::{Damper, Spring, TimestepReport, rayleigh_time};
+use crate::timestep::{Damper, Spring, TimestepReport, adhesive_contact_bound, rayleigh_time};
 use crate::timing::{StepTimings, lap};
 use crate::walls::{Wall, WallContact, WallShape};
 use rand::{RngExt, SeedableRng};
@@ -306,6 +306,20 @@ fn table_stiffness(t: &ForceTable) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// What a colloid law adds to a contact: the attraction held in contact, −F(D_min) (N,
+/// 0 when repulsive there), and the well energy a pair gains falling from the law's
+/// highest point (its barrier, or zero beyond the cut-off) to the closest approach,
+/// max W − W(D_min) (J, ≥ 0); W sampled as in [`table_stiffness`].
+fn table_adhesion(t: &ForceTable) -> (f64, f64) {
+    let (lo, hi) = (t.d_min(), t.cutoff());
+    let n = 2000;
+    let ratio = (hi / lo).ln() / n as f64;
+    let top = (0..=n)
+        .map(|k| t.energy(lo * (ratio * k as f64).exp()))
+        .fold(0.0, f64::max);
+    ((-t.force(lo)).max(0.0), (top - t.energy(lo)).max(0.0))
+}
+
 /// A cell hash of sphere centres for non-overlapping random insertion: cells at least
 /// one largest diameter wide, indices wrapped on periodic axes.
 struct InsertionGrid {
@@ -569,13 +583,21 @@ impl Simulation {
                 })
             })
             .min_by(|a, b| (a.m_eff / a.stiffness).total_cmp(&(b.m_eff / b.stiffness)));
+        let adhesive = models()
+            .filter_map(|m| {
+                let (adhesion, well) = m.colloid.as_ref().map(table_adhesion)?;
+                (adhesion > 0.0 || well > 0.0)
+                    .then(|| adhesive_contact_bound(&m.hertz, speed, adhesion, well))
+            })
+            .min_by(f64::total_cmp);
         TimestepReport::new(
             rayleigh,
             hertz,
             lubrication,
             !self.lubrication_explicit,
             colloid,
-        )
+        )?
+        .with_adhesive_contact(adhesive)
     }
 
     /// The species of index `index`.

@@ -13,6 +13,14 @@
 //!   table (a softening |dF/dD| > 0, attraction growing towards contact, has the same
 //!   time scale).
 //!
+//! - Adhesive contact: an attraction held below the closest approach pulls the pair
+//!   deeper into contact than the impact alone, and a pair falling into a well arrives
+//!   faster; the Hertz stiffness grows as δ^{1/2}, so the contact bound is
+//!   (t_c/N)(δ_max/δ_a)^{1/4} with δ_a the adhesive overlap
+//!   ([`crate::contact::hertz::HertzPair::adhesive_max_overlap`]). Without it the
+//!   pack of adhering 4.2 µm spheres of 3.6e6 Pa (xDLVO at D0 = 0.158 nm, issue 22) kept
+//!   0.54× the kinetic energy of a step ten times smaller at 0.9 × the Hertz bound.
+//!
 //! `stable` is the smallest of these (lubrication left out when it is integrated
 //! implicitly); `suggested` is [`SAFETY`] × `stable`.
 
@@ -63,6 +71,21 @@ pub fn contact_bound(rayleigh: f64, hertz_collision: f64) -> f64 {
     rayleigh.min(hertz_collision / COLLISION_STEPS)
 }
 
+/// Contact bound (s) of an adhesive contact of `hertz` at impact `speed` (m/s) with the
+/// attraction `adhesion` (N) held in contact and the well energy `well` (J) gained on the
+/// way in: the Hertz bound t_c/[`COLLISION_STEPS`] scaled by (δ_max/δ_a)^{1/4}, the
+/// ratio of the stiffest Hertz frequencies of the plain and the adhesive impact.
+pub fn adhesive_contact_bound(
+    hertz: &crate::contact::hertz::HertzPair,
+    speed: f64,
+    adhesion: f64,
+    well: f64,
+) -> f64 {
+    let plain = hertz.max_overlap(speed);
+    let deep = hertz.adhesive_max_overlap(speed, adhesion, well);
+    hertz.collision_time(speed) / COLLISION_STEPS * (plain / deep).powf(0.25)
+}
+
 /// A damper of the system: the largest lubrication coefficient and its pair's m*.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Damper {
@@ -93,6 +116,8 @@ pub enum Limit {
     ExplicitLubrication,
     /// The stiffest colloid force.
     ColloidStiffness,
+    /// The Hertz contact deepened by adhesion.
+    AdhesiveContact,
 }
 
 /// All time-step bounds of a configured system (SPEC §1.5), s.
@@ -106,6 +131,9 @@ pub struct TimestepReport {
     pub explicit_lubrication: Option<f64>,
     /// 2√(m*/k) of the stiffest colloid force.
     pub colloid_stiffness: Option<f64>,
+    /// The contact bound deepened by adhesion ([`adhesive_contact_bound`]), where a
+    /// colloid force attracts in contact or has a well.
+    pub adhesive_contact: Option<f64>,
     /// Whether lubrication is integrated implicitly (then it does not bound the step).
     pub lubrication_implicit: bool,
     /// The bound the integrator must respect: min(t_R, t_c/N, colloid, lubrication if
@@ -171,11 +199,26 @@ impl TimestepReport {
             hertz_collision,
             explicit_lubrication,
             colloid_stiffness,
+            adhesive_contact: None,
             lubrication_implicit,
             stable,
             limited_by,
             suggested: SAFETY * stable,
         })
+    }
+
+    /// The report with the adhesive contact bound `bound` (s) added, when given.
+    pub fn with_adhesive_contact(mut self, bound: Option<f64>) -> Result<Self> {
+        if let Some(t) = bound {
+            let t = Check::new("adhesive contact bound", "s", t).positive()?;
+            self.adhesive_contact = Some(t);
+            if t < self.stable {
+                self.stable = t;
+                self.limited_by = Limit::AdhesiveContact;
+                self.suggested = SAFETY * t;
+            }
+        }
+        Ok(self)
     }
 }
 
@@ -329,5 +372,44 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(msg.contains("colloid effective mass"), "{msg}");
+    }
+
+    /// The adhesive contact bound is the Hertz bound t_c/10 without adhesion, and a
+    /// fraction (δ_max/δ_a)^{1/4} of it with: for 4.2 µm polystyrene of 3.6e6 Pa under
+    /// the 4e-7 N xDLVO attraction at D0 = 0.158 nm and its 1.9e-16 J well it falls below
+    /// half of t_c/10 (the overlap ratio from the closed forms of `HertzPair`, tested
+    /// there), and a report with it is limited by it.
+    #[test]
+    fn adhesive_contact_bound_scales_the_hertz_bound() {
+        use crate::contact::hertz::HertzPair;
+        use crate::materials::Mechanical;
+        let ps = Mechanical {
+            young: 3.6e6,
+            poisson: 0.45,
+            density: 1000.0,
+            restitution: 0.6,
+            friction: 0.5,
+            rolling_friction: 0.01,
+        };
+        let a = 2.1e-6;
+        let m = 4.0 / 3.0 * std::f64::consts::PI * a * a * a * 1000.0;
+        let h = HertzPair::new(&ps, a, m, &ps, a, m).unwrap();
+        let v = 0.045;
+        let plain = h.collision_time(v) / COLLISION_STEPS;
+        assert_relative_eq!(
+            adhesive_contact_bound(&h, v, 0.0, 0.0),
+            plain,
+            max_relative = 1e-12
+        );
+        let deep = adhesive_contact_bound(&h, v, 4e-7, 1.9e-16);
+        let ratio = (h.max_overlap(v) / h.adhesive_max_overlap(v, 4e-7, 1.9e-16)).powf(0.25);
+        assert_relative_eq!(deep / plain, ratio, max_relative = 1e-12);
+        assert!(deep < 0.5 * plain, "{deep} against {plain}");
+        let r = TimestepReport::new(ps_rayleigh() * 1e3, h.collision_time(v), None, true, None)
+            .unwrap()
+            .with_adhesive_contact(Some(deep))
+            .unwrap();
+        assert_eq!((r.stable, r.limited_by), (deep, Limit::AdhesiveContact));
+        assert_relative_eq!(r.suggested, SAFETY * deep);
     }
 }

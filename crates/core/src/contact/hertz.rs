@@ -201,6 +201,35 @@ impl HertzPair {
     pub fn max_overlap(&self, speed: f64) -> f64 {
         (15.0 * self.m_eff * speed * speed / (16.0 * self.y_eff * self.r_eff.sqrt())).powf(0.4)
     }
+
+    /// Largest overlap (m) of a head-on impact at `speed` (m/s) deepened by adhesion: a
+    /// constant attraction `adhesion` F_a (N, the colloid force held below the closest
+    /// approach) pulls through the whole compression, and the pair arrives with the well
+    /// energy `well` ΔW (J) on top of ½ m* v²:
+    /// 8/15 Y* √R* δ^{5/2} = ½ m* v² + ΔW + F_a δ. The left side minus the right is convex
+    /// in δ > 0 and negative at 0, so Newton's method from above decreases monotonically
+    /// to its one root. Without adhesion and well it is [`Self::max_overlap`].
+    pub fn adhesive_max_overlap(&self, speed: f64, adhesion: f64, well: f64) -> f64 {
+        let a = 8.0 / 15.0 * self.y_eff * self.r_eff.sqrt();
+        let (f, k) = (
+            adhesion.max(0.0),
+            0.5 * self.m_eff * speed * speed + well.max(0.0),
+        );
+        if f == 0.0 {
+            return (k / a).powf(0.4);
+        }
+        // above the root: where a δ^{5/2} exceeds both 2K and 2Fδ
+        let mut d = 2.0 * (2.0 * k / a).powf(0.4).max((2.0 * f / a).powf(2.0 / 3.0));
+        for _ in 0..100 {
+            let g = a * d.powf(2.5) - f * d - k;
+            let step = g / (2.5 * a * d.powf(1.5) - f);
+            d -= step;
+            if step.abs() <= 1e-14 * d {
+                break;
+            }
+        }
+        d
+    }
 }
 
 #[cfg(test)]
@@ -624,5 +653,32 @@ mod tests {
                 "v={v} e={e}: {c:?}"
             );
         }
+    }
+
+    /// The adhesive overlap against hand values: without adhesion or well it is the
+    /// impact's max_overlap; at rest under a constant attraction F it is the root of
+    /// 8/15 Y* √R* δ^{5/2} = F δ, δ = (15 F/(8 Y* √R*))^{2/3} = 2.5^{2/3} × the static
+    /// (4/3 Y* √R* δ^{3/2} = F) overlap; a well energy ΔW alone acts as an impact at
+    /// √(2ΔW/m*). Tolerance 1e-10: Newton converges to 1e-14 of δ.
+    #[test]
+    fn adhesive_overlap_hand_values() {
+        let h = ps_pair(0.6);
+        let v = 0.045;
+        assert!((h.adhesive_max_overlap(v, 0.0, 0.0) / h.max_overlap(v) - 1.0).abs() < 1e-12);
+        let f = 4e-7;
+        let root = (15.0 * f / (8.0 * h.y_eff * h.r_eff.sqrt())).powf(2.0 / 3.0);
+        let d = h.adhesive_max_overlap(0.0, f, 0.0);
+        assert!((d / root - 1.0).abs() < 1e-10, "{d} {root}");
+        let fixed = (3.0 * f / (4.0 * h.y_eff * h.r_eff.sqrt())).powf(2.0 / 3.0);
+        assert!((d / fixed - 2.5f64.powf(2.0 / 3.0)).abs() < 1e-9);
+        let w = 2e-16;
+        let u = (2.0 * w / h.m_eff).sqrt();
+        let d = h.adhesive_max_overlap(0.0, 0.0, w);
+        assert!((d / h.max_overlap(u) - 1.0).abs() < 1e-10);
+        // both together overlap deeper than either
+        let both = h.adhesive_max_overlap(v, f, w);
+        assert!(
+            both > h.adhesive_max_overlap(v, f, 0.0) && both > h.adhesive_max_overlap(v, 0.0, w)
+        );
     }
 }
