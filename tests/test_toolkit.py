@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
+from typing import Any
 
 import h5py
 import numpy as np
@@ -345,6 +346,41 @@ def test_a_feed_that_does_not_fit_warns_and_records_the_shortfall(
     shortfall = cd.open(out).protocol["feed_shortfall"]
     assert len(shortfall) == 3 and (shortfall > 0).all()
     assert abs(shortfall.sum() - owed) < 1.0, (shortfall, owed)
+
+
+def test_a_feed_that_fits_in_part_places_what_fits(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """When the particles owed do not all fit at once, those that fit one by one enter and
+    only the rest is recorded as shortfall: inserted + shortfall is the feed owed. (Here
+    the slab takes at most two particles per interval.) Checked to fail with the
+    all-or-nothing insertion (every particle of an interval recorded as shortfall)."""
+    geom = small_array("straight")
+    sim = sim_in(geom)
+    real = sim.insert_random
+    per_interval = {"t": -1.0, "n": 0}
+
+    def two_at_most(species: str, lo: Any, hi: Any, count: int, **kw: Any) -> Any:
+        if per_interval["t"] != sim.time:
+            per_interval["t"], per_interval["n"] = sim.time, 0
+        if per_interval["n"] + count > 2:
+            raise ValueError("insertion: region too full")
+        per_interval["n"] += count
+        return real(species, lo, hi, count=count, **kw)
+
+    monkeypatch.setattr(sim, "insert_random", two_at_most)
+    out = tmp_path / "part.h5"
+    u, every = 0.3, 1e-4
+    with pytest.warns(RuntimeWarning, match="do not fit into"):
+        sim.run(
+            cd.Filtration(velocity=u, feed_fraction=0.05, duration=3 * every, every=every),
+            output=cd.Output(out, every=every),
+        )
+    table = cd.open(out).protocol
+    owed = 0.05 * u * geom.inlet_area * 3 * every / (math.pi / 6 * D**3)
+    inserted, shortfall = table["inserted"], table["feed_shortfall"]
+    assert (inserted[inserted > 0] <= 2).all() and inserted.sum() > 0 and shortfall.sum() > 0
+    assert abs(inserted.sum() + shortfall.sum() - owed) < 1.0, (inserted, shortfall, owed)
 
 
 @pytest.mark.parametrize("topology", cd.geometry.TOPOLOGIES)

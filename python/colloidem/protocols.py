@@ -358,26 +358,39 @@ class Filtration(Protocol):
         lo, hi = self.inlet_slab(sim)
         along = [0.0, 0.0, 0.0]
         along[geom.flow_axis] = float(geom.flow_sign)
+        placed = 0
         try:
-            ids = sim.insert_random(
-                self._species, lo, hi, count=count, max_attempts=200_000, along=along
+            placed = len(
+                sim.insert_random(
+                    self._species, lo, hi, count=count, max_attempts=200_000, along=along
+                )
             )
         except ValueError as e:
             if "region too full" not in str(e):
                 raise
+            # all or nothing failed: place what fits, one at a time
+            try:
+                while placed < count:
+                    sim.insert_random(
+                        self._species, lo, hi, count=1, max_attempts=200_000, along=along
+                    )
+                    placed += 1
+            except ValueError as e1:
+                if "region too full" not in str(e1):
+                    raise
             if not self._warned_full:
                 self._warned_full = True
                 warnings.warn(
-                    f"Filtration: {count} feed particles do not fit into the inlet slab "
-                    f"{lo.tolist()}–{hi.tolist()} m at t = {sim.time:.6g} s: the deposit "
-                    "has reached the inlet, and the feed falls short while it fills the "
-                    "slab (the records' feed_shortfall and deposit_at_inlet; a longer "
-                    "feed channel avoids it)",
+                    f"Filtration: {count - placed} of {count} feed particles do not fit into "
+                    f"the inlet slab {lo.tolist()}–{hi.tolist()} m at t = {sim.time:.6g} s: "
+                    "the deposit has reached the inlet, or the feed is too dense for the "
+                    "slab; the feed falls short while the slab is full (the records' "
+                    "feed_shortfall and deposit_at_inlet; a longer feed channel avoids the "
+                    "first)",
                     RuntimeWarning,
                     stacklevel=2,
                 )
-            return 0, count
-        return len(ids), 0
+        return placed, count - placed
 
     def on_interval(self, sim: Simulation, session: _Session) -> None:
         geom = sim.geometry
