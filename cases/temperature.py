@@ -41,6 +41,9 @@ PARAMETERS = {
     "velocity": Parameter(C["velocity"], "m/s", doc="mean inlet velocity"),
     "feed_fraction": Parameter(C["feed_fraction"], "1", doc="feed volume fraction"),
     "duration": Parameter(C["duration"], "s", doc="filtration time (quick: at most 12 ms)"),
+    "other_feeds": Parameter(
+        1.0, "1", valid=(0, 1), doc="1: also run the other feed fractions at full size, 0: not"
+    ),
 } | numerics(seed=3)
 
 DIAMETER = C["particle_diameter"]
@@ -138,7 +141,7 @@ def run(out: Path, quick: bool = False, **params: float) -> dict[str, Any]:
         result[name] = {}
         for celsius in TEMPERATURES:
             r = run_one(out, particle, wall, mm, celsius, quick, p)
-            if not quick:  # the text's 1 % feed beside the table's 5 %
+            if not quick and p["other_feeds"]:  # the text's 1 % feed beside the table's 5 %
                 for phi in C["feed_fractions"]:
                     if phi != p["feed_fraction"]:
                         other = run_one(

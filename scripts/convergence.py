@@ -1,0 +1,106 @@
+"""The convergence table of a study's observables (docs/validation.md): the case run at
+its production settings with three seeds, and at two more coupling intervals and one
+smaller time step with the first seed; each observable's mean and spread over the seeds,
+and for every other setting its deviation from that mean against the spread.
+
+    python scripts/convergence.py cases/temperature.py --out OUT \\
+        --set duration=0.01 --metric "CPS-PA 10 mM/80/deposited" --metric ...
+
+A metric is a path through the case's summary (keys joined by ``/``). Each run goes to
+``OUT/<setting>`` and continues there with ``--resume`` semantics (a finished run is
+read back, an unfinished one continues), so the table can be built over several
+sessions; ``OUT/convergence.json`` and ``OUT/convergence.md`` hold the table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import colloidem as cd
+
+#: Settings: name → parameters on top of the production ones.
+COUPLING = (0.05, 0.2)
+DT_FRACTION = 0.25
+
+
+def settings(seed: int, production: dict[str, float]) -> dict[str, dict[str, float]]:
+    """The runs of the table: three seeds at the production settings, the first seed at
+    the other coupling intervals and at the smaller step."""
+    out = {f"seed {seed + k}": {"seed": seed + k} for k in range(3)}
+    for cfl in COUPLING:
+        out[f"coupling_cfl {cfl:g}"] = {"seed": seed, "coupling_cfl": cfl}
+    out[f"dt_fraction {DT_FRACTION:g}"] = {"seed": seed, "dt_fraction": DT_FRACTION}
+    return out
+
+
+def lookup(summary: dict[str, Any], path: str) -> float:
+    node: Any = summary
+    for key in path.split("/"):
+        node = node[key]
+    return float(node)
+
+
+def table(results: dict[str, dict[str, float]], metrics: list[str]) -> dict[str, Any]:
+    seeds = [name for name in results if name.startswith("seed ")]
+    rows = {}
+    for m in metrics:
+        values = np.array([results[s][m] for s in seeds])
+        mean, spread = float(values.mean()), float(values.std(ddof=1)) if len(values) > 1 else 0.0
+        others = {
+            name: {
+                "value": r[m],
+                "deviation": r[m] - mean,
+                "within_spread": abs(r[m] - mean) <= max(spread, 1e-300),
+            }
+            for name, r in results.items()
+            if name not in seeds
+        }
+        rows[m] = {"seeds": values.tolist(), "mean": mean, "spread": spread, "settings": others}
+    return rows
+
+
+def markdown(rows: dict[str, Any]) -> str:
+    lines = [
+        "| observable | mean ± spread (3 seeds) | setting | value | within the spread |",
+        "|---|---|---|---|---|",
+    ]
+    for m, r in rows.items():
+        for k, (name, o) in enumerate(r["settings"].items()):
+            head = f"{m} | {r['mean']:.4g} ± {r['spread']:.2g}" if k == 0 else " | "
+            yes = "yes" if o["within_spread"] else "no"
+            lines.append(f"| {head} | {name} | {o['value']:.4g} | {yes} |")
+    return "\n".join(lines) + "\n"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("case")
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
+    ap.add_argument("--metric", action="append", required=True)
+    args = ap.parse_args()
+    case = cd.sweep.load_case(args.case)
+    given = dict(item.split("=", 1) for item in args.set)
+    production = {k: float(v) for k, v in case.resolve(given).items()}
+    results: dict[str, dict[str, float]] = {}
+    for name, change in settings(int(production["seed"]), production).items():
+        folder = Path(args.out) / name.replace(" ", "_")
+        summary = cd.sweep.run_case(case, folder, params=given | change, resume=True)
+        results[name] = {m: lookup(summary, m) for m in args.metric}
+        print(name, results[name], flush=True)
+    rows = table(results, args.metric)
+    out = Path(args.out)
+    (out / "convergence.json").write_text(
+        json.dumps({"case": case.name, "parameters": given, "rows": rows}, indent=2)
+    )
+    (out / "convergence.md").write_text(markdown(rows))
+    print(markdown(rows))
+
+
+if __name__ == "__main__":
+    main()
