@@ -79,3 +79,38 @@ def test_non_finite_values_rejected() -> None:
 def test_incomplete_user_material() -> None:
     with pytest.raises(ValueError, match="missing"):
         cd.Material("silica", zeta=-0.03, young=7e10)
+
+
+def test_positions_of_another_shape_are_refused_not_reshaped() -> None:
+    """A (3, 2) array of positions was reshaped into two particles at the wrong places;
+    now any shape but (N, 3) (or one point (3,)) names the parameter and its shape."""
+    sim = cd.Simulation(
+        medium=cd.Water(celsius=20, millimolar=100),
+        species=[cd.Species("ps", diameter=4e-6, material=cd.materials.get("aps"))],
+        domain=cd.Domain((0, 0, 0), (1e-4, 1e-4, 1e-4)),
+        dt=1e-9,
+    )
+    with pytest.raises(ValueError, match=r"positions: shape \(3, 2\) is not \(N, 3\)"):
+        sim.add_particles("ps", [[1e-5, 1e-5], [2e-5, 2e-5], [3e-5, 1e-5]])
+    with pytest.raises(ValueError, match="velocities: 1 rows for 2 positions"):
+        sim.add_particles("ps", [[1e-5] * 3, [3e-5] * 3], velocities=[[0, 0, 0]])
+    assert len(sim.add_particles("ps", [5e-5, 5e-5, 5e-5])) == 1 and len(sim) == 1
+
+
+def test_a_fluid_of_another_medium_is_refused() -> None:
+    """A Simulation at 20 °C coupled a Fluid built for 80 °C: the drag used one viscosity
+    and the fluid another. Now attaching it names the property and both media."""
+    sim = cd.Simulation(
+        medium=cd.Water(celsius=20, millimolar=100),
+        species=[cd.Species("ps", diameter=4e-6, material=cd.materials.get("aps"))],
+        domain=cd.Domain((0, 0, 0), (20e-6, 20e-6, 20e-6), (True, True, True)),
+        dt=1e-9,
+    )
+    grid = cd.FluidGrid(
+        lo=(0, 0, 0), hi=(20e-6, 20e-6, 20e-6), cells=(4, 4, 4), periodic=(True,) * 3
+    )
+    hot = cd.Fluid(grid, cd.Water(celsius=80, millimolar=100))
+    with pytest.raises(ValueError, match="viscosity .* differs from the simulation's medium"):
+        sim.attach_fluid(hot)
+    sim.attach_fluid(cd.Fluid(grid, cd.Water(celsius=20, millimolar=100)))
+    assert "fluid" in sim.config

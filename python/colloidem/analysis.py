@@ -289,7 +289,7 @@ def read_events(path: str | os.PathLike[str]) -> NDArray[np.void]:
     """The ``/events`` of a run file as an event table (empty when it logged none)."""
     import h5py
 
-    with h5py.File(path, "r") as f:
+    with h5py.File(path, "r", locking=False) as f:
         if "events" not in f:
             return np.zeros(0, dtype=EVENT_DTYPE)
         g = f["events"]

@@ -46,10 +46,13 @@ class Run:
         ``origin``, ``spacing``, ``cells``, ``time``)."""
         if not self.frame_names:
             raise ValueError(f"{self.path} holds no frames")
-        name = self.frame_names[k]
+        return _while_written(self.path, lambda path: self._frame(path, self.frame_names[k]))
+
+    @staticmethod
+    def _frame(path: str, name: str) -> dict[str, Any]:
         import h5py
 
-        with h5py.File(self.path, "r") as f:
+        with h5py.File(path, "r", locking=False) as f:
             g = f["frames"][name]
             out: dict[str, Any] = {"time": float(g.attrs["time"]), "step": int(g.attrs["step"])}
             for key, ds in g["particles"].items():
@@ -126,13 +129,43 @@ def _table(f: h5py.File, name: str) -> dict[str, NDArray[np.float64]]:
 
 
 def open(path: str | os.PathLike[str]) -> Run:  # noqa: A001 - mirrors h5py/builtin open
-    """Opens a run file written by :meth:`Simulation.run`."""
+    """Opens a run file written by :meth:`Simulation.run`, also while a simulation is
+    writing it (HDF5 file locking is not asked for: the reader sees the file as of the
+    writer's last flush, which follows every frame, table row and checkpoint)."""
     path = os.fspath(path)
     if not os.path.exists(path):
         raise ValueError(f"no such run file: {path}")
+    return _while_written(path, _read)
+
+
+#: How long a read of a file that a simulation is writing is retried, s.
+WRITTEN_RETRY_S = 5.0
+
+
+def _while_written(path: str, read: Any) -> Any:
+    """``read(path)``, retried for up to :data:`WRITTEN_RETRY_S` when it fails as a read
+    racing a write does (an object or address the writer is changing at that moment);
+    the writer flushes after every frame, row and checkpoint, so a consistent state comes
+    within one write."""
+    import time
+
+    deadline = time.monotonic() + WRITTEN_RETRY_S
+    while True:
+        try:
+            return read(path)
+        except (KeyError, OSError, RuntimeError) as e:
+            if time.monotonic() > deadline:
+                raise ValueError(
+                    f"{path} could not be read consistently for {WRITTEN_RETRY_S:g} s "
+                    f"(a simulation writing it, or a damaged file): {e}"
+                ) from e
+            time.sleep(0.05)
+
+
+def _read(path: str) -> Run:
     import h5py
 
-    with h5py.File(path, "r") as f:
+    with h5py.File(path, "r", locking=False) as f:
         if "config" not in f:
             raise ValueError(f"{path} is not a colloidem run file (no /config)")
         config = json.loads(f["config"][()])
@@ -170,7 +203,7 @@ def rewrite_intact(path: str | os.PathLike[str]) -> None:
 
     tmp = path + ".intact"
     try:
-        with h5py.File(path, "r") as src, h5py.File(tmp, "w") as dst:
+        with h5py.File(path, "r", locking=False) as src, h5py.File(tmp, "w") as dst:
             if "checkpoint" not in src:
                 raise ValueError(f"{path} holds no complete checkpoint to continue from")
             for k, v in src.attrs.items():

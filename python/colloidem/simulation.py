@@ -7,6 +7,7 @@ The Rust core runs with the GIL released; state comes back as numpy arrays (SI).
 from __future__ import annotations
 
 import json
+import math
 import os
 import sys
 import time as _time
@@ -164,6 +165,17 @@ class Output:
     after_checkpoint: Callable[[str], None] | None = None
 
 
+def _points(name: str, values: Any, unit: str) -> NDArray[np.float64]:
+    """``values`` as an (N, 3) float array (one point (3,) is one row); any other shape is
+    refused naming the parameter, never reshaped."""
+    x = np.ascontiguousarray(values, dtype=np.float64)
+    if x.ndim == 1 and x.shape == (3,):
+        x = x.reshape(1, 3)
+    if x.ndim != 2 or x.shape[1] != 3:
+        raise ValueError(f"{name}: shape {x.shape} is not (N, 3) ({unit} per row: x, y, z)")
+    return x
+
+
 class _Stopped(Exception):
     """Raised inside a run when it reaches its ``stop_at`` time."""
 
@@ -197,7 +209,7 @@ def stored_session(path: str | os.PathLike[str]) -> dict[str, Any]:
     if not os.path.exists(path):
         raise ValueError(f"{path} cannot be continued: no such file")
     try:
-        f = h5py.File(path, "r")
+        f = h5py.File(path, "r", locking=False)
     except OSError as e:
         raise ValueError(f"{path} cannot be continued: not a readable HDF5 file ({e})") from e
     with f:
@@ -308,6 +320,14 @@ class Simulation:
         exchange field, held drags) under its own boundary conditions, as a following
         stage on the same grid must (:meth:`continues_fluid`)."""
         coupling = coupling or self.coupling
+        celsius = self.config["medium"]["temperature"] - 273.15
+        for key, value in (("viscosity", self.medium.viscosity), ("density", self.medium.density)):
+            if not math.isclose(fluid.config[key], value, rel_tol=1e-12):
+                raise ValueError(
+                    f"fluid: its {key} {fluid.config[key]:g} differs from the simulation's "
+                    f"medium ({value:g} at {celsius:g} °C): build the Fluid with the "
+                    "simulation's medium (one medium per run)"
+                )
         stored = {
             "fluid": fluid.config,
             "walls": fluid.walls_config,
@@ -362,7 +382,7 @@ class Simulation:
         obj.config = json.loads(obj._sim.config_json())
         obj._species = {s["name"]: k for k, s in enumerate(obj.config["species"])}
         obj.medium = Water.from_config(obj.config["medium"])
-        with h5py.File(path, "r") as f:
+        with h5py.File(path, "r", locking=False) as f:
             run = json.loads(f["run"][()]) if "run" in f else {}
             ckpt_attrs = set(f["checkpoint"].attrs) if "checkpoint" in f else set()
         obj.run_info = {"restarted_from": os.fspath(path)}
@@ -430,12 +450,10 @@ class Simulation:
         """Adds particles at ``positions`` (N, 3) m with ``velocities`` (N, 3) m/s; returns
         their ids. Overlaps beyond 1 % of a radius, positions outside the domain and
         non-finite values are refused."""
-        x = np.ascontiguousarray(positions, dtype=np.float64).reshape(-1, 3)
-        v = (
-            None
-            if velocities is None
-            else np.ascontiguousarray(velocities, dtype=np.float64).reshape(-1, 3)
-        )
+        x = _points("positions", positions, "m")
+        v = None if velocities is None else _points("velocities", velocities, "m/s")
+        if v is not None and len(v) != len(x):
+            raise ValueError(f"velocities: {len(v)} rows for {len(x)} positions")
         return np.asarray(
             self._sim.add_particles(self._species_index(species), x, v), dtype=np.uint64
         )
