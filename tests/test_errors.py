@@ -114,3 +114,24 @@ def test_a_fluid_of_another_medium_is_refused() -> None:
         sim.attach_fluid(hot)
     sim.attach_fluid(cd.Fluid(grid, cd.Water(celsius=20, millimolar=100)))
     assert "fluid" in sim.config
+
+
+@pytest.mark.parametrize("how", ["particle", "flow"])
+def test_a_runaway_stops_the_run(how: str) -> None:
+    """A particle at 1e10 m/s, or one carried by a prescribed flow of 1e6 m/s (25 box
+    lengths per step), ran to the end without error in a periodic box; now the run stops
+    at the first step that moves a particle more than a quarter of its radius, naming the
+    step, particle, speed and limit."""
+    kw = {"flow": cd.flows.Uniform((1e6, 0, 0))} if how == "flow" else {}
+    sim = cd.Simulation(
+        medium=cd.Water(celsius=20, millimolar=100),
+        species=[cd.Species("ps", diameter=4e-6, material=cd.materials.get("aps"))],
+        domain=cd.Domain((0, 0, 0), (40e-6, 40e-6, 40e-6), (True, True, True)),
+        dt=1e-9,
+        **kw,  # type: ignore[arg-type]
+    )
+    v = [[1e10, 0, 0]] if how == "particle" else None
+    sim.add_particles("ps", [[20e-6, 20e-6, 20e-6]], velocities=v)
+    with pytest.raises(ValueError, match=r"blew up at step \d+ .*particle id 0 has a speed of"):
+        sim.step(1000)
+    assert sim.steps < 1000

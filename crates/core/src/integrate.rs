@@ -132,10 +132,21 @@ fn kick(
     }
 }
 
-/// 0 when every component is finite, NaN otherwise (0 · ±∞ and 0 · NaN are NaN).
+/// The largest |component| of the velocity `b` when every component of `a`, `b`, `c` is
+/// finite, NaN otherwise (0 · ±∞ and 0 · NaN are NaN).
 #[inline(always)]
 fn probe(a: &Vec3, b: &Vec3, c: &Vec3) -> f64 {
-    (a + b + c).sum() * 0.0
+    (a + b + c).sum() * 0.0 + b.amax()
+}
+
+/// The larger of two probes, NaN when either is.
+#[inline(always)]
+fn worst(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() {
+        f64::NAN
+    } else {
+        a.max(b)
+    }
 }
 
 /// Applies `body(x, v, w, (f, t, γ), (m, I), factors)` to every particle, in parallel
@@ -275,22 +286,25 @@ pub fn kick_drift(p: &mut ParticleSet, dt: f64, domain: &Domain, memo: &mut Kick
     });
 }
 
-/// Whether every position, velocity and angular velocity is finite.
-pub fn is_finite(p: &ParticleSet) -> bool {
+/// The largest velocity component |v_i,a| (m/s) when every position, velocity and
+/// angular velocity is finite; None otherwise (one pass, for the blow-up check).
+pub fn is_finite(p: &ParticleSet) -> Option<f64> {
     let s: f64 = if parallel(p.len()) {
         (p.x.par_iter(), p.v.par_iter(), p.w.par_iter())
             .into_par_iter()
             .with_min_len(CHUNK)
             .map(|(x, v, w)| probe(x, v, w))
-            .sum()
+            .reduce(|| 0.0, worst)
     } else {
-        (0..p.len()).map(|k| probe(&p.x[k], &p.v[k], &p.w[k])).sum()
+        (0..p.len())
+            .map(|k| probe(&p.x[k], &p.v[k], &p.w[k]))
+            .fold(0.0, worst)
     };
-    s == 0.0
+    (!s.is_nan()).then_some(s)
 }
 
 /// [`half_kick`] and then [`is_finite`] in one pass.
-pub fn half_kick_is_finite(p: &mut ParticleSet, dt: f64, memo: &mut KickMemo) -> bool {
+pub fn half_kick_is_finite(p: &mut ParticleSet, dt: f64, memo: &mut KickMemo) -> Option<f64> {
     let n = p.len();
     let memo = memo.entries(n, dt);
     let (x, v, w) = (&p.x, &mut p.v, &mut p.w);
@@ -312,7 +326,7 @@ pub fn half_kick_is_finite(p: &mut ParticleSet, dt: f64, memo: &mut KickMemo) ->
                 (*v, *w) = (vk, wk);
                 probe(x, &vk, &wk)
             })
-            .sum()
+            .reduce(|| 0.0, worst)
     } else {
         let mut s = 0.0;
         for k in 0..n {
@@ -327,11 +341,11 @@ pub fn half_kick_is_finite(p: &mut ParticleSet, dt: f64, memo: &mut KickMemo) ->
                 (dt, &mut memo[k]),
             );
             (v[k], w[k]) = (vk, wk);
-            s += probe(&x[k], &vk, &wk);
+            s = worst(s, probe(&x[k], &vk, &wk));
         }
         s
     };
-    s == 0.0
+    (!s.is_nan()).then_some(s)
 }
 
 /// The explicit squeeze-film force F = −c (v_a − v_b)·n n on every lubricated pair, equal

@@ -44,6 +44,9 @@ pub const SORT_MIN_PARTICLES: usize = 4096;
 pub const BLOW_UP_OVERLAP: f64 = 0.5;
 /// Allowed initial overlap, as a fraction of the smaller radius.
 pub const OVERLAP_TOLERANCE: f64 = 0.01;
+/// Largest distance a particle may move in one step, in its radii, before the run stops
+/// as blown up: a stable step moves an impact at the design speed by ~1e-3 radii.
+pub const RUNAWAY_STEP: f64 = 0.25;
 
 /// Squeeze-film lubrication settings (SPEC §2.6).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -1251,21 +1254,33 @@ impl Simulation {
         )
     }
 
-    /// Stops a blown-up run; `finite`: the quick test found every position and velocity
-    /// finite (the particle-by-particle search then only checks the overlaps).
-    fn check_finite(&self, finite: bool) -> Result<()> {
+    /// Stops a blown-up run; `speed`: the quick test's largest velocity component, None
+    /// when a position or velocity is not finite. A particle also blows up when it moves
+    /// more than [`RUNAWAY_STEP`] of its radius in one step (a runaway that wraps through
+    /// a periodic box or leaves it would otherwise go unseen).
+    fn check_finite(&self, speed: Option<f64>) -> Result<()> {
         let species = &self.config.species;
         let lowest = species
             .iter()
             .map(Species::blow_up_overlap)
             .fold(f64::INFINITY, f64::min);
-        if finite && self.max_overlap_ratio <= lowest {
+        let dt = self.config.dt;
+        if let Some(v) = speed
+            && self.max_overlap_ratio <= lowest
+            && v * 3f64.sqrt() * dt
+                <= RUNAWAY_STEP
+                    * species
+                        .iter()
+                        .map(Species::radius)
+                        .fold(f64::INFINITY, f64::min)
+        {
             return Ok(());
         }
         let p = &self.particles;
         for i in 0..p.len() {
             let overlap = self.outputs[i].max_overlap_ratio;
             let limit = species[p.species[i] as usize].blow_up_overlap();
+            let step = p.v[i].norm() * dt / p.radius[i];
             let cause = if !p.x[i].iter().all(|c| c.is_finite()) {
                 "a non-finite position".to_string()
             } else if !p.v[i].iter().all(|c| c.is_finite()) {
@@ -1277,6 +1292,13 @@ impl Simulation {
                     "an overlap of {:.0} % of its radius (its species' limit: {:.0} %)",
                     100.0 * overlap,
                     100.0 * limit
+                )
+            } else if step > RUNAWAY_STEP {
+                format!(
+                    "a speed of {:e} m/s: it moves {:.2} of its radius per step (limit {})",
+                    p.v[i].norm(),
+                    step,
+                    RUNAWAY_STEP
                 )
             } else {
                 continue;
