@@ -120,7 +120,7 @@ def test_a_fluid_of_another_medium_is_refused() -> None:
 def test_a_runaway_stops_the_run(how: str) -> None:
     """A particle at 1e10 m/s, or one carried by a prescribed flow of 1e6 m/s (25 box
     lengths per step), ran to the end without error in a periodic box; now the run stops
-    at the first step that moves a particle more than a quarter of its radius, naming the
+    at the first step that moves a particle more than half its radius, naming the
     step, particle, speed and limit."""
     kw = {"flow": cd.flows.Uniform((1e6, 0, 0))} if how == "flow" else {}
     sim = cd.Simulation(

@@ -256,8 +256,11 @@ def test_a_killed_case_resumes_from_the_command_line(tmp_path: Path) -> None:
     # a finished run is skipped: its file keeps its rows
     again = cd.sweep.run_case(CASE, out, resume=True)
     assert again == straight
-    # without --resume the run starts again from scratch (and writes the same)
-    assert cd.sweep.run_case(CASE, out) == straight
+    # without --resume an existing run file is refused; with overwrite the run starts
+    # again from scratch (and writes the same)
+    with pytest.raises(ValueError, match="exists: continue its run"):
+        cd.sweep.run_case(CASE, out)
+    assert cd.sweep.run_case(CASE, out, overwrite=True) == straight
 
 
 def test_a_case_stopped_by_a_full_disk_resumes_to_the_same_run(tmp_path: Path) -> None:

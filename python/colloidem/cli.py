@@ -16,7 +16,7 @@ from .interactions import DLVO, XDLVO
 from .medium import Water
 from .profile import Profile, profile
 from .sweep import case_main as case_main
-from .sweep.case import CARRY_HELP, RESUME_HELP
+from .sweep.case import CARRY_HELP, OVERWRITE_HELP, RESUME_HELP
 
 
 def _profile_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -121,6 +121,7 @@ def _run_parsers(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-
     p.add_argument("--out", help="output folder (default out/<case name>)")
     p.add_argument("--resume", action="store_true", help=RESUME_HELP)
     p.add_argument("--carry", metavar="DIR", help=CARRY_HELP)
+    p.add_argument("--overwrite", action="store_true", help=OVERWRITE_HELP)
     p.add_argument(
         "--set", action="append", default=[], metavar="NAME=VALUE", help="a case parameter"
     )
@@ -148,7 +149,13 @@ def _run_case(args: argparse.Namespace) -> int:
             raise ValueError(f"--set {item!r}: write NAME=VALUE")
         given[name.strip()] = value.strip()
     summary = run_case(
-        case, out, quick=args.quick, params=given, resume=args.resume, carry=args.carry
+        case,
+        out,
+        quick=args.quick,
+        params=given,
+        resume=args.resume,
+        carry=args.carry,
+        overwrite=args.overwrite,
     )
     print(json.dumps(summary, indent=2, default=str))
     return 0

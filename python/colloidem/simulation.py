@@ -155,7 +155,10 @@ class Output:
     protocol; without a file the run starts as usual.
 
     ``after_checkpoint`` is called with the file's path after every checkpoint is on disk
-    (e.g. to keep a copy off the machine, :func:`colloidem.studies.pack`)."""
+    (e.g. to keep a copy off the machine, :func:`colloidem.studies.pack`).
+
+    An existing file is never replaced unless ``overwrite=True`` (or continued with
+    ``resume=True``): a run into it is refused with a ValueError naming it."""
 
     path: str | os.PathLike[str]
     every: float
@@ -163,6 +166,7 @@ class Output:
     fluid_every: float | None = None
     resume: bool = False
     after_checkpoint: Callable[[str], None] | None = None
+    overwrite: bool = False
 
 
 def _points(name: str, values: Any, unit: str) -> NDArray[np.float64]:
@@ -711,6 +715,11 @@ class _Session:
         if out.resume and os.path.exists(out.path):
             self.resume()
             return
+        if os.path.exists(out.path) and not out.overwrite:
+            raise ValueError(
+                f"{os.fspath(out.path)} exists: continue its run with Output(..., "
+                "resume=True), or replace it with Output(..., overwrite=True)"
+            )
         if out.fluid_every is not None:
             if "fluid" not in self.sim.config and self.sim.fluid_cell is None:
                 raise ValueError(

@@ -60,6 +60,10 @@ def conditions(path: str | os.PathLike[str], study: str) -> dict[str, Any]:
     return result
 
 
+#: Whether the cases' runs replace existing files (``--overwrite``); without it (and
+#: without :data:`RESUME`) a run into an existing file is refused.
+OVERWRITE: ContextVar[bool] = ContextVar("colloidem_studies_overwrite", default=False)
+
 #: ``(output folder, carry folder)`` while a case runs with ``--carry`` (see the module
 #: documentation): a run file ``output folder/REL`` is carried as ``carry folder/REL.xz``.
 CARRY: ContextVar[tuple[Path, Path] | None] = ContextVar("colloidem_studies_carry", default=None)
@@ -106,7 +110,14 @@ def output(path: str | os.PathLike[str], every: float, **kw: Any) -> Output:
         if RESUME.get() and not Path(path).exists() and packed.exists():
             unpack(packed, path)
         kw["after_checkpoint"] = lambda p: _carry(p, packed)
-    return Output(path, every=every, checkpoint_every=every, resume=RESUME.get(), **kw)
+    return Output(
+        path,
+        every=every,
+        checkpoint_every=every,
+        resume=RESUME.get(),
+        overwrite=OVERWRITE.get(),
+        **kw,
+    )
 
 
 def carried_path(

@@ -45,8 +45,9 @@ pub const BLOW_UP_OVERLAP: f64 = 0.5;
 /// Allowed initial overlap, as a fraction of the smaller radius.
 pub const OVERLAP_TOLERANCE: f64 = 0.01;
 /// Largest distance a particle may move in one step, in its radii, before the run stops
-/// as blown up: a stable step moves an impact at the design speed by ~1e-3 radii.
-pub const RUNAWAY_STEP: f64 = 0.25;
+/// as blown up (half a radius, as [`BLOW_UP_OVERLAP`]): a stable step moves an impact at
+/// the design speed by ~1e-3 radii.
+pub const RUNAWAY_STEP: f64 = 0.5;
 
 /// Squeeze-film lubrication settings (SPEC §2.6).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]

@@ -39,6 +39,7 @@ CARRY_HELP = (
     "keep a compact compressed copy of each unfinished run's latest checkpoint in DIR "
     "(e.g. in a repository); with --resume, a run whose file is missing continues from it"
 )
+OVERWRITE_HELP = "replace the run files already in the output folder (default: refuse)"
 SUMMARY_FILE = "summary.json"
 # Cases imported by this process (a Dask worker runs many points of one case), by path,
 # with the file's (mtime, size) when imported: an edited file is imported again.
@@ -180,6 +181,7 @@ def run_case(
     params: Mapping[str, Any] | None = None,
     resume: bool = False,
     carry: str | os.PathLike[str] | None = None,
+    overwrite: bool = False,
 ) -> dict[str, Any]:
     """Runs one point of a case into ``out`` and returns its summary.
 
@@ -191,9 +193,10 @@ def run_case(
     skipped, unfinished ones continue from their last checkpoint). ``carry``: a folder
     where each such run keeps a compact copy of its latest checkpoint while under way (in
     a repository, so that a run longer than a machine's life goes on elsewhere with
-    ``resume``; :data:`colloidem.studies.CARRY`).
+    ``resume``; :data:`colloidem.studies.CARRY`). ``overwrite``: runs replace existing
+    files (without it, or ``resume``, a run into an existing file is refused).
     """
-    from ..studies import CARRY, RESUME
+    from ..studies import CARRY, OVERWRITE, RESUME
 
     case = path if isinstance(path, Case) else load_case(path)
     values = case.resolve(params or {})
@@ -201,11 +204,13 @@ def run_case(
     folder.mkdir(parents=True, exist_ok=True)
     token = RESUME.set(bool(resume))
     carried = CARRY.set(None if carry is None else (folder, Path(carry)))
+    replacing = OVERWRITE.set(bool(overwrite))
     try:
         summary = case.function(folder, quick=quick, **values)
     finally:
         RESUME.reset(token)
         CARRY.reset(carried)
+        OVERWRITE.reset(replacing)
     text = _json(summary, case.name)
     js = folder / SUMMARY_FILE
     if js.exists():
@@ -242,6 +247,7 @@ def case_main(path: str | os.PathLike[str], argv: Sequence[str] | None = None) -
     ap.add_argument("--quick", action="store_true", help="the quick size (minutes; tests)")
     ap.add_argument("--resume", action="store_true", help=RESUME_HELP)
     ap.add_argument("--carry", metavar="DIR", help=CARRY_HELP)
+    ap.add_argument("--overwrite", action="store_true", help=OVERWRITE_HELP)
     ap.add_argument(
         "--set",
         action="append",
@@ -261,5 +267,13 @@ def case_main(path: str | os.PathLike[str], argv: Sequence[str] | None = None) -
     except ValueError as e:
         print(f"{prog}: error: {e}", file=sys.stderr)
         raise SystemExit(2) from None
-    run_case(case, args.out, quick=args.quick, params=given, resume=args.resume, carry=args.carry)
+    run_case(
+        case,
+        args.out,
+        quick=args.quick,
+        params=given,
+        resume=args.resume,
+        carry=args.carry,
+        overwrite=args.overwrite,
+    )
     print(f"wrote {args.out}")
