@@ -41,17 +41,14 @@ def case_module(name: str) -> ModuleType:
 
 @pytest.mark.parametrize("kind", ["hard", "gel"])
 def test_cake_flux_is_independent_of_the_coupling_interval(tmp_path: Path, kind: str) -> None:
-    """The 300 mbar cakes of the quick cell (hard spheres; 100 kPa microgels), voidage
-    smoothed over one diameter (SPEC §5), with a fluid step every 0.01 and 0.02 of a cell
-    of mean flow (1.5 and 3 particle relaxation times τ_p) and at the studies' 0.1 (29
-    τ_p). Before the held fields followed the particles with continuity and the drag was
-    integrated exactly (`Held::response`, `colloidem_core::integrate`) both cakes blew up
-    at τ_p/2 (the hard one at 1.9 ms, the gel one at 2.5 ms: a collective mode of the cake
-    grew per exchange until the overlap check stopped it). Now the mean flux over the last
-    window at 0.1 is within 5 % of the mean of the two short intervals, whose own scatter
-    (the runs' trajectories differ) is 2.4 % for the gel cake (measured: gel 7.87, 8.06
-    / 7.66 mm/s; hard 9.83, 9.76 / 9.74), between zero and the clean membrane's
-    Δp/(η R_M)."""
+    """The 300 mbar cakes of the quick cell (1e9 Pa hard spheres; 100 kPa microgels;
+    10 nm lubrication), voidage smoothed over one diameter (SPEC §5), with a fluid step
+    every 0.01 and 0.02 of a cell of mean flow and at the studies' 0.1: the mean flux
+    over the last window at 0.1 is within 5 % of the mean of the two short intervals,
+    between zero and the clean membrane's Δp/(η R_M). Before the held fields followed the
+    particles with continuity and the drag was integrated exactly (`Held::response`,
+    `colloidem_core::integrate`) both cakes blew up at short intervals (a collective mode
+    of the cake grew per exchange until the overlap check stopped it)."""
     from colloidem import studies
 
     sc = case_module("soft_cake")
