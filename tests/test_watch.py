@@ -1,7 +1,8 @@
 """A running simulation can be watched: its file opens (``cd.open``, ``colloidem info``)
-while another process writes it, and shows the frames written so far. Checked to fail
-with HDF5 file locking asked for by the reader (h5py's default): the open then raises
-"unable to lock file"."""
+while another process writes it, and shows the frames written so far (read from a copy
+taken between two writes, :func:`colloidem.results.readable`). Checked to fail with the
+file opened directly: HDF5's lock refuses it ("unable to lock file"); opened without the
+lock, a read racing a write raised KeyError, and once aborted the reader."""
 
 from __future__ import annotations
 
@@ -21,7 +22,7 @@ sim = cd.Simulation(
     dt=2e-9, seed=1,
 )
 sim.insert_random("ps", (0, 0, 0), (60e-6, 60e-6, 60e-6), count=200)
-sim.run(until=1.0, output=cd.Output({path!r}, every=2e-7))
+sim.run(until=1.0, output=cd.Output({path!r}, every=3e-4))
 """
 
 

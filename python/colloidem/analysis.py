@@ -287,9 +287,10 @@ def events_table(data: dict[str, Any]) -> NDArray[np.void]:
 
 def read_events(path: str | os.PathLike[str]) -> NDArray[np.void]:
     """The ``/events`` of a run file as an event table (empty when it logged none)."""
-    import h5py
 
-    with h5py.File(path, "r", locking=False) as f:
+    from .results import readable
+
+    with readable(path) as f:
         if "events" not in f:
             return np.zeros(0, dtype=EVENT_DTYPE)
         g = f["events"]

@@ -7,8 +7,11 @@ protocols of ``/run``, series, the protocol table, frames and events.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
+import tempfile
+from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -46,13 +49,8 @@ class Run:
         ``origin``, ``spacing``, ``cells``, ``time``)."""
         if not self.frame_names:
             raise ValueError(f"{self.path} holds no frames")
-        return _while_written(self.path, lambda path: self._frame(path, self.frame_names[k]))
-
-    @staticmethod
-    def _frame(path: str, name: str) -> dict[str, Any]:
-        import h5py
-
-        with h5py.File(path, "r", locking=False) as f:
+        name = self.frame_names[k]
+        with readable(self.path) as f:
             g = f["frames"][name]
             out: dict[str, Any] = {"time": float(g.attrs["time"]), "step": int(g.attrs["step"])}
             for key, ds in g["particles"].items():
@@ -130,42 +128,67 @@ def _table(f: h5py.File, name: str) -> dict[str, NDArray[np.float64]]:
 
 def open(path: str | os.PathLike[str]) -> Run:  # noqa: A001 - mirrors h5py/builtin open
     """Opens a run file written by :meth:`Simulation.run`, also while a simulation is
-    writing it (HDF5 file locking is not asked for: the reader sees the file as of the
-    writer's last flush, which follows every frame, table row and checkpoint)."""
+    writing it (then as of the writer's last complete write: :func:`readable`)."""
     path = os.fspath(path)
     if not os.path.exists(path):
         raise ValueError(f"no such run file: {path}")
-    return _while_written(path, _read)
+    return _read(path)
 
 
-#: How long a read of a file that a simulation is writing is retried, s.
-WRITTEN_RETRY_S = 5.0
+@contextlib.contextmanager
+def readable(path: str | os.PathLike[str]) -> Iterator[h5py.File]:
+    """The run file ``path`` open for reading; while a simulation writes it (the writer
+    holds HDF5's lock), a byte copy of it taken between two of the writer's flushes: the
+    file unchanged in size and time for :data:`QUIET_S` before and during the copy, so
+    that the copy is the state after a complete write (every frame, row and checkpoint is
+    flushed), never one torn by a write in progress."""
+    import h5py
+
+    path = os.fspath(path)
+    try:
+        f = h5py.File(path, "r")
+    except OSError as e:
+        if "lock" not in str(e):
+            raise
+    else:
+        with f:
+            yield f
+        return
+    with tempfile.TemporaryDirectory() as tmp:
+        copy = os.path.join(tmp, "snapshot.h5")
+        snapshot(path, copy)
+        with h5py.File(copy, "r", locking=False) as f:
+            yield f
 
 
-def _while_written(path: str, read: Any) -> Any:
-    """``read(path)``, retried for up to :data:`WRITTEN_RETRY_S` when it fails as a read
-    racing a write does (an object or address the writer is changing at that moment);
-    the writer flushes after every frame, row and checkpoint, so a consistent state comes
-    within one write."""
+#: How long a file being written must stay unchanged around a snapshot, s.
+QUIET_S = 0.2
+#: How long a snapshot is tried for, s.
+SNAPSHOT_TIMEOUT_S = 60.0
+
+
+def snapshot(path: str, copy: str) -> None:
+    """Copies ``path`` to ``copy`` while nothing writes to it (size and modification
+    time unchanged for :data:`QUIET_S` before and across the copy); a ValueError after
+    :data:`SNAPSHOT_TIMEOUT_S` of writes."""
+    import shutil
     import time
 
-    deadline = time.monotonic() + WRITTEN_RETRY_S
-    while True:
-        try:
-            return read(path)
-        except (KeyError, OSError, RuntimeError) as e:
-            if time.monotonic() > deadline:
-                raise ValueError(
-                    f"{path} could not be read consistently for {WRITTEN_RETRY_S:g} s "
-                    f"(a simulation writing it, or a damaged file): {e}"
-                ) from e
-            time.sleep(0.05)
+    deadline = time.monotonic() + SNAPSHOT_TIMEOUT_S
+    while time.monotonic() < deadline:
+        before = os.stat(path)
+        if time.time() - before.st_mtime < QUIET_S:
+            time.sleep(QUIET_S / 4)
+            continue
+        shutil.copyfile(path, copy)
+        after = os.stat(path)
+        if (after.st_size, after.st_mtime_ns) == (before.st_size, before.st_mtime_ns):
+            return
+    raise ValueError(f"{path} is being written without a pause of {QUIET_S:g} s to read it")
 
 
 def _read(path: str) -> Run:
-    import h5py
-
-    with h5py.File(path, "r", locking=False) as f:
+    with readable(path) as f:
         if "config" not in f:
             raise ValueError(f"{path} is not a colloidem run file (no /config)")
         config = json.loads(f["config"][()])
@@ -203,7 +226,7 @@ def rewrite_intact(path: str | os.PathLike[str]) -> None:
 
     tmp = path + ".intact"
     try:
-        with h5py.File(path, "r", locking=False) as src, h5py.File(tmp, "w") as dst:
+        with h5py.File(path, "r") as src, h5py.File(tmp, "w") as dst:
             if "checkpoint" not in src:
                 raise ValueError(f"{path} holds no complete checkpoint to continue from")
             for k, v in src.attrs.items():

@@ -213,7 +213,7 @@ def stored_session(path: str | os.PathLike[str]) -> dict[str, Any]:
     if not os.path.exists(path):
         raise ValueError(f"{path} cannot be continued: no such file")
     try:
-        f = h5py.File(path, "r", locking=False)
+        f = h5py.File(path, "r")
     except OSError as e:
         raise ValueError(f"{path} cannot be continued: not a readable HDF5 file ({e})") from e
     with f:
@@ -386,7 +386,7 @@ class Simulation:
         obj.config = json.loads(obj._sim.config_json())
         obj._species = {s["name"]: k for k, s in enumerate(obj.config["species"])}
         obj.medium = Water.from_config(obj.config["medium"])
-        with h5py.File(path, "r", locking=False) as f:
+        with h5py.File(path, "r") as f:
             run = json.loads(f["run"][()]) if "run" in f else {}
             ckpt_attrs = set(f["checkpoint"].attrs) if "checkpoint" in f else set()
         obj.run_info = {"restarted_from": os.fspath(path)}

@@ -159,7 +159,7 @@ def read_record(folder: Path) -> tuple[dict[str, Any], dict[str, Any]] | None:
     if not (h5.is_file() and js.is_file()):
         return None
     try:
-        with h5py.File(h5, "r", locking=False) as f:
+        with h5py.File(h5, "r") as f:
             config = json.loads(f["config"][()].decode())
         summary = json.loads(js.read_text())
     except (OSError, KeyError, ValueError):
