@@ -8,8 +8,10 @@ and for every other setting its deviation from that mean against the spread.
 
 A metric is a path through the case's summary (keys joined by ``/``). Each run goes to
 ``OUT/<setting>`` and continues there with ``--resume`` semantics (a finished run is
-read back, an unfinished one continues), so the table can be built over several
-sessions; ``OUT/convergence.json`` and ``OUT/convergence.md`` hold the table.
+read back, an unfinished one continues); with ``--carry DIR`` the unfinished runs'
+compact checkpoints and the finished settings' summaries are kept in ``DIR``, so the
+table can be built over several machines. ``OUT/convergence.json`` and
+``OUT/convergence.md`` hold the table.
 """
 
 from __future__ import annotations
@@ -83,14 +85,30 @@ def main() -> None:
     ap.add_argument("--out", required=True)
     ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
     ap.add_argument("--metric", action="append", required=True)
+    ap.add_argument(
+        "--carry",
+        metavar="DIR",
+        help="keep each unfinished run's compact checkpoint and each finished setting's "
+        "summary in DIR (e.g. in the repository) so that the table goes on elsewhere",
+    )
     args = ap.parse_args()
     case = cd.sweep.load_case(args.case)
     given = dict(item.split("=", 1) for item in args.set)
     production = {k: float(v) for k, v in case.resolve(given).items()}
     results: dict[str, dict[str, float]] = {}
     for name, change in settings(int(production["seed"]), production).items():
-        folder = Path(args.out) / name.replace(" ", "_")
-        summary = cd.sweep.run_case(case, folder, params=given | change, resume=True)
+        tag = name.replace(" ", "_")
+        folder = Path(args.out) / tag
+        kept = Path(args.carry) / f"{tag}.json" if args.carry else None
+        if kept is not None and kept.exists():
+            summary = json.loads(kept.read_text())
+        else:
+            carry = None if args.carry is None else Path(args.carry) / tag
+            summary = cd.sweep.run_case(
+                case, folder, params=given | change, resume=True, carry=carry
+            )
+            if kept is not None:
+                kept.write_text(json.dumps(summary))
         results[name] = {m: lookup(summary, m) for m in args.metric}
         print(name, results[name], flush=True)
     rows = table(results, args.metric)
