@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from typing import Any
+
+import numpy as np
 import pytest
 
 import colloidem as cd
@@ -135,3 +138,58 @@ def test_a_runaway_stops_the_run(how: str) -> None:
     with pytest.raises(ValueError, match=r"blew up at step \d+ .*particle id 0 has a speed of"):
         sim.step(1000)
     assert sim.steps < 1000
+
+
+def _checkpointed(tmp_path: Any) -> Any:
+    sim = cd.Simulation(
+        medium=cd.Water(celsius=20, millimolar=100),
+        species=[cd.Species("ps", diameter=4e-6, material=cd.materials.get("aps"))],
+        domain=cd.Domain((0, 0, 0), (40e-6, 40e-6, 40e-6), (True, True, True)),
+        dt=1e-9,
+        seed=1,
+    )
+    sim.insert_random("ps", (0, 0, 0), (40e-6, 40e-6, 40e-6), count=20)
+    path = tmp_path / "ok.h5"
+    sim.run(until=2e-8, output=cd.Output(path, every=1e-8))
+    return path
+
+
+@pytest.mark.parametrize(
+    ("dataset", "change", "message"),
+    [
+        ("v", lambda a: a[:-1], "checkpoint/v: 19 rows for 20 particle ids"),
+        ("x", lambda a: a[:, :2], r"checkpoint/x: shape \[20, 2\], not \(N, 3\)"),
+        ("species", lambda a: a + 3, "has species 3, but the configuration defines 1"),
+        ("id", lambda a: np.full_like(a, 7), "particle id 7 appears twice"),
+        ("x", lambda a: a + [1.0, 0, 0], "a domain length or more outside the domain"),
+        ("radius", lambda a: -a, "checkpoint/radius: particle id .* is not > 0"),
+        ("v", lambda a: a * np.nan, "checkpoint/v: particle id .*: not finite"),
+    ],
+)
+def test_a_corrupt_checkpoint_is_refused_naming_its_dataset(
+    tmp_path: Any, dataset: str, change: Any, message: str
+) -> None:
+    """A checkpoint whose datasets disagree raised a PanicException (a BaseException that
+    ``except Exception`` misses) or was accepted (duplicate ids, after which deleting one
+    id deleted them all; a particle 1 m outside the domain); now each is a ValueError
+    naming the dataset."""
+    import h5py
+
+    path = _checkpointed(tmp_path)
+    with h5py.File(path, "r+") as f:
+        g = f["checkpoint"]
+        data = change(g[dataset][()])
+        del g[dataset]
+        g[dataset] = data
+    with pytest.raises(ValueError, match=message):
+        cd.Simulation.from_checkpoint(path)
+
+
+def test_a_checkpoint_at_a_non_finite_time_is_refused(tmp_path: Any) -> None:
+    import h5py
+
+    path = _checkpointed(tmp_path)
+    with h5py.File(path, "r+") as f:
+        f["checkpoint"].attrs["time"] = np.nan
+    with pytest.raises(ValueError, match="checkpoint/time: NaN s is not a finite time"):
+        cd.Simulation.from_checkpoint(path)

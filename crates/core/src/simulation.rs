@@ -961,8 +961,41 @@ impl Simulation {
     /// Rebuilds a simulation from its configuration and a checkpoint; continues to the
     /// same trajectory as the uninterrupted run.
     pub fn from_checkpoint(config: SimulationConfig, state: crate::io::Checkpoint) -> Result<Self> {
+        let state = state.validated()?;
         let mut sim = Self::new(config)?;
         let n = state.particles.len();
+        let kinds = sim.config.species.len();
+        if let Some(k) = state
+            .particles
+            .species
+            .iter()
+            .position(|&s| s as usize >= kinds)
+        {
+            return Err(Error::Invalid {
+                parameter: "checkpoint/species".into(),
+                reason: format!(
+                    "particle id {} has species {}, but the configuration defines {kinds}",
+                    state.particles.id[k], state.particles.species[k]
+                ),
+            });
+        }
+        // a particle that left through an open face since its last deletion may lie just
+        // outside; one a domain length or more away is no state this run can reach
+        let domain = sim.config.domain;
+        let reach = domain.lengths().max();
+        let far =
+            |x: &Vec3| (0..3).any(|a| x[a] < domain.lo[a] - reach || x[a] > domain.hi[a] + reach);
+        if let Some(k) = state.particles.x.iter().position(far) {
+            let x = state.particles.x[k];
+            return Err(Error::Invalid {
+                parameter: "checkpoint/x".into(),
+                reason: format!(
+                    "particle id {} at ({:e}, {:e}, {:e}) m is a domain length or more \
+                     outside the domain",
+                    state.particles.id[k], x.x, x.y, x.z
+                ),
+            });
+        }
         if state.histories.len() != n {
             return Err(Error::Invalid {
                 parameter: "checkpoint".into(),

@@ -735,7 +735,12 @@ pub fn read_checkpoint(path: &Path) -> Result<(String, Checkpoint)> {
                 .to_string(),
         };
         let vec3 = |name: &str| -> hdf5::Result<Vec<Vec3>> {
-            Ok(unflat(&g.dataset(name)?.read_2d::<f64>()?))
+            let ds = g.dataset(name)?;
+            let shape = ds.shape();
+            if shape.len() != 2 || shape[1] != 3 {
+                return Err(format!("checkpoint/{name}: shape {shape:?}, not (N, 3)").into());
+            }
+            Ok(unflat(&ds.read_2d::<f64>()?))
         };
         let ids_len = g.dataset("id")?.size();
         let particles = ParticleSet {
@@ -759,6 +764,22 @@ pub fn read_checkpoint(path: &Path) -> Result<(String, Checkpoint)> {
         let offsets: Vec<u64> = g.dataset("history_offsets")?.read_raw()?;
         let keys: Vec<u64> = g.dataset("history_keys")?.read_raw()?;
         let xi = vec3("history_xi")?;
+        let sorted = offsets.windows(2).all(|w| w[0] <= w[1]);
+        if offsets.len() != ids_len + 1
+            || !sorted
+            || offsets.first() != Some(&0)
+            || offsets.last().map(|&o| o as usize) != Some(keys.len())
+            || keys.len() != xi.len()
+        {
+            return Err(format!(
+                "checkpoint/history_offsets: {} offsets for {ids_len} particles and {} keys \
+                 ({} xi): not a partition of the histories",
+                offsets.len(),
+                keys.len(),
+                xi.len()
+            )
+            .into());
+        }
         let histories = offsets
             .windows(2)
             .map(|w| {
@@ -798,7 +819,11 @@ pub fn read_checkpoint(path: &Path) -> Result<(String, Checkpoint)> {
             },
         ))
     })()
-    .map_err(e)
+    .map_err(|x| Error::Invalid {
+        parameter: "checkpoint".into(),
+        reason: format!("{} cannot be read: {x}", path.display()),
+    })
+    .and_then(|(config, c)| Ok((config, c.validated()?)))
 }
 
 #[cfg(test)]
