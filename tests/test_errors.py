@@ -193,3 +193,29 @@ def test_a_checkpoint_at_a_non_finite_time_is_refused(tmp_path: Any) -> None:
         f["checkpoint"].attrs["time"] = np.nan
     with pytest.raises(ValueError, match="checkpoint/time: NaN s is not a finite time"):
         cd.Simulation.from_checkpoint(path)
+
+
+@pytest.mark.parametrize(
+    ("lo", "hi", "periodic", "message"),
+    [
+        ((0, 0, 0), (4e-6, 20e-6, 20e-6), (False, True, True), "does not cover the domain on x"),
+        ((1.0, 0, 0), (1.00002, 20e-6, 20e-6), (False, True, True), "on x"),
+        ((0, 0, 0), (20e-6, 20e-6, 20e-6), (True, True, True), "the grid is periodic"),
+        ((0, 0, 0), (20e-6, 30e-6, 20e-6), (False, True, True), "another period"),
+    ],
+)
+def test_a_fluid_grid_that_does_not_match_the_domain_is_refused(
+    lo: Any, hi: Any, periodic: Any, message: str
+) -> None:
+    """A grid covering a tenth of the domain, a grid 1 m away, or another periodicity was
+    coupled silently (particle volume piled into a few cells or was dropped); now each is
+    refused naming the axis and both extents."""
+    sim = cd.Simulation(
+        medium=cd.Water(celsius=20, millimolar=100),
+        species=[cd.Species("ps", diameter=4e-6, material=cd.materials.get("aps"))],
+        domain=cd.Domain((0, 0, 0), (20e-6, 20e-6, 20e-6), (False, True, True)),
+        dt=1e-9,
+    )
+    grid = cd.FluidGrid(lo=lo, hi=hi, cells=(4, 4, 4), periodic=periodic)
+    with pytest.raises(ValueError, match=message):
+        sim.attach_fluid(cd.Fluid(grid, cd.Water(celsius=20, millimolar=100)))

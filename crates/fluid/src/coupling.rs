@@ -318,6 +318,44 @@ pub struct CoupledFluid {
     timings: CouplingTimings,
 }
 
+/// Checks that a fluid `grid` can be coupled to the DEM `domain`: on every axis the grid
+/// covers the domain (to half a cell: particle volume outside the grid would be lost)
+/// and the two agree on periodicity, a periodic axis with the same period (to 1e-9 of
+/// it). Each refusal names the axis and both extents.
+pub fn check_domain(
+    grid: &crate::grid::Grid,
+    domain: &colloidem_core::domain::Domain,
+) -> Result<()> {
+    for a in 0..3 {
+        let axis = ["x", "y", "z"][a];
+        let h = (grid.hi[a] - grid.lo[a]) / grid.cells[a] as f64;
+        let (g, d) = ((grid.lo[a], grid.hi[a]), (domain.lo[a], domain.hi[a]));
+        let refuse = |what: &str| Error::Invalid {
+            parameter: "fluid grid".into(),
+            reason: format!(
+                "{what} on {axis}: the grid spans {:e}..{:e} m, the domain {:e}..{:e} m",
+                g.0, g.1, d.0, d.1
+            ),
+        };
+        if grid.periodic[a] != domain.periodic[a] {
+            return Err(refuse(if domain.periodic[a] {
+                "the domain is periodic and the grid is not"
+            } else {
+                "the grid is periodic and the domain is not"
+            }));
+        }
+        if domain.periodic[a] {
+            let period = d.1 - d.0;
+            if ((g.1 - g.0) - period).abs() > 1e-9 * period || (g.0 - d.0).abs() > 1e-9 * period {
+                return Err(refuse("a periodic axis with another period or origin"));
+            }
+        } else if g.0 > d.0 + 0.5 * h || g.1 < d.1 - 0.5 * h {
+            return Err(refuse("the grid does not cover the domain"));
+        }
+    }
+    Ok(())
+}
+
 impl CoupledFluid {
     /// Couples `solver` (fluid density `density`, kg/m³) to a DEM stepping at `dt_dem` (s).
     pub fn new(

@@ -63,6 +63,7 @@ pub(crate) fn couple(
     coupling: &str,
 ) -> PyResult<CoupledFluid> {
     let cfg: CouplingConfig = parse("coupling", coupling)?;
+    colloidem_fluid::coupling::check_domain(solver.grid(), &sim.config().domain).map_err(py_err)?;
     CoupledFluid::new(solver, cfg, sim.config().dt, sim.water().density).map_err(py_err)
 }
 
