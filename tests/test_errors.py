@@ -219,3 +219,28 @@ def test_a_fluid_grid_that_does_not_match_the_domain_is_refused(
     grid = cd.FluidGrid(lo=lo, hi=hi, cells=(4, 4, 4), periodic=periodic)
     with pytest.raises(ValueError, match=message):
         sim.attach_fluid(cd.Fluid(grid, cd.Water(celsius=20, millimolar=100)))
+
+
+def test_requests_larger_than_the_memory_are_refused() -> None:
+    """profile(points=10**12), FluidGrid(cells=(10**4,)*3), slab_profiles(width=1e-15) and
+    insert_random(count=10**9) killed the interpreter with SIGABRT (memory allocation
+    failed); now each is a ValueError with the estimate and what is available."""
+    ps = cd.materials.get("aps")
+    water = cd.Water(celsius=20, millimolar=100)
+    with pytest.raises(ValueError, match="points.*GB of memory"):
+        cd.profile(ps, ps, water, radius=2e-6, points=10**12)
+    grid = cd.FluidGrid(lo=(0, 0, 0), hi=(1e-3, 1e-3, 1e-3), cells=(10**4,) * 3)
+    with pytest.raises(ValueError, match="grid.cells.*GB of memory"):
+        cd.Fluid(grid, water)
+    x = np.array([[5e-6, 5e-6, 5e-6]])
+    graph = cd.analysis.contacts(x, [2e-6], domain=cd.Domain((0, 0, 0), (1e-5, 1e-5, 1e-5)))
+    with pytest.raises(ValueError, match="width.*GB of memory"):
+        cd.analysis.slab_profiles(x, [2e-6], graph, axis=2, lo=0.0, hi=1e-5, width=1e-15)
+    sim = cd.Simulation(
+        medium=water,
+        species=[cd.Species("ps", diameter=4e-6, material=ps)],
+        domain=cd.Domain((0, 0, 0), (1e-3, 1e-3, 1e-3)),
+        dt=1e-9,
+    )
+    with pytest.raises(ValueError, match="count.*GB of memory"):
+        sim.insert_random("ps", (0, 0, 0), (1e-3, 1e-3, 1e-3), count=10**12)

@@ -39,6 +39,7 @@ pub mod interactions;
 pub mod io;
 pub mod lubricated_pairs;
 pub mod materials;
+pub mod memory;
 pub mod neighbor;
 pub mod overlap;
 pub mod particles;

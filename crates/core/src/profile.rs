@@ -164,6 +164,8 @@ pub fn profile(request: &ProfileRequest) -> Result<Profile> {
         });
     }
     let pair = spec.pair_law(&particle, &other, &medium, geometry)?;
+    // distance, energy and force of every family and the sum, per point
+    crate::memory::check("points", request.points as f64, 16.0 * 8.0)?;
     let n = request.points;
     let ratio = (d_max / d0).ln() / (n - 1) as f64;
     let distance: Vec<f64> = (0..n).map(|i| d0 * (ratio * i as f64).exp()).collect();

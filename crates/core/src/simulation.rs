@@ -747,6 +747,8 @@ impl Simulation {
                 (phi * volume / (4.0 / 3.0 * std::f64::consts::PI * a.powi(3))).round() as usize
             }
         };
+        // a particle's arrays, outputs, neighbour lists and insertion cells
+        crate::memory::check("count", count as f64, 600.0)?;
         for k in 0..3 {
             if hi[k] - lo[k] < 2.0 * a {
                 return Err(Error::Invalid {

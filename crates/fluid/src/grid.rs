@@ -45,12 +45,21 @@ impl Grid {
                 });
             }
         }
-        Ok(Self {
+        let grid = Self {
             lo,
             hi,
             cells,
             periodic,
-        })
+        };
+        grid.check_size()?;
+        Ok(grid)
+    }
+
+    /// Refuses a grid whose solver would not fit into the available memory: the
+    /// solver's fields, multigrid levels and the coupling's take about 60 f64 per cell.
+    pub fn check_size(&self) -> Result<()> {
+        let total = self.cells.iter().map(|&c| c as f64).product::<f64>();
+        colloidem_core::memory::check("grid.cells", total, 60.0 * 8.0)
     }
 
     /// Number of cells.

@@ -95,7 +95,10 @@ pub fn slab_profiles(
         Some(a) => Check::new("area", "m^2", a).positive()?,
         None => l[(k + 1) % 3] * l[(k + 2) % 3],
     };
-    let count = (((hi - lo) / width) * (1.0 - 1e-12)).ceil().max(1.0) as usize;
+    let slabs = (((hi - lo) / width) * (1.0 - 1e-12)).ceil().max(1.0);
+    // bounds, solid fraction, coordination and contact distance sums per slab
+    crate::memory::check("width (slabs)", slabs, 8.0 * 8.0)?;
+    let count = slabs as usize;
     let lower: Vec<f64> = (0..count).map(|s| lo + s as f64 * width).collect();
     let upper: Vec<f64> = (0..count)
         .map(|s| (lo + (s + 1) as f64 * width).min(hi))

@@ -420,6 +420,7 @@ impl FluidConfig {
     /// Checks the parameters and the consistency of the boundary conditions.
     pub(crate) fn validate(&self) -> Result<()> {
         let g = &self.grid;
+        g.check_size()?;
         const AXES: [&str; 3] = ["x", "y", "z"];
         for a in 0..3 {
             Check::new(&format!("grid.lo.{}", AXES[a]), "m", g.lo[a]).finite()?;
