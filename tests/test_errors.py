@@ -224,10 +224,11 @@ def test_a_fluid_grid_that_does_not_match_the_domain_is_refused(
 def test_requests_larger_than_the_memory_are_refused() -> None:
     """profile(points=10**12), FluidGrid(cells=(10**4,)*3), slab_profiles(width=1e-15) and
     insert_random(count=10**9) killed the interpreter with SIGABRT (memory allocation
-    failed); now each is a ValueError with the estimate and what is available."""
+    failed); now each is a ValueError: the profile's points have a range, the others are
+    refused with the memory estimate and what is available."""
     ps = cd.materials.get("aps")
     water = cd.Water(celsius=20, millimolar=100)
-    with pytest.raises(ValueError, match="points.*GB of memory"):
+    with pytest.raises(ValueError, match="points = 1e12 1 is out of range: valid is 16 to"):
         cd.profile(ps, ps, water, radius=2e-6, points=10**12)
     grid = cd.FluidGrid(lo=(0, 0, 0), hi=(1e-3, 1e-3, 1e-3), cells=(10**4,) * 3)
     with pytest.raises(ValueError, match="grid.cells.*GB of memory"):
@@ -244,3 +245,21 @@ def test_requests_larger_than_the_memory_are_refused() -> None:
     )
     with pytest.raises(ValueError, match="count.*GB of memory"):
         sim.insert_random("ps", (0, 0, 0), (1e-3, 1e-3, 1e-3), count=10**12)
+
+
+def test_a_run_file_with_damaged_text_is_refused(tmp_path: Any) -> None:
+    """A checkpoint whose stored text (here the random generator's state) is not UTF-8
+    was handed to Python unchecked and aborted the interpreter ("PyObject pointer is
+    null" in a destructor; found by the fuzz suite); now it is a ValueError."""
+    import h5py
+
+    path = _checkpointed(tmp_path)
+    with h5py.File(path, "r") as f:
+        rng = f["checkpoint"].attrs["rng"]
+    text = rng.encode() if isinstance(rng, str) else bytes(rng)
+    data = path.read_bytes()
+    assert text in data
+    # every copy (an earlier checkpoint's may remain in the file's free space)
+    path.write_bytes(data.replace(text, b"\xff" + text[1:]))
+    with pytest.raises(ValueError, match="not UTF-8 text"):
+        cd.Simulation.from_checkpoint(path)

@@ -38,8 +38,8 @@ def test_a_file_opens_while_a_simulation_writes_it(tmp_path: Path) -> None:
             if not path.exists():
                 continue
             run = cd.open(path)
-            if run.frame_names:
-                seen.append(len(run.frame_names))
+            if run.frame_names and (not seen or len(run.frame_names) > seen[-1]):
+                seen.append(len(run.frame_names))  # the file grows as it is watched
                 assert run.frame(-1)["position"].shape == (200, 3)
         assert len(seen) == 3 and seen[-1] > seen[0], seen
         info = subprocess.run(

@@ -134,9 +134,16 @@ fn argmin(v: &[f64]) -> usize {
         .fold(0, |best, (i, &x)| if x < v[best] { i } else { best })
 }
 
+/// Most points a profile takes.
+pub const MAX_POINTS: usize = 1_000_000;
+
 /// Computes a profile.
 pub fn profile(request: &ProfileRequest) -> Result<Profile> {
-    let radius = Check::new("radius", "m", request.radius).positive()?;
+    // colloids: the laws' Derjaguin and Hamaker forms overflow for bodies of metres
+    let radius = Check::new("radius", "m", request.radius).open_closed(0.0, 1.0)?;
+    if let Some(a2) = request.other_radius {
+        Check::new("other_radius", "m", a2).open_closed(0.0, 1.0)?;
+    }
     let geometry = match request.other_radius {
         Some(a2) => PairGeometry::sphere_sphere(radius, a2)?,
         None => PairGeometry::sphere_plate(radius)?,
@@ -145,12 +152,14 @@ pub fn profile(request: &ProfileRequest) -> Result<Profile> {
     let other = request.other.clone().validated()?;
     let medium = request.medium.resolve()?;
     let spec = request.interactions.clone().validated()?;
-    if request.points < 16 {
+    // log-spaced from D_min to D_max: a million points resolve any law far below a
+    // picometre; more only cost time and memory
+    if !(16..=MAX_POINTS).contains(&request.points) {
         return Err(Error::OutOfRange {
             parameter: "points".into(),
             unit: "1",
             value: request.points as f64,
-            valid: ">= 16".into(),
+            valid: format!("16 to {MAX_POINTS}"),
         });
     }
     let d0 = spec.closest_approach;
@@ -171,6 +180,16 @@ pub fn profile(request: &ProfileRequest) -> Result<Profile> {
     let distance: Vec<f64> = (0..n).map(|i| d0 * (ratio * i as f64).exp()).collect();
     let energy: Vec<f64> = distance.iter().map(|&d| pair.law.energy(d)).collect();
     let force: Vec<f64> = distance.iter().map(|&d| pair.law.force(d)).collect();
+    if let Some(k) = (0..n).find(|&k| !(energy[k].is_finite() && force[k].is_finite())) {
+        return Err(Error::Invalid {
+            parameter: "profile".into(),
+            reason: format!(
+                "the energy or force is not finite at D = {:e} m (energy {:e} J, force {:e} N): \
+                 the inputs leave the laws' range",
+                distance[k], energy[k], force[k]
+            ),
+        });
+    }
     let components = pair
         .law
         .families()

@@ -170,6 +170,7 @@ pub(crate) fn read_state(g: &Group) -> hdf5::Result<Option<EventState>> {
         return Ok(None);
     }
     let json: VarLenUnicode = g.attr("events")?.read_scalar()?;
-    let state = serde_json::from_str(json.as_str()).map_err(|e| e.to_string())?;
+    let text = super::run::checked_text(&json, "checkpoint events")?;
+    let state = serde_json::from_str(&text).map_err(|e| e.to_string())?;
     Ok(Some(state))
 }

@@ -112,12 +112,20 @@ fn text_attr(loc: &hdf5::Location, name: &str, text: &str) -> hdf5::Result<()> {
         .write_scalar(&value)
 }
 
+/// The text of a string read from a file, checked to be UTF-8 (`VarLenUnicode::as_str`
+/// trusts the file: a damaged one would hand invalid text on to Python).
+pub(crate) fn checked_text(value: &VarLenUnicode, what: &str) -> hdf5::Result<String> {
+    std::str::from_utf8(value.as_bytes())
+        .map(str::to_string)
+        .map_err(|_| format!("{what} is not UTF-8 text (a damaged file)").into())
+}
+
 fn read_text_attr(loc: &hdf5::Location, name: &str) -> hdf5::Result<Option<String>> {
     if !loc.attr_names()?.iter().any(|n| n == name) {
         return Ok(None);
     }
     let value: VarLenUnicode = loc.attr(name)?.read_scalar()?;
-    Ok(Some(value.as_str().to_string()))
+    Ok(Some(checked_text(&value, name)?))
 }
 
 /// The appended (chunked, one-dimensional) datasets of the root groups other than the
@@ -728,11 +736,10 @@ pub fn read_checkpoint(path: &Path) -> Result<(String, Checkpoint)> {
         // the configuration when the checkpoint was written (with a fluid attached since)
         let config = match read_text_attr(&g, "config")? {
             Some(config) => config,
-            None => file
-                .dataset("config")?
-                .read_scalar::<VarLenUnicode>()?
-                .as_str()
-                .to_string(),
+            None => checked_text(
+                &file.dataset("config")?.read_scalar::<VarLenUnicode>()?,
+                "/config",
+            )?,
         };
         let vec3 = |name: &str| -> hdf5::Result<Vec<Vec3>> {
             let ds = g.dataset(name)?;
@@ -809,7 +816,7 @@ pub fn read_checkpoint(path: &Path) -> Result<(String, Checkpoint)> {
                 steps: g.attr("steps")?.read_scalar()?,
                 particles,
                 histories,
-                rng: rng.as_str().to_string(),
+                rng: checked_text(&rng, "checkpoint rng")?,
                 fluid,
                 events: super::events::read_state(&g)?,
                 // (checkpoints from before the flag: forces valid, as they were restored)
