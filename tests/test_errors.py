@@ -263,3 +263,44 @@ def test_a_run_file_with_damaged_text_is_refused(tmp_path: Any) -> None:
     path.write_bytes(data.replace(text, b"\xff" + text[1:]))
     with pytest.raises(ValueError, match="not UTF-8 text"):
         cd.Simulation.from_checkpoint(path)
+
+
+@pytest.mark.parametrize(
+    ("make", "message"),
+    [
+        (
+            lambda w, sp, dom: cd.Simulation(medium=w, species=sp, domain=dom, dt=1e-9, seed=-1),
+            r"seed = -1 is out of range: valid is an integer 0 to 2\*\*64 - 1",
+        ),
+        (
+            lambda w, sp, dom: cd.Simulation(medium=w, species=sp, domain=dom, dt=1e-9, seed=1.5),
+            r"seed = 1.5 is out of range",
+        ),
+        (
+            lambda w, sp, dom: cd.Simulation(
+                medium=w, species=sp, domain=dom, dt=1e-9, gravity=(0, -9.81)
+            ),
+            r"gravity: invalid length 2, expected",
+        ),
+        (
+            lambda w, sp, dom: cd.Fluid(
+                cd.FluidGrid(lo=(0, 0, 0), hi=(1e-5,) * 3, cells=(-8, 4, 4)), w
+            ),
+            r"grid.cells\[0\]: invalid value: integer `-8`",
+        ),
+        (
+            lambda w, sp, dom: cd.profile("aps", "aps", w, radius=2e-6, points=-5),
+            r"points: invalid value: integer `-5`",
+        ),
+    ],
+)
+def test_configuration_errors_name_the_field(make: Any, message: str) -> None:
+    """Configuration errors named a position in the JSON text ("at line 1 column 846")
+    and no parameter; now they name the field, and a fractional seed is refused rather
+    than truncated."""
+    w = cd.Water(celsius=20, millimolar=100)
+    sp = [cd.Species("ps", diameter=4e-6, material=cd.materials.get("aps"))]
+    dom = cd.Domain((0, 0, 0), (1e-5, 1e-5, 1e-5), (True, True, True))
+    with pytest.raises(ValueError, match=message) as e:
+        make(w, sp, dom)
+    assert "line 1 column" not in str(e.value)

@@ -169,6 +169,16 @@ class Output:
     overwrite: bool = False
 
 
+def _seed(seed: Any) -> int:
+    """The random seed as an integer 0 ≤ seed < 2**64 (a fraction or bool is refused,
+    not truncated)."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
+        raise ValueError(f"seed = {seed!r} is out of range: valid is an integer 0 to 2**64 - 1")
+    if not 0 <= int(seed) < 2**64:
+        raise ValueError(f"seed = {seed} is out of range: valid is an integer 0 to 2**64 - 1")
+    return int(seed)
+
+
 def _points(name: str, values: Any, unit: str) -> NDArray[np.float64]:
     """``values`` as an (N, 3) float array (one point (3,) is one row); any other shape is
     refused naming the parameter, never reshaped."""
@@ -305,7 +315,7 @@ class Simulation:
             "flow": None if flow is None else flow.to_config(),
             "gravity": [finite(f"gravity[{k}]", g, "m/s^2") for k, g in enumerate(gravity)],
             "dt": finite("dt", dt, "s"),
-            "seed": int(seed),
+            "seed": _seed(seed),
             "skin": None if skin is None else finite("skin", skin, "m"),
             "allow_unstable_dt": bool(allow_unstable_dt),
             "events": None if events is None else events.to_config(),

@@ -29,8 +29,24 @@ fn py_err(e: Error) -> PyErr {
     }
 }
 
+/// Deserializes a configuration; an error names the field it is about (its path in the
+/// configuration) and what it expected, without serde's position in the JSON text.
 fn parse<T: DeserializeOwned>(what: &str, json: &str) -> PyResult<T> {
-    serde_json::from_str(json).map_err(|e| PyValueError::new_err(format!("invalid {what}: {e}")))
+    let mut de = serde_json::Deserializer::from_str(json);
+    serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.into_inner();
+        let text = inner.to_string();
+        let reason = match text.rfind(" at line ") {
+            Some(k) => &text[..k],
+            None => &text,
+        };
+        PyValueError::new_err(if path == "." || path.is_empty() {
+            format!("invalid {what}: {reason}")
+        } else {
+            format!("invalid {what}: {path}: {reason}")
+        })
+    })
 }
 
 fn to_json<T: Serialize>(value: &T) -> PyResult<String> {
