@@ -304,3 +304,20 @@ def test_configuration_errors_name_the_field(make: Any, message: str) -> None:
     with pytest.raises(ValueError, match=message) as e:
         make(w, sp, dom)
     assert "line 1 column" not in str(e.value)
+
+
+def test_contradictory_set_ups_are_refused() -> None:
+    """A plane wall across a periodic axis (the particle wrapped into it, and the run
+    "blew up … reduce dt") and a sphere placed three quarters inside a wall (the run then
+    stopped at step 1 with "reduce dt") are refused when built, naming the wall."""
+    w = cd.Water(celsius=20, millimolar=100)
+    sp = [cd.Species("ps", diameter=4e-6, material=cd.materials.get("aps"))]
+    floor = cd.walls.Plane(point=(0, 0, 0), normal=(0, 0, 1), material=cd.materials.get("pdms"))
+    periodic = cd.Domain((0, 0, 0), (2e-5, 2e-5, 2e-5), (True, True, True))
+    with pytest.raises(ValueError, match="periodic axis z"):
+        cd.Simulation(medium=w, species=sp, walls=[floor], domain=periodic, dt=1e-9)
+    closed = cd.Domain((0, 0, 0), (2e-5, 2e-5, 2e-5), (True, True, False))
+    sim = cd.Simulation(medium=w, species=sp, walls=[floor], domain=closed, dt=1e-9)
+    with pytest.raises(ValueError, match="particle 0 lies 1.5e-6 m into the wall 'plane'"):
+        sim.add_particles("ps", [[1e-5, 1e-5, 0.5e-6]])
+    assert len(sim.add_particles("ps", [[1e-5, 1e-5, 2e-6]])) == 1  # touching is fine

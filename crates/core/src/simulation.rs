@@ -437,6 +437,22 @@ impl Simulation {
             .iter()
             .map(|w| {
                 w.material.clone().validated()?;
+                // a plane across a periodic axis: particles wrap into its solid side
+                if let WallShape::Plane { normal, .. } = &w.shape
+                    && let Some(a) = (0..3).find(|&a| {
+                        config.domain.periodic[a] && normal[a].abs() > 1e-12 * normal.norm()
+                    })
+                {
+                    return Err(Error::Invalid {
+                        parameter: format!("walls.{}", w.name),
+                        reason: format!(
+                            "the plane's normal has a component along the periodic axis {}: \
+                             particles would wrap into its solid (make the axis closed, or \
+                             the plane parallel to it)",
+                            ["x", "y", "z"][a]
+                        ),
+                    });
+                }
                 Wall::new(w.name.clone(), w.shape.clone())
             })
             .collect::<Result<Vec<_>>>()?;
@@ -661,6 +677,27 @@ impl Simulation {
                     parameter: "velocities".into(),
                     reason: format!("particle {k}: non-finite velocity"),
                 });
+            }
+        }
+        // inside a wall: a sphere overlapping a solid beyond the tolerance
+        let mut contacts = Vec::new();
+        for (k, x) in positions.iter().enumerate() {
+            for w in &self.walls {
+                w.contacts(x, a, &mut contacts);
+                if let Some(c) = contacts
+                    .iter()
+                    .find(|c| a - c.distance > OVERLAP_TOLERANCE * a)
+                {
+                    return Err(Error::Invalid {
+                        parameter: "positions".into(),
+                        reason: format!(
+                            "particle {k} lies {:e} m into the wall '{}' (tolerance {:e} m)",
+                            a - c.distance,
+                            w.name,
+                            OVERLAP_TOLERANCE * a
+                        ),
+                    });
+                }
             }
         }
         // overlap check against existing and new particles
