@@ -728,7 +728,8 @@ class _Session:
         if os.path.exists(out.path) and not out.overwrite:
             raise ValueError(
                 f"{os.fspath(out.path)} exists: continue its run with Output(..., "
-                "resume=True), or replace it with Output(..., overwrite=True)"
+                "resume=True), or replace it with Output(..., overwrite=True) (a case: "
+                "--resume or --overwrite)"
             )
         if out.fluid_every is not None:
             if "fluid" not in self.sim.config and self.sim.fluid_cell is None:
