@@ -295,9 +295,10 @@ def test_a_carried_run_continues_on_another_machine(tmp_path: Path) -> None:
     """A run written with a carry folder keeps a compact copy of its checkpoint there while
     under way (no frames; much smaller than the file); with the run's file gone (another
     machine: only the repository survives) it continues from that copy to the same state,
-    protocol table and events as the run done in one go, and the copy is removed when the
-    run finishes. Checked to fail with the packed layout left at the file's frames (the
-    continued file then refuses: "frames recorded by its checkpoint are missing")."""
+    protocol table and events as the run done in one go; the finished run's copy is kept,
+    so that a third machine takes the run as it ended. Checked to fail with the packed
+    layout left at the file's frames (the continued file then refuses: "frames recorded
+    by its checkpoint are missing")."""
     whole = pore_sim()
     whole.run(filtration(), output=cd.Output(tmp_path / "whole.h5", every=3e-4))
 
@@ -325,4 +326,14 @@ def test_a_carried_run_continues_on_another_machine(tmp_path: Path) -> None:
     np.testing.assert_array_equal(run.events()["step"], whole.events()["step"])
     # the continued file's frames start with the first one due after the stop at 0.55 ms
     assert run.frame(0)["time"] == pytest.approx(0.6e-3)
-    assert not packed.exists()
+    # the finished run stays carried: on yet another machine it is taken as it ended
+    path.unlink()
+    token = studies.CARRY.set((out, carry))
+    resumed = studies.RESUME.set(True)
+    try:
+        again = pore_sim()
+        again.run(filtration(), output=studies.output(path, 2e-4))
+    finally:
+        studies.RESUME.reset(resumed)
+        studies.CARRY.reset(token)
+    assert_same_state(again, whole)

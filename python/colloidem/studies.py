@@ -5,11 +5,13 @@ whether deposits block them, and the summary file.
 Long runs: every case writes its runs through :func:`output`, which checkpoints with every
 frame and, when the case runs with ``--resume`` (:data:`RESUME`), continues each run whose
 file exists and is unfinished and skips each finished one. With ``--carry DIR``
-(:data:`CARRY`) each run also keeps, while under way, a compact compressed copy of its
-latest checkpoint in ``DIR`` (:func:`pack`: everything but the frames, xz-compressed),
-removed when the run finishes; on a machine where the run's file is missing,
-``--resume --carry DIR`` continues from that copy (:func:`unpack`). The continued file
-then holds the frames from the restart on, and the whole run's tables and events.
+(:data:`CARRY`) each run also keeps a compact compressed copy of its latest checkpoint in
+``DIR`` (:func:`pack`: everything but the frames, xz-compressed), finished runs too, so
+that the case's summary can be written elsewhere; on a machine where the run's file is
+missing, ``--resume --carry DIR`` continues from that copy (:func:`unpack`; a finished
+run is then taken as it ended). The continued file holds the frames from the restart on,
+and the whole run's tables and events. Remove ``DIR`` once the case has finished and its
+summary is kept.
 
 A throat is the narrowest open channel between two neighbouring pillars of a row (or the
 pore itself); it is **blocked** when, at some cross-section along it, particles cover at
@@ -132,17 +134,16 @@ def carried_path(
 
 
 def _carry(path: str, packed: Path) -> None:
-    """After a checkpoint of a carried run: its packed copy, or none once it finished."""
-    if not pack(path, packed):
-        packed.unlink(missing_ok=True)
+    """After a checkpoint of a carried run: its packed copy."""
+    pack(path, packed)
 
 
 def pack(path: str | os.PathLike[str], dest: str | os.PathLike[str]) -> bool:
     """Writes ``dest``: the run file ``path`` without its frames (its configuration, run
     record, tables, events and last checkpoint, whose record of the file's frames is set
-    to none), xz-compressed, replaced atomically; or nothing when the run has finished.
-    Returns whether it wrote. The file is read from a byte copy taken after its
-    checkpoint was flushed (the writer keeps it open and locked)."""
+    to none), xz-compressed, replaced atomically. Returns whether the run has finished.
+    The file is read from a byte copy taken after its checkpoint was flushed (the writer
+    keeps it open and locked)."""
     import lzma
     import shutil
     import tempfile
@@ -155,8 +156,7 @@ def pack(path: str | os.PathLike[str], dest: str | os.PathLike[str]) -> bool:
     with tempfile.TemporaryDirectory() as tmp:
         copy, slim = Path(tmp) / "copy.h5", Path(tmp) / "slim.h5"
         shutil.copyfile(path, copy)
-        if stored_session(copy).get("finished"):
-            return False
+        finished = bool(stored_session(copy).get("finished"))
         with h5py.File(copy, "r") as src, h5py.File(slim, "w") as dst:
             for k, v in src.attrs.items():
                 dst.attrs[k] = v
@@ -174,7 +174,7 @@ def pack(path: str | os.PathLike[str], dest: str | os.PathLike[str]) -> bool:
         with open(slim, "rb") as f, lzma.open(part, "wb", preset=6) as z:
             shutil.copyfileobj(f, z)
         part.replace(dest)
-    return True
+    return finished
 
 
 def unpack(src: str | os.PathLike[str], path: str | os.PathLike[str]) -> None:
