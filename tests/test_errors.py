@@ -321,3 +321,24 @@ def test_contradictory_set_ups_are_refused() -> None:
     with pytest.raises(ValueError, match="particle 0 lies 1.5e-6 m into the wall 'plane'"):
         sim.add_particles("ps", [[1e-5, 1e-5, 0.5e-6]])
     assert len(sim.add_particles("ps", [[1e-5, 1e-5, 2e-6]])) == 1  # touching is fine
+
+
+def test_a_long_insertion_stops_on_ctrl_c() -> None:
+    """insert_random(count=10**7, max_attempts=10**9) ignored Ctrl-C for over 60 s; now
+    the pending signal stops it within milliseconds, with nothing inserted."""
+    import os
+    import subprocess
+    import time
+
+    sim = cd.Simulation(
+        medium=cd.Water(celsius=20, millimolar=100),
+        species=[cd.Species("ps", diameter=4e-6, material=cd.materials.get("aps"))],
+        domain=cd.Domain((0, 0, 0), (1e-4, 1e-4, 1e-4), (True, True, True)),
+        dt=1e-9,
+    )
+    # Ctrl-C from outside (a thread of this process would wait for the GIL)
+    subprocess.Popen(["sh", "-c", f"sleep 0.5; kill -INT {os.getpid()}"])
+    start = time.monotonic()
+    with pytest.raises(KeyboardInterrupt):
+        sim.insert_random("ps", (0, 0, 0), (1e-4, 1e-4, 1e-4), count=10**6, max_attempts=10**9)
+    assert time.monotonic() - start < 5.0 and len(sim) == 0

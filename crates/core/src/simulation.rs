@@ -44,6 +44,8 @@ pub const SORT_MIN_PARTICLES: usize = 4096;
 pub const BLOW_UP_OVERLAP: f64 = 0.5;
 /// Allowed initial overlap, as a fraction of the smaller radius.
 pub const OVERLAP_TOLERANCE: f64 = 0.01;
+/// Insertion attempts between two questions whether to stop (a few milliseconds).
+pub const INTERRUPT_ATTEMPTS: u64 = 1 << 16;
 /// Largest distance a particle may move in one step, in its radii, before the run stops
 /// as blown up (half a radius, as [`BLOW_UP_OVERLAP`]): a stable step moves an impact at
 /// the design speed by ~1e-3 radii.
@@ -773,6 +775,23 @@ impl Simulation {
         max_attempts: u64,
         along: Option<Vec3>,
     ) -> Result<Vec<u64>> {
+        self.insert_interruptibly(species, lo, hi, target, max_attempts, along, &mut || false)
+    }
+
+    /// As [`Simulation::insert_into_flow`], asking `stop` every [`INTERRUPT_ATTEMPTS`]
+    /// attempts whether to give up (e.g. on Ctrl-C): then nothing is inserted and the
+    /// error says so.
+    #[allow(clippy::too_many_arguments)]
+    pub fn insert_interruptibly(
+        &mut self,
+        species: usize,
+        lo: Vec3,
+        hi: Vec3,
+        target: InsertionTarget,
+        max_attempts: u64,
+        along: Option<Vec3>,
+        stop: &mut dyn FnMut() -> bool,
+    ) -> Result<Vec<u64>> {
         let s = self.species(species)?;
         let a = s.radius();
         let region = Domain::new(lo, hi, [false; 3])?;
@@ -814,6 +833,16 @@ impl Simulation {
         let mut w_max = flux.as_ref().map_or(0.0, |f| f.1);
         while new.len() < count {
             attempts += 1;
+            if attempts % INTERRUPT_ATTEMPTS == 0 && stop() {
+                return Err(Error::Invalid {
+                    parameter: "insertion".into(),
+                    reason: format!(
+                        "interrupted after {attempts} attempts ({} of {count} placed); \
+                         nothing was inserted",
+                        new.len()
+                    ),
+                });
+            }
             if attempts > max_attempts {
                 return Err(Error::Invalid {
                     parameter: "insertion".into(),

@@ -294,6 +294,7 @@ impl PySimulation {
     #[allow(clippy::too_many_arguments)]
     fn insert_random(
         &mut self,
+        py: Python<'_>,
         species: usize,
         lo: [f64; 3],
         hi: [f64; 3],
@@ -307,16 +308,28 @@ impl PySimulation {
         } else {
             InsertionTarget::VolumeFraction(volume_fraction)
         };
-        self.sim
-            .insert_into_flow(
-                species,
-                Vec3::from(lo),
-                Vec3::from(hi),
-                target,
-                max_attempts,
-                along.map(Vec3::from),
-            )
-            .map_err(py_err)
+        // Ctrl-C (or any pending signal) stops a long insertion within milliseconds
+        let mut signal: Option<PyErr> = None;
+        let mut stop = || match py.check_signals() {
+            Ok(()) => false,
+            Err(e) => {
+                signal = Some(e);
+                true
+            }
+        };
+        let out = self.sim.insert_interruptibly(
+            species,
+            Vec3::from(lo),
+            Vec3::from(hi),
+            target,
+            max_attempts,
+            along.map(Vec3::from),
+            &mut stop,
+        );
+        match (out, signal) {
+            (_, Some(e)) => Err(e),
+            (out, None) => out.map_err(py_err),
+        }
     }
 
     fn delete_in(&mut self, lo: [f64; 3], hi: [f64; 3]) -> usize {
