@@ -32,6 +32,8 @@ SMALL = st.one_of(
 )
 COUNT = st.integers(min_value=-5, max_value=10**13)
 CASES = 0
+#: A run taking longer than this, s, is a hang (the suite takes about 20 s).
+HANG_S = 300
 
 
 def call(fn: Any, *args: Any, **kwargs: Any) -> Any:
@@ -166,6 +168,10 @@ def targets(n: int) -> list[Any]:
 
 
 if __name__ == "__main__":
+    import faulthandler
+
+    # a hang prints where every thread is and fails the run (the parent sees the exit)
+    faulthandler.dump_traceback_later(HANG_S, exit=True)
     n = int(sys.argv[1]) if len(sys.argv) > 1 else 100
     for target in targets(n):
         target()

@@ -3,7 +3,8 @@ and call with generated inputs (numbers of every kind, arrays of every shape, co
 sizes up to 1e13, run files with flipped bytes), in a child process under a 4 GiB
 address-space limit and a time limit, so that a panic crossing the binding, an abort
 (a failed allocation), a hang or a non-finite result fails the test. At least 10,000
-cases per run. Found so far, each fixed: a profile of a 1e299 m sphere returned
+cases per run. A hang (a run beyond 300 s) prints every thread's stack and fails. Found
+so far, each fixed: a profile of a 1e299 m sphere returned
 non-finite energies; profiles of up to 1e8 points took minutes and gigabytes."""
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ def test_every_public_call_returns_or_refuses_clearly() -> None:
         [sys.executable, str(HERE / "fuzz_targets.py"), "1200"],
         capture_output=True,
         text=True,
-        timeout=1800,
+        timeout=600,
         preexec_fn=limit_memory,
         cwd=HERE,
     )
