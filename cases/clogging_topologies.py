@@ -34,8 +34,8 @@ from colloidem.studies import (
     coupling,
     numerics,
     output,
-    polystyrene,
     stable_dt,
+    study_polystyrene,
     throat_coverage,
     throat_flow,
     throat_rows,
@@ -100,16 +100,7 @@ def run_one(
     water = cd.Water(celsius=p["celsius"], millimolar=p["salt_mM"])
     # xDLVO variant: PS γ⁻ = 25 mJ/m², γ^LW and γ⁺ as in study 2 (the APS values, SPEC §4)
     surface = {"gamma_minus": 25e-3} if variant.get("xdlvo") else {}
-    ps = polystyrene(
-        "aps",
-        zeta=C["particle_zeta"],
-        young=C["particle_young"],
-        poisson=C["poisson"],
-        restitution=C["restitution"],
-        friction=C["friction"],
-        rolling_friction=C["rolling_friction"],
-        **surface,
-    )
+    ps = study_polystyrene(C, "aps", zeta=C["particle_zeta"], **surface)
     pdms = cd.materials.get("pdms").with_(
         zeta=C["wall_zeta"], young=C["wall_young"], poisson=C["poisson"]
     )

@@ -30,9 +30,9 @@ from colloidem.studies import (
     coupling,
     numerics,
     output,
-    polystyrene,
     shortest_change,
     stable_dt,
+    study_polystyrene,
     write_summary,
 )
 from colloidem.sweep import Parameter
@@ -85,15 +85,7 @@ def filtration(out: Path, quick: bool, p: dict[str, float]) -> list[Path]:
     """Filters to a clog and saves the clog states; returns their files."""
     geom = _geometry(quick)
     water = cd.Water(celsius=20, millimolar=p["salt_mM"])
-    ps = polystyrene(
-        "aps",
-        zeta=C["particle_zeta"],
-        young=C["particle_young"],
-        poisson=C["poisson"],
-        restitution=C["restitution"],
-        friction=C["friction"],
-        rolling_friction=C["rolling_friction"],
-    )
+    ps = study_polystyrene(C, "aps", zeta=C["particle_zeta"])
 
     def build(dt: float) -> cd.Simulation:
         return cd.Simulation(

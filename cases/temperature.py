@@ -28,8 +28,8 @@ from colloidem.studies import (
     coupling,
     numerics,
     output,
-    polystyrene,
     stable_dt,
+    study_polystyrene,
     write_summary,
 )
 from colloidem.sweep import Parameter
@@ -60,14 +60,7 @@ def run_one(
     out: Path, particle: str, wall: str, mm: float, celsius: float, quick: bool, p: dict[str, float]
 ) -> dict[str, Any]:
     water = cd.Water(celsius=celsius, millimolar=mm)
-    ps = polystyrene(
-        particle,
-        young=C["particle_young"],
-        poisson=C["poisson"],
-        restitution=C["restitution"],
-        friction=C["friction"],
-        rolling_friction=C["rolling_friction"],
-    )
+    ps = study_polystyrene(C, particle)
     wall_m = cd.materials.get(wall).with_(young=C["wall_young"], poisson=C["poisson"])
     a = DIAMETER / 2
     pp = cd.profile(ps, ps, water, radius=a, geometry="sphere-sphere")

@@ -222,6 +222,22 @@ def polystyrene(
     )
 
 
+def study_polystyrene(conditions: dict[str, Any], kind: str = "aps", **changes: Any) -> Material:
+    """:func:`polystyrene` with a study's own mechanical inputs (``conditions``, as
+    :func:`conditions` reads them: ``particle_young``, ``poisson``, ``restitution``,
+    ``friction``, ``rolling_friction``); any other number via ``changes``."""
+    c = conditions
+    return polystyrene(
+        kind,
+        young=c["particle_young"],
+        poisson=c["poisson"],
+        restitution=c["restitution"],
+        friction=c["friction"],
+        rolling_friction=c["rolling_friction"],
+        **changes,
+    )
+
+
 def stable_dt(build: Callable[[float], Simulation], speed: float, fraction: float = 0.5) -> float:
     """``fraction`` of the stable step (s) of the simulation ``build(dt)`` makes, for
     impacts at ``speed`` (m/s); the probe is built with a step far below any bound."""
