@@ -3,12 +3,13 @@ same trajectory and the same protocol table as the run done in one go."""
 
 from __future__ import annotations
 
+import contextlib
 import json
 import signal
 import subprocess
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import h5py
@@ -291,6 +292,18 @@ def test_a_case_stopped_by_a_full_disk_resumes_to_the_same_run(tmp_path: Path) -
     assert_same_rows(tmp_path / "straight" / "filtration.h5", out / "filtration.h5")
 
 
+@contextlib.contextmanager
+def carried(out: Path, carry: Path, resume: bool = False) -> Iterator[None]:
+    """The cases' runs carried from ``out`` into ``carry`` (and continued, ``resume``),
+    as ``--carry`` (and ``--resume``) set them."""
+    token, again = studies.CARRY.set((out, carry)), studies.RESUME.set(resume)
+    try:
+        yield
+    finally:
+        studies.RESUME.reset(again)
+        studies.CARRY.reset(token)
+
+
 def test_a_carried_run_continues_on_another_machine(tmp_path: Path) -> None:
     """A run written with a carry folder keeps a compact copy of its checkpoint there while
     under way (no frames; much smaller than the file); with the run's file gone (another
@@ -305,20 +318,14 @@ def test_a_carried_run_continues_on_another_machine(tmp_path: Path) -> None:
     out, carry = tmp_path / "out", tmp_path / "repo" / "in_progress"
     path = out / "part.h5"
     out.mkdir()
-    token = studies.CARRY.set((out, carry))
-    try:
+    with carried(out, carry):
         pore_sim().run(filtration(), output=studies.output(path, 2e-4), stop_at=0.55e-3)
-        packed = carry / "part.h5.xz"
-        assert packed.exists() and packed.stat().st_size < 0.5 * path.stat().st_size
-        path.unlink()  # the machine is gone; the repository's copy is not
-        resumed = studies.RESUME.set(True)
-        try:
-            sim = pore_sim()
-            sim.run(filtration(), output=studies.output(path, 2e-4))
-        finally:
-            studies.RESUME.reset(resumed)
-    finally:
-        studies.CARRY.reset(token)
+    packed = carry / "part.h5.xz"
+    assert packed.exists() and packed.stat().st_size < 0.5 * path.stat().st_size
+    path.unlink()  # the machine is gone; the repository's copy is not
+    with carried(out, carry, resume=True):
+        sim = pore_sim()
+        sim.run(filtration(), output=studies.output(path, 2e-4))
     assert_same_state(sim, whole)
     assert_same_rows(path, tmp_path / "whole.h5")
     run = cd.open(path)
@@ -328,12 +335,7 @@ def test_a_carried_run_continues_on_another_machine(tmp_path: Path) -> None:
     assert run.frame(0)["time"] == pytest.approx(0.6e-3)
     # the finished run stays carried: on yet another machine it is taken as it ended
     path.unlink()
-    token = studies.CARRY.set((out, carry))
-    resumed = studies.RESUME.set(True)
-    try:
+    with carried(out, carry, resume=True):
         again = pore_sim()
         again.run(filtration(), output=studies.output(path, 2e-4))
-    finally:
-        studies.RESUME.reset(resumed)
-        studies.CARRY.reset(token)
     assert_same_state(again, whole)
