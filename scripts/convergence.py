@@ -30,11 +30,13 @@ COUPLING = (0.05, 0.2)
 DT_FRACTION = 0.25
 
 
-def settings(seed: int, production: dict[str, float]) -> dict[str, dict[str, float]]:
+def settings(
+    seed: int, production: dict[str, float], coupling: tuple[float, ...] = COUPLING
+) -> dict[str, dict[str, float]]:
     """The runs of the table: three seeds at the production settings, the first seed at
     the other coupling intervals and at the smaller step."""
     out = {f"seed {seed + k}": {"seed": seed + k} for k in range(3)}
-    for cfl in COUPLING:
+    for cfl in coupling:
         out[f"coupling_cfl {cfl:g}"] = {"seed": seed, "coupling_cfl": cfl}
     out[f"dt_fraction {DT_FRACTION:g}"] = {"seed": seed, "dt_fraction": DT_FRACTION}
     return out
@@ -91,17 +93,36 @@ def main() -> None:
         help="keep each unfinished run's compact checkpoint and each finished setting's "
         "summary in DIR (e.g. in the repository) so that the table goes on elsewhere",
     )
+    ap.add_argument(
+        "--coupling",
+        action="append",
+        type=float,
+        default=[],
+        metavar="CFL",
+        help=f"a further coupling interval (fraction of a cell) beside {COUPLING}",
+    )
+    ap.add_argument(
+        "--only",
+        action="append",
+        default=[],
+        metavar="SETTING",
+        help='run only this setting (e.g. "coupling_cfl 0.025"); repeatable; the table '
+        "is then built from the settings already kept in --carry",
+    )
     args = ap.parse_args()
     case = cd.sweep.load_case(args.case)
     given = dict(item.split("=", 1) for item in args.set)
     production = {k: float(v) for k, v in case.resolve(given).items()}
     results: dict[str, dict[str, float]] = {}
-    for name, change in settings(int(production["seed"]), production).items():
+    coupling = tuple(sorted(set(COUPLING) | set(args.coupling)))
+    for name, change in settings(int(production["seed"]), production, coupling).items():
         tag = name.replace(" ", "_")
         folder = Path(args.out) / tag
         kept = Path(args.carry) / f"{tag}.json" if args.carry else None
         if kept is not None and kept.exists():
             summary = json.loads(kept.read_text())
+        elif args.only and name not in args.only:
+            continue
         else:
             carry = None if args.carry is None else Path(args.carry) / tag
             summary = cd.sweep.run_case(

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from typing import Any
 
 import numpy as np
@@ -342,3 +343,67 @@ def test_a_long_insertion_stops_on_ctrl_c() -> None:
     with pytest.raises(KeyboardInterrupt):
         sim.insert_random("ps", (0, 0, 0), (1e-4, 1e-4, 1e-4), count=10**6, max_attempts=10**9)
     assert time.monotonic() - start < 5.0 and len(sim) == 0
+
+
+def test_a_long_steady_solve_stops_on_ctrl_c() -> None:
+    """Fluid.solve_steady reacted only when the solve was done; now Ctrl-C stops it
+    within a second, leaving the last complete iterate (a finite field). The tolerance
+    cannot be met, so a solve that ignores the signal runs its 10**6 outer iterations and
+    the time check fails."""
+    import os
+    import subprocess
+    import time
+
+    grid = cd.FluidGrid((0, 0, 0), (4e-4, 4e-4, 4e-4), cells=(48, 48, 48))
+    fluid = cd.Fluid(
+        grid,
+        cd.Water(celsius=20, millimolar=10),
+        inlet=cd.bc.VelocityInlet("x-", 1e-3),
+        outlet=cd.bc.PressureOutlet("x+"),
+    )
+    subprocess.Popen(["sh", "-c", f"sleep 0.5; kill -INT {os.getpid()}"])
+    start = time.monotonic()
+    with pytest.raises(KeyboardInterrupt):
+        fluid.solve_steady(tol=1e-300, max_iterations=10**6)
+    assert time.monotonic() - start < 3.0
+    assert np.isfinite(fluid.velocity).all()
+
+
+def test_an_outlet_given_as_the_inlet_is_refused() -> None:
+    """A PressureOutlet given as inlet= ran at 0.19 m/s while pressure_drop() reported 0;
+    now the role is checked, and two outlets at different pressures (the same flow given
+    another way) are refused by the solver with the fix."""
+    grid = cd.FluidGrid((0, 0, 0), (4e-5, 2e-5, 2e-5), cells=(8, 4, 4))
+    w = cd.Water(celsius=20, millimolar=10)
+    with pytest.raises(ValueError, match="inlet = PressureOutlet on x-.*VelocityInlet"):
+        cd.Fluid(
+            grid, w, inlet=cd.bc.PressureOutlet("x-", 100.0), outlet=cd.bc.PressureOutlet("x+")
+        )
+    with pytest.raises(ValueError, match="outlet = VelocityInlet on x\\+"):
+        cd.Fluid(grid, w, outlet=cd.bc.VelocityInlet("x+", 1e-3))  # type: ignore[arg-type]
+    cd.Fluid(
+        grid, w, inlet=cd.bc.PressureInlet("x-", 100.0), outlet=cd.bc.PressureOutlet("x+")
+    ).step(1e-6)  # the valid set-up runs
+    config = cd.Fluid(grid, w, outlet=cd.bc.PressureOutlet("x+")).config
+    config["boundaries"] = [
+        cd.bc.PressureOutlet("x-", 100.0).to_config(),
+        cd.bc.PressureOutlet("x+").to_config(),
+    ]
+    with pytest.raises(ValueError, match="different pressures.*PressureInlet"):
+        cd._core.Fluid(json.dumps(config), "[]")
+
+
+def test_particles_leaving_through_an_open_face_are_deleted_and_counted() -> None:
+    """A particle leaving through an open face stayed outside the domain, unmarked; now
+    it is deleted and counted per face (3 m/s carries it ~2.8 µm against the drag, the
+    face is 1 µm away)."""
+    w = cd.Water(celsius=20, millimolar=100)
+    sp = [cd.Species("ps", diameter=4e-6, material=cd.materials.get("aps"))]
+    dom = cd.Domain((0, 0, 0), (4e-5, 2e-5, 2e-5), (False, True, True))
+    sim = cd.Simulation(medium=w, species=sp, domain=dom, dt=1e-9)
+    sim.add_particles(
+        "ps", [[3.9e-5, 1e-5, 1e-5], [2e-5, 1e-5, 1e-5]], velocities=[[3.0, 0, 0], [0, 0, 0]]
+    )
+    sim.run(until=2e-6)
+    assert len(sim) == 1 and sim.escaped["x+"] == 1 and sum(sim.escaped.values()) == 1
+    assert (sim.positions[:, 0] <= 4e-5).all()

@@ -42,6 +42,7 @@ def backwash_efficiency(n_attached: Any) -> list[float]: ...
 class Simulation:
     time: float
     steps: int
+    escaped: list[int]
     n_particles: int
     def __init__(self, config: str) -> None: ...
     @staticmethod

@@ -141,6 +141,16 @@ class Fluid:
         porous: Sequence[PorousZone] = (),
         body_force: Sequence[float] = (0.0, 0.0, 0.0),
     ) -> None:
+        if inlet is not None and not isinstance(inlet, (VelocityInlet, PressureInlet)):
+            raise ValueError(
+                f"inlet = {type(inlet).__name__} on {getattr(inlet, 'face', '?')}: valid are "
+                "VelocityInlet (m/s) or PressureInlet (Pa); an outlet goes in outlet="
+            )
+        if outlet is not None and not isinstance(outlet, PressureOutlet):
+            raise ValueError(
+                f"outlet = {type(outlet).__name__} on {getattr(outlet, 'face', '?')}: valid is "
+                "PressureOutlet (Pa); an inlet goes in inlet="
+            )
         boundaries = [b.to_config() for b in (inlet, outlet) if b is not None]
         self.grid = grid
         self.config: dict[str, Any] = {

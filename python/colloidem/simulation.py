@@ -626,6 +626,14 @@ class Simulation:
         return int(self._sim.steps)
 
     @property
+    def escaped(self) -> dict[str, int]:
+        """Particles deleted so far because their centre left the domain, per face
+        ("x-", "x+", ... "z+"; always 0 on periodic axes). An open face lets particles
+        out; they are never left outside the domain. Kept in checkpoints."""
+        faces = ("x-", "x+", "y-", "y+", "z-", "z+")
+        return dict(zip(faces, (int(n) for n in self._sim.escaped), strict=True))
+
+    @property
     def positions(self) -> NDArray[np.float64]:
         """Centres (N, 3), m."""
         return self._sim.positions()

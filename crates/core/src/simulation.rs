@@ -186,6 +186,9 @@ pub struct Simulation {
     /// Each particle's kick factors, reused while its drag, mass and inertia repeat.
     kick_memo: integrate::KickMemo,
     hydro_radius: Vec<f64>,
+    /// Particles deleted because their centre left the domain through each face (x-, x+,
+    /// y-, y+, z-, z+) on a non-periodic axis ([`Simulation::escaped`]).
+    escaped: [u64; 6],
     range: f64,
     time: f64,
     steps: u64,
@@ -533,6 +536,7 @@ impl Simulation {
             kicked: Vec::new(),
             kick_memo: integrate::KickMemo::default(),
             hydro_radius: Vec::new(),
+            escaped: [0; 6],
             range,
             time: 0.0,
             steps: 0,
@@ -1023,6 +1027,7 @@ impl Simulation {
             fluid: self.fluid.as_ref().and_then(|f| f.state()),
             events: self.events.as_ref().map(|e| e.state().clone()),
             forces_pending: !self.forces_valid,
+            escaped: self.escaped,
         }
     }
 
@@ -1102,6 +1107,7 @@ impl Simulation {
         sim.time = state.time;
         sim.steps = state.steps;
         sim.forces_valid = !state.forces_pending;
+        sim.escaped = state.escaped;
         if let (Some(detector), Some(events)) = (sim.events.as_mut(), state.events) {
             detector.restore(events);
         }
@@ -1304,6 +1310,9 @@ impl Simulation {
             } else {
                 integrate::kick_drift(&mut self.particles, dt, &domain, &mut self.kick_memo);
             }
+            if !domain.periodic.iter().all(|p| *p) {
+                self.remove_escaped();
+            }
             if self.steps % SORT_EVERY == 0 && self.particles.len() >= SORT_MIN_PARTICLES {
                 self.sort_for_locality()?;
             }
@@ -1325,6 +1334,37 @@ impl Simulation {
             }
         }
         Ok(())
+    }
+
+    /// Deletes the particles whose centre has left the domain through a face of a
+    /// non-periodic axis and counts them per face. Such a face is open: a closed one is a
+    /// wall, and a particle crossing a wall is stopped first by the overlap and runaway
+    /// checks ([`Simulation::check_finite`]). Runs between the drift and the force
+    /// evaluation, so the forces of the step no longer see the particle.
+    fn remove_escaped(&mut self) {
+        let d = &self.config.domain;
+        let mut keep: Option<Vec<bool>> = None;
+        for (i, x) in self.particles.x.iter().enumerate() {
+            let face = (0..3).find_map(|a| match () {
+                _ if d.periodic[a] => None,
+                _ if x[a] < d.lo[a] => Some(2 * a),
+                _ if x[a] > d.hi[a] => Some(2 * a + 1),
+                _ => None,
+            });
+            if let Some(f) = face {
+                self.escaped[f] += 1;
+                keep.get_or_insert_with(|| vec![true; self.particles.len()])[i] = false;
+            }
+        }
+        if let Some(keep) = keep {
+            self.retain(&keep);
+        }
+    }
+
+    /// Particles deleted so far because they left the domain through each face (order
+    /// x-, x+, y-, y+, z-, z+; always 0 on periodic axes). Kept in checkpoints.
+    pub fn escaped(&self) -> [u64; 6] {
+        self.escaped
     }
 
     /// Reorders every per-particle array along a Morton curve of the neighbour cells and
@@ -1685,5 +1725,58 @@ mod tests {
         restored.step(30).unwrap();
         assert!(!sim.checkpoint().forces_pending);
         assert_eq!(restored.checkpoint(), sim.checkpoint());
+    }
+
+    /// Particles whose centre leaves through a face of the open x axis are deleted and
+    /// counted per face (and the count survives a checkpoint); one crossing the periodic
+    /// y axis wraps and stays. Checked to fail with the removal switched off (the two
+    /// leaving particles then stay, outside the domain).
+    #[test]
+    fn particles_leaving_an_open_face_are_deleted_and_counted() {
+        let ps = materials::get("aps").unwrap();
+        let mut cfg = SimulationConfig {
+            medium: WaterConfig::new(kelvin(20.0), 100.0),
+            species: vec![Species::hard("ps", 2.0 * A, ps).unwrap()],
+            walls: Vec::new(),
+            domain: Domain::new(
+                Vec3::zeros(),
+                Vec3::new(20.0 * A, 10.0 * A, 10.0 * A),
+                [false, true, true],
+            )
+            .unwrap(),
+            interactions: None,
+            lubrication: None,
+            flow: None,
+            gravity: Vec3::zeros(),
+            dt: 1e-12,
+            seed: 1,
+            skin: None,
+            allow_unstable_dt: false,
+            events: None,
+        };
+        cfg.dt = Simulation::new(cfg.clone())
+            .unwrap()
+            .suggest_timestep(0.05)
+            .unwrap()
+            .suggested;
+        let mut sim = Simulation::new(cfg.clone()).unwrap();
+        let speed = 0.1 * A / cfg.dt;
+        let x = [
+            Vec3::new(19.5 * A, 5.0 * A, 5.0 * A),
+            Vec3::new(0.5 * A, 5.0 * A, 5.0 * A),
+            Vec3::new(10.0 * A, 9.5 * A, 5.0 * A),
+        ];
+        let v = [
+            Vec3::new(speed, 0.0, 0.0),
+            Vec3::new(-speed, 0.0, 0.0),
+            Vec3::new(0.0, speed, 0.0),
+        ];
+        sim.add_particles(0, &x, Some(&v)).unwrap();
+        sim.step(40).unwrap();
+        assert_eq!(sim.particles().len(), 1);
+        assert_eq!(sim.escaped(), [1, 1, 0, 0, 0, 0]);
+        assert!(sim.config.domain.contains(&sim.particles().x[0]));
+        let back = Simulation::from_checkpoint(cfg, sim.checkpoint()).unwrap();
+        assert_eq!(back.escaped(), [1, 1, 0, 0, 0, 0]);
     }
 }

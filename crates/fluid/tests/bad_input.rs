@@ -158,6 +158,25 @@ fn inconsistent_boundary_conditions() {
     });
     let m = message(FluidSolver::new(cfg, &[]));
     assert!(m.contains("already has a condition"), "{m}");
+    // a pressure-driven flow given as two outlets (an outlet passed as the inlet): the
+    // pressure drop and flux would be undefined; two outlets at one pressure are fine
+    let two = |p_in: f64| {
+        FluidConfig::new(channel_grid(), MU, RHO)
+            .with_boundary(Boundary::PressureOutlet {
+                face: Face::XMinus,
+                pressure: p_in,
+            })
+            .with_boundary(Boundary::PressureOutlet {
+                face: Face::XPlus,
+                pressure: 0.0,
+            })
+    };
+    let m = message(FluidSolver::new(two(100.0), &[]));
+    assert!(
+        m.contains("different pressures") && m.contains("x- at 1e2 Pa") && m.contains("PressureInlet"),
+        "{m}"
+    );
+    assert!(FluidSolver::new(two(0.0), &[]).is_ok());
     // a schedule whose times do not increase
     let bad = Schedule {
         times: vec![0.0, 1e-3, 1e-3],

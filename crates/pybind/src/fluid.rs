@@ -109,9 +109,10 @@ impl PyFluid {
         max_iterations: usize,
     ) -> PyResult<String> {
         let solver = self.solver_mut()?;
-        let report = py
-            .detach(|| solver.solve_steady(tol, max_iterations))
-            .map_err(py_err)?;
+        let report = crate::interrupt::interruptible(py, |stop| {
+            solver.solve_steady_unless(tol, max_iterations, stop)
+        })?
+        .map_err(py_err)?;
         to_json(&report)
     }
 

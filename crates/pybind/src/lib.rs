@@ -4,6 +4,7 @@
 
 mod analysis;
 mod fluid;
+mod interrupt;
 
 use std::path::PathBuf;
 
@@ -534,6 +535,11 @@ impl PySimulation {
     #[getter]
     fn steps(&self) -> u64 {
         self.sim.steps()
+    }
+
+    #[getter]
+    fn escaped(&self) -> [u64; 6] {
+        self.sim.escaped()
     }
 
     #[getter]

@@ -26,6 +26,8 @@ pub struct Checkpoint {
     /// the fluid or the state were set) after the last step, so the next step recomputes
     /// them first, as the uninterrupted run does.
     pub forces_pending: bool,
+    /// Particles deleted on leaving the domain, per face (`Simulation::escaped`).
+    pub escaped: [u64; 6],
 }
 
 fn invalid(dataset: &str, reason: String) -> Error {

@@ -589,6 +589,10 @@ impl RunWriter {
             g.new_attr::<u8>()
                 .create("forces_pending")?
                 .write_scalar(&u8::from(state.forces_pending))?;
+            g.new_attr::<u64>()
+                .shape(6)
+                .create("escaped")?
+                .write_raw(&state.escaped)?;
             let p = &state.particles;
             g.new_attr::<u64>()
                 .create("next_id")?
@@ -659,13 +663,19 @@ impl RunWriter {
     }
 
     /// Appends one row to the table group `group` (created on first use): one resizable
-    /// dataset per column `(name, unit, value)`; the columns must be the same every time.
+    /// dataset per column `(name, unit, value)`. A column that first appears in a table
+    /// with rows (a run resumed by a newer version) starts with NaN for the earlier rows,
+    /// so that every column keeps one value per row.
     pub fn append_row(&mut self, group: &str, columns: &[(&str, &str, f64)]) -> Result<()> {
         (|| -> hdf5::Result<()> {
             let g = if self.file.link_exists(group) {
                 self.file.group(group)?
             } else {
                 self.file.create_group(group)?
+            };
+            let rows = match g.member_names()?.first() {
+                Some(m) => g.dataset(m)?.shape()[0],
+                None => 0,
             };
             for (name, unit, value) in columns {
                 let ds = if g.link_exists(name) {
@@ -677,6 +687,10 @@ impl RunWriter {
                         .shape(Extent::resizable(0))
                         .create(*name)?;
                     unit_attr(&ds, unit)?;
+                    if rows > 0 {
+                        ds.resize(rows)?;
+                        ds.write_slice(&vec![f64::NAN; rows], 0..rows)?;
+                    }
                     ds
                 };
                 let n = ds.shape()[0];
@@ -823,6 +837,19 @@ pub fn read_checkpoint(path: &Path) -> Result<(String, Checkpoint)> {
                 forces_pending: g
                     .attr("forces_pending")
                     .is_ok_and(|a| a.read_scalar::<u8>().is_ok_and(|v| v != 0)),
+                // (checkpoints from before the count: none escaped)
+                escaped: match g.attr("escaped") {
+                    Ok(a) => {
+                        let v: Vec<u64> = a.read_raw()?;
+                        v.try_into().map_err(|v: Vec<u64>| {
+                            hdf5::Error::from(format!(
+                                "checkpoint/escaped has {} values, wanted 6",
+                                v.len()
+                            ))
+                        })?
+                    }
+                    Err(_) => [0; 6],
+                },
             },
         ))
     })()
@@ -859,10 +886,12 @@ mod tests {
             fluid: Some(fluid.clone()),
             events: None,
             forces_pending: true,
+            escaped: [1, 0, 0, 0, 2, 0],
         };
         w.write_checkpoint(&state).unwrap();
         let (_, back) = read_checkpoint(&p).unwrap();
         assert!(back.forces_pending);
+        assert_eq!(back.escaped, [1, 0, 0, 0, 2, 0]);
         let back = back.fluid.unwrap();
         assert_eq!(back.get("solver.p", 3).unwrap(), &[1.5, -2.0, 3.25]);
         assert_eq!(back.get("coupling.eps", 4).unwrap(), &[0.9; 4]);
@@ -916,6 +945,7 @@ mod tests {
             fluid: None,
             events: None,
             forces_pending: false,
+            escaped: [0; 6],
         }
     }
 
@@ -959,8 +989,13 @@ mod tests {
         assert_eq!((config.as_str(), state.steps), ("{\"b\": 2}", 1));
         w.write_frame(3.0, 3, &ps, &[]).unwrap();
         w.append_series(&row(3.0, 3)).unwrap();
+        // a column new to the resumed table: NaN for the rows before it
+        w.append_row("protocol", &[("time", "s", 3.0), ("new", "1", 7.0)])
+            .unwrap();
         drop(w);
         let f = File::open(&p).unwrap();
+        let new: Vec<f64> = f.dataset("protocol/new").unwrap().read_raw().unwrap();
+        assert!(new.len() == 3 && new[..2].iter().all(|v| v.is_nan()) && new[2] == 7.0);
         assert_eq!(
             f.group("frames").unwrap().member_names().unwrap(),
             ["000000", "000001", "000002"]
@@ -968,7 +1003,7 @@ mod tests {
         let t: Vec<f64> = f.dataset("series/time").unwrap().read_raw().unwrap();
         assert_eq!(t, [0.0, 1.0, 3.0]);
         let rows: Vec<f64> = f.dataset("protocol/time").unwrap().read_raw().unwrap();
-        assert_eq!(rows, [0.0, 1.0]);
+        assert_eq!(rows, [0.0, 1.0, 3.0]);
         assert!(!f.link_exists("late"));
         let xdmf = std::fs::read_to_string(p.with_extension("xdmf")).unwrap();
         assert_eq!(xdmf.matches("GridType=\"Uniform\"").count(), 3);

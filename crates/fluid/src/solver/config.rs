@@ -503,6 +503,29 @@ impl FluidConfig {
                 ),
             });
         }
+        // outlets at different pressures drive a flow through faces that are all called
+        // outlets: the pressure drop and the flux of the run would be undefined
+        let outlets: Vec<(Face, f64)> = self
+            .boundaries
+            .iter()
+            .filter_map(|b| match b {
+                Boundary::PressureOutlet { face, pressure } => Some((*face, *pressure)),
+                _ => None,
+            })
+            .collect();
+        if outlets.iter().any(|o| o.1 != outlets[0].1) {
+            let list: Vec<String> = outlets
+                .iter()
+                .map(|(f, p)| format!("{f} at {p:e} Pa"))
+                .collect();
+            return Err(Error::Invalid {
+                parameter: "boundaries".into(),
+                reason: format!(
+                    "pressure outlets at different pressures ({}): give the upstream face as a PressureInlet",
+                    list.join(", ")
+                ),
+            });
+        }
         for (i, z) in self.porous.iter().enumerate() {
             for a in 0..3 {
                 Check::new(&format!("porous[{i}].lo.{}", AXES[a]), "m", z.lo[a]).finite()?;

@@ -123,6 +123,8 @@ mod pressure;
 mod steady;
 mod stencil;
 
+use std::sync::atomic::AtomicBool;
+
 use colloidem_core::Vec3;
 use colloidem_core::error::{Check, Error, Result};
 use colloidem_core::flow::FluidState;
@@ -934,9 +936,22 @@ impl FluidSolver {
     /// maximum) over an outer iteration; more than `max_iterations` outer iterations is
     /// an error (the state then holds the last iterate).
     pub fn solve_steady(&mut self, tol: f64, max_iterations: usize) -> Result<StepReport> {
+        self.solve_steady_unless(tol, max_iterations, &AtomicBool::new(false))
+    }
+
+    /// [`FluidSolver::solve_steady`] that stops with an error when `stop` is set (checked
+    /// at every pressure iteration, so within milliseconds at the studies' sizes; set from
+    /// another thread, e.g. on Ctrl-C). The state then holds the last complete outer
+    /// iterate: a valid flow field, not yet steady.
+    pub fn solve_steady_unless(
+        &mut self,
+        tol: f64,
+        max_iterations: usize,
+        stop: &AtomicBool,
+    ) -> Result<StepReport> {
         Check::new("tol", "1", tol).between_open(0.0, 1.0)?;
         Check::new("max_iterations", "1", max_iterations as f64).within(1.0, 1e9)?;
-        rayon::scope(|_| self.steady(tol, max_iterations))
+        rayon::scope(|_| self.steady(tol, max_iterations, stop))
     }
 
     /// Cell-centred interstitial velocity u (m/s): the mean of each component's two face

@@ -1,6 +1,8 @@
 //! Steady state: Picard iterations, each solving the coupled Stokes–Brinkman problem
 //! `Ã u + Ĝ p = f̃, D̃ u = 0` by CG on the pressure Schur complement (module docs).
 
+use std::sync::atomic::{AtomicBool, Ordering};
+
 use colloidem_core::error::{Error, Result};
 
 use super::cg::{Precond, pcg};
@@ -11,7 +13,18 @@ use super::{AXES, CoefKey, FluidSolver, StepReport, face_fluxes, pressure};
 const INNER_TOL: f64 = 1e-12;
 
 impl FluidSolver {
-    pub(super) fn steady(&mut self, tol: f64, max_iterations: usize) -> Result<StepReport> {
+    pub(super) fn steady(
+        &mut self,
+        tol: f64,
+        max_iterations: usize,
+        stop: &AtomicBool,
+    ) -> Result<StepReport> {
+        let interrupted = |outer: usize| Error::Invalid {
+            parameter: "solve_steady".into(),
+            reason: format!(
+                "interrupted in outer iteration {outer}; the fluid holds the last complete iterate"
+            ),
+        };
         let g = &self.config.grid;
         let lmax = (0..3).map(|a| g.hi[a] - g.lo[a]).fold(0.0, f64::max);
         let dtau = 1e4 * lmax * lmax / self.nu;
@@ -30,6 +43,9 @@ impl FluidSolver {
         let vscale = self.velocity_scale(t);
         let flux_floor = 1e-14 * vscale * amin * (self.lay.ncell as f64).sqrt();
         for outer in 1..=max_iterations {
+            if stop.load(Ordering::Relaxed) {
+                return Err(interrupted(outer));
+            }
             let lay = &self.lay;
             // momentum at the current pressure (convection and wall coupling lagged)
             for a in 0..3 {
@@ -84,6 +100,9 @@ impl FluidSolver {
                 let mut rz = par::dot(&pr.r, &pr.z);
                 let mut converged = false;
                 for _ in 0..settings.max_linear_iterations {
+                    if stop.load(Ordering::Relaxed) {
+                        return Err(interrupted(outer));
+                    }
                     report.pressure_iterations += 1;
                     // y_a = Ã⁻¹ Ĝ d, S d = −D̃ y
                     let lay = &self.lay;
