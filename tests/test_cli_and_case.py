@@ -79,6 +79,45 @@ def test_cli_bad_input_is_a_clear_error() -> None:
     assert "unknown material" in r.stderr and "Traceback" not in r.stderr
 
 
+def test_cli_unreadable_files_are_a_clear_error(tmp_path: Path) -> None:
+    """A garbage, truncated or directory "run file", and a frame past the last, gave
+    tracebacks; now each is one line naming the file and the fault, exit status 2."""
+    import colloidem as cd
+    from colloidem.cli import main
+
+    sim = cd.Simulation(
+        medium=cd.Water(celsius=20, millimolar=100),
+        species=[cd.Species("ps", diameter=4e-6, material=cd.materials.get("aps"))],
+        domain=cd.Domain((0, 0, 0), (2e-5, 2e-5, 2e-5), (True, True, True)),
+        dt=1e-9,
+    )
+    sim.insert_random("ps", (0, 0, 0), (2e-5, 2e-5, 2e-5), count=5)
+    good = tmp_path / "good.h5"
+    sim.run(until=1e-7, output=cd.Output(good, every=5e-8))
+    (tmp_path / "garbage.h5").write_bytes(b"not hdf5 at all" * 100)
+    (tmp_path / "trunc.h5").write_bytes(good.read_bytes()[:5000])
+    t = str(tmp_path)
+    cases = {
+        ("info", f"{t}/garbage.h5"): "no HDF5 signature",
+        ("info", f"{t}/trunc.h5"): "truncated or damaged",
+        ("info", t): "is a directory",
+        (
+            "plot",
+            str(good),
+            "coordination",
+            "--frame",
+            "999",
+            "--out",
+            f"{t}/c.png",
+        ): "frame = 999 is out of range",
+    }
+    for argv, wanted in cases.items():
+        r = run("-m", "colloidem.cli", *argv)
+        assert r.returncode == 2, (argv, r.stderr)
+        assert wanted in r.stderr and "Traceback" not in r.stderr, (argv, r.stderr)
+    assert main(["info", str(good)]) == 0
+
+
 @pytest.fixture(scope="module")
 def temperature_case(tmp_path_factory: pytest.TempPathFactory) -> tuple[str, Path]:
     out = tmp_path_factory.mktemp("temperature")

@@ -286,7 +286,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _plot(args)
         if args.command == "sweep":
             return _run_sweep(args)
-    except ValueError as e:
+    except (ValueError, OSError, KeyError, IndexError) as e:
+        # bad input or an unreadable file: a message, not a traceback
         print(f"colloidem: error: {e}", file=sys.stderr)
         return 2
     return 1

@@ -49,6 +49,9 @@ class Run:
         ``origin``, ``spacing``, ``cells``, ``time``)."""
         if not self.frame_names:
             raise ValueError(f"{self.path} holds no frames")
+        n = len(self.frame_names)
+        if not -n <= k < n:
+            raise ValueError(f"frame = {k} is out of range: {self.path} holds frames 0 to {n - 1}")
         name = self.frame_names[k]
         with readable(self.path) as f:
             g = f["frames"][name]
@@ -145,11 +148,19 @@ def readable(path: str | os.PathLike[str]) -> Iterator[h5py.File]:
     import h5py
 
     path = os.fspath(path)
+    if os.path.isdir(path):
+        raise ValueError(f"{path} is a directory, not a run file")
+    if not os.path.exists(path):
+        raise ValueError(f"{path}: no such run file")
     try:
         f = h5py.File(path, "r")
     except OSError as e:
         if "lock" not in str(e):
-            raise
+            if "signature" in str(e):
+                raise ValueError(f"{path} is not an HDF5 run file (no HDF5 signature)") from e
+            raise ValueError(
+                f"{path} is not a readable run file: truncated or damaged ({e})"
+            ) from e
     else:
         with f:
             yield f
@@ -157,7 +168,13 @@ def readable(path: str | os.PathLike[str]) -> Iterator[h5py.File]:
     with tempfile.TemporaryDirectory() as tmp:
         copy = os.path.join(tmp, "snapshot.h5")
         snapshot(path, copy)
-        with h5py.File(copy, "r", locking=False) as f:
+        try:
+            f = h5py.File(copy, "r", locking=False)
+        except OSError as e:
+            raise ValueError(
+                f"{path} is not a readable run file: truncated or damaged ({e})"
+            ) from e
+        with f:
             yield f
 
 

@@ -173,7 +173,9 @@ fn inconsistent_boundary_conditions() {
     };
     let m = message(FluidSolver::new(two(100.0), &[]));
     assert!(
-        m.contains("different pressures") && m.contains("x- at 1e2 Pa") && m.contains("PressureInlet"),
+        m.contains("different pressures")
+            && m.contains("x- at 1e2 Pa")
+            && m.contains("PressureInlet"),
         "{m}"
     );
     assert!(FluidSolver::new(two(0.0), &[]).is_ok());

@@ -1113,6 +1113,30 @@ fn stl_open_mesh_and_bad_files() {
         .sum();
     assert!((volume - 1.0).abs() < 1e-12, "{volume}");
 
+    // garbage, and a binary file cut short: the sizes named, not "failed to fill whole buffer"
+    let path = temp_path("garbage.stl");
+    std::fs::write(
+        &path,
+        (0..3000u32)
+            .map(|k| (k * 7919 % 251) as u8)
+            .collect::<Vec<_>>(),
+    )
+    .unwrap();
+    let message = load_stl(&path, 1.0, false).unwrap_err().to_string();
+    assert!(
+        message.contains("not an STL file") && message.contains("3000 bytes"),
+        "{message}"
+    );
+    write_binary_stl(&path, &vertices, &triangles);
+    let full = std::fs::read(&path).unwrap();
+    std::fs::write(&path, &full[..full.len() - 10]).unwrap();
+    let message = load_stl(&path, 1.0, false).unwrap_err().to_string();
+    assert!(
+        message.contains("announces 12 triangles") && message.contains("truncated"),
+        "{message}"
+    );
+    std::fs::remove_file(&path).unwrap();
+
     let path = temp_path("empty.stl");
     write_binary_stl(&path, &vertices, &[]);
     let message = load_stl(&path, 1.0, false).unwrap_err().to_string();
