@@ -7,7 +7,6 @@ The Rust core runs with the GIL released; state comes back as numpy arrays (SI).
 from __future__ import annotations
 
 import json
-import math
 import os
 import sys
 import time as _time
@@ -334,14 +333,7 @@ class Simulation:
         exchange field, held drags) under its own boundary conditions, as a following
         stage on the same grid must (:meth:`continues_fluid`)."""
         coupling = coupling or self.coupling
-        celsius = self.config["medium"]["temperature"] - 273.15
-        for key, value in (("viscosity", self.medium.viscosity), ("density", self.medium.density)):
-            if not math.isclose(fluid.config[key], value, rel_tol=1e-12):
-                raise ValueError(
-                    f"fluid: its {key} {fluid.config[key]:g} differs from the simulation's "
-                    f"medium ({value:g} at {celsius:g} °C): build the Fluid with the "
-                    "simulation's medium (one medium per run)"
-                )
+        # (the fluid's medium is checked against the simulation's by the run: one medium)
         stored = {
             "fluid": fluid.config,
             "walls": fluid.walls_config,
@@ -360,11 +352,8 @@ class Simulation:
     def continues_fluid(self, fluid: Fluid) -> bool:
         """Whether ``fluid`` can continue the coupled fluid's state: one is coupled, on
         the same grid, with the same walls."""
-        now = self.config.get("fluid")
-        return (
-            now is not None
-            and now["fluid"]["grid"] == fluid.config["grid"]
-            and now["walls"] == fluid.walls_config
+        return bool(
+            self._sim.continues_fluid(json.dumps(fluid.config), json.dumps(fluid.walls_config))
         )
 
     @classmethod

@@ -7,7 +7,6 @@ use colloidem_core::analysis::{
     self, BondRules, Clusters, ContactGraph, EventKind, SlabSpec, State, VolumeMethod,
 };
 use colloidem_core::domain::Domain;
-use colloidem_core::io::run::RunWriter;
 use colloidem_core::simulation::Simulation;
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2};
@@ -126,29 +125,12 @@ fn contacts<'py>(
     graph_dict(py, graph, clusters)
 }
 
-/// The rules a live simulation analyses with: the event detector's when nothing is
-/// overridden, else the profile defaults with the overrides (m).
-fn live_rules(
-    sim: &Simulation,
-    bond_gap: Option<f64>,
-    wall_gap: Option<f64>,
-) -> PyResult<BondRules> {
-    match (sim.events(), bond_gap, wall_gap) {
-        (Some(e), None, None) => Ok(e.rules().clone()),
-        _ => analysis::thresholds::rules_with(sim, bond_gap, wall_gap).map_err(py_err),
-    }
-}
-
 fn live_graph(
     sim: &Simulation,
     bond_gap: Option<f64>,
     wall_gap: Option<f64>,
 ) -> PyResult<(ContactGraph, Clusters)> {
-    let rules = live_rules(sim, bond_gap, wall_gap)?;
-    let state = State::of(&sim.config().domain, sim.particles(), sim.walls());
-    let g = analysis::contact_graph(&state, &rules).map_err(py_err)?;
-    let c = analysis::clusters(state.ids, &g).map_err(py_err)?;
-    Ok((g, c))
+    colloidem_run::run::live_graph(sim, bond_gap, wall_gap).map_err(py_err)
 }
 
 /// The contact graph of a live simulation as a dict (clusters labelled by particle id).
@@ -241,26 +223,6 @@ pub(crate) fn simulation_events<'py>(
 #[pyfunction]
 fn event_kinds() -> Vec<&'static str> {
     EventKind::ALL.iter().map(|k| k.name()).collect()
-}
-
-/// Writes the analysis of the frame just written (attached, cluster, the series) and the
-/// events not yet in the file; returns the graph's coordination for the frame.
-pub(crate) fn frame_analysis(sim: &Simulation) -> PyResult<(Vec<u32>, Clusters)> {
-    let (g, c) = live_graph(sim, None, None)?;
-    Ok((analysis::coordination(&g), c))
-}
-
-/// Appends the events emitted since `written` to the file; updates `written`.
-pub(crate) fn flush_events(
-    writer: &mut RunWriter,
-    sim: &Simulation,
-    written: &mut usize,
-) -> PyResult<()> {
-    let events = sim.events().map_or(&[][..], |e| e.events());
-    let from = (*written).min(events.len());
-    writer.append_events(&events[from..]).map_err(py_err)?;
-    *written = events.len();
-    Ok(())
 }
 
 /// Slab profiles along `axis` from `lo` to `hi` (m) in slabs of `width` (m) over the

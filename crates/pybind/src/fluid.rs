@@ -1,10 +1,8 @@
 //! The fluid solver for Python (`colloidem._core.Fluid`) and its attachment to a
 //! simulation as a two-way coupling.
 
-use colloidem_core::flow::FluidState;
-use colloidem_core::simulation::{Simulation, WallSpec};
+use colloidem_core::simulation::WallSpec;
 use colloidem_core::walls::Wall;
-use colloidem_fluid::coupling::{CoupledFluid, CouplingConfig};
 use colloidem_fluid::solver::{FluidConfig, FluidSolver};
 use numpy::ndarray::{Array3, Array4};
 use numpy::{IntoPyArray, PyArray3, PyArray4};
@@ -45,50 +43,6 @@ pub(crate) fn walls_from_json(walls: &str) -> PyResult<Vec<Wall>> {
         .into_iter()
         .map(|w| Wall::new(w.name, w.shape).map_err(py_err))
         .collect()
-}
-
-/// The "fluid" entry a coupled run stores in its configuration: the fluid's
-/// configuration, its walls and the coupling settings (Python `Simulation`).
-#[derive(serde::Deserialize)]
-struct StoredFluid {
-    fluid: FluidConfig,
-    walls: Vec<WallSpec>,
-    coupling: CouplingConfig,
-}
-
-/// Couples `solver` to `sim` with the coupling settings (JSON).
-pub(crate) fn couple(
-    sim: &Simulation,
-    solver: FluidSolver,
-    coupling: &str,
-) -> PyResult<CoupledFluid> {
-    let cfg: CouplingConfig = parse("coupling", coupling)?;
-    colloidem_fluid::coupling::check_domain(solver.grid(), &sim.config().domain).map_err(py_err)?;
-    CoupledFluid::new(solver, cfg, sim.config().dt, sim.water().density).map_err(py_err)
-}
-
-/// Rebuilds the fluid of a stored "fluid" entry and continues it from `state`.
-pub(crate) fn restore(
-    sim: &mut Simulation,
-    entry: serde_json::Value,
-    state: &FluidState,
-) -> PyResult<()> {
-    let stored: StoredFluid = serde_json::from_value(entry)
-        .map_err(|e| PyValueError::new_err(format!("invalid stored fluid: {e}")))?;
-    let walls = stored
-        .walls
-        .into_iter()
-        .map(|w| Wall::new(w.name, w.shape).map_err(py_err))
-        .collect::<PyResult<Vec<_>>>()?;
-    let solver = FluidSolver::new(stored.fluid, &walls).map_err(py_err)?;
-    let coupled = CoupledFluid::new(
-        solver,
-        stored.coupling,
-        sim.config().dt,
-        sim.water().density,
-    )
-    .map_err(py_err)?;
-    sim.restore_fluid(Box::new(coupled), state).map_err(py_err)
 }
 
 #[pymethods]

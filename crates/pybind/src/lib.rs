@@ -8,12 +8,15 @@ mod interrupt;
 
 use std::path::PathBuf;
 
-use colloidem_core::io::run::{RunWriter, SeriesRow, read_checkpoint};
+use colloidem_core::interactions::InteractionSpec;
 use colloidem_core::materials::{self, Material};
 use colloidem_core::profile::{Extremum, Profile, ProfileRequest, profile as compute_profile};
 use colloidem_core::properties::{WaterConfig, lifshitz_hamaker};
-use colloidem_core::simulation::{InsertionTarget, Simulation, SimulationConfig};
+use colloidem_core::simulation::{InsertionTarget, Simulation, SimulationConfig, WallSpec};
 use colloidem_core::{Error, Vec3};
+use colloidem_fluid::coupling::CouplingConfig;
+use colloidem_fluid::solver::FluidConfig;
+use colloidem_run::{FluidSetup, Run, RunConfig};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2};
 use pyo3::exceptions::{PyOSError, PyValueError};
@@ -191,57 +194,43 @@ fn array3<'py>(py: Python<'py>, v: &[Vec3]) -> Bound<'py, PyArray2<f64>> {
 /// Steps between checks for Ctrl-C while the GIL is released.
 const SIGNAL_CHECK_STEPS: u64 = 200;
 
-/// The simulation of a file's `/checkpoint` (its fluid rebuilt and restored when the
-/// run had one) and its configuration as JSON; `interactions` (JSON) replaces the stored
-/// colloid forces.
-fn restore(path: &std::path::Path, interactions: Option<&str>) -> PyResult<(Simulation, String)> {
-    let (config_json, state) = read_checkpoint(path).map_err(py_err)?;
-    // a coupled run stores its fluid beside the DEM configuration
-    let mut value: serde_json::Value = parse("stored configuration", &config_json)?;
-    let fluid = value.as_object_mut().and_then(|o| o.remove("fluid"));
-    let mut cfg: SimulationConfig = serde_json::from_value(value)
-        .map_err(|e| PyValueError::new_err(format!("invalid stored configuration: {e}")))?;
-    let config_json = match interactions {
-        Some(json) => {
-            cfg.interactions = parse("interactions", json)?;
-            let mut v =
-                serde_json::to_value(&cfg).map_err(|e| PyValueError::new_err(e.to_string()))?;
-            if let (Some(o), Some(f)) = (v.as_object_mut(), &fluid) {
-                o.insert("fluid".into(), f.clone());
-            }
-            to_json(&v)?
-        }
-        None => config_json,
-    };
-    let fluid_state = state.fluid.clone();
-    let mut sim = Simulation::from_checkpoint(cfg, state).map_err(py_err)?;
-    if let (Some(entry), Some(fluid_state)) = (fluid, fluid_state) {
-        fluid::restore(&mut sim, entry, &fluid_state)?;
-    }
-    Ok((sim, config_json))
+/// The run of a file's `/checkpoint` (`Run::from_checkpoint`); `interactions` (JSON,
+/// "null" for none) replaces the stored colloid forces.
+fn restore(path: &std::path::Path, interactions: Option<&str>) -> PyResult<Run> {
+    let interactions = interactions
+        .map(|json| parse::<Option<InteractionSpec>>("interactions", json))
+        .transpose()?;
+    Run::from_checkpoint(path, interactions).map_err(py_err)
 }
 
-/// A DEM simulation (see `colloidem.Simulation` for the Python face).
+/// A DEM simulation with its coupled fluid and run file, `colloidem_run::Run` (see
+/// `colloidem.Simulation` for the Python face).
 #[pyclass(name = "Simulation", module = "colloidem._core")]
 struct PySimulation {
-    sim: Simulation,
-    config_json: String,
-    writer: Option<RunWriter>,
-    /// Events already in the open file.
-    events_written: usize,
+    run: Run,
+}
+
+impl PySimulation {
+    fn sim(&self) -> &Simulation {
+        self.run.simulation()
+    }
+
+    fn sim_mut(&mut self) -> &mut Simulation {
+        self.run.simulation_mut()
+    }
 }
 
 #[pymethods]
 impl PySimulation {
     #[new]
     fn new(config: &str) -> PyResult<Self> {
-        let cfg: SimulationConfig = parse("simulation configuration", config)?;
-        let config_json = to_json(&cfg)?;
+        let simulation: SimulationConfig = parse("simulation configuration", config)?;
+        let config = RunConfig {
+            simulation,
+            fluid: None,
+        };
         Ok(Self {
-            sim: Simulation::new(cfg).map_err(py_err)?,
-            config_json,
-            writer: None,
-            events_written: 0,
+            run: Run::new(config).map_err(py_err)?,
         })
     }
 
@@ -250,31 +239,38 @@ impl PySimulation {
     #[staticmethod]
     #[pyo3(signature = (path, interactions=None))]
     fn from_checkpoint(path: PathBuf, interactions: Option<&str>) -> PyResult<Self> {
-        let (sim, config_json) = restore(&path, interactions)?;
         Ok(Self {
-            sim,
-            config_json,
-            writer: None,
-            events_written: 0,
+            run: restore(&path, interactions)?,
         })
     }
 
     /// Replaces this simulation's state by the `/checkpoint` of `path` (with the
     /// configuration and fluid stored with it): the state a resumed run continues from.
     fn load_checkpoint(&mut self, path: PathBuf) -> PyResult<()> {
-        if self.writer.is_some() {
+        if self.run.writer().is_ok() {
             return Err(PyValueError::new_err(
                 "an output is open: close it before loading a checkpoint",
             ));
         }
-        let (sim, config_json) = restore(&path, None)?;
-        self.sim = sim;
-        self.config_json = config_json;
+        self.run = restore(&path, None)?;
         Ok(())
     }
 
     fn config_json(&self) -> String {
-        self.config_json.clone()
+        self.run.config().to_json()
+    }
+
+    /// Whether a fluid of configuration `fluid` (JSON) with `walls` (JSON) can continue
+    /// the coupled fluid's state: the same grid and walls (`FluidSetup::continues`).
+    fn continues_fluid(&self, fluid: &str, walls: &str) -> PyResult<bool> {
+        let fluid: FluidConfig = parse("fluid configuration", fluid)?;
+        let walls: Vec<WallSpec> = parse("walls", walls)?;
+        Ok(self
+            .run
+            .config()
+            .fluid
+            .as_ref()
+            .is_some_and(|now| now.continues(&fluid, &walls)))
     }
 
     #[pyo3(signature = (species, positions, velocities=None))]
@@ -286,7 +282,7 @@ impl PySimulation {
     ) -> PyResult<Vec<u64>> {
         let x = vec3s(&positions, "positions")?;
         let v = velocities.map(|v| vec3s(&v, "velocities")).transpose()?;
-        self.sim
+        self.sim_mut()
             .add_particles(species, &x, v.as_deref())
             .map_err(py_err)
     }
@@ -318,7 +314,7 @@ impl PySimulation {
                 true
             }
         };
-        let out = self.sim.insert_interruptibly(
+        let out = self.run.simulation_mut().insert_interruptibly(
             species,
             Vec3::from(lo),
             Vec3::from(hi),
@@ -334,7 +330,7 @@ impl PySimulation {
     }
 
     fn delete_in(&mut self, lo: [f64; 3], hi: [f64; 3]) -> usize {
-        self.sim.delete_in(Vec3::from(lo), Vec3::from(hi))
+        self.sim_mut().delete_in(Vec3::from(lo), Vec3::from(hi))
     }
 
     /// Couples `fluid` (moved into the simulation) with the coupling settings (JSON);
@@ -349,25 +345,25 @@ impl PySimulation {
         stored: &str,
         keep_state: bool,
     ) -> PyResult<()> {
+        let setup: FluidSetup = parse("stored fluid", stored)?;
+        let coupling: CouplingConfig = parse("coupling", coupling)?;
+        if coupling != setup.coupling {
+            return Err(PyValueError::new_err(
+                "attach_fluid: the coupling differs from the stored one",
+            ));
+        }
+        // refused before the solver is taken: the fluid stays usable
+        setup.check_medium(self.sim().water()).map_err(py_err)?;
         let solver = fluid.solver.take().ok_or_else(|| {
             PyValueError::new_err("this fluid is already attached to a simulation")
         })?;
-        let coupled = fluid::couple(&self.sim, solver, coupling)?;
-        let mut config: serde_json::Value = parse("configuration", &self.config_json)?;
-        if let Some(o) = config.as_object_mut() {
-            o.insert("fluid".into(), parse("stored fluid", stored)?);
-        }
-        if keep_state {
-            self.sim.continue_fluid(Box::new(coupled)).map_err(py_err)?;
-        } else {
-            self.sim.set_fluid(Box::new(coupled));
-        }
-        self.config_json = to_json(&config)?;
-        Ok(())
+        self.run
+            .attach_fluid(solver, setup, keep_state)
+            .map_err(py_err)
     }
 
     fn suggest_timestep(&self, speed: f64) -> PyResult<String> {
-        to_json(&self.sim.suggest_timestep(speed).map_err(py_err)?)
+        to_json(&self.sim().suggest_timestep(speed).map_err(py_err)?)
     }
 
     /// Advances `n` steps with the GIL released, checking for Ctrl-C every few hundred.
@@ -375,7 +371,7 @@ impl PySimulation {
         let mut left = n;
         while left > 0 {
             let k = left.min(SIGNAL_CHECK_STEPS);
-            let sim = &mut self.sim;
+            let sim = self.sim_mut();
             py.detach(|| sim.step(k)).map_err(py_err)?;
             py.check_signals()?;
             left -= k;
@@ -390,15 +386,7 @@ impl PySimulation {
     /// Creates the run file; `run` (JSON: geometry, protocol, case) goes to `/run`.
     #[pyo3(signature = (path, run=None))]
     fn open_output(&mut self, path: PathBuf, run: Option<&str>) -> PyResult<()> {
-        let mut writer = RunWriter::create(&path, &self.config_json).map_err(py_err)?;
-        if let Some(run) = run {
-            writer.write_text("run", run).map_err(py_err)?;
-        }
-        // the file logs the events from now on (the earlier ones are in earlier files)
-        self.events_written = self.sim.events().map_or(0, |e| e.events().len());
-        writer.append_events(&[]).map_err(py_err)?;
-        self.writer = Some(writer);
-        Ok(())
+        self.run.open_output(&path, run).map_err(py_err)
     }
 
     /// Re-opens the run file `path` to continue it from its checkpoint (see
@@ -406,14 +394,7 @@ impl PySimulation {
     /// (JSON) replaces `/run`. Returns the session text stored with the checkpoint.
     #[pyo3(signature = (path, run=None))]
     fn reopen_output(&mut self, path: PathBuf, run: Option<&str>) -> PyResult<Option<String>> {
-        let (mut writer, session) = RunWriter::reopen(&path).map_err(py_err)?;
-        if let Some(run) = run {
-            writer.write_text("run", run).map_err(py_err)?;
-        }
-        // events up to the checkpoint are in the file; the detector continues from there
-        self.events_written = self.sim.events().map_or(0, |e| e.events().len());
-        self.writer = Some(writer);
-        Ok(session)
+        self.run.reopen_output(&path, run).map_err(py_err)
     }
 
     /// Appends a row `{column: value}` with `units` `{column: unit}` to the table
@@ -427,15 +408,12 @@ impl PySimulation {
         values: Vec<f64>,
         run: Option<&str>,
     ) -> PyResult<()> {
-        let w = self
-            .writer
-            .as_mut()
-            .ok_or_else(|| PyValueError::new_err("no output is open"))?;
         if names.len() != values.len() || units.len() != values.len() {
             return Err(PyValueError::new_err(
                 "names, units and values differ in length",
             ));
         }
+        let w = self.run.writer().map_err(py_err)?;
         let cols: Vec<(&str, &str, f64)> = names
             .iter()
             .zip(&units)
@@ -451,13 +429,13 @@ impl PySimulation {
 
     /// Deletes the particles with these ids; returns how many were removed.
     fn delete_ids(&mut self, ids: Vec<u64>) -> usize {
-        self.sim.delete_ids(&ids)
+        self.sim_mut().delete_ids(&ids)
     }
 
     /// Where the steps' time went (s, `colloidem_core::timing::StepTimings`) as JSON,
     /// with the coupling's overhead over the pair loop (None without a solved fluid).
     fn timings(&self) -> PyResult<String> {
-        let t = self.sim.timings();
+        let t = self.sim().timings();
         let mut v = serde_json::to_value(t).map_err(|e| PyValueError::new_err(e.to_string()))?;
         v["coupling_overhead"] = serde_json::json!(t.coupling_overhead());
         to_json(&v)
@@ -466,115 +444,80 @@ impl PySimulation {
     /// Pressure drop (Pa), superficial velocity (m/s) and mean voidage of the coupled
     /// fluid as JSON, or None without one.
     fn fluid_observables(&self) -> PyResult<Option<String>> {
-        self.sim
+        self.sim()
             .fluid_observables()
             .map(|o| to_json(&o))
             .transpose()
     }
 
     fn write_frame(&mut self) -> PyResult<()> {
-        let w = self
-            .writer
-            .as_mut()
-            .ok_or_else(|| PyValueError::new_err("no output is open"))?;
-        let p = self.sim.particles();
-        let contacts = self.sim.contact_counts();
-        let (coordination, clusters) = analysis::frame_analysis(&self.sim)?;
-        w.write_frame(self.sim.time(), self.sim.steps(), p, &coordination)
-            .map_err(py_err)?;
-        w.write_frame_clusters(&clusters).map_err(py_err)?;
-        analysis::flush_events(w, &self.sim, &mut self.events_written)?;
-        w.append_series(&SeriesRow {
-            time: self.sim.time(),
-            step: self.sim.steps(),
-            n_particles: p.len(),
-            n_contacts: contacts.iter().map(|&c| c as u64).sum(),
-            kinetic_energy: p.kinetic_energy(),
-            max_speed: p.v.iter().map(|v| v.norm()).fold(0.0, f64::max),
-        })
-        .map_err(py_err)
+        self.run.write_frame().map_err(py_err)
     }
 
     /// Adds the coupled fluid's fields to the last frame (and the fluid series).
     fn write_fluid_frame(&mut self) -> PyResult<()> {
-        let w = self
-            .writer
-            .as_mut()
-            .ok_or_else(|| PyValueError::new_err("no output is open"))?;
-        let fields = self
-            .sim
-            .fluid()
-            .and_then(|f| f.fields())
-            .ok_or_else(|| PyValueError::new_err("fluid_every: the simulation has no fluid"))?;
-        w.write_fluid(self.sim.time(), self.sim.steps(), &fields)
-            .map_err(py_err)
+        self.run.write_fluid_frame().map_err(py_err)
     }
 
     /// Writes the checkpoint, with the current configuration and `session` (JSON: what
     /// a resumed run needs beyond the simulation's state).
     #[pyo3(signature = (session=None))]
     fn write_checkpoint(&mut self, session: Option<&str>) -> PyResult<()> {
-        let w = self
-            .writer
-            .as_mut()
-            .ok_or_else(|| PyValueError::new_err("no output is open"))?;
-        analysis::flush_events(w, &self.sim, &mut self.events_written)?;
-        w.write_resumable_checkpoint(&self.sim.checkpoint(), Some(&self.config_json), session)
-            .map_err(py_err)
+        self.run.write_checkpoint(session).map_err(py_err)
     }
 
     fn close_output(&mut self) {
-        self.writer = None;
+        self.run.close_output();
     }
 
     #[getter]
     fn time(&self) -> f64 {
-        self.sim.time()
+        self.sim().time()
     }
 
     #[getter]
     fn steps(&self) -> u64 {
-        self.sim.steps()
+        self.sim().steps()
     }
 
     #[getter]
     fn escaped(&self) -> [u64; 6] {
-        self.sim.escaped()
+        self.sim().escaped()
     }
 
     #[getter]
     fn n_particles(&self) -> usize {
-        self.sim.particles().len()
+        self.sim().particles().len()
     }
 
     fn positions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        array3(py, &self.sim.particles().x)
+        array3(py, &self.sim().particles().x)
     }
 
     fn velocities<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        array3(py, &self.sim.particles().v)
+        array3(py, &self.sim().particles().v)
     }
 
     fn angular_velocities<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        array3(py, &self.sim.particles().w)
+        array3(py, &self.sim().particles().w)
     }
 
     fn forces<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        let p = self.sim.particles();
+        let p = self.sim().particles();
         let total: Vec<_> = (0..p.len()).map(|i| p.total_force(i)).collect();
         array3(py, &total)
     }
 
     fn ids<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u64>> {
-        self.sim.particles().id.clone().into_pyarray(py)
+        self.sim().particles().id.clone().into_pyarray(py)
     }
 
     fn radii<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        self.sim.particles().radius.clone().into_pyarray(py)
+        self.sim().particles().radius.clone().into_pyarray(py)
     }
 
     fn coordination<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u32>> {
-        self.sim.contact_counts().into_pyarray(py)
+        self.sim().contact_counts().into_pyarray(py)
     }
 
     #[pyo3(signature = (bond_gap=None, wall_gap=None))]
@@ -584,11 +527,11 @@ impl PySimulation {
         bond_gap: Option<f64>,
         wall_gap: Option<f64>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        analysis::simulation_contacts(py, &self.sim, bond_gap, wall_gap)
+        analysis::simulation_contacts(py, self.sim(), bond_gap, wall_gap)
     }
 
     fn events<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        analysis::simulation_events(py, &self.sim)
+        analysis::simulation_events(py, self.sim())
     }
 }
 

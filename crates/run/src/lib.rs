@@ -1,0 +1,21 @@
+//! A coupled colloidem run as one typed object, above `colloidem-core` (particles,
+//! forces, integrator, HDF5) and `colloidem-fluid` (finite volumes, coupling): core stays
+//! free of finite volumes, and neither knows the Python binding.
+//!
+//! - [`RunConfig`]: the DEM configuration and, for a coupled run, its [`FluidSetup`]
+//!   (solver, walls, coupling) — serialised as the run file's `/config`: the DEM keys
+//!   with the fluid under `"fluid"`. The fluid's viscosity and density are the DEM
+//!   medium's: a fluid of another medium is refused ([`FluidSetup::check_medium`]).
+//! - [`Run`]: the simulation with its fluid and its run file: frames (particles, contact
+//!   analysis, events, series), fluid frames, resumable checkpoints, tables; built from a
+//!   configuration or restored from a run file's checkpoint, coupled runs included.
+//!
+//! Invariant: a run restored from its checkpoint continues the trajectory of the
+//! uninterrupted run bit for bit (the DEM state, the fluid state and the event detector
+//! are all in the checkpoint; `tests/restore.rs`).
+
+pub mod config;
+pub mod run;
+
+pub use config::{FluidSetup, RunConfig};
+pub use run::Run;
