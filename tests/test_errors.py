@@ -407,3 +407,39 @@ def test_particles_leaving_through_an_open_face_are_deleted_and_counted() -> Non
     sim.run(until=2e-6)
     assert len(sim) == 1 and sim.escaped["x+"] == 1 and sum(sim.escaped.values()) == 1
     assert (sim.positions[:, 0] <= 4e-5).all()
+
+
+@pytest.mark.parametrize(
+    ("make", "message"),
+    [
+        (
+            lambda w, sp, dom: cd.Simulation(medium=w, species=["ps"], domain=dom, dt=1e-9),
+            "species\\[0\\] = 'ps'",
+        ),
+        (
+            lambda w, sp, dom: cd.Simulation(medium="water", species=sp, domain=dom, dt=1e-9),
+            "medium = 'water'",
+        ),
+        (
+            lambda w, sp, dom: cd.Simulation(medium=w, species=sp, domain=(0, 1), dt=1e-9),
+            "domain = \\(0, 1\\)",
+        ),
+        (
+            lambda w, sp, dom: cd.Simulation(medium=w, species=sp, domain=dom, walls=[1], dt=1e-9),
+            "walls\\[0\\] = 1",
+        ),
+        (
+            lambda w, sp, dom: cd.FluidGrid((0, 0, 0), (1e-5,) * 3, cells=(4.5, 4, 4)).to_config(),
+            "cells\\[0\\] = 4.5",
+        ),
+    ],
+)
+def test_a_wrong_type_is_named(make: Any, message: str) -> None:
+    """A string for a species, medium or domain gave a bare AttributeError from deep
+    inside, and 4.5 cells silently became 4; now each names the parameter and what it
+    takes."""
+    w = cd.Water(celsius=20, millimolar=100)
+    sp = [cd.Species("ps", diameter=4e-6, material=cd.materials.get("aps"))]
+    dom = cd.Domain((0, 0, 0), (2e-5, 2e-5, 2e-5), (True, True, True))
+    with pytest.raises(ValueError, match=message):
+        make(w, sp, dom)

@@ -20,6 +20,18 @@ from .walls import Wall
 DRAG_LAWS = ("stokes", "schiller_naumann", "gidaspow", "gidaspow_blended", "di_felice", "beetstra")
 
 
+def _cells(k: int, n: Any) -> int:
+    """A cell count: a whole number (4.5 cells was silently 4)."""
+    try:
+        whole = int(n)
+        exact = whole == n
+    except (TypeError, ValueError, OverflowError):
+        exact = False
+    if not exact:
+        raise ValueError(f"cells[{k}] = {n!r} is out of range: valid is a whole number >= 1")
+    return whole
+
+
 @dataclass(frozen=True)
 class FluidGrid:
     """A uniform Cartesian grid from ``lo`` to ``hi`` (m) with ``cells`` per axis."""
@@ -33,7 +45,7 @@ class FluidGrid:
         return {
             "lo": [finite("grid.lo", x, "m") for x in self.lo],
             "hi": [finite("grid.hi", x, "m") for x in self.hi],
-            "cells": [int(n) for n in self.cells],
+            "cells": [_cells(k, n) for k, n in enumerate(self.cells)],
             "periodic": [bool(p) for p in self.periodic],
         }
 

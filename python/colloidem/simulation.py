@@ -33,6 +33,13 @@ if TYPE_CHECKING:
     from .protocols import Protocol
 
 
+def _expect(name: str, value: Any, kind: type | tuple[type, ...], what: str) -> None:
+    """Refuses a value of the wrong type with a message naming the parameter (instead
+    of an AttributeError deep inside)."""
+    if not isinstance(value, kind):
+        raise ValueError(f"{name} = {value!r} ({type(value).__name__}): give {what}")
+
+
 @dataclass(frozen=True)
 class Microgel:
     """A core–shell microgel (SPEC §1.4): diameters (m), moduli (Pa), Poisson ratio.
@@ -278,8 +285,17 @@ class Simulation:
         coupling: Coupling | None = None,
         events: Events | None = None,
     ) -> None:
+        _expect("medium", medium, Water, "a colloidem.Water")
+        if isinstance(species, (str, bytes)) or not isinstance(species, Sequence):
+            raise ValueError(f"species = {species!r}: give a list of colloidem.Species")
         if not species:
             raise ValueError("species: at least one species is needed")
+        for k, sp in enumerate(species):
+            _expect(f"species[{k}]", sp, Species, "a colloidem.Species")
+        if domain is not None:
+            _expect("domain", domain, Domain, "a colloidem.Domain")
+        for k, w in enumerate(walls or ()):
+            _expect(f"walls[{k}]", w, Wall, "a colloidem wall (colloidem.walls)")
         names = [s.name for s in species]
         if len(set(names)) != len(names):
             raise ValueError(f"species names must be unique, got {names}")
