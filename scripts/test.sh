@@ -28,3 +28,8 @@ case $status in
   5) echo "pytest collected no tests: the suite is missing" >&2; exit 1 ;;
   *) exit "$status" ;;
 esac
+
+echo "== mkdocs build --strict"
+site=$(mktemp -d)
+NO_MKDOCS_2_WARNING=1 mkdocs build --strict --site-dir "$site"
+rm -rf "$site"
