@@ -37,6 +37,12 @@ from colloidem.sweep import Parameter
 #: The study's inputs (SPEC §10, Table 6.1) and this case's departures from them.
 C = CONDITIONS = conditions(Path(__file__).with_name("conditions.toml"), "temperature")
 
+#: Production fluid step: the flow crosses this fraction of a cell per fluid step. The
+#: convergence table (docs/validation.md) has the deposit counts at 0.05 and 0.025 of a
+#: cell within 5 % of each other (seed 3: 63/60, 36/37, 40/39, 115/114) and those at 0.1
+#: 20–45 % above and outside the seed spread, so this case runs at 0.05.
+COUPLING_CFL = 0.05
+
 PARAMETERS = {
     "velocity": Parameter(C["velocity"], "m/s", doc="mean inlet velocity"),
     "feed_fraction": Parameter(C["feed_fraction"], "1", doc="feed volume fraction"),
@@ -44,7 +50,7 @@ PARAMETERS = {
     "other_feeds": Parameter(
         1.0, "1", valid=(0, 1), doc="1: also run the other feed fractions at full size, 0: not"
     ),
-} | numerics(seed=3)
+} | numerics(seed=3, coupling_cfl=COUPLING_CFL)
 
 DIAMETER = C["particle_diameter"]
 SYSTEMS = {"APS-PDMS 50 mM": ("aps", "pdms", 50.0), "CPS-PA 10 mM": ("cps", "pa", 10.0)}

@@ -25,18 +25,21 @@ import numpy as np
 
 import colloidem as cd
 
-#: Settings: name → parameters on top of the production ones.
-COUPLING = (0.05, 0.2)
+#: The other coupling intervals: the production one times these.
+COUPLING = (0.5, 2.0)
 DT_FRACTION = 0.25
 
 
 def settings(
-    seed: int, production: dict[str, float], coupling: tuple[float, ...] = COUPLING
+    seed: int, production: dict[str, float], extra: tuple[float, ...] = ()
 ) -> dict[str, dict[str, float]]:
     """The runs of the table: three seeds at the production settings, the first seed at
-    the other coupling intervals and at the smaller step."""
+    half and twice the production coupling interval (and at the ``extra`` intervals)
+    and at the smaller step."""
     out = {f"seed {seed + k}": {"seed": seed + k} for k in range(3)}
-    for cfl in coupling:
+    base = production["coupling_cfl"]
+    intervals = sorted({round(base * f, 12) for f in COUPLING} | set(extra))
+    for cfl in (c for c in intervals if c != base):
         out[f"coupling_cfl {cfl:g}"] = {"seed": seed, "coupling_cfl": cfl}
     out[f"dt_fraction {DT_FRACTION:g}"] = {"seed": seed, "dt_fraction": DT_FRACTION}
     return out
@@ -99,7 +102,8 @@ def main() -> None:
         type=float,
         default=[],
         metavar="CFL",
-        help=f"a further coupling interval (fraction of a cell) beside {COUPLING}",
+        help="a further coupling interval (fraction of a cell) beside half and twice the "
+        "production one",
     )
     ap.add_argument(
         "--only",
@@ -114,8 +118,8 @@ def main() -> None:
     given = dict(item.split("=", 1) for item in args.set)
     production = {k: float(v) for k, v in case.resolve(given).items()}
     results: dict[str, dict[str, float]] = {}
-    coupling = tuple(sorted(set(COUPLING) | set(args.coupling)))
-    for name, change in settings(int(production["seed"]), production, coupling).items():
+    extra = tuple(args.coupling)
+    for name, change in settings(int(production["seed"]), production, extra).items():
         tag = name.replace(" ", "_")
         folder = Path(args.out) / tag
         kept = Path(args.carry) / f"{tag}.json" if args.carry else None

@@ -690,10 +690,31 @@ class Simulation:
         return int(self._sim.n_particles)
 
 
+def _cadence(name: str) -> Any:
+    """A :class:`_Session` attribute kept in the run's cadence (``colloidem_run::Cadence``:
+    the due times of frames, fluid frames, checkpoints and the hook live once, in Rust)."""
+
+    def get(self: _Session) -> Any:
+        return self.sim._sim.cadence()[name]
+
+    def put(self: _Session, value: Any) -> None:
+        self.sim._sim.set_cadence({name: value})
+
+    return property(get, put)
+
+
 class _Session:
-    """One call of :meth:`Simulation.run`: the output file, frame and checkpoint cadence,
-    the protocol's interval hook, the progress line, and what a checkpoint records to
-    continue the run (:meth:`state`) or takes back from the file (:meth:`open`)."""
+    """One call of :meth:`Simulation.run`: the output file, the protocol's stages and
+    interval hook, the progress line, and what a checkpoint records to continue the run
+    (:meth:`state`) or takes back from the file (:meth:`open`). The cadence (when frames,
+    fluid frames, checkpoints and the hook are due) and the loop that keeps it are the
+    run's, in Rust (``colloidem_run::Advance``)."""
+
+    last_frame = _cadence("last_frame")
+    next_frame = _cadence("next_frame")
+    next_ckpt = _cadence("next_ckpt")
+    next_fluid = _cadence("next_fluid")
+    next_hook = _cadence("next_hook")
 
     def __init__(self, sim: Simulation, output: Output | None, progress: bool | None) -> None:
         self.sim = sim
@@ -710,11 +731,19 @@ class _Session:
         #: Inside a stage's begin or interval hook: an interrupt there leaves a state
         #: between two bookkeeping points, which is not checkpointed.
         self.busy = False
-        self.last_frame = -1
-        self.next_frame = float("inf")
-        self.next_ckpt = float("inf")
-        self.next_fluid = float("inf")
-        self.next_hook = float("inf")
+        # a fresh cadence: nothing due, no intervals (open() sets the output's)
+        sim._sim.set_cadence(
+            {
+                "frame_every": None,
+                "checkpoint_every": None,
+                "fluid_every": None,
+                "last_frame": -1,
+                "next_frame": float("inf"),
+                "next_ckpt": float("inf"),
+                "next_fluid": float("inf"),
+                "next_hook": float("inf"),
+            }
+        )
 
     def plan(self) -> dict[str, Any]:
         """What the run is: its stages' parameters, or its end time."""
@@ -735,6 +764,13 @@ class _Session:
             fluid_every = finite("fluid_every", out.fluid_every, "s")
             if fluid_every <= 0:
                 raise ValueError(f"fluid_every = {fluid_every} s is out of range: valid is > 0 s")
+        self.sim._sim.set_cadence(
+            {
+                "frame_every": every,
+                "checkpoint_every": out.checkpoint_every or None,
+                "fluid_every": out.fluid_every,
+            }
+        )
         if out.resume and os.path.exists(out.path):
             self.resume()
             return
@@ -841,26 +877,12 @@ class _Session:
 
     def write_frame(self) -> None:
         """Writes a frame, with the fluid's fields if due."""
-        sim = self.sim
-        sim._sim.write_frame()
-        self.last_frame = sim.steps
-        self.write_fluid()
+        self.sim._sim.write_frames()
 
     def write_fluid(self) -> None:
         """Adds the fluid's fields to the frame just written, if due and there is a fluid
         (a protocol that attaches one at its start adds them to the frame of that time)."""
-        sim = self.sim
-        if (
-            self.output is not None
-            and self.output.fluid_every is not None
-            and "fluid" in sim.config
-            and self.last_frame == sim.steps
-            and sim.time >= self.next_fluid - 0.5 * sim.dt
-        ):
-            sim._sim.write_fluid_frame()
-            every = float(self.output.fluid_every)
-            while self.next_fluid <= sim.time + 0.5 * sim.dt:
-                self.next_fluid += every
+        self.sim._sim.write_fluid_if_due()
 
     def write_run_info(self) -> None:
         if self.output is not None:
@@ -881,33 +903,20 @@ class _Session:
             )
 
     def advance(self, until: float, hook: Any = None) -> None:
-        """Steps to ``until`` (s) with the hook's interval, frames and checkpoints. A
-        checkpoint (and a stop) comes right after the steps, before the hook and frame due
-        at the same time, so that a checkpoint holds the state of a step just done (the
-        hook's insertions and deletions follow it); a resumed run does the pending hook
-        and frame first."""
-        sim, out = self.sim, self.output
+        """Steps to ``until`` (s) with the hook's interval, frames and checkpoints, in the
+        order of ``colloidem_run::Advance``: a checkpoint (and a stop) comes right after
+        the steps, before the hook and frame due at the same time, so that a checkpoint
+        holds the state of a step just done (the hook's insertions and deletions follow
+        it); a resumed run does the pending hook and frame first."""
+        sim = self.sim
         start_t, start_wall = sim.time, _time.monotonic()
-        if hook is None:
-            self.next_hook = float("inf")
-        while True:
-            if hook is not None and sim.time >= self.next_hook - 0.5 * sim.dt:
-                self.busy = True
-                hook.on_interval(sim, self)
-                self.next_hook += hook.every
-                self.busy = False
-            if out is not None and sim.time >= self.next_frame - 0.5 * sim.dt:
-                self.write_frame()
-                self.next_frame += out.every
-            if sim.time >= until - 0.5 * sim.dt:
-                break
-            target = min(until, self.next_frame, self.next_ckpt, self.next_hook, self.stop_at)
-            sim._sim.run_steps(max(1, round((target - sim.time) / sim.dt)))
-            if out is not None and sim.time >= self.next_ckpt - 0.5 * sim.dt:
-                self.next_ckpt += out.checkpoint_every or float("inf")
-                self.write_checkpoint()
-            if sim.time >= self.stop_at - 0.5 * sim.dt:
-                raise _Stopped
+
+        def on_interval() -> None:
+            self.busy = True
+            hook.on_interval(sim, self)
+            self.busy = False
+
+        def progress() -> None:
             if self.show:
                 done = (sim.time - start_t) / max(until - start_t, 1e-300)
                 rate = (sim.time - start_t) / max(_time.monotonic() - start_wall, 1e-9)
@@ -918,6 +927,17 @@ class _Session:
                     file=sys.stderr,
                     flush=True,
                 )
+
+        stopped = sim._sim.advance(
+            until,
+            self.stop_at,
+            None if hook is None else float(hook.every),
+            on_interval,
+            self.write_checkpoint,
+            progress,
+        )
+        if stopped:
+            raise _Stopped
         if self.show:
             print(file=sys.stderr)
 

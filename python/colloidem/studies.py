@@ -255,11 +255,12 @@ SMOOTHING_SCHEME = "implicit"
 STEPS_PER_SCHEDULE_CHANGE = 20
 
 
-def numerics(seed: int) -> dict[str, Any]:
+def numerics(seed: int, coupling_cfl: float = INTERVAL_CFL) -> dict[str, Any]:
     """The numerical parameters every case takes (``--set``), for the convergence table:
     ``seed`` (the feed's random placement; default the case's ``seed``),
     ``dt_fraction`` (the step as a fraction of the stable bound, :func:`stable_dt`) and
-    ``coupling_cfl`` (the fluid step, :func:`coupling_every`)."""
+    ``coupling_cfl`` (the fluid step, :func:`coupling_every`; default ``coupling_cfl``, a
+    case's production interval where its convergence table asks for a finer one)."""
     from .sweep import Parameter
 
     return {
@@ -268,7 +269,7 @@ def numerics(seed: int) -> dict[str, Any]:
             0.5, "1", valid=(1e-3, 1.0), doc="DEM step as a fraction of the stable bound"
         ),
         "coupling_cfl": Parameter(
-            INTERVAL_CFL,
+            coupling_cfl,
             "1",
             valid=(1e-3, 1.0),
             doc="fluid step: the fastest mean flow crosses this fraction of a cell",

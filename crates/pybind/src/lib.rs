@@ -16,7 +16,7 @@ use colloidem_core::simulation::{InsertionTarget, Simulation, SimulationConfig, 
 use colloidem_core::{Error, Vec3};
 use colloidem_fluid::coupling::CouplingConfig;
 use colloidem_fluid::solver::FluidConfig;
-use colloidem_run::{FluidSetup, Run, RunConfig};
+use colloidem_run::{Action, Advance, FluidSetup, Run, RunConfig};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2};
 use pyo3::exceptions::{PyOSError, PyValueError};
@@ -252,7 +252,10 @@ impl PySimulation {
                 "an output is open: close it before loading a checkpoint",
             ));
         }
+        // the cadence is the session's, not the checkpoint's: it stays
+        let cadence = self.run.cadence.clone();
         self.run = restore(&path, None)?;
+        self.run.cadence = cadence;
         Ok(())
     }
 
@@ -381,6 +384,93 @@ impl PySimulation {
 
     fn step(&mut self, py: Python<'_>, n: u64) -> PyResult<()> {
         self.run_steps(py, n)
+    }
+
+    /// When the frames, fluid frames, checkpoints and hook are next due (s; inf: never),
+    /// their intervals (s; None: off) and the step of the last frame (`Cadence`).
+    fn cadence<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let c = &self.run.cadence;
+        let d = PyDict::new(py);
+        d.set_item("frame_every", c.frame_every)?;
+        d.set_item("checkpoint_every", c.checkpoint_every)?;
+        d.set_item("fluid_every", c.fluid_every)?;
+        d.set_item("next_frame", c.next_frame)?;
+        d.set_item("next_ckpt", c.next_ckpt)?;
+        d.set_item("next_fluid", c.next_fluid)?;
+        d.set_item("next_hook", c.next_hook)?;
+        d.set_item("last_frame", c.last_frame)?;
+        Ok(d)
+    }
+
+    /// Sets the cadence's entries given in `values` (the keys of `cadence()`).
+    fn set_cadence(&mut self, values: &Bound<'_, PyDict>) -> PyResult<()> {
+        let c = &mut self.run.cadence;
+        for (key, value) in values.iter() {
+            let key: String = key.extract()?;
+            match key.as_str() {
+                "frame_every" => c.frame_every = value.extract()?,
+                "checkpoint_every" => c.checkpoint_every = value.extract()?,
+                "fluid_every" => c.fluid_every = value.extract()?,
+                "next_frame" => c.next_frame = value.extract()?,
+                "next_ckpt" => c.next_ckpt = value.extract()?,
+                "next_fluid" => c.next_fluid = value.extract()?,
+                "next_hook" => c.next_hook = value.extract()?,
+                "last_frame" => c.last_frame = value.extract()?,
+                other => {
+                    return Err(PyValueError::new_err(format!(
+                        "set_cadence: unknown entry {other:?}"
+                    )));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Advances to `until` (s) with the run's cadence (`colloidem_run::Advance`): frames
+    /// are written here; `hook()` runs the protocol's interval hook every `hook_every`
+    /// (s), `checkpoint()` writes a checkpoint with the session, `progress()` follows
+    /// each chunk of steps. Returns True when stopped at `stop_at` (s). The simulation
+    /// is not borrowed while a callback runs, so the callbacks may use it.
+    #[pyo3(signature = (until, stop_at, hook_every, hook, checkpoint, progress))]
+    #[allow(clippy::too_many_arguments)]
+    fn advance(
+        slf: &Bound<'_, Self>,
+        py: Python<'_>,
+        until: f64,
+        stop_at: f64,
+        hook_every: Option<f64>,
+        hook: Py<PyAny>,
+        checkpoint: Py<PyAny>,
+        progress: Py<PyAny>,
+    ) -> PyResult<bool> {
+        let mut advance = Advance::new(&mut slf.borrow_mut().run, until, stop_at, hook_every);
+        loop {
+            let action = advance.next(&mut slf.borrow_mut().run).map_err(py_err)?;
+            match action {
+                Action::Hook => {
+                    hook.call0(py)?;
+                }
+                Action::Steps(n) => slf.borrow_mut().run_steps(py, n)?,
+                Action::Checkpoint => {
+                    checkpoint.call0(py)?;
+                }
+                Action::Progress => {
+                    progress.call0(py)?;
+                }
+                Action::Reached => return Ok(false),
+                Action::Stopped => return Ok(true),
+            }
+        }
+    }
+
+    /// Writes a frame, records its step and adds the fluid's fields when due.
+    fn write_frames(&mut self) -> PyResult<()> {
+        self.run.write_frames().map_err(py_err)
+    }
+
+    /// Adds the fluid's fields to this step's frame when a fluid frame is due.
+    fn write_fluid_if_due(&mut self) -> PyResult<()> {
+        self.run.write_fluid_if_due().map_err(py_err)
     }
 
     /// Creates the run file; `run` (JSON: geometry, protocol, case) goes to `/run`.

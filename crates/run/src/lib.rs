@@ -9,13 +9,19 @@
 //! - [`Run`]: the simulation with its fluid and its run file: frames (particles, contact
 //!   analysis, events, series), fluid frames, resumable checkpoints, tables; built from a
 //!   configuration or restored from a run file's checkpoint, coupled runs included.
+//! - [`Cadence`] and [`Advance`]: when frames, fluid frames, checkpoints and a protocol's
+//!   hook are due, and a run advanced to a time as the actions its caller carries out.
 //!
 //! Invariant: a run restored from its checkpoint continues the trajectory of the
 //! uninterrupted run bit for bit (the DEM state, the fluid state and the event detector
 //! are all in the checkpoint; `tests/restore.rs`).
 
+pub mod advance;
+pub mod cadence;
 pub mod config;
 pub mod run;
 
+pub use advance::{Action, Advance};
+pub use cadence::Cadence;
 pub use config::{FluidSetup, RunConfig};
 pub use run::Run;

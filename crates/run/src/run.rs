@@ -18,10 +18,13 @@ use colloidem_core::walls::Wall;
 use colloidem_fluid::coupling::{CoupledFluid, check_domain};
 use colloidem_fluid::solver::FluidSolver;
 
+use crate::cadence::{Cadence, due};
 use crate::config::{FluidSetup, RunConfig};
 
 /// A simulation with its fluid (if coupled) and its open run file (if any).
 pub struct Run {
+    /// When the frames, fluid frames, checkpoints and the protocol's hook are next due.
+    pub cadence: Cadence,
     sim: Simulation,
     config: RunConfig,
     writer: Option<RunWriter>,
@@ -72,6 +75,7 @@ impl Run {
 
     fn of(sim: Simulation, config: RunConfig) -> Self {
         Self {
+            cadence: Cadence::default(),
             sim,
             config,
             writer: None,
@@ -163,6 +167,36 @@ impl Run {
         self.events_written = self.sim.events().map_or(0, |e| e.events().len());
         self.writer = Some(writer);
         Ok(session)
+    }
+
+    /// Whether a run file is open.
+    pub fn has_output(&self) -> bool {
+        self.writer.is_some()
+    }
+
+    /// Writes a frame ([`Run::write_frame`]), records its step and adds the fluid's
+    /// fields when a fluid frame is due ([`Run::write_fluid_if_due`]).
+    pub fn write_frames(&mut self) -> Result<()> {
+        self.write_frame()?;
+        self.cadence.last_frame = self.sim.steps() as i64;
+        self.write_fluid_if_due()
+    }
+
+    /// Adds the fluid's fields to the frame of this step when fluid frames are on, a
+    /// fluid is coupled and one is due (a stage that attaches a fluid at its start adds
+    /// them to the frame of that time).
+    pub fn write_fluid_if_due(&mut self) -> Result<()> {
+        let (time, dt) = (self.sim.time(), self.sim.config().dt);
+        if self.writer.is_some()
+            && self.cadence.fluid_every.is_some()
+            && self.config.fluid.is_some()
+            && self.cadence.last_frame == self.sim.steps() as i64
+            && due(time, self.cadence.next_fluid, dt)
+        {
+            self.write_fluid_frame()?;
+            self.cadence.fluid_written(time, dt);
+        }
+        Ok(())
     }
 
     /// The open run file.
