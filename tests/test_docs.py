@@ -116,15 +116,7 @@ def test_readme_is_short_and_starts_with_the_two_commands() -> None:
     assert commands[1] == "bash scripts/test.sh"
 
 
-#: The pages kept as they are (results and design notes maintained with the runs).
-KEPT = {"docs/validation.md", "docs/scaling.md"}
-
-
-@pytest.mark.parametrize(
-    "page",
-    [p for p in pages() if p.relative_to(ROOT).as_posix() not in KEPT],
-    ids=lambda p: p.relative_to(ROOT).as_posix(),
-)
+@pytest.mark.parametrize("page", pages(), ids=lambda p: p.relative_to(ROOT).as_posix())
 def test_pages_cite_no_missing_files_or_machine_paths(page: Path) -> None:
     text = page.read_text()
     for pattern in (r"SPEC\.md", r"DESIGN\.md", r"/work/", r"/tmp/", r"\bsession\b"):
