@@ -126,3 +126,42 @@ impl Advance {
         }
     }
 }
+
+/// What a Rust caller of [`advance`] supplies: the protocol's hook and the session text
+/// of each checkpoint (defaults: no hook, an empty session).
+pub trait Driver {
+    /// The protocol's interval hook (insertions, deletions, its table rows).
+    fn on_interval(&mut self, _run: &mut Run) -> Result<()> {
+        Ok(())
+    }
+    /// The session text stored with a checkpoint: what a resumed run needs beyond the
+    /// simulation's state (the cadence at least, [`Cadence`] serialises it).
+    fn session(&mut self, run: &Run) -> Result<String> {
+        Ok(serde_json::to_string(&run.cadence).unwrap_or_default())
+    }
+}
+
+/// Advances `run` to `until` (s) with `driver`, stopping at `stop_at` (s): true when
+/// stopped there. Steps run with the simulation's own thread pool.
+pub fn advance(
+    run: &mut Run,
+    until: f64,
+    stop_at: f64,
+    hook_every: Option<f64>,
+    driver: &mut dyn Driver,
+) -> Result<bool> {
+    let mut advance = Advance::new(run, until, stop_at, hook_every);
+    loop {
+        match advance.next(run)? {
+            Action::Hook => driver.on_interval(run)?,
+            Action::Steps(n) => run.simulation_mut().step(n)?,
+            Action::Checkpoint => {
+                let session = driver.session(run)?;
+                run.write_checkpoint(Some(&session))?;
+            }
+            Action::Progress => {}
+            Action::Reached => return Ok(false),
+            Action::Stopped => return Ok(true),
+        }
+    }
+}

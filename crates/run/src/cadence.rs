@@ -14,7 +14,8 @@ pub fn due(time: f64, at: f64, dt: f64) -> bool {
     time >= at - 0.5 * dt
 }
 
-/// The due times (s; infinite: never) of a run's operations and their intervals.
+/// The due times (s; infinite: never, `null` in JSON) of a run's operations and their
+/// intervals.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Cadence {
     /// Interval of the frames, s (None: no run file).
@@ -24,15 +25,36 @@ pub struct Cadence {
     /// Interval of the fluid frames, s (None: none).
     pub fluid_every: Option<f64>,
     /// The next frame, s.
+    #[serde(with = "never_as_null")]
     pub next_frame: f64,
     /// The next checkpoint, s.
+    #[serde(with = "never_as_null")]
     pub next_ckpt: f64,
     /// The next fluid frame, s (written with the particle frame of its time).
+    #[serde(with = "never_as_null")]
     pub next_fluid: f64,
     /// The next interval hook of the running protocol stage, s.
+    #[serde(with = "never_as_null")]
     pub next_hook: f64,
     /// The step of the last frame written (−1: none).
     pub last_frame: i64,
+}
+
+/// An infinite due time (never) as JSON `null`, which JSON has for it.
+mod never_as_null {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(t: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if t.is_finite() {
+            s.serialize_f64(*t)
+        } else {
+            s.serialize_none()
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::INFINITY))
+    }
 }
 
 impl Default for Cadence {

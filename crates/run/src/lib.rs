@@ -21,7 +21,7 @@ pub mod cadence;
 pub mod config;
 pub mod run;
 
-pub use advance::{Action, Advance};
+pub use advance::{Action, Advance, Driver, advance};
 pub use cadence::Cadence;
 pub use config::{FluidSetup, RunConfig};
 pub use run::Run;
