@@ -6,7 +6,8 @@
 //! then — unless `until` is reached — steps to the next due time, the checkpoint due and
 //! the stop. A checkpoint thus holds the state of a step just done, before the hook's
 //! insertions and deletions and the frame of the same time; a resumed run does those
-//! first, as the uninterrupted run does.
+//! first, as the uninterrupted run does. A step has at most one frame: when a stop wrote
+//! one at a time a frame is due (a stop at a frame time), the resumed run keeps it.
 
 use colloidem_core::error::Result;
 
@@ -90,7 +91,10 @@ impl Advance {
                         && output
                         && due(time, c.next_frame, dt)
                     {
-                        run.write_frames()?;
+                        // a step has one frame: the one a stop wrote here stands for it
+                        if c.last_frame != run.simulation().steps() as i64 {
+                            run.write_frames()?;
+                        }
                         run.cadence.next_frame += every;
                     }
                     self.phase = Phase::Until;

@@ -57,9 +57,10 @@ fn frame_times(p: &Path) -> Vec<f64> {
     f.dataset("series/time").unwrap().read_raw::<f64>().unwrap()
 }
 
-/// Uninterrupted, and stopped at 0.5 µs then continued from the file: the same final
-/// state bit for bit, frames every 0.1 µs from 0 to 1 µs in both. (Checked to fail with
-/// the cadence left out of the session: the continued run then writes no frame.)
+/// Uninterrupted, and stopped at 0.5 µs (a frame time; the stop writes its frame) then
+/// continued from the file: the same final state bit for bit, frames every 0.1 µs from 0
+/// to 1 µs in both, none twice. (Checked to fail with the cadence left out of the
+/// session, and with the stop's frame written again on resuming: 12 frames.)
 #[test]
 fn stopped_and_continued_equals_uninterrupted() {
     let a = path("whole");
@@ -72,6 +73,8 @@ fn stopped_and_continued_equals_uninterrupted() {
     let b = path("split");
     let mut first = started(&b);
     assert!(advance(&mut first, END, 5e-7, Some(HOOK), &mut Feed).unwrap());
+    // a stop writes the frame of its step (here a frame time: the resumed run keeps it)
+    first.write_frames().unwrap();
     let session = serde_json::to_string(&first.cadence).unwrap();
     first.write_checkpoint(Some(&session)).unwrap();
     first.close_output();
