@@ -4,8 +4,8 @@
 //! code order, comma separated; `gap` and `partner_time` are NaN where an event has none,
 //! `partner` −1; a file begun before `partner` existed gets the columns filled so), the series `/series/n_attached` and
 //! `/series/n_clusters` (one row per frame), the per-frame particle datasets `attached`
-//! (u8, 0/1) and `cluster` (u64 label), and the event detector's state in `/checkpoint`
-//! (attribute `events`, JSON).
+//! (u8, 0/1) and `cluster` (u64 label), listed in the XDMF sidecar once written, and the
+//! event detector's state in `/checkpoint` (attribute `events`, JSON).
 
 use hdf5::types::VarLenUnicode;
 use hdf5::{Dataset, Extent, Group, H5Type};
@@ -120,7 +120,8 @@ impl RunWriter {
 
     /// Writes the clusters of the last frame (`attached`, `cluster` beside its particles)
     /// and appends a row to `/series/n_attached` and `/series/n_clusters` (clusters of two
-    /// or more). Call right after [`RunWriter::write_frame`].
+    /// or more), and rewrites the XDMF sidecar to list the two datasets. Call right after
+    /// [`RunWriter::write_frame`].
     pub fn write_frame_clusters(&mut self, clusters: &Clusters) -> Result<()> {
         let (file, frame) = self.file_and_last_frame();
         let Some(frame) = frame else {
@@ -132,12 +133,16 @@ impl RunWriter {
         (|| -> hdf5::Result<()> {
             let q = file.group(&format!("frames/{frame}/particles"))?;
             let attached: Vec<u8> = clusters.attached.iter().map(|&a| a as u8).collect();
-            q.new_dataset_builder()
+            let a = q
+                .new_dataset_builder()
                 .with_data(&attached)
                 .create("attached")?;
-            q.new_dataset_builder()
+            text_attr(&a, "unit", "1")?;
+            let c = q
+                .new_dataset_builder()
                 .with_data(&clusters.label)
                 .create("cluster")?;
+            text_attr(&c, "unit", "1")?;
             let s = file.group("series")?;
             append(
                 &column::<f64>(&s, "n_attached", "1")?,
@@ -149,7 +154,8 @@ impl RunWriter {
             )?;
             file.flush()
         })()
-        .map_err(io_err(self))
+        .map_err(io_err(self))?;
+        self.mark_clusters()
     }
 }
 

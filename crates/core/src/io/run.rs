@@ -1,8 +1,12 @@
 //! The HDF5 file of a DEM run (DESIGN "HDF5 layout"): root attributes and `/config`,
 //! appended `/series/*`, one group per frame under `/frames/NNNNNN/particles`, and the
 //! latest `/checkpoint`. Every call flushes before it returns, so a killed run leaves a
-//! readable file holding every frame written so far. An XDMF sidecar (`<file>.xdmf`) is
-//! rewritten with each frame so ParaView shows the particles over time.
+//! readable file holding every frame written so far. Every numeric dataset carries its
+//! unit as the text attribute `unit` ("1" for counts, ids and fractions). An XDMF sidecar
+//! (`<file>.xdmf`) is rewritten with each frame so ParaView shows the particles over time,
+//! coloured by any per-particle dataset of [`PARTICLE_FIELDS`] (and [`CLUSTER_FIELDS`]
+//! where a frame has them); a frame without particles is an empty grid (no data items,
+//! which the XDMF readers refuse for zero rows).
 //!
 //! Resuming: every checkpoint records the length of every appended table (`layout`), the
 //! configuration of that moment (`config`, with an attached fluid) and the caller's
@@ -58,12 +62,43 @@ pub struct SeriesRow {
     pub max_speed: f64,
 }
 
+/// How the XDMF sidecar lists a per-particle dataset: name, XDMF attribute type,
+/// components per particle, XDMF number type and precision (bytes).
+pub type XdmfField = (&'static str, &'static str, usize, &'static str, u8);
+
+/// The per-particle datasets of every frame besides `position` (the geometry), as the
+/// XDMF sidecar lists them.
+pub const PARTICLE_FIELDS: [XdmfField; 6] = [
+    ("id", "Scalar", 1, "UInt", 8),
+    ("species", "Scalar", 1, "UInt", 2),
+    ("radius", "Scalar", 1, "Float", 8),
+    ("velocity", "Vector", 3, "Float", 8),
+    ("omega", "Vector", 3, "Float", 8),
+    ("coordination", "Scalar", 1, "UInt", 4),
+];
+
+/// The per-particle datasets [`RunWriter::write_frame_clusters`] adds to a frame.
+pub const CLUSTER_FIELDS: [XdmfField; 2] = [
+    ("attached", "Scalar", 1, "UChar", 1),
+    ("cluster", "Scalar", 1, "UInt", 8),
+];
+
+/// A particle frame as the XDMF sidecar lists it.
+#[derive(Clone, Debug)]
+struct Frame {
+    time: f64,
+    particles: usize,
+    name: String,
+    /// The frame has the datasets of [`CLUSTER_FIELDS`].
+    clusters: bool,
+}
+
 /// Writer of one run file.
 pub struct RunWriter {
     path: PathBuf,
     file: File,
     series: Vec<Dataset>,
-    frames: Vec<(f64, usize, String)>,
+    frames: Vec<Frame>,
     /// `/series` of the fluid frames ([`FLUID_SERIES`]), created with the first.
     fluid_series: Vec<Dataset>,
     /// Fluid frames: time, frame name, cells and the grid's origin and spacing.
@@ -163,6 +198,61 @@ fn unit_attr(ds: &Dataset, unit: &str) -> hdf5::Result<()> {
     ds.new_attr::<VarLenUnicode>()
         .create("unit")?
         .write_scalar(&u)
+}
+
+/// Appends the XDMF grid of one particle frame to `s`: its points and every per-particle
+/// dataset it has; a frame without particles is an empty grid (the readers refuse data
+/// items of zero rows).
+fn particle_grid(s: &mut String, h5: &str, frame: &Frame) {
+    let Frame {
+        time,
+        particles: n,
+        name,
+        clusters,
+    } = frame;
+    let _ = write!(
+        s,
+        "<Grid Name=\"{name}\" GridType=\"Uniform\">\n<Time Value=\"{time:e}\"/>\n\
+         <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"{n}\"/>\n"
+    );
+    if *n == 0 {
+        s.push_str("<Geometry GeometryType=\"XYZ\"/>\n</Grid>\n");
+        return;
+    }
+    let base = format!("{h5}:/frames/{name}/particles");
+    let _ = writeln!(
+        s,
+        "<Geometry GeometryType=\"XYZ\"><DataItem Dimensions=\"{n} 3\" NumberType=\"Float\" \
+         Precision=\"8\" Format=\"HDF\">{base}/position</DataItem></Geometry>"
+    );
+    let extra: &[XdmfField] = if *clusters { &CLUSTER_FIELDS } else { &[] };
+    for (field, kind, components, number, precision) in PARTICLE_FIELDS.iter().chain(extra) {
+        let dims = if *components == 1 {
+            format!("{n}")
+        } else {
+            format!("{n} {components}")
+        };
+        let _ = writeln!(
+            s,
+            "<Attribute Name=\"{field}\" AttributeType=\"{kind}\" Center=\"Node\"><DataItem \
+             Dimensions=\"{dims}\" NumberType=\"{number}\" Precision=\"{precision}\" \
+             Format=\"HDF\">{base}/{field}</DataItem></Attribute>"
+        );
+    }
+    s.push_str("</Grid>\n");
+}
+
+/// Unit of an array of the coupled fluid's restart state (`FluidState`) in a checkpoint;
+/// "1" for counts and flags, "mixed" for a record of several quantities.
+fn fluid_state_unit(name: &str) -> &'static str {
+    match name {
+        "solver.u0" | "solver.u1" | "solver.u2" | "coupling.u_ref" => "m/s",
+        "solver.p" | "solver.phi" | "solver.pbc" => "Pa",
+        "solver.eps" | "solver.eps_old" | "coupling.eps" => "1",
+        "coupling.k_raw" | "coupling.exchange" => "kg/(m^3 s)",
+        "coupling.particles_changed" | "coupling.held_count" => "1",
+        _ => "mixed",
+    }
 }
 
 impl RunWriter {
@@ -284,7 +374,13 @@ impl RunWriter {
                     let cells = [c[0] as usize, c[1] as usize, c[2] as usize];
                     fluid_frames.push((time, name.clone(), cells, v3("origin")?, v3("spacing")?));
                 }
-                frames.push((time, n, name));
+                let clusters = frame.link_exists("particles/attached");
+                frames.push(Frame {
+                    time,
+                    particles: n,
+                    name,
+                    clusters,
+                });
             }
             file.flush()?;
             Ok((frames, fluid_frames))
@@ -323,7 +419,16 @@ impl RunWriter {
     /// The open file and the group name of the last frame written (for the analysis
     /// datasets of `io::events`).
     pub(crate) fn file_and_last_frame(&self) -> (&File, Option<&str>) {
-        (&self.file, self.frames.last().map(|f| f.2.as_str()))
+        (&self.file, self.frames.last().map(|f| f.name.as_str()))
+    }
+
+    /// Records that the last frame has the datasets of [`CLUSTER_FIELDS`] and rewrites
+    /// the XDMF sidecar to list them.
+    pub(crate) fn mark_clusters(&mut self) -> Result<()> {
+        if let Some(f) = self.frames.last_mut() {
+            f.clusters = true;
+        }
+        self.write_xdmf()
     }
 
     /// Appends one row to every series.
@@ -361,7 +466,8 @@ impl RunWriter {
             g.new_attr::<f64>().create("time")?.write_scalar(&time)?;
             g.new_attr::<u64>().create("step")?.write_scalar(&step)?;
             let q = g.create_group("particles")?;
-            q.new_dataset_builder().with_data(&p.id).create("id")?;
+            let id = q.new_dataset_builder().with_data(&p.id).create("id")?;
+            unit_attr(&id, "1")?;
             write_vec3(&q, "position", &p.x, "m")?;
             write_vec3(&q, "velocity", &p.v, "m/s")?;
             write_vec3(&q, "omega", &p.w, "rad/s")?;
@@ -370,16 +476,25 @@ impl RunWriter {
                 .with_data(&p.radius)
                 .create("radius")?;
             unit_attr(&r, "m")?;
-            q.new_dataset_builder()
+            let species = q
+                .new_dataset_builder()
                 .with_data(&p.species)
                 .create("species")?;
-            q.new_dataset_builder()
+            unit_attr(&species, "1")?;
+            let coordination = q
+                .new_dataset_builder()
                 .with_data(contacts)
                 .create("coordination")?;
+            unit_attr(&coordination, "1")?;
             self.file.flush()
         })()
         .map_err(err(&self.path))?;
-        self.frames.push((time, p.len(), name));
+        self.frames.push(Frame {
+            time,
+            particles: p.len(),
+            name,
+            clusters: false,
+        });
         self.write_xdmf()
     }
 
@@ -389,7 +504,7 @@ impl RunWriter {
     /// arrays are stored x fastest — shapes (nz, ny, nx, 3) and (nz, ny, nx) — as XDMF and
     /// VTK expect, so the sidecar's `fluid` grid overlays the particles in ParaView.
     pub fn write_fluid(&mut self, time: f64, step: u64, fields: &FluidFields<'_>) -> Result<()> {
-        let Some((_, _, name)) = self.frames.last().cloned() else {
+        let Some(Frame { name, .. }) = self.frames.last().cloned() else {
             return Err(Error::Invalid {
                 parameter: "fluid frame".into(),
                 reason: "a fluid frame is added to a particle frame: write one first".into(),
@@ -492,18 +607,8 @@ impl RunWriter {
         let mut s = String::from(
             "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n<Domain>\n<Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n",
         );
-        for (time, n, name) in &self.frames {
-            let base = format!("{h5}:/frames/{name}/particles");
-            let _ = write!(
-                s,
-                "<Grid Name=\"{name}\" GridType=\"Uniform\">\n<Time Value=\"{time:e}\"/>\n\
-                 <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"{n}\"/>\n\
-                 <Geometry GeometryType=\"XYZ\"><DataItem Dimensions=\"{n} 3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">{base}/position</DataItem></Geometry>\n\
-                 <Attribute Name=\"radius\" AttributeType=\"Scalar\" Center=\"Node\"><DataItem Dimensions=\"{n}\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">{base}/radius</DataItem></Attribute>\n\
-                 <Attribute Name=\"velocity\" AttributeType=\"Vector\" Center=\"Node\"><DataItem Dimensions=\"{n} 3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">{base}/velocity</DataItem></Attribute>\n\
-                 <Attribute Name=\"coordination\" AttributeType=\"Scalar\" Center=\"Node\"><DataItem Dimensions=\"{n}\" NumberType=\"UInt\" Precision=\"4\" Format=\"HDF\">{base}/coordination</DataItem></Attribute>\n\
-                 </Grid>\n"
-            );
+        for frame in &self.frames {
+            particle_grid(&mut s, &h5, frame);
         }
         s.push_str("</Grid>\n");
         if !self.fluid_frames.is_empty() {
@@ -602,28 +707,33 @@ impl RunWriter {
                 .create("rng")?
                 .write_scalar(&rng)?;
             super::events::write_state(&g, state.events.as_ref())?;
-            g.new_dataset_builder().with_data(&p.id).create("id")?;
-            g.new_dataset_builder()
+            let id = g.new_dataset_builder().with_data(&p.id).create("id")?;
+            unit_attr(&id, "1")?;
+            let species = g
+                .new_dataset_builder()
                 .with_data(&p.species)
                 .create("species")?;
-            for (name, v) in [
-                ("x", &p.x),
-                ("v", &p.v),
-                ("w", &p.w),
-                ("f", &p.f),
-                ("t", &p.t),
+            unit_attr(&species, "1")?;
+            for (name, v, unit) in [
+                ("x", &p.x, "m"),
+                ("v", &p.v, "m/s"),
+                ("w", &p.w, "rad/s"),
+                ("f", &p.f, "N"),
+                ("t", &p.t, "N m"),
             ] {
-                g.new_dataset_builder().with_data(&flat(v)).create(name)?;
+                write_vec3(&g, name, v, unit)?;
             }
-            for (name, v) in [
-                ("radius", &p.radius),
-                ("mass", &p.mass),
-                ("inertia", &p.inertia),
-                ("damping", &p.damping),
+            for (name, v, unit) in [
+                ("radius", &p.radius, "m"),
+                ("mass", &p.mass, "kg"),
+                ("inertia", &p.inertia, "kg m^2"),
+                ("damping", &p.damping, "kg/s"),
             ] {
-                g.new_dataset_builder()
+                let ds = g
+                    .new_dataset_builder()
                     .with_data(v.as_slice())
                     .create(name)?;
+                unit_attr(&ds, unit)?;
             }
             let mut offsets = Vec::with_capacity(state.histories.len() + 1);
             offsets.push(0u64);
@@ -633,21 +743,22 @@ impl RunWriter {
                 xi.extend(h.iter().map(|c| c.xi));
                 offsets.push(keys.len() as u64);
             }
-            g.new_dataset_builder()
-                .with_data(&offsets)
-                .create("history_offsets")?;
-            g.new_dataset_builder()
-                .with_data(&keys)
-                .create("history_keys")?;
-            g.new_dataset_builder()
-                .with_data(&flat(&xi))
-                .create("history_xi")?;
+            for (name, values) in [("history_offsets", &offsets), ("history_keys", &keys)] {
+                let ds = g
+                    .new_dataset_builder()
+                    .with_data(values.as_slice())
+                    .create(name)?;
+                unit_attr(&ds, "1")?;
+            }
+            write_vec3(&g, "history_xi", &xi, "m")?;
             if let Some(fluid) = &state.fluid {
                 let fg = g.create_group("fluid")?;
                 for (name, values) in &fluid.arrays {
-                    fg.new_dataset_builder()
+                    let ds = fg
+                        .new_dataset_builder()
                         .with_data(values.as_slice())
                         .create(name.as_str())?;
+                    unit_attr(&ds, fluid_state_unit(name))?;
                 }
             }
             let layout = serde_json::to_string(&layout).map_err(|e| e.to_string())?;
@@ -863,6 +974,8 @@ pub fn read_checkpoint(path: &Path) -> Result<(String, Checkpoint)> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::analysis::Clusters;
+    use crate::analysis::events::{Event, EventKind};
 
     fn path(name: &str) -> PathBuf {
         std::env::temp_dir().join(format!("colloidem-run-{}-{name}.h5", std::process::id()))
@@ -931,6 +1044,220 @@ mod tests {
         assert_eq!(dp, vec![7.0]);
         let xdmf = std::fs::read_to_string(p.with_extension("xdmf")).unwrap();
         assert!(xdmf.contains("Dimensions=\"5 4 3\""), "{xdmf}");
+        let _ = std::fs::remove_file(&p);
+        let _ = std::fs::remove_file(p.with_extension("xdmf"));
+    }
+
+    /// Three particles of two species, moving, with a contact count each.
+    fn three_particles() -> ParticleSet {
+        let mut p = ParticleSet::default();
+        for k in 0..3 {
+            let x = Vec3::new(k as f64 * 1e-5, 0.0, 1e-5);
+            p.push(
+                (k % 2) as u16,
+                x,
+                Vec3::new(0.0, 0.0, -1e-3),
+                Vec3::zeros(),
+                2e-6,
+                1e-14,
+                1e-26,
+            );
+        }
+        p
+    }
+
+    /// An HDF data item of an XDMF grid: field name, dataset path and dimensions.
+    type Item = (String, String, Vec<usize>);
+
+    /// The HDF data items of the XDMF text, per grid name.
+    fn xdmf_items(xdmf: &str) -> Vec<(String, Vec<Item>)> {
+        let mut grids = Vec::new();
+        for grid in xdmf.split("<Grid Name=\"").skip(1) {
+            let name = grid[..grid.find('"').unwrap()].to_string();
+            let mut items = Vec::new();
+            for attr in grid.split("<DataItem ").skip(1) {
+                let body = &attr[..attr.find("</DataItem>").unwrap_or(attr.len())];
+                if !body.contains("Format=\"HDF\"") {
+                    continue;
+                }
+                let dims = body.split("Dimensions=\"").nth(1).unwrap();
+                let dims: Vec<usize> = dims[..dims.find('"').unwrap()]
+                    .split(' ')
+                    .map(|d| d.parse().unwrap())
+                    .collect();
+                let path = &body[body.find('>').unwrap() + 1..];
+                let (_, dataset) = path.split_once(':').unwrap();
+                let field = dataset.rsplit('/').next().unwrap().to_string();
+                items.push((field, dataset.to_string(), dims));
+            }
+            grids.push((name, items));
+        }
+        grids
+    }
+
+    /// The XDMF lists every per-particle dataset of a frame, the clusters once written,
+    /// each with the dataset's shape; a frame without particles is a grid without data
+    /// items (what ParaView's readers accept); a re-opened file keeps the list.
+    #[test]
+    fn xdmf_lists_every_particle_dataset_and_empty_frames_have_none() {
+        let p = path("xdmf-fields");
+        let mut w = RunWriter::create(&p, "{}").unwrap();
+        w.write_frame(0.0, 0, &ParticleSet::default(), &[]).unwrap();
+        let ps = three_particles();
+        w.write_frame(1e-3, 10, &ps, &[1, 0, 2]).unwrap();
+        let clusters = Clusters {
+            label: vec![0, 1, 0],
+            sizes: vec![(0, 2), (1, 1)],
+            attached: vec![true, false, true],
+        };
+        w.write_frame_clusters(&clusters).unwrap();
+        w.write_frame(2e-3, 20, &ps, &[1, 0, 2]).unwrap();
+        w.write_checkpoint(&empty_state(2e-3, 20)).unwrap();
+        drop(w);
+        let check = || {
+            let xdmf = std::fs::read_to_string(p.with_extension("xdmf")).unwrap();
+            let grids = xdmf_items(&xdmf);
+            let names: Vec<&str> = grids.iter().map(|(n, _)| n.as_str()).collect();
+            assert_eq!(names, ["particles", "000000", "000001", "000002"], "{xdmf}");
+            // the empty frame: no data item, an empty geometry
+            assert!(grids[1].1.is_empty(), "{xdmf}");
+            let empty = xdmf.split("<Grid Name=\"000000\"").nth(1).unwrap();
+            let empty = &empty[..empty.find("</Grid>").unwrap()];
+            assert!(
+                empty.contains("NumberOfElements=\"0\"")
+                    && empty.contains("<Geometry GeometryType=\"XYZ\"/>")
+            );
+            let f = File::open(&p).unwrap();
+            for (frame, with_clusters) in [(2, true), (3, false)] {
+                let (name, items) = &grids[frame];
+                let group = f.group(&format!("frames/{name}/particles")).unwrap();
+                let mut stored = group.member_names().unwrap();
+                if !with_clusters {
+                    stored.retain(|m| m != "attached" && m != "cluster");
+                }
+                let mut listed: Vec<String> = items.iter().map(|(n, _, _)| n.clone()).collect();
+                stored.sort();
+                listed.sort();
+                assert_eq!(listed, stored, "frame {name}: {xdmf}");
+                for (_, dataset, dims) in items {
+                    let shape = f.dataset(dataset).unwrap().shape();
+                    assert_eq!(&shape, dims, "{dataset}");
+                }
+            }
+            assert!(xdmf.contains("Name=\"attached\"") && xdmf.contains("NumberType=\"UChar\""));
+        };
+        check();
+        let (w, _) = RunWriter::reopen(&p).unwrap();
+        drop(w);
+        check();
+        let _ = std::fs::remove_file(&p);
+        let _ = std::fs::remove_file(p.with_extension("xdmf"));
+    }
+
+    /// Every numeric dataset the writer puts in a run file carries a `unit` attribute:
+    /// series, frames and their clusters and fluid, tables, events and the checkpoint
+    /// (particles, histories, fluid state).
+    #[test]
+    fn every_numeric_dataset_has_a_unit() {
+        fn visit(g: &Group, path: &str, missing: &mut Vec<String>, seen: &mut usize) {
+            for m in g.member_names().unwrap() {
+                let here = format!("{path}/{m}");
+                if let Ok(ds) = g.dataset(&m) {
+                    let text = matches!(
+                        ds.dtype().unwrap().to_descriptor().unwrap(),
+                        hdf5::types::TypeDescriptor::VarLenUnicode
+                    );
+                    *seen += 1;
+                    if !text && !ds.attr_names().unwrap().iter().any(|a| a == "unit") {
+                        missing.push(here);
+                    }
+                } else if let Ok(sub) = g.group(&m) {
+                    visit(&sub, &here, missing, seen);
+                }
+            }
+        }
+        let p = path("units");
+        let mut w = RunWriter::create(&p, "{}").unwrap();
+        let ps = three_particles();
+        w.write_frame(0.0, 0, &ps, &[0, 1, 1]).unwrap();
+        w.append_series(&row(0.0, 0)).unwrap();
+        w.write_frame_clusters(&Clusters {
+            label: vec![0, 1, 1],
+            sizes: vec![(0, 1), (1, 2)],
+            attached: vec![false, true, true],
+        })
+        .unwrap();
+        let (nx, ny, nz) = (2usize, 1usize, 1usize);
+        let velocity = vec![Vec3::zeros(); nx * ny * nz];
+        let scalar = vec![1.0; nx * ny * nz];
+        w.write_fluid(
+            0.0,
+            0,
+            &FluidFields {
+                lo: Vec3::zeros(),
+                spacing: Vec3::new(1e-5, 1e-5, 1e-5),
+                cells: [nx, ny, nz],
+                velocity: &velocity,
+                pressure: &scalar,
+                voidage: &scalar,
+                pressure_drop: 1.0,
+                superficial_velocity: 1e-3,
+            },
+        )
+        .unwrap();
+        w.append_row(
+            "protocol",
+            &[("time", "s", 0.0), ("pressure_drop", "Pa", 1.0)],
+        )
+        .unwrap();
+        w.append_events(&[Event {
+            time: 0.0,
+            step: 0,
+            kind: EventKind::AttachPrimary,
+            particle: 1,
+            other: 0,
+            gap: Some(1e-9),
+            partner: -1,
+            partner_time: None,
+        }])
+        .unwrap();
+        w.write_text("run", "{}").unwrap();
+        let mut fluid = FluidState::default();
+        for name in ["solver.p", "coupling.eps", "coupling.window"] {
+            fluid.push(name, vec![0.0; 3]);
+        }
+        let mut state = empty_state(0.0, 0);
+        state.particles = ps.clone();
+        state.histories = vec![
+            vec![History {
+                key: 2,
+                xi: Vec3::new(1e-9, 0.0, 0.0),
+            }],
+            vec![],
+            vec![],
+        ];
+        state.fluid = Some(fluid);
+        w.write_checkpoint(&state).unwrap();
+        drop(w);
+        let f = File::open(&p).unwrap();
+        let (mut missing, mut seen) = (Vec::new(), 0);
+        visit(&f, "", &mut missing, &mut seen);
+        assert!(seen > 40, "{seen} datasets");
+        assert!(missing.is_empty(), "without a unit: {missing:?}");
+        let unit = |d: &str| -> String {
+            let u: VarLenUnicode = f
+                .dataset(d)
+                .unwrap()
+                .attr("unit")
+                .unwrap()
+                .read_scalar()
+                .unwrap();
+            u.as_str().to_string()
+        };
+        assert_eq!(unit("checkpoint/t"), "N m");
+        assert_eq!(unit("checkpoint/fluid/solver.p"), "Pa");
+        assert_eq!(unit("checkpoint/fluid/coupling.window"), "mixed");
+        assert_eq!(unit("frames/000000/particles/attached"), "1");
         let _ = std::fs::remove_file(&p);
         let _ = std::fs::remove_file(p.with_extension("xdmf"));
     }
