@@ -321,3 +321,29 @@ def test_interpenetrating_microgels_are_not_a_blow_up(microgel: bool, stops: boo
         sim.step(1)
         gap = np.diff(sim.positions[:, 0])[0]
         assert gap == pytest.approx(3.5e-6, rel=1e-9)
+
+
+def test_the_core_decides_the_hydrodynamic_radius_and_contact_radius() -> None:
+    """The hydrodynamic factor (1 for a hard sphere, 0.975 for a microgel, SPEC §1.4) and
+    the contact radius come from the core, not from a Python copy: a configuration without
+    the factor gets the body's; one with it keeps it."""
+    import json
+
+    w = cd.Water(celsius=20, millimolar=10)
+    gel = cd.Species("gel", material=cd.materials.get("aps"), microgel=cd.Microgel())
+    hard = cd.Species("ps", diameter=4e-6, material=cd.materials.get("aps"))
+
+    def build(species: cd.Species) -> cd.Simulation:
+        dom = cd.Domain((0, 0, 0), (4e-5,) * 3, (True,) * 3)
+        return cd.Simulation(medium=w, species=[species], domain=dom, dt=1e-9)
+
+    factors, radii = [], []
+    for species in (hard, gel):
+        sim = build(species)
+        factors.append(json.loads(sim._sim.config_json())["species"][0]["hydrodynamic_factor"])
+        radii += sim._sim.species_radii()
+    assert factors == [1.0, 0.975] and radii == [2e-6, 2.5e-6]
+    config = json.loads(sim._sim.config_json())
+    config["species"][0]["hydrodynamic_factor"] = 0.9
+    again = json.loads(cd._core.Simulation(json.dumps(config)).config_json())
+    assert again["species"][0]["hydrodynamic_factor"] == 0.9

@@ -72,15 +72,6 @@ class Report:
         return self.table()
 
 
-def species_radius(species: dict[str, object]) -> float:
-    """Radius (m) of a species as the core stores it (hard sphere, or microgel shell)."""
-    body = species["body"]
-    assert isinstance(body, dict)
-    if "hard" in body:
-        return float(body["hard"]["radius"])
-    return 0.5 * float(body["microgel"]["shell_diameter"])
-
-
 def check(sim: Simulation, protocol: Protocol | None = None) -> Report:
     """The pre-flight report of ``sim`` for running ``protocol``."""
     checks: list[Check] = []
@@ -146,9 +137,9 @@ def check(sim: Simulation, protocol: Protocol | None = None) -> Report:
             )
         )
         v_cell = cell**3
-        v_p = max(4 / 3 * math.pi * species_radius(s) ** 3 for s in sim.config["species"])
+        v_p = max(4 / 3 * math.pi * a**3 for a in sim._sim.species_radii())
         ratio = v_cell / v_p
-        d = 2 * max(species_radius(s) for s in sim.config["species"])
+        d = 2 * max(sim._sim.species_radii())
         if coupling.voidage == "centre":
             limit, ok, note = MIN_RATIO_CENTRE, ratio >= MIN_RATIO_CENTRE, "centre method"
         else:

@@ -20,7 +20,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ._validate import finite
-from .preflight import species_radius
 
 if TYPE_CHECKING:
     from .simulation import Simulation, _Session
@@ -326,7 +325,7 @@ class Filtration(Protocol):
         assert geom is not None
         lo, hi = (np.array(c, dtype=float) for c in geom.feed_region)
         k = geom.flow_axis
-        a = species_radius(sim.config["species"][sim._species_index(self._species)])
+        a = sim._sim.species_radii()[sim._species_index(self._species)]
         h = min(FEED_SLAB_DIAMETERS * 2.0 * a, hi[k] - lo[k])
         if geom.flow_sign > 0:
             hi[k] = lo[k] + h
@@ -348,7 +347,7 @@ class Filtration(Protocol):
             travel = integral(self.velocity, t_a, t)
         else:
             travel = (mean_u if math.isfinite(mean_u) else 0.0) * (t - t_a)
-        a = species_radius(sim.config["species"][sim._species_index(self._species)])
+        a = sim._sim.species_radii()[sim._species_index(self._species)]
         volume = self.feed_fraction * max(travel, 0.0) * geom.inlet_area
         self._owed += volume / (4.0 / 3.0 * math.pi * a**3)
         count = int(self._owed)

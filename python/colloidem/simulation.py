@@ -98,18 +98,13 @@ class Species:
         return self.diameter / 2
 
     def to_config(self) -> dict[str, Any]:
-        if self.microgel is None:
-            body: dict[str, Any] = {"hard": {"radius": self.radius}}
-            factor = 1.0
-        else:
-            body = {"microgel": self.microgel.to_config()}
-            factor = 0.975  # hydrodynamic radius of a microgel (SPEC §1.4)
-        return {
-            "name": self.name,
-            "body": body,
-            "material": self.material.to_config(),
-            "hydrodynamic_factor": factor,
-        }
+        # (the hydrodynamic radius factor is the body's, decided by the core)
+        body: dict[str, Any] = (
+            {"hard": {"radius": self.radius}}
+            if self.microgel is None
+            else {"microgel": self.microgel.to_config()}
+        )
+        return {"name": self.name, "body": body, "material": self.material.to_config()}
 
 
 @dataclass(frozen=True)

@@ -24,9 +24,10 @@ pub enum Body {
     Microgel(Microgel),
 }
 
-/// A kind of particle.
+/// A kind of particle. In a configuration the hydrodynamic factor may be left out: it is
+/// then the body's (1 for a hard sphere, [`MICROGEL_HYDRODYNAMIC_FACTOR`] for a microgel).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(from = "SpeciesInput")]
 pub struct Species {
     /// Name used in inputs and outputs.
     pub name: String,
@@ -36,6 +37,32 @@ pub struct Species {
     pub material: Material,
     /// Hydrodynamic radius / contact radius (1 for hard spheres, 0.975 for microgels, SPEC §1.4).
     pub hydrodynamic_factor: f64,
+}
+
+/// A species as a configuration gives it: the hydrodynamic factor optional.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SpeciesInput {
+    name: String,
+    body: Body,
+    material: Material,
+    #[serde(default)]
+    hydrodynamic_factor: Option<f64>,
+}
+
+impl From<SpeciesInput> for Species {
+    fn from(s: SpeciesInput) -> Self {
+        let body_factor = match s.body {
+            Body::Hard { .. } => 1.0,
+            Body::Microgel(_) => MICROGEL_HYDRODYNAMIC_FACTOR,
+        };
+        Self {
+            name: s.name,
+            body: s.body,
+            material: s.material,
+            hydrodynamic_factor: s.hydrodynamic_factor.unwrap_or(body_factor),
+        }
+    }
 }
 
 impl Species {

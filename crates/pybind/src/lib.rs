@@ -575,6 +575,16 @@ impl PySimulation {
         self.sim().escaped()
     }
 
+    /// Each species' contact radius (m): a hard sphere's, a microgel shell's.
+    fn species_radii(&self) -> Vec<f64> {
+        self.sim()
+            .config()
+            .species
+            .iter()
+            .map(|s| s.radius())
+            .collect()
+    }
+
     #[getter]
     fn n_particles(&self) -> usize {
         self.sim().particles().len()
