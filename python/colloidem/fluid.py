@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from . import _core
+from . import _core, _repr
 from ._validate import finite
 from .bc import PressureInlet, PressureOutlet, VelocityInlet
 from .medium import Water
@@ -41,6 +41,15 @@ class FluidGrid:
     cells: Sequence[int]
     periodic: Sequence[bool] = (False, False, False)
 
+    def __repr__(self) -> str:
+        cell = [(b - a) / n for a, b, n in zip(self.lo, self.hi, self.cells, strict=False)]
+        periodic = "".join(a for a, p in zip("xyz", self.periodic, strict=False) if p)
+        return (
+            f"FluidGrid(lo={_repr.um(self.lo)}, hi={_repr.um(self.hi)}, "
+            f"cells={tuple(self.cells)}, cell={_repr.um(cell)}"
+            f"{f', periodic in {periodic}' if periodic else ''})"
+        )
+
     def to_config(self) -> dict[str, Any]:
         return {
             "lo": [finite("grid.lo", x, "m") for x in self.lo],
@@ -58,6 +67,12 @@ class PorousZone:
     lo: Sequence[float]
     hi: Sequence[float]
     resistance: float
+
+    def __repr__(self) -> str:
+        return (
+            f"PorousZone(lo={_repr.um(self.lo)}, hi={_repr.um(self.hi)}, "
+            f"resistance={self.resistance:.4g} 1/m)"
+        )
 
     def to_config(self) -> dict[str, Any]:
         return {
@@ -90,23 +105,25 @@ class Coupling:
     markers: int = 29
     self_induced_correction: bool = False
 
+    def __repr__(self) -> str:
+        every = "automatic" if self.every is None else f"{self.every} DEM steps"
+        smoothing = (
+            "off"
+            if self.smoothing_length is None
+            else f"{_repr.um(self.smoothing_length)} ({self.smoothing_scheme})"
+        )
+        return (
+            f"Coupling(every={every}, drag={self.drag!r}, voidage={self.voidage!r}, "
+            f"min_voidage={self.min_voidage:g}, smoothing={smoothing}, "
+            f"self_induced_correction={self.self_induced_correction})"
+        )
+
     def interval(self, fluid_config: dict[str, Any], dt: float) -> int:
         """DEM steps per fluid step for a fluid (its configuration) at DEM step ``dt`` (s):
         ``every``, or the automatic interval of the Rust coupling (``every=None``)."""
         if self.every is not None:
             return int(self.every)
-        g = fluid_config["grid"]
-        h = min((g["hi"][k] - g["lo"][k]) / g["cells"][k] for k in range(3))
-        t = fluid_config["density"] * h * h / fluid_config["viscosity"]
-        speeds = [
-            abs(v)
-            for b in fluid_config["boundaries"]
-            if "VelocityInlet" in b
-            for v in b["VelocityInlet"]["velocity"]["values"]
-        ]
-        if speeds and max(speeds) > 0:
-            t = min(t, h / max(speeds))
-        return max(1, int(0.1 * t / dt))
+        return int(_core.automatic_interval(json.dumps(fluid_config), float(dt)))
 
     def to_config(self) -> dict[str, Any]:
         if self.drag not in DRAG_LAWS:
@@ -175,6 +192,30 @@ class Fluid:
         }
         self.walls_config = [w.to_config() for w in walls]
         self._fluid = _core.Fluid(json.dumps(self.config), json.dumps(self.walls_config))
+
+    def __repr__(self) -> str:
+        parts = []
+        for b in self.config["boundaries"]:
+            kind, spec = next(iter(b.items()))
+            if kind == "VelocityInlet":
+                parts.append(
+                    f"velocity inlet {spec['face']} {_repr.schedule(spec['velocity'], 'm/s')}"
+                )
+            elif kind == "PressureInlet":
+                parts.append(
+                    f"pressure inlet {spec['face']} {_repr.schedule(spec['pressure'], 'Pa')}"
+                )
+            else:
+                parts.append(f"outlet {spec['face']} {spec['pressure']:.4g} Pa")
+        if self.config["porous"]:
+            parts.append(f"{len(self.config['porous'])} porous zone(s)")
+        if self.walls_config:
+            parts.append(f"{len(self.walls_config)} wall(s)")
+        return (
+            f"Fluid({self.grid!r}, viscosity={self.config['viscosity']:.4g} Pa s, "
+            f"density={self.config['density']:.4g} kg/m^3"
+            f"{', ' + ', '.join(parts) if parts else ''})"
+        )
 
     def solve_steady(self, tol: float = 1e-8, max_iterations: int = 10_000) -> dict[str, Any]:
         """Iterates to the steady state; returns the solver's report."""

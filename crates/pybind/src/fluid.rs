@@ -115,3 +115,16 @@ impl PyFluid {
         Ok(self.solver()?.superficial_velocity())
     }
 }
+
+/// The automatic coupling interval (DEM steps per fluid step) of a fluid (configuration
+/// JSON) at the DEM step `dt` (s), `colloidem_fluid::coupling::automatic_interval`.
+#[pyfunction]
+pub(crate) fn automatic_interval(config: &str, dt: f64) -> PyResult<u64> {
+    let cfg: FluidConfig = parse("fluid configuration", config)?;
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(PyValueError::new_err(format!(
+            "dt = {dt:e} s is out of range: valid is > 0 s"
+        )));
+    }
+    Ok(colloidem_fluid::coupling::automatic_interval(&cfg, dt))
+}

@@ -640,6 +640,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PySimulation>()?;
     m.add_class::<fluid::PyFluid>()?;
     m.add_function(wrap_pyfunction!(load_stl, m)?)?;
+    m.add_function(wrap_pyfunction!(fluid::automatic_interval, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_function(wrap_pyfunction!(material, m)?)?;
     m.add_function(wrap_pyfunction!(material_names, m)?)?;
