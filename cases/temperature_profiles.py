@@ -3,11 +3,13 @@ and cationic PS on polyamide at one temperature, particle–particle and particl
 every property from the temperature models of the material library.
 
 One run is one temperature; the study's comparison is the sweep
-``colloidem sweep cases/temperature_profiles.py --grid celsius=20,80``. Prints the energy
-barriers and writes ``profiles.h5`` (``/config``: the parameters; ``/<system>/<pair>/``:
-distance m, energy J, force N), ``profiles.png`` and ``summary.json`` (per system
-``APS-PDMS``/``CPS-PA`` and pair ``pp``/``pw``: barrier, minima, bond strength, Hamaker
-constant, surface potentials, Debye length; SI units, energies also in kT).
+``colloidem sweep cases/temperature_profiles.py --grid celsius=20,80``. Prints a table of
+the energy barriers and minima at the end, and writes ``profiles.h5`` (``/config``: the
+parameters; ``/<system>/<pair>/``: distance m, energy J, force N, each with its ``unit``
+attribute), ``profiles.png`` (the barriers and minima marked) and ``summary.json`` (per
+system ``APS-PDMS``/``CPS-PA`` and pair ``pp``/``pw``: barrier, minima, bond strength,
+Hamaker constant, surface potentials, Debye length; SI units, energies also in kT; None
+where a profile has no such extremum).
 Usage: ``python cases/temperature_profiles.py [--quick] [--out DIR] [--set celsius=80]``.
 """
 
@@ -21,7 +23,6 @@ import h5py
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
 
 import colloidem as cd  # noqa: E402
 
@@ -95,19 +96,9 @@ def run(
     salts = {"APS-PDMS": salt_aps_pdms, "CPS-PA": salt_cps_pa}
     results = compute(celsius, salts, closest_approach * 1e-9, points=800 if quick else 4000)
 
-    summary: dict[str, Any] = {}
-    print(
-        f"{'system':<9} {'mM':>5} {'T °C':>5} {'pair':>4} {'barrier kT':>11} "
-        f"{'2nd min kT':>11} {'F_max nN':>9} {'A (J)':>10}"
-    )
-    for name, pair in results.items():
-        summary[name] = {kind: p.summary() for kind, p in pair.items()}
-        for kind, p in pair.items():
-            sec = "—" if p.secondary_minimum_kT is None else f"{p.secondary_minimum_kT:.3g}"
-            print(
-                f"{name:<9} {salts[name]:>5g} {celsius:>5g} {kind:>4} {p.barrier_kT:>11.4g} "
-                f"{sec:>11} {p.max_attractive_force * 1e9:>9.3g} {p.hamaker:>10.3g}"
-            )
+    summary: dict[str, Any] = {
+        name: {kind: p.summary() for kind, p in pair.items()} for name, pair in results.items()
+    }
 
     with h5py.File(out / "profiles.h5", "w") as f:
         config = {"case": "temperature_profiles", "parameters": params, "quick": quick}
@@ -115,12 +106,11 @@ def run(
         for name, pair in results.items():
             for kind, p in pair.items():
                 g = f.create_group(f"{name}/{kind}")
-                g.create_dataset("distance", data=p.distance)
-                g.create_dataset("energy", data=p.energy)
-                g.create_dataset("force", data=p.force)
+                for key, unit in (("distance", "m"), ("energy", "J"), ("force", "N")):
+                    g.create_dataset(key, data=getattr(p, key)).attrs["unit"] = unit
                 g.attrs["summary"] = json.dumps(summary[name][kind])
 
-    fig, axes = plt.subplots(2, 2, figsize=(11, 8), sharex=True)
+    fig, axes = cd.plots.figure(2, 2, figsize=(11, 8), sharex=True)
     for row, (name, pair) in enumerate(results.items()):
         for col, kind in enumerate(("pp", "pw")):
             ax = axes[row][col]
@@ -128,14 +118,34 @@ def run(
             p.plot(ax, label=f"{celsius:g} °C")
             pair_name = "particle–particle" if kind == "pp" else "particle–wall"
             ax.set_title(f"{name} {salts[name]:g} mM, {pair_name}")
-            hi = float((p.energy / p.thermal_energy).max())
-            ax.set_ylim(-max(50.0, 0.2 * hi), max(50.0, 1.2 * hi))
-            ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(out / "profiles.png", dpi=120)
-    plt.close(fig)
+    cd.plots.save(fig, str(out / "profiles.png"))
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     return summary
+
+
+def summary_table(summary: dict[str, Any], parameters: dict[str, float]) -> str:
+    """Per system and pair: salt, barrier and secondary minimum (kT, — where absent),
+    the force that breaks the primary bond (nN) and the Hamaker constant (J)."""
+    salts = {"APS-PDMS": parameters["salt_aps_pdms"], "CPS-PA": parameters["salt_cps_pa"]}
+    rows = [
+        [
+            name,
+            salts[name],
+            kind,
+            s["barrier_kT"],
+            s["secondary_minimum_kT"],
+            s["max_attractive_force"] * 1e9,
+            s["hamaker"],
+        ]
+        for name, pairs in summary.items()
+        for kind, s in pairs.items()
+    ]
+    return cd.sweep.format_table(
+        f"xDLVO profiles at {parameters['celsius']:g} °C (pp: particle–particle, "
+        "pw: particle–wall)",
+        ["system", "salt mM", "pair", "barrier kT", "2nd min kT", "F_max nN", "A (J)"],
+        rows,
+    )
 
 
 if __name__ == "__main__":

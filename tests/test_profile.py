@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import json
 import math
+from pathlib import Path
 
+import h5py
 import numpy as np
 import pytest
 
@@ -87,6 +90,22 @@ def test_barrier_and_secondary_minimum_are_the_extrema() -> None:
     assert p.stokes_velocity == pytest.approx(
         p.max_attractive_force / (6 * math.pi * w.viscosity * A_PS), rel=1e-12
     )
+
+
+def test_no_barrier_is_none_in_python_and_nan_in_the_file(tmp_path: Path) -> None:
+    """Without a barrier (CPS on polyamide at 80 °C, 10 mM) ``barrier``, ``barrier_kT``
+    and ``barrier_distance`` are None, as is the summary's entry (JSON null); the HDF5
+    file holds NaN; the profile still has its primary minimum."""
+    p = cd.profile("cps", "pa", cd.Water(celsius=80, millimolar=10), radius=A_PS, points=500)
+    assert p.barrier is None and p.barrier_kT is None and p.barrier_distance is None
+    assert p.secondary_minimum_kT is None and p.primary_minimum_kT is not None
+    summary = p.summary()
+    assert summary["barrier_kT"] is None and summary["barrier_distance"] is None
+    assert json.loads(json.dumps(summary))["barrier_kT"] is None
+    p.save(tmp_path / "p.h5")
+    with h5py.File(tmp_path / "p.h5", "r") as f:
+        assert np.isnan(f["profile"].attrs["barrier_kT"])
+        assert np.isnan(f["profile"].attrs["barrier_distance"])
 
 
 def test_clamped_below_closest_approach() -> None:

@@ -8,6 +8,7 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -17,6 +18,9 @@ from .medium import Water
 from .profile import Profile, profile
 from .sweep import case_main as case_main
 from .sweep.case import CARRY_HELP, OVERWRITE_HELP, RESUME_HELP
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 
 def _profile_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -45,6 +49,22 @@ def _profile_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[ty
 
 def _fmt(x: float | None, scale: float = 1.0, spec: str = ".3g") -> str:
     return "—" if x is None else format(x * scale, spec)
+
+
+def profile_figure(results: Sequence[tuple[float, float, Profile]]) -> Figure:
+    """What ``colloidem profile --plot`` saves: W (kT) and F (nN) against D (nm) for each
+    (°C, mM, profile), barriers, minima and the largest attractive force marked and in
+    view."""
+    from . import plots
+
+    fig, (a1, a2) = plots.figure(1, 2, figsize=(11, 4.2))
+    for c, mm, p in results:
+        label = f"{c:g} °C, {mm:g} mM"
+        p.plot(a1, what="energy", components=False, label=label)
+        p.plot(a2, what="force", components=False, label=label)
+    a1.set_title("interaction energy")
+    a2.set_title("force")
+    return fig
 
 
 def _run_profile(args: argparse.Namespace) -> int:
@@ -98,16 +118,9 @@ def _run_profile(args: argparse.Namespace) -> int:
         import matplotlib
 
         matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
+        from . import plots
 
-        fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
-        for c, mm, p in results:
-            label = f"{c:g} °C, {mm:g} mM"
-            p.plot(a1, what="energy", components=False, label=label)
-            p.plot(a2, what="force", components=False, label=label)
-        a1.legend()
-        fig.tight_layout()
-        fig.savefig(args.plot, dpi=120)
+        plots.save(profile_figure(results), args.plot)
     return 0
 
 
@@ -138,7 +151,7 @@ def _run_parsers(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-
 def _run_case(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from .sweep import run_case
+    from .sweep import load_case, run_case
 
     case = Path(args.case)
     out = Path(args.out) if args.out else Path("out") / case.stem
@@ -148,8 +161,9 @@ def _run_case(args: argparse.Namespace) -> int:
         if not sep or not name.strip():
             raise ValueError(f"--set {item!r}: write NAME=VALUE")
         given[name.strip()] = value.strip()
+    loaded = load_case(case)
     summary = run_case(
-        case,
+        loaded,
         out,
         quick=args.quick,
         params=given,
@@ -158,6 +172,9 @@ def _run_case(args: argparse.Namespace) -> int:
         overwrite=args.overwrite,
     )
     print(json.dumps(summary, indent=2, default=str))
+    table = loaded.report(summary, loaded.resolve(given))
+    if table:
+        print(f"\n{table}")
     return 0
 
 

@@ -1,12 +1,17 @@
 """Figures (matplotlib, Agg when no display): the geometry with particles (top and side
 views), snapshots coloured by attached / cluster / speed, and the analysis quantities of
 SPEC §8 — pressure drop and superficial velocity against time, backwash efficiency against
-velocity, coordination distribution, slab profiles, event counts."""
+velocity, coordination distribution, slab profiles, event counts.
+
+Every figure has one style (:data:`STYLE`, :func:`figure`), axes labelled with their
+units ("(–)" for a fraction or ratio) and constrained layout, so its labels stay inside
+a plain ``savefig``."""
 
 from __future__ import annotations
 
+import contextlib
 import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -29,11 +34,57 @@ def _plt() -> Any:
     return plt
 
 
-def _save(fig: Figure, path: str | None) -> Figure:
+#: The figures' style (matplotlib rc parameters): type sizes for a journal column, a
+#: light grid, the resolution of saved files.
+STYLE: dict[str, Any] = {
+    "font.size": 9,
+    "axes.titlesize": 10,
+    "axes.labelsize": 9,
+    "xtick.labelsize": 8,
+    "ytick.labelsize": 8,
+    "legend.fontsize": 8,
+    "legend.framealpha": 0.85,
+    "axes.grid": True,
+    "grid.alpha": 0.3,
+    "grid.linewidth": 0.5,
+    "lines.linewidth": 1.5,
+    "lines.markersize": 4,
+    "savefig.dpi": 150,
+}
+
+#: Label of a dimensionless axis quantity's unit.
+DIMENSIONLESS = "–"
+
+
+@contextlib.contextmanager
+def style() -> Iterator[None]:
+    """The block draws in :data:`STYLE`."""
+    with _plt().rc_context(STYLE):
+        yield
+
+
+def figure(nrows: int = 1, ncols: int = 1, **kw: Any) -> tuple[Figure, Any]:
+    """A figure in :data:`STYLE` with constrained layout and its axes (``plt.subplots``
+    arguments)."""
+    plt = _plt()
+    with style():
+        return plt.subplots(nrows, ncols, layout="constrained", **kw)  # type: ignore[no-any-return]
+
+
+def axis_label(quantity: str, unit: str | None) -> str:
+    """``"pressure drop (Pa)"``; a unit of ``"1"`` or ``""`` is shown as "(–)", None
+    omits it."""
+    if unit is None:
+        return quantity
+    return f"{quantity} ({DIMENSIONLESS if unit in ('1', '') else unit})"
+
+
+def save(fig: Figure, path: str | None) -> Figure:
     """Saves to ``path`` if given and then releases the figure from pyplot (scripts draw
     hundreds); the returned figure can still be saved again."""
     if path is not None:
-        fig.savefig(path, dpi=130)
+        with style():
+            fig.savefig(path)
         _plt().close(fig)
     return fig
 
@@ -123,6 +174,7 @@ def _wall_patches(ax: Axes, geom: Geometry, view: str) -> None:
     ax.set_xlim(lo[a], hi[a])
     ax.set_ylim(lo[b], hi[b])
     ax.set_aspect("equal")
+    ax.grid(False)
     microns = FuncFormatter(lambda v, _: f"{v * 1e6:g}")
     ax.xaxis.set_major_formatter(microns)
     ax.yaxis.set_major_formatter(microns)
@@ -167,26 +219,33 @@ def draw_geometry(
     title: str | None = None,
     cmap: str = "viridis",
     colorbar: str | None = None,
+    legend: Mapping[str, str] | None = None,
 ) -> Figure:
-    """Top and side views of ``geom`` with optional particles."""
-    plt = _plt()
+    """Top and side views of ``geom`` (axes in µm) with optional particles; ``legend``
+    adds entries ``{label: colour}`` (e.g. what the particle colours mean) to the walls',
+    membrane's, feed's and outlet's."""
+    from matplotlib.patches import Patch
+
     lo, hi = geom.domain.lo, geom.domain.hi
     lx, ly, lz = (hi[k] - lo[k] for k in range(3))
-    fig, (top, side) = plt.subplots(
-        2, 1, figsize=(8, 2 + 6 * (ly + lz) / max(lx, 1e-300)), squeeze=True
-    )
-    fig.set_figheight(max(4.0, min(10.0, fig.get_figheight())))
-    for ax, view in ((top, "top"), (side, "side")):
-        _wall_patches(ax, geom, view)
-        if positions is not None:
-            coll = _particles(ax, positions, radii, colors, view, cmap)
-            if coll is not None and colorbar and coll.get_array() is not None:
-                fig.colorbar(coll, ax=ax, label=colorbar)
-        ax.set_title(f"{view} view")
-    top.legend(loc="upper right", fontsize=7)
-    fig.suptitle(title or geom.name)
-    fig.tight_layout()
-    return _save(fig, path)
+    height = max(4.0, min(10.0, 2 + 6 * (ly + lz) / max(lx, 1e-300)))
+    fig, (top, side) = figure(2, 1, figsize=(8, height), squeeze=True)
+    with style():
+        for ax, view in ((top, "top"), (side, "side")):
+            _wall_patches(ax, geom, view)
+            if positions is not None:
+                coll = _particles(ax, positions, radii, colors, view, cmap)
+                if coll is not None and colorbar and coll.get_array() is not None:
+                    fig.colorbar(coll, ax=ax, label=colorbar)
+            ax.set_title(f"{view} view")
+        handles, labels = top.get_legend_handles_labels()
+        unique = dict(zip(labels, handles, strict=True))  # one entry per membrane zone
+        for label, colour in (legend or {}).items():
+            unique[label] = Patch(facecolor=colour, edgecolor="k", linewidth=0.2, label=label)
+        if unique:
+            top.legend(list(unique.values()), list(unique), loc="upper right")
+        fig.suptitle(title or geom.name)
+    return save(fig, path)
 
 
 def snapshot(
@@ -200,13 +259,15 @@ def snapshot(
     path: str | None = None,
     title: str | None = None,
 ) -> Figure:
-    """Particles in the geometry coloured by ``"attached"`` (attached red, free blue),
-    ``"cluster"`` (label) or ``"speed"`` (m/s; needs ``velocities``). ``graph`` is a
-    :func:`colloidem.analysis.contacts` result (computed if needed)."""
+    """Particles in the geometry coloured by ``"attached"`` (attached red, free blue,
+    in the legend), ``"cluster"`` (label) or ``"speed"`` (m/s, colour bar; needs
+    ``velocities``). ``graph`` is a :func:`colloidem.analysis.contacts` result (computed
+    if needed)."""
     if color_by not in ("attached", "cluster", "speed"):
         raise ValueError(f"color_by = {color_by!r}: valid are 'attached', 'cluster', 'speed'")
     colors: Any
     label = None
+    legend = None
     if color_by == "speed":
         if velocities is None:
             raise ValueError("color_by='speed' needs velocities (N, 3) in m/s")
@@ -219,6 +280,7 @@ def snapshot(
             graph = analysis.contacts(positions, radii, domain=geom.domain, walls=geom.walls)
         if color_by == "attached":
             colors = np.where(np.asarray(graph.attached, dtype=bool), "tab:red", "tab:blue")
+            legend = {"attached": "tab:red", "free": "tab:blue"}
         else:
             lab = np.asarray(graph.clusters)
             _, colors = np.unique(lab, return_inverse=True)
@@ -232,7 +294,22 @@ def snapshot(
         title=title,
         cmap="tab20" if color_by == "cluster" else "viridis",
         colorbar=label,
+        legend=legend,
     )
+
+
+#: How :func:`series` shows known columns: quantity, unit shown and factor from SI.
+COLUMNS: dict[str, tuple[str, str, float]] = {
+    "pressure_drop": ("pressure drop Δp", "Pa", 1.0),
+    "superficial_velocity": ("superficial velocity", "mm/s", 1e3),
+    "kinetic_energy": ("kinetic energy", "J", 1.0),
+    "max_speed": ("largest particle speed", "m/s", 1.0),
+    "n_particles": ("particles", DIMENSIONLESS, 1.0),
+    "n_contacts": ("contacts", DIMENSIONLESS, 1.0),
+    "n_attached": ("attached particles", DIMENSIONLESS, 1.0),
+    "n_clusters": ("clusters (2 or more particles)", DIMENSIONLESS, 1.0),
+    "mean_voidage": ("mean voidage", DIMENSIONLESS, 1.0),
+}
 
 
 def series(
@@ -240,20 +317,24 @@ def series(
     columns: Sequence[str] = ("pressure_drop", "superficial_velocity"),
     path: str | None = None,
 ) -> Figure:
-    """Columns of the protocol table (or of ``/series``) against time, one panel each."""
-    plt = _plt()
+    """Columns of the protocol table (or of ``/series``) against time (ms), one panel
+    each, labelled with the units stored with the columns."""
+    group = "protocol" if run.protocol else "series"
     table = run.protocol if run.protocol else run.series
     cols = [c for c in columns if c in table]
     if not cols:
         raise ValueError(f"none of {list(columns)} in {run.path}: present are {sorted(table)}")
-    fig, axes = plt.subplots(len(cols), 1, figsize=(6, 2.6 * len(cols)), sharex=True, squeeze=False)
+    fig, axes = figure(len(cols), 1, figsize=(6, 2.2 + 1.8 * len(cols)), sharex=True, squeeze=False)
     t = table["time"]
-    for ax, c in zip(axes[:, 0], cols, strict=True):
-        ax.plot(t * 1e3, table[c])
-        ax.set_ylabel(c)
-    axes[-1, 0].set_xlabel("time (ms)")
-    fig.tight_layout()
-    return _save(fig, path)
+    with style():
+        for ax, c in zip(axes[:, 0], cols, strict=True):
+            quantity, unit, factor = COLUMNS.get(
+                c, (c.replace("_", " "), run.units.get(f"{group}/{c}", "1"), 1.0)
+            )
+            ax.plot(t * 1e3, table[c] * factor)
+            ax.set_ylabel(axis_label(quantity, unit))
+        axes[-1, 0].set_xlabel("time (ms)")
+    return save(fig, path)
 
 
 def backwash_efficiency(
@@ -261,35 +342,43 @@ def backwash_efficiency(
 ) -> Figure:
     """Backwash efficiency against velocity, one line per variant: ``{label: [{"velocity":
     m/s, "efficiency": ...}, ...]}`` (:meth:`Backwash.efficiency_by_step`)."""
-    plt = _plt()
-    fig, ax = plt.subplots(figsize=(5.5, 4))
-    for label, pts in curves.items():
-        v = [p["velocity"] * 1e3 for p in pts]
-        e = [p["efficiency"] for p in pts]
-        ax.plot(v, e, "o-", label=label)
-    ax.set_xscale("log")
-    ax.set_xlabel("backwash velocity (mm/s)")
-    ax.set_ylabel("backwash efficiency")
-    ax.set_ylim(-0.02, 1.02)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    return _save(fig, path)
+    fig, ax = figure(figsize=(5.5, 4))
+    with style():
+        for label, pts in curves.items():
+            v = [p["velocity"] * 1e3 for p in pts]
+            e = [p["efficiency"] for p in pts]
+            ax.plot(v, e, "o-", label=label)
+        ax.set_xscale("log")
+        ax.set_xlabel("backwash velocity (mm/s)")
+        ax.set_ylabel(axis_label("backwash efficiency, fraction removed", "1"))
+        ax.set_ylim(-0.02, 1.02)
+        if curves:
+            ax.legend()
+    return save(fig, path)
 
 
 def coordination(histograms: Mapping[str, Sequence[float]], path: str | None = None) -> Figure:
     """Coordination distributions (fraction with 0, 1, 2, ... contacts) side by side."""
-    plt = _plt()
-    fig, ax = plt.subplots(figsize=(5.5, 4))
+    fig, ax = figure(figsize=(5.5, 4))
     n = max(len(h) for h in histograms.values()) if histograms else 0
     width = 0.8 / max(len(histograms), 1)
-    for k, (label, h) in enumerate(histograms.items()):
-        ax.bar(np.arange(len(h)) + k * width, h, width=width, label=label)
-    ax.set_xticks(np.arange(n) + 0.4 - width / 2, [str(i) for i in range(n)])
-    ax.set_xlabel("contacts per particle")
-    ax.set_ylabel("fraction")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    return _save(fig, path)
+    with style():
+        for k, (label, h) in enumerate(histograms.items()):
+            ax.bar(np.arange(len(h)) + k * width, h, width=width, label=label)
+        ax.set_xticks(np.arange(n) + 0.4 - width / 2, [str(i) for i in range(n)])
+        ax.set_xlabel(axis_label("contacts per particle", "1"))
+        ax.set_ylabel(axis_label("fraction of particles", "1"))
+        if histograms:
+            ax.legend()
+    return save(fig, path)
+
+
+#: How :func:`profiles` shows the slab quantities: quantity, unit shown, factor from SI.
+PROFILE_QUANTITIES: dict[str, tuple[str, str | None, float]] = {
+    "solid_fraction": ("solid fraction", DIMENSIONLESS, 1.0),
+    "coordination": ("mean coordination", DIMENSIONLESS, 1.0),
+    "contact_distance": ("mean contact distance", "µm", 1e6),
+}
 
 
 def profiles(
@@ -297,33 +386,39 @@ def profiles(
     what: Sequence[str] = ("solid_fraction", "coordination", "contact_distance"),
     path: str | None = None,
 ) -> Figure:
-    """Slab profiles against position (:func:`colloidem.analysis.slab_profiles`), one
-    line per label."""
-    plt = _plt()
-    fig, axes = plt.subplots(1, len(what), figsize=(4 * len(what), 3.6), squeeze=False)
-    for ax, key in zip(axes[0], what, strict=True):
-        for label, prof in slabs.items():
-            ax.plot(np.asarray(prof["centre"]) * 1e6, prof[key], "o-", ms=3, label=label)
-        ax.set_xlabel("position (µm)")
-        ax.set_ylabel(key)
-    axes[0, 0].legend(fontsize=8)
-    fig.tight_layout()
-    return _save(fig, path)
+    """Slab profiles against the slab centre (µm) (:func:`colloidem.analysis.slab_profiles`),
+    one line per label."""
+    fig, axes = figure(1, len(what), figsize=(4 * len(what), 3.6), squeeze=False)
+    with style():
+        for ax, key in zip(axes[0], what, strict=True):
+            quantity, unit, factor = PROFILE_QUANTITIES.get(key, (key.replace("_", " "), None, 1.0))
+            for label, prof in slabs.items():
+                ax.plot(
+                    np.asarray(prof["centre"]) * 1e6,
+                    np.asarray(prof[key]) * factor,
+                    "o-",
+                    ms=3,
+                    label=label,
+                )
+            ax.set_xlabel("slab centre (µm)")
+            ax.set_ylabel(axis_label(quantity, unit))
+        if slabs:
+            axes[0, 0].legend()
+    return save(fig, path)
 
 
 def event_counts(events: Any, bins: int = 20, path: str | None = None) -> Figure:
     """Events per kind against time (a histogram of their times per kind)."""
-    plt = _plt()
-    fig, ax = plt.subplots(figsize=(6, 4))
-    if len(events):
-        t = np.asarray(events["time"], dtype=float)
-        edges = np.linspace(t.min(), t.max() + 1e-300, bins + 1)
-        for kind in np.unique(events["kind"]):
-            sel = events["kind"] == kind
-            counts, _ = np.histogram(t[sel], bins=edges)
-            ax.step(edges[:-1] * 1e3, np.cumsum(counts), where="post", label=str(kind))
-        ax.legend(fontsize=8)
-    ax.set_xlabel("time (ms)")
-    ax.set_ylabel("cumulative events")
-    fig.tight_layout()
-    return _save(fig, path)
+    fig, ax = figure(figsize=(6, 4))
+    with style():
+        if len(events):
+            t = np.asarray(events["time"], dtype=float)
+            edges = np.linspace(t.min(), t.max() + 1e-300, bins + 1)
+            for kind in np.unique(events["kind"]):
+                sel = events["kind"] == kind
+                counts, _ = np.histogram(t[sel], bins=edges)
+                ax.step(edges[:-1] * 1e3, np.cumsum(counts), where="post", label=str(kind))
+            ax.legend()
+        ax.set_xlabel("time (ms)")
+        ax.set_ylabel(axis_label("events so far", "1"))
+    return save(fig, path)

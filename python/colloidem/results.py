@@ -12,7 +12,7 @@ import json
 import os
 import tempfile
 from collections.abc import Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -41,6 +41,25 @@ class Run:
     checkpoint_time: float | None
     #: Whether the run reached its end (None: the file cannot tell, e.g. no checkpoint).
     finished: bool | None
+    #: Unit of every column of the tables, by ``"<table>/<column>"`` (``"series/time"``:
+    #: ``"s"``; ``"1"`` for counts and fractions).
+    units: dict[str, str] = field(default_factory=dict)
+
+    def __repr__(self) -> str:
+        rows = {
+            g: len(next(iter(t.values())))
+            for g, t in (("series", self.series), ("protocol", self.protocol))
+            if t
+        }
+        state = {True: ", finished", False: ", unfinished", None: ""}[self.finished]
+        checkpoint = (
+            "" if self.checkpoint_time is None else f", checkpoint at {self.checkpoint_time:.4g} s"
+        )
+        tables = "".join(f", {g} {n} rows" for g, n in rows.items())
+        return (
+            f"Run({self.path!r}: {len(self.frame_names)} frames over {self.duration:.4g} s"
+            f"{tables}{checkpoint}{state})"
+        )
 
     def frame(self, k: int) -> dict[str, Any]:
         """Frame ``k`` (negative counts from the end): ``time``, ``step`` and the
@@ -127,6 +146,17 @@ def _table(f: h5py.File, name: str) -> dict[str, NDArray[np.float64]]:
     if name not in f:
         return {}
     return {k: np.asarray(v[()], dtype=float) for k, v in f[name].items()}
+
+
+def _units(f: h5py.File, *tables: str) -> dict[str, str]:
+    """The ``unit`` attribute of every column of ``tables``, by ``"<table>/<column>"``."""
+    out: dict[str, str] = {}
+    for name in tables:
+        for k, v in f[name].items() if name in f else ():
+            unit = v.attrs.get("unit")
+            if unit is not None:
+                out[f"{name}/{k}"] = unit.decode() if isinstance(unit, bytes) else str(unit)
+    return out
 
 
 def open(path: str | os.PathLike[str]) -> Run:  # noqa: A001 - mirrors h5py/builtin open
@@ -228,6 +258,7 @@ def _read(path: str) -> Run:
             protocol_stages=_table(f, "protocol_stages"),
             checkpoint_time=None if ckpt is None else float(ckpt.attrs["time"]),
             finished=None if session is None else bool(session["finished"]),
+            units=_units(f, "series", "protocol", "protocol_stages"),
         )
 
 

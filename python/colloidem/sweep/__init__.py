@@ -11,7 +11,16 @@ pandas are only imported by the functions that need them (``pip install
 
 from __future__ import annotations
 
-from .case import POINT_FILE, SUMMARY_FILE, Case, case_main, load_case, read_record, run_case
+from .case import (
+    POINT_FILE,
+    SUMMARY_FILE,
+    Case,
+    case_main,
+    format_table,
+    load_case,
+    read_record,
+    run_case,
+)
 from .parameters import Parameter, expand_grid, parse_grid, point_name
 from .runner import SweepError, SweepReport, run_sweep
 from .table import collect, flatten, plot, plot_sweep
@@ -27,6 +36,7 @@ __all__ = [
     "collect",
     "expand_grid",
     "flatten",
+    "format_table",
     "load_case",
     "parse_grid",
     "plot",

@@ -3,14 +3,17 @@
 A case script ``cases/X.py`` defines ``PARAMETERS`` (name → :class:`Parameter`),
 ``run(out, quick=False, **params) -> dict`` (writes its HDF5 and figures into ``out``
 and returns its summary) and optionally ``METRICS`` (the summary keys its standard sweep
-plots show, flattened as in :func:`colloidem.sweep.collect`). :func:`run_case` runs one
-point and leaves in ``out``:
+plots show, flattened as in :func:`colloidem.sweep.collect`) and
+``summary_table(summary, parameters) -> str`` (what the command line prints at the end
+of a run; :func:`format_table` lays it out). :func:`run_case` runs one point and leaves
+in ``out``:
 
 - ``summary.json``: the summary ``run`` returned;
 - ``point.h5``: ``/config`` = JSON ``{"case", "parameters", "quick"}`` (every parameter,
   defaults included, in its declared unit) and ``/summary`` = the same JSON as
   ``summary.json``; attributes ``colloidem_version``, ``case_file``, ``case_sha256``,
-  ``finished`` (UTC). Written last, so its presence means the run finished.
+  ``finished`` (UTC) and ``parameter_units`` (JSON: name → unit). Written last, so its
+  presence means the run finished.
 """
 
 from __future__ import annotations
@@ -29,7 +32,7 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
-from .parameters import Parameter, Value, resolve
+from .parameters import Parameter, Value, _sentence, resolve
 
 POINT_FILE = "point.h5"
 RESUME_HELP = (
@@ -56,6 +59,17 @@ class Case:
     function: Callable[..., dict[str, Any]]
     metrics: tuple[str, ...] = ()
     doc: str = ""
+    #: ``summary_table(summary, parameters) -> str`` of the script, None without one.
+    table: Callable[[dict[str, Any], dict[str, Value]], str] | None = None
+
+    def describe(self) -> str:
+        """The first paragraph of the script's docstring (its ``--help`` description)."""
+        paragraph = self.doc.split("\n\n", 1)[0].strip()
+        return paragraph or f"The case {self.name}."
+
+    def report(self, summary: dict[str, Any], params: Mapping[str, Value]) -> str | None:
+        """The script's summary table of a finished run (None without ``summary_table``)."""
+        return None if self.table is None else self.table(summary, dict(params))
 
     def resolve(self, given: Mapping[str, Any]) -> dict[str, Value]:
         """Every parameter's value: ``given`` converted and checked, defaults for the rest."""
@@ -90,7 +104,10 @@ def _from_module(module: ModuleType, path: Path) -> Case:
         ) from None
     metrics = tuple(getattr(module, "METRICS", ()))
     doc = (module.__doc__ or "").strip()
-    return Case(name, path, dict(params), function, metrics, doc)
+    table = getattr(module, "summary_table", None)
+    if table is not None and not callable(table):
+        raise ValueError(f"case {path}: summary_table must be a function (summary, parameters)")
+    return Case(name, path, dict(params), function, metrics, doc, table)
 
 
 def load_case(path: str | os.PathLike[str]) -> Case:
@@ -147,7 +164,23 @@ def write_record(out: Path, case: Case, config: Mapping[str, Any], summary_json:
         f.attrs["case_file"] = str(case.path)
         f.attrs["case_sha256"] = hashlib.sha256(case.path.read_bytes()).hexdigest()
         f.attrs["finished"] = datetime.now(timezone.utc).isoformat(timespec="seconds")
+        f.attrs["parameter_units"] = json.dumps({n: p.unit for n, p in case.parameters.items()})
     os.replace(tmp, out / POINT_FILE)
+
+
+def read_units(folder: Path) -> dict[str, str]:
+    """The parameters' units a point's record holds (empty for a record without them)."""
+    import h5py
+
+    try:
+        with h5py.File(folder / POINT_FILE, "r") as f:
+            text = f.attrs.get("parameter_units")
+    except OSError:
+        return {}
+    if text is None:
+        return {}
+    units = json.loads(text.decode() if isinstance(text, bytes) else text)
+    return {str(k): str(v) for k, v in units.items()} if isinstance(units, dict) else {}
 
 
 def read_record(folder: Path) -> tuple[dict[str, Any], dict[str, Any]] | None:
@@ -225,35 +258,69 @@ def run_case(
     return json.loads(text)
 
 
+def format_table(title: str, header: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
+    """A titled text table: the first column left-aligned, the others right-aligned, each
+    as wide as its widest entry; numbers in four significant figures, None (or NaN) as
+    "—", booleans as yes/no."""
+
+    def cell(v: Any) -> str:
+        if v is None or (isinstance(v, float) and v != v):
+            return "—"
+        if isinstance(v, bool):
+            return "yes" if v else "no"
+        if isinstance(v, float):
+            return f"{v:.4g}"
+        return str(v)
+
+    def lay(cells: Sequence[str]) -> str:
+        return "  ".join(
+            c.ljust(w) if k == 0 else c.rjust(w)
+            for k, (c, w) in enumerate(zip(cells, widths, strict=False))
+        ).rstrip()
+
+    text = [[cell(v) for v in row] for row in rows]
+    widths = [max([len(h)] + [len(r[k]) for r in text if k < len(r)]) for k, h in enumerate(header)]
+    line = lay(header)
+    return "\n".join([title, line, "-" * len(line), *(lay(r) for r in text)])
+
+
 def case_main(path: str | os.PathLike[str], argv: Sequence[str] | None = None) -> None:
     """Command line of a case script: ``python cases/X.py [--quick] [--out DIR]
-    [--set NAME=VALUE ...] [--resume]``; exits 2 with a message on bad input."""
+    [--set NAME=VALUE ...] [--resume]``; prints the case's summary table at the end
+    (``summary_table``); exits 2 with a message on bad input."""
     prog = Path(path).name
     try:
         case = load_case(path)
     except ValueError as e:
         print(f"{prog}: error: {e}", file=sys.stderr)
         raise SystemExit(2) from None
-    epilog = "parameters (--set NAME=VALUE, VALUE may carry a unit, e.g. 0.01M):\n" + "\n".join(
-        f"  {p.describe(n)}" for n, p in case.parameters.items()
+    epilog = (
+        "Parameters (--set NAME=VALUE; a VALUE may carry a unit, e.g. 0.01M for a mM "
+        "parameter):\n" + "\n".join(f"  {p.describe(n)}" for n, p in case.parameters.items())
     )
     ap = argparse.ArgumentParser(
         prog=prog,
-        description=case.doc.splitlines()[0] if case.doc else None,
+        description=case.describe(),
         epilog=epilog,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    ap.add_argument("--out", default=f"out/{case.name}", help="output folder")
-    ap.add_argument("--quick", action="store_true", help="the quick size (minutes; tests)")
-    ap.add_argument("--resume", action="store_true", help=RESUME_HELP)
-    ap.add_argument("--carry", metavar="DIR", help=CARRY_HELP)
-    ap.add_argument("--overwrite", action="store_true", help=OVERWRITE_HELP)
+    ap.add_argument(
+        "--out", default=f"out/{case.name}", help=f"Output folder (default out/{case.name})."
+    )
+    ap.add_argument(
+        "--quick",
+        action="store_true",
+        help="Run the case's quick size (minutes; what the tests run).",
+    )
+    ap.add_argument("--resume", action="store_true", help=_sentence(RESUME_HELP))
+    ap.add_argument("--carry", metavar="DIR", help=_sentence(CARRY_HELP))
+    ap.add_argument("--overwrite", action="store_true", help=_sentence(OVERWRITE_HELP))
     ap.add_argument(
         "--set",
         action="append",
         default=[],
         metavar="NAME=VALUE",
-        help="a parameter's value (repeatable)",
+        help="Set a parameter's value (repeatable; the parameters are listed below).",
     )
     args = ap.parse_args(argv)
     given: dict[str, str] = {}
@@ -267,7 +334,7 @@ def case_main(path: str | os.PathLike[str], argv: Sequence[str] | None = None) -
     except ValueError as e:
         print(f"{prog}: error: {e}", file=sys.stderr)
         raise SystemExit(2) from None
-    run_case(
+    summary = run_case(
         case,
         args.out,
         quick=args.quick,
@@ -276,4 +343,7 @@ def case_main(path: str | os.PathLike[str], argv: Sequence[str] | None = None) -
         carry=args.carry,
         overwrite=args.overwrite,
     )
+    table = case.report(summary, case.resolve(given))
+    if table:
+        print(f"\n{table}\n")
     print(f"wrote {args.out}")

@@ -18,6 +18,12 @@ from .units import UNITS, convert, same_quantity, split_number, unit
 Value = float | int
 
 
+def _sentence(text: str) -> str:
+    """``text`` with a capital first letter and a final full stop."""
+    text = text.strip()
+    return text[:1].upper() + text[1:] + ("" if text.endswith(".") else ".")
+
+
 def _number(x: float) -> str:
     """Shortest text that reads back to the same float (``20.0`` → ``"20"``)."""
     text = repr(float(x))
@@ -65,11 +71,10 @@ class Parameter:
         return f"{name} ({self.unit}, {bounds})"
 
     def describe(self, name: str) -> str:
-        """One line for ``--help``: name, unit, range, default and doc."""
-        return (
-            f"{name} = {_number(self.default)} {self.unit} "
-            f"({self.range_text()}){': ' + self.doc if self.doc else ''}"
-        )
+        """One line for ``--help``: name, default and unit, then the doc and the range as
+        sentences."""
+        doc = f" {_sentence(self.doc)}" if self.doc else ""
+        return f"{name} = {_number(self.default)} {self.unit}:{doc} {_sentence(self.range_text())}"
 
     def value(self, name: str, raw: Any) -> Value:
         """``raw`` (a number in ``unit``, or text with an optional unit) as a checked value."""

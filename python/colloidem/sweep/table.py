@@ -11,7 +11,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from .case import read_record
+from .case import read_record, read_units
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -40,7 +40,8 @@ def collect(folder: str | os.PathLike[str], *, names: Sequence[str] | None = Non
     record, or only ``names``): columns ``point`` (folder name), ``case``, ``quick``, the
     parameters (in their declared units), then the flattened summary metrics. Rows are
     sorted by the parameters, so the table does not depend on the order points finished.
-    ``table.attrs["parameters"]`` and ``["metrics"]`` list the two groups of columns."""
+    ``table.attrs["parameters"]`` and ``["metrics"]`` list the two groups of columns,
+    ``table.attrs["units"]`` the parameters' units (from the points' records)."""
     import pandas as pd
 
     root = Path(folder)
@@ -54,11 +55,13 @@ def collect(folder: str | os.PathLike[str], *, names: Sequence[str] | None = Non
     rows: list[dict[str, Scalar]] = []
     params: list[str] = []
     metrics: list[str] = []
+    units: dict[str, str] = {}
     for name in chosen:
         record = read_record(root / name)
         if record is None:
             continue
         config, summary = record
+        units |= read_units(root / name)
         row: dict[str, Scalar] = {"point": name, "case": config["case"], "quick": config["quick"]}
         for k, v in config["parameters"].items():
             if k not in params:
@@ -75,7 +78,54 @@ def collect(folder: str | os.PathLike[str], *, names: Sequence[str] | None = Non
         table = table.sort_values(params, kind="mergesort").reset_index(drop=True)
     table.attrs["parameters"] = params
     table.attrs["metrics"] = metrics
+    table.attrs["units"] = {p: units[p] for p in params if p in units}
     return table
+
+
+#: Units of the summary entries the cases write, by the entry's own name (the last part
+#: of a flattened column, without a list index); names ending in ``_kT`` or ``_mM`` carry
+#: theirs.
+METRIC_UNITS = {
+    "barrier_distance": "m",
+    "secondary_minimum_distance": "m",
+    "max_attractive_force": "N",
+    "secondary_max_attractive_force": "N",
+    "stokes_velocity": "m/s",
+    "hamaker": "J",
+    "potential_1": "V",
+    "potential_2": "V",
+    "debye_length": "m",
+    "decay_length": "m",
+    "delta_g_ab": "J/m^2",
+    "pressure_drop_final": "Pa",
+    "pressure_drop_initial": "Pa",
+    "flux": "m/s",
+    "cake_resistance": "1/m",
+    "membrane_resistance": "1/m",
+    "cake_height": "m",
+    "solid_fraction": "1",
+    "clog_solid_fraction": "1",
+    "efficiency": "1",
+    "velocity": "m/s",
+    "duration": "s",
+}
+
+
+def metric_unit(metric: str) -> str | None:
+    """The unit of a flattened summary column (``"APS-PDMS.pw.barrier_kT"`` → ``"kT"``;
+    None when not known)."""
+    name = re.sub(r"\[\d+\]$", "", metric.rsplit(".", 1)[-1])
+    for suffix in ("kT", "mM"):
+        if name.endswith(f"_{suffix}"):
+            return suffix
+    return METRIC_UNITS.get(name)
+
+
+def label(name: str, unit: str | None) -> str:
+    """An axis label: the column's name and its unit (``(–)`` for "1")."""
+    if unit is None:
+        return name
+    return f"{name} ({'–' if unit in ('1', '') else unit})"
 
 
 def swept(table: pd.DataFrame) -> list[str]:
@@ -85,25 +135,31 @@ def swept(table: pd.DataFrame) -> list[str]:
 
 def plot(table: pd.DataFrame, metric: str, against: str, *, ax: Axes | None = None) -> Axes:
     """``metric`` against the parameter ``against``, one line per combination of the
-    other swept parameters (legend ``name=value``)."""
-    import matplotlib.pyplot as plt
+    other swept parameters (legend ``name=value unit``); the axes carry the parameter's
+    unit (``table.attrs["units"]``) and the metric's (:func:`metric_unit`)."""
+    from .. import plots
 
     for col in (metric, against):
         if col not in table.columns:
             raise ValueError(f"{col!r} is not a column of the table: valid are {list(table)}")
     if ax is None:
-        _, ax = plt.subplots()
+        _, ax = plots.figure()
+    units = table.attrs.get("units", {})
     others = [p for p in swept(table) if p != against]
     groups = table.groupby(others, sort=True) if others else [((), table)]
-    for key, rows in groups:
-        values = key if isinstance(key, tuple) else (key,)
-        rows = rows.sort_values(against)
-        label = ", ".join(f"{p}={v:g}" for p, v in zip(others, values, strict=True))
-        ax.plot(rows[against], rows[metric], marker="o", label=label or None)
-    ax.set_xlabel(against)
-    ax.set_ylabel(metric)
-    if others:
-        ax.legend(fontsize=7)
+    with plots.style():
+        for key, rows in groups:
+            values = key if isinstance(key, tuple) else (key,)
+            rows = rows.sort_values(against)
+            text = ", ".join(
+                f"{p}={v:g}{' ' + units[p] if p in units else ''}"
+                for p, v in zip(others, values, strict=True)
+            )
+            ax.plot(rows[against], rows[metric], marker="o", label=text or None)
+        ax.set_xlabel(label(against, units.get(against)))
+        ax.set_ylabel(label(metric, metric_unit(metric)))
+        if others:
+            ax.legend()
     return ax
 
 
@@ -135,6 +191,8 @@ def plot_sweep(
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from .. import plots
+
     chosen = list(metrics) if metrics else numeric_metrics(table)[:max_panels]
     missing = [m for m in chosen if m not in table.columns]
     if missing:
@@ -147,16 +205,17 @@ def plot_sweep(
             break
         cols = min(3, len(chosen))
         rows = math.ceil(len(chosen) / cols)
-        fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.3 * rows), squeeze=False)
+        fig, axes = plots.figure(rows, cols, figsize=(4.2 * cols, 3.3 * rows), squeeze=False)
         for ax, metric in zip(axes.flat, chosen, strict=False):
             plot(table, metric, param, ax=ax)
             ax.set_title(metric, fontsize=8)
-            ax.set_ylabel("")
+            unit = metric_unit(metric)  # the title names the metric; the axis its unit
+            ax.set_ylabel(label("", unit).strip() if unit else "")
         for ax in list(axes.flat)[len(chosen) :]:
             ax.set_visible(False)
-        fig.tight_layout()
         path = out / f"vs_{re.sub(r'[^A-Za-z0-9_.-]', '_', param)}.png"
-        fig.savefig(path, dpi=110)
+        with plots.style():
+            fig.savefig(path, dpi=110)
         plt.close(fig)
         written.append(path)
     return written
