@@ -2,11 +2,14 @@
 
 SI units everywhere; °C and mM only through explicitly named keywords
 (``Water(celsius=..., millimolar=...)``).
+
+``from colloidem import *`` takes the names of :data:`__all__`; :func:`colloidem.open`
+(a run file) is left out of it, so that it does not shadow the builtin ``open``.
 """
 
 from __future__ import annotations
 
-from . import analysis, bc, cli, flows, geometry, materials, plots, sweep, walls
+from . import analysis, bc, cli, flows, geometry, materials, plots, reports, sweep, walls
 from ._core import __version__
 from .analysis import Events
 from .fluid import Coupling, Fluid, FluidGrid, PorousZone
@@ -16,8 +19,10 @@ from .medium import Water
 from .preflight import preflight
 from .profile import Extremum, Profile, hamaker_constant, profile
 from .protocols import Backwash, Filtration, PressureSteps
-from .results import Run, open
+from .results import Run
+from .results import open as open  # not in __all__: the builtin's name
 from .simulation import Domain, Lubrication, Microgel, Output, Simulation, Species
+from .timestep import suggest_timestep
 
 __all__ = [
     "DLVO",
@@ -26,7 +31,6 @@ __all__ = [
     "PressureSteps",
     "Run",
     "geometry",
-    "open",
     "plots",
     "preflight",
     "Coupling",
@@ -56,4 +60,6 @@ __all__ = [
     "hamaker_constant",
     "materials",
     "profile",
+    "reports",
+    "suggest_timestep",
 ]

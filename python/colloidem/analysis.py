@@ -131,6 +131,13 @@ class ContactGraph:
     def __len__(self) -> int:
         return int(self.coordination.size)
 
+    def __repr__(self) -> str:
+        return (
+            f"ContactGraph({len(self)} particles, {len(self.pairs)} particle contacts, "
+            f"{len(self.wall_pairs)} wall contacts, {self.n_attached} attached, "
+            f"{self.n_clusters} clusters)"
+        )
+
 
 def _positions(positions: Any) -> NDArray[np.float64]:
     x = np.ascontiguousarray(positions, dtype=np.float64)

@@ -7,6 +7,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
+from . import _repr
 from ._validate import finite
 
 FACES = ("x-", "x+", "y-", "y+", "z-", "z+")
@@ -39,6 +40,9 @@ class VelocityInlet:
         self.face = _face(face)
         self.velocity = schedule(velocity, "velocity", "m/s")
 
+    def __repr__(self) -> str:
+        return f"VelocityInlet({self.face!r}, {_repr.schedule(self.velocity, 'm/s')})"
+
     def to_config(self) -> dict[str, Any]:
         return {"VelocityInlet": {"face": self.face, "velocity": self.velocity}}
 
@@ -50,6 +54,9 @@ class PressureInlet:
         self.face = _face(face)
         self.pressure = schedule(pressure, "pressure", "Pa")
 
+    def __repr__(self) -> str:
+        return f"PressureInlet({self.face!r}, {_repr.schedule(self.pressure, 'Pa')})"
+
     def to_config(self) -> dict[str, Any]:
         return {"PressureInlet": {"face": self.face, "pressure": self.pressure}}
 
@@ -60,6 +67,9 @@ class PressureOutlet:
     def __init__(self, face: str, pressure: float = 0.0) -> None:
         self.face = _face(face)
         self.pressure = finite("pressure", pressure, "Pa")
+
+    def __repr__(self) -> str:
+        return f"PressureOutlet({self.face!r}, {self.pressure:.4g} Pa)"
 
     def to_config(self) -> dict[str, Any]:
         return {"PressureOutlet": {"face": self.face, "pressure": self.pressure}}

@@ -6,6 +6,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
+from . import _repr
 from ._validate import finite
 
 
@@ -19,6 +20,9 @@ class Flow:
 class Quiescent(Flow):
     """Fluid at rest: particles feel Stokes drag against their own motion."""
 
+    def __repr__(self) -> str:
+        return "Quiescent()"
+
     def to_config(self) -> Any:
         return "Quiescent"
 
@@ -30,6 +34,9 @@ class Uniform(Flow):
         self.velocity = [finite(f"velocity[{k}]", v, "m/s") for k, v in enumerate(velocity)]
         if len(self.velocity) != 3:
             raise ValueError("velocity must have 3 components (m/s)")
+
+    def __repr__(self) -> str:
+        return f"Uniform(velocity={_repr.vec(self.velocity, 'm/s')})"
 
     def to_config(self) -> Any:
         return {"Uniform": {"velocity": self.velocity}}
@@ -47,6 +54,12 @@ class Poiseuille(Flow):
         self.hi = finite("hi", hi, "m")
         self.axis = axis
         self.normal_axis = normal_axis
+
+    def __repr__(self) -> str:
+        return (
+            f"Poiseuille(mean={self.mean:.4g} m/s along {'xyz'[self.axis]}, plates at "
+            f"{'xyz'[self.normal_axis]} = {_repr.um(self.lo)} and {_repr.um(self.hi)})"
+        )
 
     def to_config(self) -> Any:
         return {
@@ -78,6 +91,12 @@ class Grid(Flow):
         self.lo = [finite(f"lo[{k}]", x, "m") for k, x in enumerate(lo)]
         self.spacing = [finite(f"spacing[{k}]", x, "m") for k, x in enumerate(spacing)]
         self.velocity = v
+
+    def __repr__(self) -> str:
+        return (
+            f"Grid({'×'.join(str(n) for n in self.velocity.shape[:3])} nodes from "
+            f"{_repr.um(self.lo)}, spacing {_repr.um(self.spacing)})"
+        )
 
     def to_config(self) -> Any:
         return {

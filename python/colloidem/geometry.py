@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from . import _repr
 from ._validate import finite
 from .bc import PressureInlet, PressureOutlet, VelocityInlet
 from .fluid import Fluid, FluidGrid, PorousZone
@@ -74,6 +75,16 @@ class Geometry:
     permeable_walls: list[str] = field(default_factory=list)
     #: Free-form parameters the builder was called with (stored in outputs).
     parameters: dict[str, Any] = field(default_factory=dict)
+
+    def __repr__(self) -> str:
+        lo, hi = self.domain.lo, self.domain.hi
+        size = " × ".join(f"{(b - a) * 1e6:.4g}" for a, b in zip(lo, hi, strict=False))
+        opening = "" if math.isinf(self.min_opening) else f", opening {_repr.um(self.min_opening)}"
+        porous = f", {len(self.porous)} porous zone(s)" if self.porous else ""
+        return (
+            f"Geometry({self.name!r}, {size} µm, {len(self.walls)} walls, flow "
+            f"{'+' if self.flow_sign > 0 else '-'}{'xyz'[self.flow_axis]}{opening}{porous})"
+        )
 
     @property
     def inlet_face(self) -> str:
@@ -194,6 +205,9 @@ class StoredWall(Wall):
 
     def shape_config(self) -> dict[str, Any]:
         return dict(self._config["shape"])
+
+    def describe(self) -> str:
+        return next(iter(self._config["shape"]), "?")
 
 
 def geometry_from_config(run: dict[str, Any], walls: Sequence[dict[str, Any]]) -> Geometry:

@@ -115,7 +115,7 @@ class XDLVO:
     def __repr__(self) -> str:
         return (
             f"{type(self).__name__}(families={self.families}, "
-            f"closest_approach={self.closest_approach:g}, scale_pp={self.scale_pp:g}, "
+            f"closest_approach={self.closest_approach * 1e9:.4g} nm, scale_pp={self.scale_pp:g}, "
             f"scale_pw={self.scale_pw:g})"
         )
 

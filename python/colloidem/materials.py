@@ -166,7 +166,11 @@ class Material:
         return hash(json.dumps(self._data, sort_keys=True))
 
     def __repr__(self) -> str:
-        return f"Material({self.name!r}, zeta={self.zeta!r}, young={self.young:g} Pa)"
+        zeta = f"{self.zeta:.4g} V" if isinstance(self.zeta, (int, float)) else repr(self.zeta)
+        return (
+            f"Material({self.name!r}, zeta={zeta}, young={self.young:.4g} Pa, "
+            f"density={self.density:.4g} kg/m^3)"
+        )
 
 
 def _apply(data: dict[str, Any], fields: dict[str, Any]) -> dict[str, Any]:

@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from . import _repr
 from ._validate import finite
 from .materials import Material
 
@@ -36,6 +37,18 @@ class Wall:
 
     def shape_config(self) -> dict[str, Any]:
         raise NotImplementedError
+
+    def describe(self) -> str:
+        """The shape's parameters with their units (for ``repr``)."""
+        return ""
+
+    def __repr__(self) -> str:
+        shape = self.describe()
+        return (
+            f"{type(self).__name__}({shape + ', ' if shape else ''}"
+            f"material={self.material.name!r}, name={self.name!r}"
+            f"{', contact_only' if self.contact_only else ''})"
+        )
 
     def to_config(self) -> dict[str, Any]:
         """The wall as the Rust core reads it."""
@@ -67,6 +80,9 @@ class Plane(Wall):
     def shape_config(self) -> dict[str, Any]:
         return {"Plane": {"point": self.point, "normal": self.normal}}
 
+    def describe(self) -> str:
+        return f"point={_repr.um(self.point)}, normal={_repr.vec(self.normal)}"
+
 
 class Box(Wall):
     """Solid axis-aligned box obstacle between ``lo`` and ``hi`` (m); particles outside."""
@@ -87,6 +103,9 @@ class Box(Wall):
 
     def shape_config(self) -> dict[str, Any]:
         return {"SolidBox": {"lo": self.lo, "hi": self.hi}}
+
+    def describe(self) -> str:
+        return f"lo={_repr.um(self.lo)}, hi={_repr.um(self.hi)}"
 
 
 class Pillar(Wall):
@@ -128,6 +147,13 @@ class Pillar(Wall):
             }
         }
 
+    def describe(self) -> str:
+        return (
+            f"axis={self.axis}, centre={_repr.um(self.centre)}, "
+            f"half_width={_repr.um(self.half_width)}, from {_repr.um(self.start)} "
+            f"to {_repr.um(self.end)}"
+        )
+
 
 class Cylinder(Wall):
     """Solid finite cylinder: ``base`` centre (m), ``axis`` direction, ``radius`` and
@@ -160,6 +186,12 @@ class Cylinder(Wall):
                 "height": self.height,
             }
         }
+
+    def describe(self) -> str:
+        return (
+            f"base={_repr.um(self.base)}, axis={_repr.vec(self.axis)}, "
+            f"radius={_repr.um(self.radius)}, height={_repr.um(self.height)}"
+        )
 
 
 class Mesh(Wall):
@@ -215,3 +247,10 @@ class Mesh(Wall):
                 "closed": self.closed,
             }
         }
+
+    def describe(self) -> str:
+        lo, hi = self.vertices.min(axis=0), self.vertices.max(axis=0)
+        return (
+            f"{len(self.triangles)} triangles, {'closed' if self.closed else 'open'}, "
+            f"bounds {_repr.um(lo.tolist())} to {_repr.um(hi.tolist())}"
+        )
