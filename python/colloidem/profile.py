@@ -6,7 +6,7 @@ from __future__ import annotations
 import json
 import os
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -126,7 +126,8 @@ class Profile:
     def summary(self) -> ProfileSummary:
         """The derived quantities as a plain dict (JSON-friendly; None where an extremum
         does not exist)."""
-        return {  # type: ignore[typeddict-item]
+        # with the law's parameters, whose keys ProfileSummary lists
+        summary = {
             "barrier_kT": self.barrier_kT,
             "barrier_distance": self.barrier_distance,
             "secondary_minimum_kT": self.secondary_minimum_kT,
@@ -137,6 +138,7 @@ class Profile:
             "stokes_velocity": self.stokes_velocity,
             **self.parameters,
         }
+        return cast(ProfileSummary, summary)
 
     def __repr__(self) -> str:
         r = self.request
