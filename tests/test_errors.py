@@ -443,3 +443,40 @@ def test_a_wrong_type_is_named(make: Any, message: str) -> None:
     dom = cd.Domain((0, 0, 0), (2e-5, 2e-5, 2e-5), (True, True, True))
     with pytest.raises(ValueError, match=message):
         make(w, sp, dom)
+
+
+def test_a_run_file_with_a_damaged_global_heap_is_refused_not_hung(tmp_path: Any) -> None:
+    """The HDF5 library's global-heap decoder loops for ever on an empty object inside a
+    collection (the fuzz suite's rare hang: flipped bytes in a run file's texts). Such a
+    file is now refused, naming the heap, by every reader: the restart, ``cd.open`` and
+    the resume. Run in a child process with a time limit: without the check it hangs."""
+    import subprocess
+    import sys
+
+    sim = cd.Simulation(
+        medium=cd.Water(celsius=20, millimolar=100),
+        species=[cd.Species("ps", diameter=4e-6, material=cd.materials.get("aps"))],
+        domain=cd.Domain((0, 0, 0), (2e-5, 2e-5, 2e-5), (True, True, True)),
+        dt=1e-9,
+    )
+    sim.insert_random("ps", (0, 0, 0), (2e-5, 2e-5, 2e-5), count=5)
+    good = tmp_path / "good.h5"
+    sim.run(until=3e-9, output=cd.Output(good, every=1e-9))
+    data = bytearray(good.read_bytes())
+    heap = data.find(b"GCOL\x01\x00\x00\x00")
+    assert heap > 0
+    data[heap + 16 : heap + 32] = bytes(16)  # object 0 of size 0 where the first object was
+    bad = tmp_path / "bad.h5"
+    bad.write_bytes(bytes(data))
+    script = (
+        "import colloidem as cd\n"
+        "for f in (cd.Simulation.from_checkpoint, cd.open, cd.simulation.stored_session):\n"
+        "    try:\n"
+        f"        f({str(bad)!r})\n"
+        "        print('read')\n"
+        "    except ValueError as e:\n"
+        "        print('refused', 'global heap' in str(e))\n"
+    )
+    r = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert r.stdout.split("\n")[:3] == ["refused True"] * 3, r.stdout + r.stderr
+    cd.Simulation.from_checkpoint(good)  # the sound file reads

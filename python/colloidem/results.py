@@ -182,6 +182,10 @@ def readable(path: str | os.PathLike[str]) -> Iterator[h5py.File]:
         raise ValueError(f"{path} is a directory, not a run file")
     if not os.path.exists(path):
         raise ValueError(f"{path}: no such run file")
+    from . import _core
+
+    # a damaged global heap would make the HDF5 library loop for ever: refused first
+    _core.check_run_file(path)
     try:
         f = h5py.File(path, "r")
     except OSError as e:

@@ -223,6 +223,7 @@ def stored_session(path: str | os.PathLike[str]) -> dict[str, Any]:
     path = os.fspath(path)
     if not os.path.exists(path):
         raise ValueError(f"{path} cannot be continued: no such file")
+    _core.check_run_file(path)  # a damaged global heap would hang the HDF5 library
     try:
         f = h5py.File(path, "r")
     except OSError as e:

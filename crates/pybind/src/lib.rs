@@ -203,6 +203,13 @@ fn restore(path: &std::path::Path, interactions: Option<&str>) -> PyResult<Run> 
     Run::from_checkpoint(path, interactions).map_err(py_err)
 }
 
+/// Refuses a run file whose HDF5 global heaps would make the HDF5 library loop for ever
+/// (`colloidem_core::io::heap_check`); call before reading it with h5py.
+#[pyfunction]
+fn check_run_file(path: PathBuf) -> PyResult<()> {
+    colloidem_core::io::heap_check::check_global_heaps(&path).map_err(py_err)
+}
+
 /// A DEM simulation with its coupled fluid and run file, `colloidem_run::Run` (see
 /// `colloidem.Simulation` for the Python face).
 #[pyclass(name = "Simulation", module = "colloidem._core")]
@@ -640,6 +647,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PySimulation>()?;
     m.add_class::<fluid::PyFluid>()?;
     m.add_function(wrap_pyfunction!(load_stl, m)?)?;
+    m.add_function(wrap_pyfunction!(check_run_file, m)?)?;
     m.add_function(wrap_pyfunction!(fluid::automatic_interval, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_function(wrap_pyfunction!(material, m)?)?;

@@ -8,6 +8,7 @@ pub use checkpoint::Checkpoint;
 pub mod events;
 #[cfg(feature = "hdf5")]
 pub mod hdf5;
+pub mod heap_check;
 #[cfg(feature = "hdf5")]
 pub mod run;
 

@@ -293,6 +293,7 @@ impl RunWriter {
     /// with the checkpoint is returned. Refused when the file holds no checkpoint, or one
     /// written before checkpoints recorded the file's layout.
     pub fn reopen(path: &Path) -> Result<(Self, Option<String>)> {
+        super::heap_check::check_global_heaps(path)?;
         let refuse = |what: &str| Error::Invalid {
             parameter: "resume".into(),
             reason: format!("{} cannot be continued: {what}", path.display()),
@@ -834,6 +835,7 @@ impl RunWriter {
 /// Reads `/checkpoint` of a run file and the configuration it was written with (its own
 /// `config`, else `/config`).
 pub fn read_checkpoint(path: &Path) -> Result<(String, Checkpoint)> {
+    super::heap_check::check_global_heaps(path)?;
     let e = err(path);
     let file = File::open(path).map_err(&e)?;
     // killed between removing the old checkpoint and renaming a complete new one
