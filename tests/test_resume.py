@@ -265,31 +265,36 @@ def test_a_killed_case_resumes_from_the_command_line(tmp_path: Path) -> None:
 
 
 def test_a_case_stopped_by_a_full_disk_resumes_to_the_same_run(tmp_path: Path) -> None:
-    """The case run in a process whose files may not grow past 0.8 of the finished run's
-    file (RLIMIT_FSIZE: a write beyond it fails as on a full disk, errno EFBIG instead of
-    ENOSPC) stops with an I/O error part way, its file's link index damaged while its
-    checkpoint reads intact (as four study runs' files were on 2026-12-14 when the disk
-    filled up). Resumed, it continues from an intact copy
-    (`colloidem.results.rewrite_intact`, the damaged file kept beside it) to the same
-    final state and protocol table as the run done in one go. (With limits of 0.6–0.95 of
-    the size the same; at 0.3 and 0.5 the write failed before the first checkpoint was
-    in the index, and the file cannot be continued: that resume is refused.)"""
+    """The case run in a process whose files may not grow past a fraction of the finished
+    run's file (RLIMIT_FSIZE: a write beyond it fails as on a full disk, errno EFBIG
+    instead of ENOSPC) stops with an I/O error part way. Where the failed write damaged
+    the file's link index while its checkpoint reads intact (as four study runs' files
+    were on 2026-12-14 when the disk filled up), the resume continues from an intact copy
+    (`colloidem.results.rewrite_intact`, the damaged file kept beside it); otherwise from
+    the file itself. Either way it reaches the same final state and protocol table as
+    the run done in one go. Which fractions damage the index depends on the file's
+    layout, so several are tried and at least one must take the intact-copy path; a
+    limit reached before the first checkpoint is refused as not resumable."""
     straight = cd.sweep.run_case(CASE, tmp_path / "straight")
-    limit = int(0.8 * (tmp_path / "straight" / "filtration.h5").stat().st_size)
-    out = tmp_path / "full"
-    script = (
-        "import resource, runpy, signal, sys\n"
-        "signal.signal(signal.SIGXFSZ, signal.SIG_IGN)\n"
-        f"resource.setrlimit(resource.RLIMIT_FSIZE, ({limit}, {limit}))\n"
-        f"sys.argv = [{str(CASE)!r}, '--out', {str(out)!r}]\n"
-        f"runpy.run_path({str(CASE)!r}, run_name='__main__')\n"
-    )
-    r = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, cwd=ROOT)
-    assert r.returncode != 0 and "I/O error" in r.stderr, r.stderr[-2000:]
-    assert not (out / "summary.json").exists()
-    assert cd.sweep.run_case(CASE, out, resume=True) == straight
-    assert (out / "filtration.h5.damaged").exists()
-    assert_same_rows(tmp_path / "straight" / "filtration.h5", out / "filtration.h5")
+    size = (tmp_path / "straight" / "filtration.h5").stat().st_size
+    damaged = 0
+    for fraction in (0.6, 0.7, 0.8, 0.9):
+        limit = int(fraction * size)
+        out = tmp_path / f"full{fraction}"
+        script = (
+            "import resource, runpy, signal, sys\n"
+            "signal.signal(signal.SIGXFSZ, signal.SIG_IGN)\n"
+            f"resource.setrlimit(resource.RLIMIT_FSIZE, ({limit}, {limit}))\n"
+            f"sys.argv = [{str(CASE)!r}, '--out', {str(out)!r}]\n"
+            f"runpy.run_path({str(CASE)!r}, run_name='__main__')\n"
+        )
+        r = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, cwd=ROOT)
+        assert r.returncode != 0 and "I/O error" in r.stderr, r.stderr[-2000:]
+        assert not (out / "summary.json").exists()
+        assert cd.sweep.run_case(CASE, out, resume=True) == straight, fraction
+        damaged += (out / "filtration.h5.damaged").exists()
+        assert_same_rows(tmp_path / "straight" / "filtration.h5", out / "filtration.h5")
+    assert damaged >= 1
 
 
 @contextlib.contextmanager
