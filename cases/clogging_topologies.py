@@ -6,7 +6,7 @@ the study's reduced 3.6e6 Pa).
 The chip starts with its feed channel full of the 5 vol % suspension. Full size: the
 base variant on the three chips to 0.9 s (about 30,000 particles entering each; the
 statistics also at 0.6 s), the other variants on the staggered chip to 0.2 s;
-``--quick`` runs the base variant on small chips for 5 ms. Variants: ``base`` DLVO with a
+``--quick`` runs the base variant on small chips for 60 ms. Variants: ``base`` DLVO with a
 0.4 nm closest approach; ``dmin_0.16nm``; ``lubrication`` (minimum gap 10 nm);
 ``lubrication_x0.1`` (interactions scaled by 0.1); ``xdlvo_lubrication`` (xDLVO with PS
 γ⁻ = 25 mJ/m², the value that removes the pp barrier at the 200 mM critical coagulation
@@ -53,7 +53,7 @@ PARAMETERS = {
     "feed_fraction": Parameter(C["feed_fraction"], "1", doc="feed volume fraction"),
     "salt_mM": Parameter(C["salt_mM"], "mM", doc="KCl concentration"),
     "celsius": Parameter(20.0, "degC", doc="temperature"),
-    "duration": Parameter(C["duration"], "s", doc="base filtration time (quick: at most 5 ms)"),
+    "duration": Parameter(C["duration"], "s", doc="base filtration time (quick: at most 60 ms)"),
     "variant_duration": Parameter(
         C["variant_duration"], "s", doc="the variants' filtration time (staggered chip)"
     ),
@@ -235,6 +235,31 @@ def _statistics(
         "n_attached": int(np.count_nonzero(g.attached)),
         "coverage": throat_coverage(geom, x, a).tolist(),
     } | flow
+
+
+def summary_table(summary: dict[str, Any], parameters: dict[str, float]) -> str:
+    """Per variant and chip at the end of its filtration: particles in the chip, attached
+    ones, throats blocked (by coverage, and by flow where the fluid was written), open
+    throats, the clog's solid fraction and the final pressure drop (Pa)."""
+    rows = [
+        [
+            variant,
+            chip,
+            r["duration"] * 1e3,
+            r["n_particles"],
+            r["n_attached"],
+            r["blocked_passages"],
+            r.get("blocked_by_flow"),
+            r["open_passages"],
+            r["clog_solid_fraction"],
+            r["pressure_drop_final"],
+        ]
+        for variant, per in summary["variants"].items()
+        for chip, r in per.items()
+    ]
+    header = ["variant", "chip", "t ms", "particles", "attached", "blocked", "by flow"]
+    header += ["open", "clog solid fraction", "Δp Pa"]
+    return cd.sweep.format_table("Clogging at the end of each filtration", header, rows)
 
 
 def run(out: Path, quick: bool = False, **params: float) -> dict[str, Any]:

@@ -161,6 +161,26 @@ def backwash(
     }
 
 
+def summary_table(summary: dict[str, Any], parameters: dict[str, float]) -> str:
+    """Per variant and clog state: attached particles before and after the backwash and
+    the backwash efficiency (fraction of them removed) at the end of each velocity step."""
+    velocities = [v for _, v in cd.Backwash.STUDY_STEPS if v > 0]
+    steps = sorted(set(velocities), key=velocities.index)
+    rows = []
+    for name, per in summary["variants"].items():
+        for state, r in per.items():
+            if state == "mean":
+                continue
+            if "failed" in r:
+                rows.append([name, state, "failed"])
+                continue
+            rows.append([name, state, r["attached_initial"], r["attached_final"], *r["efficiency"]])
+    header = ["variant", "clog", "attached", "after", *(f"{v * 1e3:g} mm/s" for v in steps)]
+    return cd.sweep.format_table(
+        "Backwash efficiency at the end of each velocity step", header, rows
+    )
+
+
 def run(out: Path, quick: bool = False, **params: float) -> dict[str, Any]:
     p = {k: float(v.default) for k, v in PARAMETERS.items()} | params
     out.mkdir(parents=True, exist_ok=True)

@@ -222,6 +222,37 @@ def run_one(
     return result
 
 
+def summary_table(summary: dict[str, Any], parameters: dict[str, float]) -> str:
+    """Per cake and TMP (and before and after the pressure steps): flux (mm/s), cake
+    height (µm), solid fraction, cake resistance (1/m) and mean coordination."""
+
+    def row(label: str, r: dict[str, Any]) -> list[Any]:
+        if "failed" in r:
+            return [label, "failed"]
+        return [
+            label,
+            r["flux"] * 1e3,
+            r["cake_height"] * 1e6,
+            r["solid_fraction"],
+            r["cake_resistance"],
+            r["coordination_mean"],
+        ]
+
+    rows = []
+    for label, entry in summary.items():
+        if label in ("parameters", "quick") or not isinstance(entry, dict):
+            continue
+        if "before" in entry or ("failed" in entry and "steps" in label):
+            if "failed" in entry:
+                rows.append(row(label, entry))
+            else:
+                rows += [row(f"{label}: before", entry["before"]), row("  after", entry["after"])]
+        else:
+            rows += [row(f"{label}, {tmp}", r) for tmp, r in entry.items()]
+    header = ["cake", "flux mm/s", "height µm", "solid fraction", "R_cake 1/m", "coordination"]
+    return cd.sweep.format_table("Cakes at the end of each filtration", header, rows)
+
+
 def run(out: Path, quick: bool = False, **params: float) -> dict[str, Any]:
     p = {k: float(v.default) for k, v in PARAMETERS.items()} | params
     out.mkdir(parents=True, exist_ok=True)
@@ -229,8 +260,7 @@ def run(out: Path, quick: bool = False, **params: float) -> dict[str, Any]:
     moduli = [100e3] if quick else [50e3, 100e3, 200e3]
     kinds = [("hard", 0.0)] + [("gel", e) for e in moduli]
     result: dict[str, Any] = {"parameters": p, "quick": quick}
-    plt = cd.plots._plt()
-    fig, (ax_flux, ax_prof) = plt.subplots(1, 2, figsize=(11, 4))
+    fig, (ax_flux, ax_prof) = cd.plots.figure(1, 2, figsize=(11, 4))
     for kind, e in kinds:
         label = "hard" if kind == "hard" else f"gel {e / 1e3:g} kPa"
         result[label] = {}
@@ -256,13 +286,11 @@ def run(out: Path, quick: bool = False, **params: float) -> dict[str, Any]:
             )
     ax_flux.set_xlabel("TMP (mbar)")
     ax_flux.set_ylabel("flux (mm/s)")
-    ax_flux.legend(fontsize=8)
+    ax_flux.legend()
     ax_prof.set_xlabel("distance to the membrane (µm)")
-    ax_prof.set_ylabel("coordination")
-    ax_prof.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(out / "tmp_flux_and_profiles.png", dpi=120)
-    plt.close(fig)
+    ax_prof.set_ylabel("mean coordination (–)")
+    ax_prof.legend()
+    cd.plots.save(fig, str(out / "tmp_flux_and_profiles.png"))
     return write_summary(out, result)
 
 
