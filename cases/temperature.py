@@ -173,5 +173,21 @@ def run(out: Path, quick: bool = False, **params: float) -> dict[str, Any]:
     return write_summary(out, result)
 
 
+def summary_table(summary: dict[str, Any], parameters: dict[str, float]) -> str:
+    """Per system, temperature and feed fraction: the pp and pw barriers (kT, 0 without
+    one), the attached particles at the end and whether a throat clogged."""
+    feeds = {f"{parameters['feed_fraction']:g}": summary}
+    feeds |= {k.split(" ", 1)[1]: v for k, v in summary.items() if k.startswith("feed ")}
+    rows = [
+        [name, celsius, feed, r["barrier_kT_pp"], r["barrier_kT_pw"], r["deposited"], r["clogged"]]
+        for feed, systems in feeds.items()
+        for name in SYSTEMS
+        if name in systems
+        for celsius, r in systems[name].items()
+    ]
+    header = ["system", "T °C", "feed", "barrier pp kT", "barrier pw kT", "attached", "clogged"]
+    return cd.sweep.format_table("Deposition at the end of each filtration", header, rows)
+
+
 if __name__ == "__main__":
     cd.cli.case_main(__file__)
