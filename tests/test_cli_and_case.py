@@ -6,6 +6,7 @@ import json
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -79,21 +80,12 @@ def test_cli_bad_input_is_a_clear_error() -> None:
     assert "unknown material" in r.stderr and "Traceback" not in r.stderr
 
 
-def test_cli_unreadable_files_are_a_clear_error(tmp_path: Path) -> None:
+def test_cli_unreadable_files_are_a_clear_error(tmp_path: Path, small_run: Any) -> None:
     """A garbage, truncated or directory "run file", and a frame past the last, gave
     tracebacks; now each is one line naming the file and the fault, exit status 2."""
-    import colloidem as cd
     from colloidem.cli import main
 
-    sim = cd.Simulation(
-        medium=cd.Water(celsius=20, millimolar=100),
-        species=[cd.Species("ps", diameter=4e-6, material=cd.materials.get("aps"))],
-        domain=cd.Domain((0, 0, 0), (2e-5, 2e-5, 2e-5), (True, True, True)),
-        dt=1e-9,
-    )
-    sim.insert_random("ps", (0, 0, 0), (2e-5, 2e-5, 2e-5), count=5)
-    good = tmp_path / "good.h5"
-    sim.run(until=1e-7, output=cd.Output(good, every=5e-8))
+    good = small_run(1e-7, 5e-8)
     (tmp_path / "garbage.h5").write_bytes(b"not hdf5 at all" * 100)
     (tmp_path / "trunc.h5").write_bytes(good.read_bytes()[:5000])
     t = str(tmp_path)

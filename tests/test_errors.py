@@ -445,7 +445,9 @@ def test_a_wrong_type_is_named(make: Any, message: str) -> None:
         make(w, sp, dom)
 
 
-def test_a_run_file_with_a_damaged_global_heap_is_refused_not_hung(tmp_path: Any) -> None:
+def test_a_run_file_with_a_damaged_global_heap_is_refused_not_hung(
+    tmp_path: Any, small_run: Any
+) -> None:
     """The HDF5 library's global-heap decoder loops for ever on an empty object inside a
     collection (the fuzz suite's rare hang: flipped bytes in a run file's texts). Such a
     file is now refused, naming the heap, by every reader: the restart, ``cd.open`` and
@@ -453,15 +455,7 @@ def test_a_run_file_with_a_damaged_global_heap_is_refused_not_hung(tmp_path: Any
     import subprocess
     import sys
 
-    sim = cd.Simulation(
-        medium=cd.Water(celsius=20, millimolar=100),
-        species=[cd.Species("ps", diameter=4e-6, material=cd.materials.get("aps"))],
-        domain=cd.Domain((0, 0, 0), (2e-5, 2e-5, 2e-5), (True, True, True)),
-        dt=1e-9,
-    )
-    sim.insert_random("ps", (0, 0, 0), (2e-5, 2e-5, 2e-5), count=5)
-    good = tmp_path / "good.h5"
-    sim.run(until=3e-9, output=cd.Output(good, every=1e-9))
+    good = small_run(3e-9, 1e-9)
     data = bytearray(good.read_bytes())
     heap = data.find(b"GCOL\x01\x00\x00\x00")
     assert heap > 0

@@ -1532,6 +1532,12 @@ mod tests {
     /// 0.2 % of d (six contacts each), jittered, with pseudo-random velocities of ~1 cm/s
     /// and spins, so that contacts slide, stick, open and close; no walls, no gravity;
     /// with squeeze-film lubrication if `lubricated` (range a/2).
+    /// The suggested step (impacts at 5 cm/s) of a configuration.
+    fn suggested_dt(cfg: &SimulationConfig) -> f64 {
+        let probe = Simulation::new(cfg.clone()).unwrap();
+        probe.suggest_timestep(0.05).unwrap().suggested
+    }
+
     fn bed(n: usize, skin: f64, lubricated: bool) -> Simulation {
         let mut ps = materials::get("aps").unwrap();
         ps.mechanical.young = 3.6e6;
@@ -1559,11 +1565,7 @@ mod tests {
             allow_unstable_dt: false,
             events: None,
         };
-        cfg.dt = Simulation::new(cfg.clone())
-            .unwrap()
-            .suggest_timestep(0.05)
-            .unwrap()
-            .suggested;
+        cfg.dt = suggested_dt(&cfg);
         let mut sim = Simulation::new(cfg).unwrap();
         let mut x = Vec::new();
         let mut v = Vec::new();
@@ -1754,11 +1756,7 @@ mod tests {
             allow_unstable_dt: false,
             events: None,
         };
-        cfg.dt = Simulation::new(cfg.clone())
-            .unwrap()
-            .suggest_timestep(0.05)
-            .unwrap()
-            .suggested;
+        cfg.dt = suggested_dt(&cfg);
         let mut sim = Simulation::new(cfg.clone()).unwrap();
         let speed = 0.1 * A / cfg.dt;
         let x = [
