@@ -11,7 +11,7 @@
 use crate::Vec3;
 use crate::colloid::lubrication::Lubrication;
 use crate::colloid::table::ForceTable;
-use crate::contact::hertz::HertzPair;
+use crate::contact::hertz::{HertzPair, damping_coefficient};
 use crate::contact::kernel::{ContactForces, ContactKernel, Normal};
 use crate::contact::multi_hertz::MultiHertz;
 use crate::contact::tangential::contact_velocity;
@@ -424,9 +424,9 @@ fn multi_hertz_contact(
     let r = contact_distance - overlap;
     let elastic = mh.force(r);
     let stiffness = mh.stiffness(r);
-    let gamma = -2.0 * (5.0f64 / 6.0).sqrt() * h.beta * (stiffness * h.m_eff).sqrt();
+    let gamma = damping_coefficient(h.beta, stiffness, h.m_eff);
     let k_t = stiffness * 4.0 * h.g_eff / h.y_eff;
-    let gamma_t = -2.0 * (5.0f64 / 6.0).sqrt() * h.beta * (k_t * h.m_eff).sqrt();
+    let gamma_t = damping_coefficient(h.beta, k_t, h.m_eff);
     Normal {
         total: elastic + gamma * approach,
         elastic,

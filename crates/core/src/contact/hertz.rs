@@ -24,6 +24,17 @@ use crate::materials::Mechanical;
 /// √(5/6), the factor of the damping coefficients (SPEC §1.1, §1.2).
 const SQRT_FIVE_SIXTHS: f64 = 0.912_870_929_175_276_8;
 
+/// The damping coefficient of a contact, γ = −2 √(5/6) β √(S m*) (N s/m, ≤ 0), for the
+/// restitution factor β ([`restitution_beta`]), the contact stiffness S (N/m) and the
+/// effective mass m* (kg): SPEC §1.1 with S = S_n = 2Y*√(R*δ), §1.2 with S = S_t =
+/// 8G*√(R*δ), §1.4 with the microgel's multi-Hertz stiffness. The one place the law is
+/// written: the pair ([`HertzPair`]), the contact kernel (which factors √(R*δ) out of S)
+/// and the microgel contact call it.
+#[inline]
+pub fn damping_coefficient(beta: f64, stiffness: f64, m_eff: f64) -> f64 {
+    -2.0 * SQRT_FIVE_SIXTHS * beta * (stiffness * m_eff).sqrt()
+}
+
 /// Prefactor of the elastic Hertz collision duration, t_c = 2.868 (m*²/(R* Y*² v))^{1/5}
 /// (SPEC §1.5; the exact value 2.94·(15/16)^{2/5} = 2.8683).
 const COLLISION_TIME_FACTOR: f64 = 2.868;
@@ -124,10 +135,10 @@ impl HertzPair {
         Self::new(particle, radius, mass, wall, f64::INFINITY, f64::INFINITY)
     }
 
-    /// Damping coefficient −2 √(5/6) β √(S m*) of a contact of stiffness S (N s/m).
+    /// [`damping_coefficient`] of this pair at contact stiffness S (N/m).
     #[inline]
     fn damping_coefficient(&self, stiffness: f64) -> f64 {
-        -2.0 * SQRT_FIVE_SIXTHS * self.beta * (stiffness * self.m_eff).sqrt()
+        damping_coefficient(self.beta, stiffness, self.m_eff)
     }
 
     /// Normal force for overlap δ (m) and overlap rate δ̇ (m/s, positive while

@@ -12,13 +12,10 @@
 //! [`super::rolling::rolling_torque`] (with [`super::rolling::default_regularisation`]);
 //! the forces agree with them to rounding (tested below).
 
-use super::hertz::HertzPair;
+use super::hertz::{HertzPair, damping_coefficient};
 use super::rolling::rolling_torque;
 use super::tangential::tangential_force;
 use crate::Vec3;
-
-/// √(5/6), the factor of the damping coefficients (SPEC §1.1, §1.2).
-const SQRT_FIVE_SIXTHS: f64 = 0.912_870_929_175_276_8;
 
 /// Fraction of ω_rel the linear range of the rolling law removes per step (as
 /// [`super::rolling::default_regularisation`]: ½).
@@ -73,13 +70,14 @@ impl ContactKernel {
     /// The constants of the pair `hertz` whose bodies have the effective moment of inertia
     /// I* = I_a I_b/(I_a + I_b) (`inertia_eff`, kg m²; I_a for a wall).
     pub fn new(hertz: &HertzPair, inertia_eff: f64) -> Self {
-        let damping = -2.0 * SQRT_FIVE_SIXTHS * hertz.beta;
+        // γ = damping_coefficient(β, S, m*) with S = c √(R*δ) is this factor · (R*δ)^{1/4}
+        let factor = |c: f64| damping_coefficient(hertz.beta, c, hertz.m_eff);
         Self {
             r_eff: hertz.r_eff,
             normal_stiffness: 4.0 / 3.0 * hertz.y_eff,
-            normal_damping: damping * (2.0 * hertz.y_eff * hertz.m_eff).sqrt(),
+            normal_damping: factor(2.0 * hertz.y_eff),
             tangential_stiffness: 8.0 * hertz.g_eff,
-            tangential_damping: damping * (8.0 * hertz.g_eff * hertz.m_eff).sqrt(),
+            tangential_damping: factor(8.0 * hertz.g_eff),
             friction: hertz.friction,
             rolling_arm: hertz.rolling_friction * hertz.r_eff,
             rolling_regularisation: hertz.rolling_friction * hertz.r_eff
