@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from . import _core
+from . import _core, _repr
 from ._validate import finite
 from .analysis import ContactGraph, Events, events_table
 from .flows import Flow
@@ -31,6 +31,7 @@ from .walls import Wall
 if TYPE_CHECKING:
     from .geometry import Geometry
     from .protocols import Protocol
+    from .reports import FluidObservables, TimestepReport, Timings
 
 
 def _expect(name: str, value: Any, kind: type | tuple[type, ...], what: str) -> None:
@@ -97,6 +98,13 @@ class Species:
         """Radius, m."""
         return self.diameter / 2
 
+    def __repr__(self) -> str:
+        body = "" if self.microgel is None else f", {self.microgel!r}"
+        return (
+            f"Species({self.name!r}, diameter={_repr.um(self.diameter)}, "
+            f"material={self.material.name!r}{body})"
+        )
+
     def to_config(self) -> dict[str, Any]:
         # (the hydrodynamic radius factor is the body's, decided by the core)
         body: dict[str, Any] = (
@@ -114,6 +122,13 @@ class Domain:
     lo: Sequence[float]
     hi: Sequence[float]
     periodic: Sequence[bool] = (False, False, False)
+
+    def __repr__(self) -> str:
+        periodic = "".join(a for a, p in zip("xyz", self.periodic, strict=False) if p)
+        return (
+            f"Domain(lo={_repr.um(self.lo)}, hi={_repr.um(self.hi)}"
+            f"{f', periodic in {periodic}' if periodic else ''})"
+        )
 
     def to_config(self) -> dict[str, Any]:
         lo = [finite(f"domain.lo[{k}]", x, "m") for k, x in enumerate(self.lo)]
@@ -518,8 +533,16 @@ class Simulation:
         """Deletes the particles with these ids; returns how many were removed."""
         return int(self._sim.delete_ids([int(i) for i in np.asarray(ids).ravel()]))
 
+    def __repr__(self) -> str:
+        species = ", ".join(s["name"] for s in self.config["species"])
+        where = f"{self.geometry.name}, " if self.geometry is not None else ""
+        return (
+            f"Simulation({where}{len(self)} particles of {species}, "
+            f"t = {self.time:.4g} s after {self.steps} steps of {self.dt:.4g} s)"
+        )
+
     @property
-    def timings(self) -> dict[str, Any]:
+    def timings(self) -> Timings:
         """Where the steps' wall-clock time went since the simulation was built or
         restored (s): ``steps``, ``total``, ``neighbors`` (list rebuilds), ``pairs`` (the
         pair loop: contact, colloid and lubrication forces, walls included),
@@ -530,19 +553,20 @@ class Simulation:
         parts of the one before) and
         ``coupling_overhead``, the coupling without the fluid solve over the pair loop
         (None without a solved fluid)."""
-        result: dict[str, Any] = json.loads(self._sim.timings())
+        result: Timings = json.loads(self._sim.timings())
         return result
 
-    def fluid_observables(self) -> dict[str, float] | None:
+    def fluid_observables(self) -> FluidObservables | None:
         """``pressure_drop`` (Pa), ``superficial_velocity`` (m/s) and ``mean_voidage`` of
         the coupled fluid (None without one)."""
         raw = self._sim.fluid_observables()
-        return None if raw is None else dict(json.loads(raw))
+        return None if raw is None else json.loads(raw)  # type: ignore[no-any-return]
 
-    def suggest_timestep(self, speed: float = 0.01) -> dict[str, Any]:
+    def suggest_timestep(self, speed: float = 0.01) -> TimestepReport:
         """The time-step bounds (s) for impact ``speed`` (m/s): Rayleigh, Hertz collision,
-        explicit lubrication, colloid stiffness, the stable bound and a suggestion."""
-        result: dict[str, Any] = json.loads(
+        explicit lubrication, colloid stiffness, the stable bound and a suggestion
+        (:func:`colloidem.suggest_timestep` gives them before a ``dt`` is chosen)."""
+        result: TimestepReport = json.loads(
             self._sim.suggest_timestep(finite("speed", speed, "m/s"))
         )
         return result
