@@ -30,4 +30,4 @@ def suggest_timestep(*, speed: float = 0.01, **config: Any) -> TimestepReport:
     probe = {k: v for k, v in config.items() if k not in IGNORED}
     # the bounds do not depend on dt: a probe with any dt, allowed although unstable
     sim = Simulation(**probe, dt=1.0, allow_unstable_dt=True)
-    return sim.suggest_timestep(speed)  # type: ignore[return-value]
+    return sim.suggest_timestep(speed)
