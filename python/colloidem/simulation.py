@@ -323,6 +323,9 @@ class Simulation:
         self.medium = medium
         #: The pore structure (None when walls and domain were given directly).
         self.geometry = geometry
+        #: The run file this simulation's state was last checkpointed to (a further
+        #: run(until=...) into it appends).
+        self._written: str | None = None
         #: Fluid cell size (m) protocols use for the fluid they attach (None: no fluid).
         self.fluid_cell = None if fluid_cell is None else finite("fluid_cell", fluid_cell, "m")
         #: Coupling settings protocols use for the fluid they attach.
@@ -416,6 +419,7 @@ class Simulation:
             run = json.loads(f["run"][()]) if "run" in f else {}
             ckpt_attrs = set(f["checkpoint"].attrs) if "checkpoint" in f else set()
         obj.run_info = {"restarted_from": os.fspath(path)}
+        obj._written = None
         obj.geometry = None
         if "geometry" in run:
             obj.geometry = geometry_from_config(run, obj.config["walls"])
@@ -583,6 +587,8 @@ class Simulation:
         *,
         force: bool = False,
         stop_at: float | None = None,
+        callback: Callable[[Simulation], object] | None = None,
+        callback_every: float | None = None,
     ) -> None:
         """Runs to simulated time ``until`` (s), or through a protocol
         (:class:`colloidem.Filtration`, :class:`colloidem.Backwash`,
@@ -592,9 +598,29 @@ class Simulation:
         (``progress=None``: when stderr is a terminal). Ctrl-C stops at once and leaves the
         file complete: the frames so far plus a checkpoint; so does reaching ``stop_at``
         (s of simulated time, e.g. to split a long run over sessions), without an error.
-        ``Output(..., resume=True)`` continues the run of an existing file instead."""
+        ``Output(..., resume=True)`` continues the run of an existing file instead, also to
+        a later ``until`` (a plain run is extended); a further ``run(until=...)`` of this
+        simulation into the file it has just written appends to it.
+
+        ``callback(sim)`` runs every ``callback_every`` s of simulated time (a plain run:
+        with a protocol, its stages' hooks do that work), after the steps and before the
+        frame of its time; an exception it raises stops the run and is re-raised, the
+        frames written so far kept."""
         from .protocols import Protocol
 
+        if (callback is None) != (callback_every is None):
+            raise ValueError("callback and callback_every (s) go together")
+        hook = None
+        if callback is not None:
+            if isinstance(until, Protocol):
+                raise ValueError(
+                    "callback: a protocol run calls its stages' hooks; give a plain "
+                    "run(until=...) a callback, or subclass the protocol's on_interval"
+                )
+            every = finite("callback_every", callback_every, "s")
+            if every <= 0:
+                raise ValueError(f"callback_every = {every} s is out of range: valid is > 0 s")
+            hook = _Callback(callback, every)
         session = _Session(self, output, progress)
         if isinstance(until, Protocol):
             from .preflight import preflight
@@ -612,7 +638,9 @@ class Simulation:
             return
         try:
             if session.until is not None:
-                session.advance(session.until)
+                if hook is not None and session.next_hook == float("inf"):
+                    session.next_hook = self.time + hook.every
+                session.advance(session.until, hook)
             for k in range(session.stage, len(stages)):
                 stage = stages[k]
                 if not session.begun:
@@ -710,6 +738,17 @@ class Simulation:
         return int(self._sim.n_particles)
 
 
+@dataclass(frozen=True)
+class _Callback:
+    """A user's function called as a plain run's interval hook."""
+
+    function: Callable[[Simulation], object]
+    every: float
+
+    def on_interval(self, sim: Simulation, session: _Session) -> None:
+        self.function(sim)
+
+
 def _cadence(name: str) -> Any:
     """A :class:`_Session` attribute kept in the run's cadence (``colloidem_run::Cadence``:
     the due times of frames, fluid frames, checkpoints and the hook live once, in Rust)."""
@@ -794,6 +833,13 @@ class _Session:
         if out.resume and os.path.exists(out.path):
             self.resume()
             return
+        if (
+            os.path.exists(out.path)
+            and not out.overwrite
+            and self.sim._written == os.path.realpath(out.path)
+        ):
+            self.resume(reload=False)  # the next chunk of this simulation's run: appended
+            return
         if os.path.exists(out.path) and not out.overwrite:
             raise ValueError(
                 f"{os.fspath(out.path)} exists: continue its run with Output(..., "
@@ -814,10 +860,23 @@ class _Session:
             self.next_ckpt = self.sim.time + finite("checkpoint_every", out.checkpoint_every, "s")
         self.write_checkpoint()  # a run killed from now on can be continued
 
-    def resume(self) -> None:
+    def extends(self, stored_plan: dict[str, Any]) -> bool:
+        """Whether this run's plan continues ``stored_plan`` further in time: both plain
+        runs (no protocol), this one to a later or the same end."""
+        plan = self.plan()
+        return (
+            not plan["stages"]
+            and not stored_plan["stages"]
+            and stored_plan["until"] is not None
+            and plan["until"] >= stored_plan["until"]
+        )
+
+    def resume(self, reload: bool = True) -> None:
         """Continues the output's file: checks it was written by this configuration and
-        plan, takes the simulation to its checkpoint, truncates the file to it and
-        restores the cadence and the protocol's state."""
+        plan (or a plain run to an earlier end: it is extended), takes the simulation to
+        its checkpoint (unless ``reload`` is false: a chunked run of the simulation that
+        wrote it goes on from its state as it is), truncates the file to the checkpoint
+        and restores the cadence and the protocol's state."""
         assert self.output is not None
         path = os.fspath(self.output.path)
         stored = stored_session(path)
@@ -832,16 +891,18 @@ class _Session:
                 f"(differs in {', '.join(keys)})"
             )
         plan = self.plan()
-        if stored["plan"] != plan:
+        extends = self.extends(stored["plan"])
+        if stored["plan"] != plan and not extends:
             had = [s.get("kind") for s in stored["plan"]["stages"]] or stored["plan"]["until"]
             given = [s.get("kind") for s in plan["stages"]] or plan["until"]
             raise ValueError(
                 f"{path} cannot be continued: it was written by a different protocol "
                 f"(stored {had}, given {given}; the stages and their parameters must match)"
             )
-        sim._sim.load_checkpoint(path)
-        sim.config = json.loads(sim._sim.config_json())
-        sim.run_info = stored["run_info"]
+        if reload:
+            sim._sim.load_checkpoint(path)
+            sim.config = json.loads(sim._sim.config_json())
+            sim.run_info = stored["run_info"]
         try:
             sim._sim.reopen_output(path, json.dumps(sim.run_info))
         except OSError as e:
@@ -854,6 +915,8 @@ class _Session:
         for stage, st in zip(self.stages, state["stages_state"], strict=False):
             stage.restore(st)
         self.stage, self.begun, self.finished = state["stage"], state["begun"], state["finished"]
+        if extends and plan["until"] > stored["plan"]["until"]:
+            self.finished = False  # a finished plain run goes on to its new end
         self.last_frame = state["last_frame"]
         self.next_frame, self.next_ckpt = state["next_frame"], state["next_ckpt"]
         self.next_fluid, self.next_hook = state["next_fluid"], state["next_hook"]
@@ -970,4 +1033,7 @@ class _Session:
             if self.sim.steps != self.last_frame:
                 self.write_frame()
             self.write_checkpoint()
+            self.sim._written = os.path.realpath(self.output.path)
+        else:
+            self.sim._written = None
         self.sim._sim.close_output()
