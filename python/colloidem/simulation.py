@@ -9,7 +9,6 @@ from __future__ import annotations
 import json
 import os
 import sys
-import time as _time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Literal
@@ -25,6 +24,7 @@ from .fluid import Coupling, Fluid
 from .interactions import XDLVO
 from .materials import Material
 from .medium import Water
+from .progress import Bar, RunLog, shown
 from .results import rewrite_intact
 from .walls import Wall
 
@@ -649,6 +649,13 @@ class Simulation:
                     session.write_fluid()  # the fluid the stage attached, with the frame
                     self.run_info.setdefault("protocols", []).append(stage.describe())
                     session.write_run_info()
+                    if session.log is not None:
+                        session.log.info(
+                            "stage %d (%s) begins at t = %.6g s",
+                            k,
+                            stage.describe().get("kind"),
+                            self.time,
+                        )
                     session.next_hook = self.time + stage.every
                     session.begun, session.busy = True, False
                 session.advance(stage.t0 + stage.duration, stage)
@@ -778,7 +785,8 @@ class _Session:
     def __init__(self, sim: Simulation, output: Output | None, progress: bool | None) -> None:
         self.sim = sim
         self.output = output
-        self.show = sys.stderr.isatty() if progress is None else progress
+        self.show = shown(progress)
+        self.log: RunLog | None = None
         self.completed = False
         self.finished = False
         self.stages: list[Protocol] = []
@@ -832,6 +840,8 @@ class _Session:
         )
         if out.resume and os.path.exists(out.path):
             self.resume()
+            self.log = RunLog(out.path)
+            self.log.info("resumed at t = %.6g s (step %d)", self.sim.time, self.sim.steps)
             return
         if (
             os.path.exists(out.path)
@@ -839,6 +849,8 @@ class _Session:
             and self.sim._written == os.path.realpath(out.path)
         ):
             self.resume(reload=False)  # the next chunk of this simulation's run: appended
+            self.log = RunLog(out.path)
+            self.log.info("appended from t = %.6g s (step %d)", self.sim.time, self.sim.steps)
             return
         if os.path.exists(out.path) and not out.overwrite:
             raise ValueError(
@@ -858,6 +870,13 @@ class _Session:
         self.next_frame = self.sim.time + every
         if out.checkpoint_every:
             self.next_ckpt = self.sim.time + finite("checkpoint_every", out.checkpoint_every, "s")
+        self.log = RunLog(out.path)
+        self.log.info(
+            "started at t = %.6g s, %d particles, dt = %.4g s",
+            self.sim.time,
+            len(self.sim),
+            self.sim.dt,
+        )
         self.write_checkpoint()  # a run killed from now on can be continued
 
     def extends(self, stored_plan: dict[str, Any]) -> bool:
@@ -955,6 +974,8 @@ class _Session:
 
     def write_checkpoint(self) -> None:
         self.sim._sim.write_checkpoint(json.dumps(self.state()))
+        if self.log is not None:
+            self.log.info("checkpoint at t = %.6g s (step %d)", self.sim.time, self.sim.steps)
         if self.output is not None and self.output.after_checkpoint is not None:
             self.output.after_checkpoint(os.fspath(self.output.path))
 
@@ -992,37 +1013,28 @@ class _Session:
         holds the state of a step just done (the hook's insertions and deletions follow
         it); a resumed run does the pending hook and frame first."""
         sim = self.sim
-        start_t, start_wall = sim.time, _time.monotonic()
 
         def on_interval() -> None:
             self.busy = True
             hook.on_interval(sim, self)
             self.busy = False
 
-        def progress() -> None:
-            if self.show:
-                done = (sim.time - start_t) / max(until - start_t, 1e-300)
-                rate = (sim.time - start_t) / max(_time.monotonic() - start_wall, 1e-9)
-                bar = "#" * int(30 * done)
-                print(
-                    f"\r[{bar:<30}] {100 * done:5.1f}%  t = {sim.time:.4g} s  ({rate:.3g} s/s)",
-                    end="",
-                    file=sys.stderr,
-                    flush=True,
-                )
-
-        stopped = sim._sim.advance(
-            until,
-            self.stop_at,
-            None if hook is None else float(hook.every),
-            on_interval,
-            self.write_checkpoint,
-            progress,
-        )
+        label = str(hook.describe().get("kind", "run")) if hasattr(hook, "describe") else "run"
+        bar = Bar(label, sim.time, until, self.show)
+        try:
+            stopped = sim._sim.advance(
+                until,
+                self.stop_at,
+                None if hook is None else float(hook.every),
+                on_interval,
+                self.write_checkpoint,
+                lambda: bar.update(sim.time),
+            )
+            bar.update(sim.time)
+        finally:
+            bar.close()
         if stopped:
             raise _Stopped
-        if self.show:
-            print(file=sys.stderr)
 
     def close(self) -> None:
         if self.output is None:
@@ -1037,3 +1049,14 @@ class _Session:
         else:
             self.sim._written = None
         self.sim._sim.close_output()
+        if self.log is not None:
+            how = (
+                "finished"
+                if self.finished
+                else "stopped"
+                if self.completed
+                else "ended by an error"
+            )
+            self.log.info("%s at t = %.6g s (step %d)", how, self.sim.time, self.sim.steps)
+            self.log.close()
+            self.log = None

@@ -194,6 +194,9 @@ fn array3<'py>(py: Python<'py>, v: &[Vec3]) -> Bound<'py, PyArray2<f64>> {
 /// Steps between checks for Ctrl-C while the GIL is released.
 const SIGNAL_CHECK_STEPS: u64 = 200;
 
+/// Wall time between two progress updates of an advance, s.
+const PROGRESS_S: f64 = 0.25;
+
 /// The run of a file's `/checkpoint` (`Run::from_checkpoint`); `interactions` (JSON,
 /// "null" for none) replaces the stored colloid forces.
 fn restore(path: &std::path::Path, interactions: Option<&str>) -> PyResult<Run> {
@@ -451,13 +454,30 @@ impl PySimulation {
         progress: Py<PyAny>,
     ) -> PyResult<bool> {
         let mut advance = Advance::new(&mut slf.borrow_mut().run, until, stop_at, hook_every);
+        // steps in pieces of about PROGRESS_S of wall time, `progress()` after each: the
+        // bar moves between due operations too (the trajectory is the same: a step does
+        // not depend on how the steps are grouped)
+        let mut piece = SIGNAL_CHECK_STEPS;
         loop {
             let action = advance.next(&mut slf.borrow_mut().run).map_err(py_err)?;
             match action {
                 Action::Hook => {
                     hook.call0(py)?;
                 }
-                Action::Steps(n) => slf.borrow_mut().run_steps(py, n)?,
+                Action::Steps(n) => {
+                    let mut left = n;
+                    while left > 0 {
+                        let k = left.min(piece);
+                        let start = std::time::Instant::now();
+                        slf.borrow_mut().run_steps(py, k)?;
+                        left -= k;
+                        if left > 0 {
+                            progress.call0(py)?;
+                        }
+                        let took = start.elapsed().as_secs_f64().max(1e-6);
+                        piece = ((k as f64) * PROGRESS_S / took).clamp(1.0, 1e9) as u64;
+                    }
+                }
                 Action::Checkpoint => {
                     checkpoint.call0(py)?;
                 }
