@@ -11,8 +11,6 @@ import sys
 import warnings
 from typing import Any
 
-from tqdm.auto import tqdm
-
 LOG = logging.getLogger("colloidem.run")
 
 
@@ -27,6 +25,8 @@ class Bar:
     """The bar of one stage from ``start`` to ``end`` (s of simulated time)."""
 
     def __init__(self, label: str, start: float, end: float, show: bool) -> None:
+        from tqdm.auto import tqdm  # only when a run starts: importing colloidem stays light
+
         self.start, self.done = start, 0.0
         self.bar = tqdm(
             total=max(end - start, 0.0),
