@@ -82,9 +82,10 @@ def test_temperature_sweep_equals_serial_runs(
     pd.testing.assert_frame_equal(report.table, expected)
     assert list(report.table["celsius"]) == [20.0, 20.0, 80.0, 80.0]
     assert list(report.table["salt_aps_pdms"]) == [10.0, 50.0, 10.0, 50.0]
-    # The study's direction (SPEC §9.3): the CPS–PA barrier falls from 20 to 80 °C.
-    cps = report.table.groupby("celsius")["CPS-PA.pw.barrier_kT"].mean()
-    assert cps[80.0] < cps[20.0]
+    # The study's direction (SPEC §9.3): the CPS–PA barrier falls from 20 to 80 °C (where
+    # it vanishes: no barrier is a missing value, a height of 0)
+    cps = report.table.groupby("celsius")["CPS-PA.pw.barrier_kT"].mean().fillna(0.0)
+    assert cps[80.0] < cps[20.0] and cps[20.0] > 100
     plots = cd.sweep.plot_sweep(report.table, tmp_path / "plots", report.case.metrics)
     assert [p.name for p in plots] == ["vs_celsius.png", "vs_salt_aps_pdms.png"]
     assert all(p.stat().st_size > 20_000 for p in plots)
