@@ -80,6 +80,7 @@ fn config(n: [usize; 3], colloid_and_lubrication: bool) -> SimulationConfig {
         skin: Some(0.25 * D),
         allow_unstable_dt: false,
         events: None,
+        brownian: Default::default(),
     }
 }
 

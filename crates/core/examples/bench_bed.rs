@@ -357,6 +357,7 @@ fn main() {
         skin: args.skin,
         allow_unstable_dt: false,
         events: None,
+        brownian: Default::default(),
     };
     let rss_base = rss("VmRSS:");
     reset_peak_rss();

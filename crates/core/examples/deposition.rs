@@ -60,6 +60,7 @@ fn main() -> colloidem_core::Result<()> {
         skin: None,
         allow_unstable_dt: true,
         events: None,
+        brownian: Default::default(),
     };
     // ask the engine for its bounds, then run at the suggested step
     let report = Simulation::new(config.clone())?.suggest_timestep(0.01)?;

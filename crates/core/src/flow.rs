@@ -26,6 +26,12 @@ pub struct CouplingView<'a> {
     pub dt: f64,
     /// Viscosity of the medium, Pa s.
     pub viscosity: f64,
+    /// The integrator applies the drag exactly and adds Brownian kicks
+    /// (`crate::brownian`): the coupling must leave its linear drag out of the force (−γv
+    /// with γ into `damping`) and the rotational Stokes drag −8πη a_h³ ω out of the
+    /// torque (the integrator applies it with that coefficient,
+    /// [`crate::brownian::Mobility`]).
+    pub exact_drag: bool,
 }
 
 /// The momentum exchanged at the last exchange step (N), for momentum-balance checks:
@@ -383,15 +389,26 @@ impl FluidCoupling for Flow {
     }
 
     /// Stokes drag and torque, explicit (no damping: a prescribed field's particles have
-    /// relaxation times far above the step).
+    /// relaxation times far above the step); with `view.exact_drag`, F₀ = 6πη a_h u with
+    /// γ = 6πη a_h into `damping`, and T₀ = 8πη a_h³ ½∇×u.
     fn add_forces(
         &mut self,
         view: &CouplingView<'_>,
         force: &mut [Vec3],
         torque: &mut [Vec3],
-        _damping: &mut [f64],
+        damping: &mut [f64],
     ) {
         let eta = view.viscosity;
+        if view.exact_drag {
+            for i in 0..view.x.len() {
+                let a = view.hydrodynamic_radius[i];
+                let gamma = 6.0 * PI * eta * a;
+                force[i] += gamma * self.velocity(&view.x[i]);
+                damping[i] += gamma;
+                torque[i] += 8.0 * PI * eta * a.powi(3) * (0.5 * self.vorticity(&view.x[i]));
+            }
+            return;
+        }
         for i in 0..view.x.len() {
             let a = view.hydrodynamic_radius[i];
             force[i] += 6.0 * PI * eta * a * (self.velocity(&view.x[i]) - view.v[i]);
@@ -442,6 +459,7 @@ mod tests {
             mass: &[1e-14],
             dt: 1e-9,
             viscosity: 1e-3,
+            exact_drag: false,
         };
         let (mut force, mut torque, mut damping) = ([Vec3::zeros()], [Vec3::zeros()], [0.0]);
         f.add_forces(&view, &mut force, &mut torque, &mut damping);

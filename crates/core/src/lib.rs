@@ -28,6 +28,7 @@
 //! # Ok::<(), colloidem_core::Error>(())
 //! ```
 pub mod analysis;
+pub mod brownian;
 pub mod colloid;
 pub mod contact;
 pub mod domain;

@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::Vec3;
 use crate::analysis::events::{EventDetector, EventSpec};
+use crate::brownian::{self, Brownian, Mobility, Thermostat};
 use crate::colloid::PairGeometry;
 use crate::colloid::lubrication::Lubrication;
 use crate::colloid::table::ForceTable;
@@ -122,6 +123,10 @@ pub struct SimulationConfig {
     /// Microscopic event log (None: off; [`crate::analysis::events`]).
     #[serde(default)]
     pub events: Option<EventSpec>,
+    /// Brownian motion ([`crate::brownian`]; default `auto`: on for the species whose
+    /// Péclet number says it matters, with a fluid; off for the studies' 4–5 µm spheres).
+    #[serde(default, skip_serializing_if = "Brownian::is_default")]
+    pub brownian: Brownian,
 }
 
 /// Impact speed at which the Hertz collision-time bound is checked before a run, m/s
@@ -185,6 +190,15 @@ pub struct Simulation {
     kicked: Vec<Vec3>,
     /// Each particle's kick factors, reused while its drag, mass and inertia repeat.
     kick_memo: integrate::KickMemo,
+    /// kT per species (0: no Brownian motion), seed and mobility of the Brownian kicks.
+    thermostat: Thermostat,
+    /// Each particle's Brownian kick factors.
+    brownian_memo: brownian::Memo,
+    /// Some species has Brownian motion: with a fluid, the steps run the Brownian kicks
+    /// and the fluid's drag is exact ([`CouplingView::exact_drag`]).
+    thermal: bool,
+    /// The largest move of the last Brownian step in radii, with that particle's id.
+    brownian_move: Option<(f64, u64)>,
     hydro_radius: Vec<f64>,
     /// Particles deleted because their centre left the domain through each face (x-, x+,
     /// y-, y+, z-, z+) on a non-periodic axis ([`Simulation::escaped`]).
@@ -517,6 +531,21 @@ impl Simulation {
             .map(|s| s.hydrodynamic_factor)
             .collect();
         let rng = Pcg64::seed_from_u64(config.seed);
+        let thermostat = Thermostat {
+            seed: config.seed,
+            kt: config
+                .species
+                .iter()
+                .map(|s| {
+                    if config.brownian.applies(s, &water) {
+                        water.thermal_energy()
+                    } else {
+                        0.0
+                    }
+                })
+                .collect(),
+            mobility: Mobility::bulk(water.viscosity),
+        };
         let mut sim = Self {
             neighbors: NeighborList::new(skin)?,
             config,
@@ -535,6 +564,10 @@ impl Simulation {
             max_overlap_ratio: 0.0,
             kicked: Vec::new(),
             kick_memo: integrate::KickMemo::default(),
+            thermostat,
+            brownian_memo: brownian::Memo::default(),
+            thermal: false,
+            brownian_move: None,
             hydro_radius: Vec::new(),
             escaped: [0; 6],
             range,
@@ -546,6 +579,7 @@ impl Simulation {
             events: None,
             timings: StepTimings::default(),
         };
+        sim.thermal = sim.thermostat.kt.iter().any(|&kt| kt > 0.0);
         sim.lubricated = sim
             .pair_models
             .iter()
@@ -1254,6 +1288,7 @@ impl Simulation {
                 mass: &p.mass,
                 dt: self.config.dt,
                 viscosity: self.water.viscosity,
+                exact_drag: self.thermal,
             };
             if exchange && self.steps % fluid.interval().max(1) == 0 {
                 fluid.exchange(&view, self.time)?;
@@ -1282,6 +1317,39 @@ impl Simulation {
         }
     }
 
+    /// A Brownian half kick (`half` 0 before the drift, 1 after the forces) and, when
+    /// lubricated implicitly, the lubrication sweep with the kick's effective forces.
+    fn brownian_half_kick(&mut self, dt: f64, half: usize, implicit: bool) {
+        let p = &mut self.particles;
+        self.kicked.resize(p.len(), Vec3::zeros());
+        brownian::half_kick(
+            p,
+            &self.hydro_radius,
+            &self.thermostat,
+            (dt, self.steps, half),
+            &mut self.brownian_memo,
+            &mut self.kicked,
+        );
+        if implicit {
+            integrate::lubricate(p, Some(&self.kicked), &self.lubricated_pairs);
+        }
+    }
+
+    /// Whether the steps run the Brownian kicks: some species has Brownian motion and a
+    /// fluid gives the drag. With `brownian = on` and no fluid, an error.
+    fn brownian_active(&self) -> Result<bool> {
+        let thermal = self.thermal;
+        if thermal && self.fluid.is_none() && self.config.brownian == Brownian::On {
+            return Err(Error::Invalid {
+                parameter: "brownian".into(),
+                reason: "Brownian motion is on but there is no fluid to give the drag: set a \
+                         prescribed flow (e.g. Quiescent) or couple a fluid"
+                    .into(),
+            });
+        }
+        Ok(thermal && self.fluid.is_some())
+    }
+
     /// Advances `n` steps. Stops at the first non-finite value with the step, particle id
     /// and cause.
     pub fn step(&mut self, n: u64) -> Result<()> {
@@ -1297,6 +1365,7 @@ impl Simulation {
 
     fn step_untimed(&mut self, n: u64) -> Result<()> {
         let dt = self.config.dt;
+        let exact = self.brownian_active()?;
         if !self.forces_valid {
             self.compute_forces(false)?;
             self.forces_valid = true;
@@ -1304,7 +1373,12 @@ impl Simulation {
         let domain = self.config.domain;
         let implicit = self.lubricated && !self.lubrication_explicit;
         for _ in 0..n {
-            if implicit {
+            if exact {
+                self.brownian_half_kick(dt, 0, implicit);
+                let (moved, k) = brownian::largest_move(&self.particles, dt);
+                self.brownian_move = Some((moved, self.particles.id.get(k).copied().unwrap_or(0)));
+                integrate::drift(&mut self.particles, dt, &domain);
+            } else if implicit {
                 self.lubricated_half_kick(dt);
                 integrate::drift(&mut self.particles, dt, &domain);
             } else {
@@ -1317,7 +1391,10 @@ impl Simulation {
                 self.sort_for_locality()?;
             }
             self.compute_forces(true)?;
-            let finite = if implicit {
+            let finite = if exact {
+                self.brownian_half_kick(dt, 1, implicit);
+                integrate::is_finite(&self.particles)
+            } else if implicit {
                 self.lubricated_half_kick(dt);
                 integrate::is_finite(&self.particles)
             } else {
@@ -1326,7 +1403,7 @@ impl Simulation {
             self.steps += 1;
             self.timings.steps += 1;
             self.time += dt;
-            self.check_finite(finite)?;
+            self.check_finite(finite, exact.then_some(self.brownian_move).flatten())?;
             if let Some(events) = self.events.as_mut() {
                 let state =
                     crate::analysis::State::of(&self.config.domain, &self.particles, &self.walls);
@@ -1400,21 +1477,29 @@ impl Simulation {
     /// when a position or velocity is not finite. A particle also blows up when it moves
     /// more than [`RUNAWAY_STEP`] of its radius in one step (a runaway that wraps through
     /// a periodic box or leaves it would otherwise go unseen).
-    fn check_finite(&self, speed: Option<f64>) -> Result<()> {
+    /// A Brownian step (`brownian`: its largest move in radii and that particle's id)
+    /// checks the move of its drift instead of ‖v‖ Δt.
+    fn check_finite(&self, speed: Option<f64>, brownian: Option<(f64, u64)>) -> Result<()> {
         let species = &self.config.species;
         let lowest = species
             .iter()
             .map(Species::blow_up_overlap)
             .fold(f64::INFINITY, f64::min);
         let dt = self.config.dt;
+        let slow = |v: f64| match brownian {
+            Some((moved, _)) => moved <= RUNAWAY_STEP,
+            None => {
+                v * 3f64.sqrt() * dt
+                    <= RUNAWAY_STEP
+                        * species
+                            .iter()
+                            .map(Species::radius)
+                            .fold(f64::INFINITY, f64::min)
+            }
+        };
         if let Some(v) = speed
             && self.max_overlap_ratio <= lowest
-            && v * 3f64.sqrt() * dt
-                <= RUNAWAY_STEP
-                    * species
-                        .iter()
-                        .map(Species::radius)
-                        .fold(f64::INFINITY, f64::min)
+            && slow(v)
         {
             return Ok(());
         }
@@ -1422,7 +1507,11 @@ impl Simulation {
         for i in 0..p.len() {
             let overlap = self.outputs[i].max_overlap_ratio;
             let limit = species[p.species[i] as usize].blow_up_overlap();
-            let step = p.v[i].norm() * dt / p.radius[i];
+            let step = match brownian {
+                Some((moved, id)) if id == p.id[i] => moved,
+                Some(_) => 0.0,
+                None => p.v[i].norm() * dt / p.radius[i],
+            };
             let cause = if !p.x[i].iter().all(|c| c.is_finite()) {
                 "a non-finite position".to_string()
             } else if !p.v[i].iter().all(|c| c.is_finite()) {
@@ -1438,7 +1527,11 @@ impl Simulation {
             } else if step > RUNAWAY_STEP {
                 format!(
                     "a speed of {:e} m/s: it moves {:.2} of its radius per step (limit {})",
-                    p.v[i].norm(),
+                    if brownian.is_some() {
+                        step * p.radius[i] / dt
+                    } else {
+                        p.v[i].norm()
+                    },
                     step,
                     RUNAWAY_STEP
                 )
@@ -1564,6 +1657,7 @@ mod tests {
             skin: Some(skin),
             allow_unstable_dt: false,
             events: None,
+            brownian: Default::default(),
         };
         cfg.dt = suggested_dt(&cfg);
         let mut sim = Simulation::new(cfg).unwrap();
@@ -1755,6 +1849,7 @@ mod tests {
             skin: None,
             allow_unstable_dt: false,
             events: None,
+            brownian: Default::default(),
         };
         cfg.dt = suggested_dt(&cfg);
         let mut sim = Simulation::new(cfg.clone()).unwrap();

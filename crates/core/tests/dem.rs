@@ -37,6 +37,7 @@ fn config(restitution: f64, walls: Vec<WallSpec>, dt: f64) -> SimulationConfig {
         skin: None,
         allow_unstable_dt: false,
         events: None,
+        brownian: Default::default(),
     }
 }
 

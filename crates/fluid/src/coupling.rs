@@ -671,7 +671,8 @@ impl FluidCoupling for CoupledFluid {
     }
 
     /// F₀ into `force` and γ into `damping` ([`Held::linear`]); the rotational Stokes
-    /// torque −8πηa³ω explicitly (its relaxation time, m/(20πηa), is far above the step).
+    /// torque −8πηa³ω explicitly (its relaxation time, m/(20πηa), is far above the step),
+    /// or left to the integrator with `view.exact_drag` (Brownian motion).
     ///
     /// A particle that left the reach of its held drag gets the drag at its current
     /// position, which is then held for it in turn ([`HELD_REACH`]): the held fields are
@@ -741,8 +742,11 @@ impl FluidCoupling for CoupledFluid {
             let rotation = view.w[span.clone()]
                 .iter()
                 .zip(&view.hydrodynamic_radius[span]);
-            for (t, (w, a)) in t.iter_mut().zip(rotation) {
-                *t -= (eta8pi * a * a * a) * w;
+            // with exact drag the integrator applies the rotational drag
+            if !view.exact_drag {
+                for (t, (w, a)) in t.iter_mut().zip(rotation) {
+                    *t -= (eta8pi * a * a * a) * w;
+                }
             }
         };
         if parallel {
@@ -968,6 +972,7 @@ mod tests {
                 mass: &[mass],
                 dt: 1e-6,
                 viscosity: 1e-3,
+                exact_drag: false,
             };
             let st = Stencil::new(c.solver.grid(), &x[0]);
             let beta = c.raw_coefficient(&view, 0, &st);
@@ -1034,6 +1039,7 @@ mod tests {
             mass: &m,
             dt: 1e-9,
             viscosity: 1e-3,
+            exact_drag: false,
         };
         c.beta = (0..7).map(|k| 1e-8 * (1.0 + k as f64)).collect();
         c.deposit_raw_exchange(&view).unwrap();
@@ -1086,6 +1092,7 @@ mod tests {
                 mass: &m,
                 dt,
                 viscosity: 1e-3,
+                exact_drag: false,
             };
             c.exchange(&at_exchange, 0.0).unwrap();
             let force = |c: &mut CoupledFluid, v: Vec3| {
@@ -1144,6 +1151,7 @@ mod tests {
                 mass: &rest.2,
                 dt: 1e-6,
                 viscosity: 1e-3,
+                exact_drag: false,
             }
         }
         let rest = ([Vec3::zeros(); 2], [1e-6; 2], [1e-12; 2]);

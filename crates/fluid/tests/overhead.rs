@@ -58,6 +58,7 @@ fn coupling_overhead_against_the_dem_step() {
         mass: &p.mass,
         dt: sim.config().dt,
         viscosity: sim.water().viscosity,
+        exact_drag: false,
     };
     let (eta, rho_f, dt) = (sim.water().viscosity, sim.water().density, sim.config().dt);
     let f = body_force(&case, n as f64, rho_f);
@@ -87,6 +88,7 @@ fn coupling_overhead_against_the_dem_step() {
         mass: &[],
         dt,
         viscosity: eta,
+        exact_drag: false,
     };
     let t0 = Instant::now();
     for r in 0..reps {

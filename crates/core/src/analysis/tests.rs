@@ -53,6 +53,7 @@ fn config(dt: f64, events: Option<EventSpec>) -> SimulationConfig {
         skin: None,
         allow_unstable_dt: false,
         events,
+        brownian: Default::default(),
     }
 }
 
