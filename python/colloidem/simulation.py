@@ -272,7 +272,8 @@ class Simulation:
     """A DEM simulation (see the README for the parameters; SI units).
 
     ``dt`` above the stability bound of :meth:`suggest_timestep` is refused unless
-    ``allow_unstable_dt=True``.
+    ``allow_unstable_dt=True``. ``brownian``: Brownian motion, ``"on"``, ``"off"`` or
+    ``"auto"`` (on for species of Péclet number ≤ 10 at 1e-5 m/s, with a flow or fluid).
     """
 
     def __init__(
@@ -295,8 +296,11 @@ class Simulation:
         fluid: Fluid | None = None,
         coupling: Coupling | None = None,
         events: Events | None = None,
+        brownian: str = "auto",
     ) -> None:
         _expect("medium", medium, Water, "a colloidem.Water")
+        if brownian not in ("auto", "on", "off"):
+            raise ValueError(f"brownian = {brownian!r}: give 'auto', 'on' or 'off'")
         if isinstance(species, (str, bytes)) or not isinstance(species, Sequence):
             raise ValueError(f"species = {species!r}: give a list of colloidem.Species")
         if not species:
@@ -349,6 +353,8 @@ class Simulation:
             "allow_unstable_dt": bool(allow_unstable_dt),
             "events": None if events is None else events.to_config(),
         }
+        if brownian != "auto":
+            self.config["brownian"] = brownian
         self._sim = _core.Simulation(json.dumps(self.config))
         if fluid is not None:
             if flow is not None:
