@@ -73,7 +73,8 @@ pub const AUTO_VELOCITY: f64 = 1e-5;
 /// Largest Péclet number Pe = a_h U/D = 6πη a_h² U/kT at which `auto` turns Brownian
 /// motion on. At Pe = 10 a particle diffuses √(2/Pe) ≈ 0.45 radii while the flow carries
 /// it one radius, which changes where it deposits; the threshold is a_h ≈ 0.46 µm at
-/// 20 °C and ≈ 0.85 µm at 80 °C (Pe ≈ 750 at 20 °C for the studies' 4–5 µm spheres).
+/// 20 °C and ≈ 0.85 µm at 80 °C (the studies' 4–5 µm spheres: Pe ≈ 190–290 at 20 °C,
+/// ≥ 55 at 80 °C).
 pub const AUTO_PECLET: f64 = 10.0;
 
 impl Brownian {
