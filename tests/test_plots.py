@@ -254,3 +254,45 @@ def test_sweep_plot_axes_carry_units() -> None:
     assert ax.get_xlabel() == "celsius (degC)"
     assert ax.get_ylabel() == "APS-PDMS.pw.barrier_kT (kT)"
     assert legend_texts(ax) == ["salt=10 mM", "salt=50 mM"]
+
+
+def test_animate_renders_every_frame_over_the_fluid(tmp_path: Path) -> None:
+    """``colloidem animate``: a GIF with one image per frame of the run; the fluid speed
+    behind the particles is the grid's middle plane, oriented (y, x) for the top view,
+    fastest in the pore (the throat between the two blocks). Checked to fail with the
+    fluid fields read without the file's x-fastest transpose (the plane then has the
+    wrong shape)."""
+    from PIL import Image
+
+    geom = pore()
+    kw: dict[str, Any] = {
+        "geometry": geom,
+        "medium": cd.Water(celsius=20, millimolar=10),
+        "species": [cd.Species("ps", diameter=2 * A, material=cd.materials.get("aps"))],
+        "fluid_cell": 5e-6,
+        "coupling": cd.Coupling(every=50),
+    }
+    sim = cd.Simulation(**kw, dt=0.5 * cd.suggest_timestep(**kw, speed=0.05)["stable"])
+    sim.add_particles("ps", [[10e-6, 20e-6, 10e-6], [20e-6, 10e-6, 10e-6]])
+    path = tmp_path / "run.h5"
+    sim.run(
+        cd.Filtration(velocity=5e-3, feed_fraction=0.02, duration=4e-5),
+        output=cd.Output(path, every=1e-5, fluid_every=1e-5),
+        progress=False,
+    )
+    run = cd.open(path)
+    fluid = run.frame(-1)["fluid"]
+    found = plots._fluid_speed_slice(fluid, "top")
+    assert found is not None
+    plane, extent = found
+    nx, ny, _ = (int(c) for c in fluid["cells"])
+    assert plane.shape == (ny, nx)
+    j, i = np.unravel_index(np.argmax(plane), plane.shape)
+    x = extent[0] + (i + 0.5) * (extent[1] - extent[0]) / nx
+    y = extent[2] + (j + 0.5) * (extent[3] - extent[2]) / ny
+    assert 30e-6 <= x <= 90e-6 and 10e-6 <= y <= 30e-6, (x, y)
+    gif = tmp_path / "run.gif"
+    assert cd.cli.main(["animate", str(path), "--out", str(gif), "--color-by", "speed"]) == 0
+    assert Image.open(gif).n_frames == len(run.frame_names) == 5
+    with pytest.raises(ValueError, match="give a .gif or .mp4"):
+        plots.animate(run, geom, str(tmp_path / "run.avi"))

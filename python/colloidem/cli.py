@@ -146,6 +146,32 @@ def _run_parsers(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-
     p.add_argument("--out", help="image file (default FILE_<what>.png)")
     p.add_argument("--frame", type=int, default=-1, help="frame for snapshot/coordination")
     p.add_argument("--color-by", default="attached", choices=("attached", "cluster", "speed"))
+    p = sub.add_parser(
+        "animate",
+        help="a run file's frames as a video (GIF, or MP4 with ffmpeg)",
+        description="Renders every frame of a run file with a geometry: the particles "
+        "coloured by attachment, cluster or speed, over the fluid speed where the frame has "
+        "fluid fields, with the time and the pressure drop in a corner.",
+    )
+    p.add_argument("file")
+    p.add_argument("--out", help="video file, .gif or .mp4 (default FILE.gif)")
+    p.add_argument("--color-by", default="attached", choices=("attached", "cluster", "speed"))
+    p.add_argument("--view", default="top", choices=("top", "side"))
+    p.add_argument("--fps", type=float, default=6.0, help="frames per second of the video")
+
+
+def _animate(args: argparse.Namespace) -> int:
+    from . import plots
+    from .geometry import geometry_from_config
+    from .results import open as open_run
+
+    run = open_run(args.file)
+    if "geometry" not in run.run:
+        raise ValueError(f"{args.file} has no geometry in /run: nothing to draw it in")
+    geom = geometry_from_config(run.run, run.config["walls"])
+    out = args.out or f"{args.file.rsplit('.', 1)[0]}.gif"
+    print(plots.animate(run, geom, out, color_by=args.color_by, view=args.view, fps=args.fps))
+    return 0
 
 
 def _run_case(args: argparse.Namespace) -> int:
@@ -301,6 +327,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _info(args)
         if args.command == "plot":
             return _plot(args)
+        if args.command == "animate":
+            return _animate(args)
         if args.command == "sweep":
             return _run_sweep(args)
     except (ValueError, OSError, KeyError, IndexError) as e:

@@ -422,3 +422,126 @@ def event_counts(events: Any, bins: int = 20, path: str | None = None) -> Figure
         ax.set_xlabel("time (ms)")
         ax.set_ylabel(axis_label("events so far", "1"))
     return save(fig, path)
+
+
+def _fluid_speed_slice(fluid: Mapping[str, Any], view: str) -> tuple[Any, list[float]] | None:
+    """The fluid speed |u| (m/s) on the grid's middle plane normal to the view (top:
+    z, side: y) and its extent (m) on the view's axes, or None without a velocity."""
+    u = fluid.get("velocity")
+    if u is None:
+        return None
+    u = np.asarray(u, dtype=float)
+    # the file stores the fields x fastest: (nz, ny, nx, 3); indexed here as (x, y, z)
+    speed = np.linalg.norm(u, axis=-1).transpose(2, 1, 0)
+    origin = np.asarray(fluid["origin"], dtype=float)
+    spacing = np.asarray(fluid["spacing"], dtype=float)
+    cells = np.asarray(fluid["cells"], dtype=int)
+    a, b, c = (0, 1, 2) if view == "top" else (0, 2, 1)
+    plane = np.take(speed, cells[c] // 2, axis=c)
+    extent = [
+        origin[a],
+        origin[a] + cells[a] * spacing[a],
+        origin[b],
+        origin[b] + cells[b] * spacing[b],
+    ]
+    return plane.T, extent
+
+
+def animate(
+    run: Run,
+    geom: Geometry,
+    path: str,
+    *,
+    color_by: str = "attached",
+    view: str = "top",
+    fps: float = 6.0,
+) -> str:
+    """The run's frames as a video at ``path`` (``.gif``; ``.mp4`` when ffmpeg is
+    installed): the particles in the geometry, coloured by ``"attached"`` (red attached,
+    blue free), ``"cluster"`` or ``"speed"`` (m/s), over the fluid speed on the middle
+    plane of the grid where a frame has fluid fields, with the time and the pressure drop
+    (from the run's protocol table) in a corner. Returns ``path``."""
+    from matplotlib import animation
+
+    if color_by not in ("attached", "cluster", "speed"):
+        raise ValueError(f"color_by = {color_by!r}: valid are 'attached', 'cluster', 'speed'")
+    if view not in ("top", "side"):
+        raise ValueError(f"view = {view!r}: valid are 'top', 'side'")
+    if not run.frame_names:
+        raise ValueError(f"{run.path} holds no frames")
+    if not path.endswith((".gif", ".mp4")):
+        raise ValueError(f"path = {path!r}: give a .gif or .mp4 file")
+    table = run.protocol if "pressure_drop" in run.protocol else run.series
+    lo, hi = geom.domain.lo, geom.domain.hi
+    a, b = (0, 1) if view == "top" else (0, 2)
+    aspect = (hi[b] - lo[b]) / max(hi[a] - lo[a], 1e-300)
+    fig, ax = figure(figsize=(8, max(2.5, min(8.0, 8 * aspect + 1.0))))
+    has_bar = [False]
+
+    def draw(k: int) -> list[Any]:
+        ax.clear()
+        fr = run.frame(k)
+        with style():
+            _wall_patches(ax, geom, view)
+            fluid = fr.get("fluid")
+            if fluid is not None and (found := _fluid_speed_slice(fluid, view)) is not None:
+                plane, extent = found
+                image = ax.imshow(
+                    plane, origin="lower", extent=extent, cmap="Blues", alpha=0.6, zorder=0
+                )
+                if not has_bar[0]:  # one colour bar; the axes are redrawn each frame
+                    fig.colorbar(image, ax=ax, label="fluid speed (m/s)")
+                    has_bar[0] = True
+            if color_by == "speed":
+                colors: Any = np.linalg.norm(np.asarray(fr["velocity"], dtype=float), axis=1)
+            elif color_by == "cluster":
+                colors = (np.unique(np.asarray(fr["cluster"]), return_inverse=True)[1] % 20).astype(
+                    float
+                )
+            else:
+                colors = np.where(np.asarray(fr["attached"], dtype=bool), "tab:red", "tab:blue")
+            _particles(
+                ax,
+                fr["position"],
+                fr["radius"],
+                colors,
+                view,
+                "tab20" if color_by == "cluster" else "viridis",
+            )
+            text = f"t = {fr['time'] * 1e3:.3f} ms"
+            if "pressure_drop" in table and len(table["time"]):
+                dp = float(np.interp(fr["time"], table["time"], table["pressure_drop"]))
+                text += f"\nΔp = {dp:.4g} Pa"
+            ax.text(
+                0.01,
+                0.98,
+                text,
+                transform=ax.transAxes,
+                va="top",
+                ha="left",
+                bbox={"facecolor": "white", "alpha": 0.8, "linewidth": 0},
+            )
+            if color_by == "attached":
+                from matplotlib.patches import Patch
+
+                ax.legend(
+                    handles=[
+                        Patch(color="tab:red", label="attached"),
+                        Patch(color="tab:blue", label="free"),
+                    ],
+                    loc="upper right",
+                )
+            ax.set_title(f"{geom.name}: particles coloured by {color_by}")
+        return []
+
+    movie = animation.FuncAnimation(fig, draw, frames=len(run.frame_names), blit=False)
+    if path.endswith(".mp4"):
+        if not animation.writers.is_available("ffmpeg"):
+            raise ValueError("an .mp4 needs ffmpeg installed; give a .gif path instead")
+        writer: Any = animation.FFMpegWriter(fps=fps)
+    else:
+        writer = animation.PillowWriter(fps=fps)
+    with style():
+        movie.save(path, writer=writer)
+    _plt().close(fig)
+    return path
