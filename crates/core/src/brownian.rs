@@ -38,7 +38,7 @@
 //!
 //! **Random numbers.** Counter-based: the normals of a particle's half kick are a
 //! function of (run seed, step, particle id, half kick, component) only — SplitMix64
-//! (Steele, Lea & Flood 2014) outputs of a state hashed from the key, Box–Muller pairs —
+//! (Steele, Lea & Flood 2014) outputs of a state hashed from the key, Marsaglia polar pairs —
 //! so a trajectory is the same for any thread count, particle order or restart, and the
 //! checkpoint needs no generator state beyond the seed and the step count.
 
@@ -158,20 +158,29 @@ fn key(seed: u64, step: u64, id: u64, half: u64) -> u64 {
     mix(h ^ (half + 1).wrapping_mul(GOLDEN))
 }
 
-/// Six standard normals from the SplitMix64 outputs of state `state` (three Box–Muller
-/// pairs of uniforms in (0, 1]).
+/// Six standard normals from the SplitMix64 outputs of state `state`: three pairs by
+/// Marsaglia's polar method (pairs of uniforms on (−1, 1] until one falls inside the
+/// unit disc, on average 1.27 tries; no trigonometric function).
 #[inline(always)]
 pub fn normals(state: u64) -> [f64; 6] {
-    let uniform = |k: u64| {
+    let symmetric = |k: u64| {
         let z = mix(state.wrapping_add(k.wrapping_mul(GOLDEN)));
-        ((z >> 11) + 1) as f64 * (1.0 / (1u64 << 53) as f64)
+        ((z >> 11) + 1) as f64 * (2.0 / (1u64 << 53) as f64) - 1.0
     };
     let mut out = [0.0; 6];
+    let mut k = 0;
     for p in 0..3 {
-        let r = (-2.0 * uniform(2 * p as u64 + 1).ln()).sqrt();
-        let (s, c) = (2.0 * PI * uniform(2 * p as u64 + 2)).sin_cos();
-        out[2 * p] = r * c;
-        out[2 * p + 1] = r * s;
+        loop {
+            let (u, v) = (symmetric(k + 1), symmetric(k + 2));
+            k += 2;
+            let s = u * u + v * v;
+            if s < 1.0 && s > 0.0 {
+                let f = (-2.0 * s.ln() / s).sqrt();
+                out[2 * p] = u * f;
+                out[2 * p + 1] = v * f;
+                break;
+            }
+        }
     }
     out
 }
