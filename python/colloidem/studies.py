@@ -102,10 +102,12 @@ def departures_table(path: str | os.PathLike[str]) -> str:
 
 
 def output(path: str | os.PathLike[str], every: float, **kw: Any) -> Output:
-    """The cases' run output: a frame and a checkpoint every ``every`` s (a killed run
-    loses at most one interval), continuing the file's run with :data:`RESUME` (a finished
-    one is left as it is: its run is a no-op that takes the simulation to its end state),
-    carried with :data:`CARRY`; ``kw`` as for :class:`colloidem.Output`."""
+    """The cases' run output: a frame, the fluid's fields and a checkpoint every ``every``
+    s (a killed run loses at most one interval), continuing the file's run with
+    :data:`RESUME` (a finished one is left as it is: its run is a no-op that takes the
+    simulation to its end state), carried with :data:`CARRY`; ``kw`` as for
+    :class:`colloidem.Output`."""
+    kw.setdefault("fluid_every", every)
     carry = CARRY.get()
     if carry is not None:
         packed = carried_path(path, *carry)
