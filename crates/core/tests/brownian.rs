@@ -10,7 +10,7 @@ use colloidem_core::domain::Domain;
 use colloidem_core::flow::Flow;
 use colloidem_core::materials;
 use colloidem_core::properties::WaterConfig;
-use colloidem_core::simulation::{Simulation, SimulationConfig};
+use colloidem_core::simulation::{LubricationSpec, Simulation, SimulationConfig};
 use colloidem_core::species::Species;
 use colloidem_core::units::kelvin;
 
@@ -262,4 +262,37 @@ fn settings() {
     dry.add_particles(0, &[Vec3::repeat(1e-7)], None).unwrap();
     let err = dry.step(1).unwrap_err().to_string();
     assert!(err.contains("brownian"), "{err}");
+}
+
+/// The Brownian kicks compose with the implicit lubrication sweep: lubrication switched
+/// on for particles out of its range leaves the trajectory bit-identical, and a pair
+/// 2 % of a radius apart steps 200 relaxation times stably (no pairwise noise yet: the
+/// sweep damps the pair's relative motion).
+#[test]
+fn composes_with_implicit_lubrication() {
+    let lubricated = |case: &Case| {
+        let mut config = case.sim.config().clone();
+        config.lubrication = Some(LubricationSpec {
+            min_gap: 1e-10,
+            range: None,
+            explicit: false,
+        });
+        Simulation::new(config).unwrap()
+    };
+    let mut plain = Case::new(100e-9, 4, 1.0, 2);
+    let mut with = lubricated(&plain);
+    with.add_particles(0, &plain.sim.particles().x.clone(), None)
+        .unwrap();
+    plain.sim.step(50).unwrap();
+    with.step(50).unwrap();
+    assert!(bits(&plain.sim) == bits(&with));
+    let pair = Case::new(100e-9, 2, 1.0, 2);
+    let mut sim = lubricated(&pair);
+    let c = Vec3::repeat(4.0 * 50e-9);
+    let x = [c, c + Vec3::new(2.02 * 50e-9, 0.0, 0.0)];
+    sim.add_particles(0, &x, None).unwrap();
+    sim.step(200).unwrap();
+    let p = sim.particles();
+    assert!(p.v.iter().all(|v| v.iter().all(|c| c.is_finite())));
+    assert!((p.x[0] - p.x[1]).norm() > 2.0 * 50e-9);
 }
