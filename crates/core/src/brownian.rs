@@ -38,9 +38,11 @@
 //!
 //! **Random numbers.** Counter-based: the normals of a particle's half kick are a
 //! function of (run seed, step, particle id, half kick, component) only — SplitMix64
-//! (Steele, Lea & Flood 2014) outputs of a state hashed from the key, Marsaglia polar pairs —
-//! so a trajectory is the same for any thread count, particle order or restart, and the
-//! checkpoint needs no generator state beyond the seed and the step count.
+//! (Steele, Lea & Flood 2014) outputs of a state hashed from the key, in pairs by
+//! Marsaglia's polar method — so a trajectory is the same for any thread count, particle
+//! order or restart, and the checkpoint needs no generator state beyond the seed and the
+//! step count. With Brownian motion off the steps are those of `crate::integrate`, bit
+//! for bit.
 
 use std::f64::consts::PI;
 
