@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Any, ClassVar
 import numpy as np
 from numpy.typing import NDArray
 
+from . import _core
 from ._validate import finite
 
 if TYPE_CHECKING:
@@ -49,26 +50,15 @@ def schedule(points: float | Sequence[tuple[float, float]], name: str, unit: str
 
 
 def value_at(points: Schedule, t: float) -> float:
-    """The schedule's value at ``t`` (held constant outside its times)."""
-    ts = [p[0] for p in points]
-    vs = [p[1] for p in points]
-    return float(np.interp(t, ts, vs))
+    """The schedule's value at ``t`` (held constant outside its times): the core's
+    ``Schedule::value``, which the fluid's inlet follows too."""
+    return float(_core.schedule_value([p[0] for p in points], [p[1] for p in points], t))
 
 
 def integral(points: Schedule, t_a: float, t_b: float) -> float:
     """∫ value dt over [t_a, t_b] of the piecewise-linear schedule (held constant outside
-    its times), exact."""
-    if t_b <= t_a:
-        return 0.0
-    ts = [p[0] for p in points]
-    knots = sorted({t_a, t_b, *(t for t in ts if t_a < t < t_b)})
-    vals = [value_at(points, t) for t in knots]
-    return float(
-        sum(
-            0.5 * (v0 + v1) * (t1 - t0)
-            for t0, t1, v0, v1 in zip(knots, knots[1:], vals, vals[1:], strict=False)
-        )
-    )
+    its times), exact: the core's ``Schedule::integral``."""
+    return float(_core.schedule_integral([p[0] for p in points], [p[1] for p in points], t_a, t_b))
 
 
 def _shift(points: Schedule, t0: float, scale: float = 1.0) -> list[tuple[float, float]]:

@@ -3,7 +3,7 @@
 
 use colloidem_core::simulation::WallSpec;
 use colloidem_core::walls::Wall;
-use colloidem_fluid::solver::{FluidConfig, FluidSolver};
+use colloidem_fluid::solver::{FluidConfig, FluidSolver, Schedule};
 use numpy::ndarray::{Array3, Array4};
 use numpy::{IntoPyArray, PyArray3, PyArray4};
 use pyo3::exceptions::PyValueError;
@@ -127,4 +127,26 @@ pub(crate) fn automatic_interval(config: &str, dt: f64) -> PyResult<u64> {
         )));
     }
     Ok(colloidem_fluid::coupling::automatic_interval(&cfg, dt))
+}
+
+/// A checked schedule of knots `times` (s) and `values`.
+fn schedule(times: Vec<f64>, values: Vec<f64>) -> PyResult<Schedule> {
+    Schedule::new(times, values).map_err(py_err)
+}
+
+/// The value at `t` (s) of the piecewise-linear schedule (`Schedule::value`).
+#[pyfunction]
+pub(crate) fn schedule_value(times: Vec<f64>, values: Vec<f64>, t: f64) -> PyResult<f64> {
+    Ok(schedule(times, values)?.value(t))
+}
+
+/// ∫ value dt over [a, b] (s) of the schedule (`Schedule::integral`).
+#[pyfunction]
+pub(crate) fn schedule_integral(
+    times: Vec<f64>,
+    values: Vec<f64>,
+    a: f64,
+    b: f64,
+) -> PyResult<f64> {
+    Ok(schedule(times, values)?.integral(a, b))
 }

@@ -669,6 +669,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(load_stl, m)?)?;
     m.add_function(wrap_pyfunction!(check_run_file, m)?)?;
     m.add_function(wrap_pyfunction!(fluid::automatic_interval, m)?)?;
+    m.add_function(wrap_pyfunction!(fluid::schedule_value, m)?)?;
+    m.add_function(wrap_pyfunction!(fluid::schedule_integral, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_function(wrap_pyfunction!(material, m)?)?;
     m.add_function(wrap_pyfunction!(material_names, m)?)?;

@@ -190,6 +190,23 @@ impl Schedule {
         let (t0, t1, v0, v1) = (ts[i - 1], ts[i], vs[i - 1], vs[i]);
         v0 + (v1 - v0) * (t - t0) / (t1 - t0)
     }
+
+    /// ∫ value dt over [`a`, `b`] (s times the value's unit; 0 when b ≤ a), exact for the
+    /// piecewise-linear schedule held constant outside its knots: the trapezoids between
+    /// a, the knots inside and b (e.g. the volume a feed delivers, φ A ∫u dt).
+    pub fn integral(&self, a: f64, b: f64) -> f64 {
+        if b <= a {
+            return 0.0;
+        }
+        let mut total = 0.0;
+        let (mut t_prev, mut v_prev) = (a, self.value(a));
+        for &t in self.times.iter().filter(|&&t| a < t && t < b) {
+            let v = self.value(t);
+            total += 0.5 * (v_prev + v) * (t - t_prev);
+            (t_prev, v_prev) = (t, v);
+        }
+        total + 0.5 * (v_prev + self.value(b)) * (b - t_prev)
+    }
 }
 
 impl From<f64> for Schedule {
@@ -595,4 +612,23 @@ pub struct StepReport {
     /// explicit convection's bound (`FluidSolver::convective_time_step`); 0 for a steady
     /// solve.
     pub substeps: usize,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The integral of a ramp and hold against hand values: a ramp 0 → 2 over 1 s then
+    /// 2 held: ∫₀^1.5 = 1 + 1 = 2; inside one piece ∫_{0.25}^{0.75} = 0.5 (the mean 1 over
+    /// 0.5 s); before the first knot the first value is held; an empty interval is 0.
+    #[test]
+    fn schedule_integral_is_exact_for_pieces() {
+        let s = Schedule::new(vec![0.0, 1.0], vec![0.0, 2.0]).unwrap();
+        assert!((s.integral(0.0, 1.5) - 2.0).abs() < 1e-15);
+        assert!((s.integral(0.25, 0.75) - 0.5).abs() < 1e-15);
+        let late = Schedule::new(vec![1.0, 2.0], vec![3.0, 3.0]).unwrap();
+        assert!((late.integral(0.0, 1.0) - 3.0).abs() < 1e-15);
+        assert_eq!(s.integral(1.0, 1.0), 0.0);
+        assert_eq!(s.integral(2.0, 1.0), 0.0);
+    }
 }
