@@ -6,19 +6,9 @@ import warnings
 from pathlib import Path
 
 import pytest
+from small import small_sim
 
 import colloidem as cd
-
-
-def small_sim() -> cd.Simulation:
-    sim = cd.Simulation(
-        medium=cd.Water(celsius=20, millimolar=100),
-        species=[cd.Species("ps", diameter=4e-6, material=cd.materials.get("aps"))],
-        domain=cd.Domain((0, 0, 0), (2e-5, 2e-5, 2e-5), (True, True, True)),
-        dt=1e-9,
-    )
-    sim.insert_random("ps", (0, 0, 0), (2e-5, 2e-5, 2e-5), count=5)
-    return sim
 
 
 def test_the_bar_reaches_the_end_with_the_time_and_what_is_left(

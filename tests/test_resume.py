@@ -15,6 +15,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
+from small import small_sim
 
 import colloidem as cd
 from colloidem import studies
@@ -346,16 +347,8 @@ def test_a_carried_run_continues_on_another_machine(tmp_path: Path) -> None:
     assert_same_state(again, whole)
 
 
-def small_sim() -> cd.Simulation:
-    sim = cd.Simulation(
-        medium=cd.Water(celsius=20, millimolar=100),
-        species=[cd.Species("ps", diameter=4e-6, material=cd.materials.get("aps"))],
-        domain=cd.Domain((0, 0, 0), (2e-5, 2e-5, 2e-5), (True, True, True)),
-        dt=1e-9,
-        seed=3,
-    )
-    sim.insert_random("ps", (0, 0, 0), (2e-5, 2e-5, 2e-5), count=6)
-    return sim
+def six() -> cd.Simulation:
+    return small_sim(count=6, seed=3)
 
 
 def test_chunked_runs_append_and_a_resume_extends_a_plain_run(tmp_path: Path) -> None:
@@ -364,18 +357,18 @@ def test_chunked_runs_append_and_a_resume_extends_a_plain_run(tmp_path: Path) ->
     simulation append, and a resume to a later ``until`` extends the run: frames every
     50 ns from 0 to 400 ns, none twice, and the state of the run made in one go. Checked
     to fail with the append turned off (the second chunk is refused: the file exists)."""
-    whole = small_sim()
+    whole = six()
     whole.run(until=4e-7, output=cd.Output(tmp_path / "whole.h5", every=5e-8))
     expected = np.arange(9) * 5e-8
 
-    chunked = small_sim()
+    chunked = six()
     for until in (2e-7, 3e-7, 4e-7):
         chunked.run(until=until, output=cd.Output(tmp_path / "chunked.h5", every=5e-8))
     np.testing.assert_array_equal(chunked.positions, whole.positions)
 
-    first = small_sim()
+    first = six()
     first.run(until=2e-7, output=cd.Output(tmp_path / "extended.h5", every=5e-8))
-    resumed = small_sim()
+    resumed = six()
     resumed.run(until=4e-7, output=cd.Output(tmp_path / "extended.h5", every=5e-8, resume=True))
     np.testing.assert_array_equal(resumed.positions, whole.positions)
     for name in ("whole", "chunked", "extended"):
@@ -384,7 +377,7 @@ def test_chunked_runs_append_and_a_resume_extends_a_plain_run(tmp_path: Path) ->
         assert run.finished is True
     # another simulation into the file is still refused (no silent overwrite)
     with pytest.raises(ValueError, match="exists: continue its run"):
-        small_sim().run(until=5e-7, output=cd.Output(tmp_path / "chunked.h5", every=5e-8))
+        six().run(until=5e-7, output=cd.Output(tmp_path / "chunked.h5", every=5e-8))
 
 
 def test_a_callback_runs_at_its_interval_and_its_error_stops_the_run(tmp_path: Path) -> None:
@@ -392,7 +385,7 @@ def test_a_callback_runs_at_its_interval_and_its_error_stops_the_run(tmp_path: P
     before): at 200, 400, ..., 1000 ns; an exception it raises stops the run and is
     re-raised, the frames written so far kept in a readable file."""
     times: list[float] = []
-    small_sim().run(until=1e-6, callback=lambda s: times.append(s.time), callback_every=2e-7)
+    six().run(until=1e-6, callback=lambda s: times.append(s.time), callback_every=2e-7)
     np.testing.assert_allclose(times, [2e-7, 4e-7, 6e-7, 8e-7, 1e-6], rtol=1e-9)
 
     def fails(sim: cd.Simulation) -> None:
@@ -401,9 +394,9 @@ def test_a_callback_runs_at_its_interval_and_its_error_stops_the_run(tmp_path: P
 
     path = tmp_path / "failed.h5"
     with pytest.raises(RuntimeError, match="analysis failed"):
-        small_sim().run(
+        six().run(
             until=1e-6, output=cd.Output(path, every=1e-7), callback=fails, callback_every=2e-7
         )
     assert len(cd.open(path).frame_names) >= 6
     with pytest.raises(ValueError, match="callback and callback_every"):
-        small_sim().run(until=1e-7, callback=fails)
+        six().run(until=1e-7, callback=fails)
