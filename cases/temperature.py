@@ -39,8 +39,9 @@ C = CONDITIONS = conditions(Path(__file__).with_name("conditions.toml"), "temper
 
 #: Production fluid step: the flow crosses this fraction of a cell per fluid step. The
 #: convergence table (docs/validation.md) has the deposit counts at 0.05 and 0.025 of a
-#: cell within 5 % of each other (seed 3: 63/60, 36/37, 40/39, 115/114) and those at 0.1
-#: 20–45 % above and outside the seed spread, so this case runs at 0.05.
+#: cell within 3 particles of each other (seed 3: 63/60, 36/37, 40/39, 115/114), and at
+#: 0.1 APS–PDMS at 20 °C 28 particles above, outside the seeds' spread of 20, so this
+#: case runs at 0.05.
 COUPLING_CFL = 0.05
 
 PARAMETERS = {

@@ -53,16 +53,21 @@ def lookup(summary: dict[str, Any], path: str) -> float:
 
 
 def table(results: dict[str, dict[str, float]], metrics: list[str]) -> dict[str, Any]:
+    """Per observable: the seeds' values, mean and spread (sample standard deviation),
+    and each other setting's value, its deviation from the first seed's (the seed every
+    other setting runs with, so the deviation is the setting's effect alone) and whether
+    that lies within the seed spread."""
     seeds = [name for name in results if name.startswith("seed ")]
     rows = {}
     for m in metrics:
         values = np.array([results[s][m] for s in seeds])
         mean, spread = float(values.mean()), float(values.std(ddof=1)) if len(values) > 1 else 0.0
+        reference = float(values[0])
         others = {
             name: {
                 "value": r[m],
-                "deviation": r[m] - mean,
-                "within_spread": abs(r[m] - mean) <= max(spread, 1e-300),
+                "deviation": r[m] - reference,
+                "within_spread": abs(r[m] - reference) <= max(spread, 1e-300),
             }
             for name, r in results.items()
             if name not in seeds
@@ -73,14 +78,15 @@ def table(results: dict[str, dict[str, float]], metrics: list[str]) -> dict[str,
 
 def markdown(rows: dict[str, Any]) -> str:
     lines = [
-        "| observable | mean ± spread (3 seeds) | setting | value | within the spread |",
-        "|---|---|---|---|---|",
+        "| observable | mean ± spread (3 seeds) | setting | value | change from the first seed "
+        "| within the spread |",
+        "|---|---|---|---|---|---|",
     ]
     for m, r in rows.items():
         for k, (name, o) in enumerate(r["settings"].items()):
             head = f"{m} | {r['mean']:.4g} ± {r['spread']:.2g}" if k == 0 else " | "
             yes = "yes" if o["within_spread"] else "no"
-            lines.append(f"| {head} | {name} | {o['value']:.4g} | {yes} |")
+            lines.append(f"| {head} | {name} | {o['value']:.4g} | {o['deviation']:+.4g} | {yes} |")
     return "\n".join(lines) + "\n"
 
 
@@ -138,6 +144,7 @@ def main() -> None:
         print(name, results[name], flush=True)
     rows = table(results, args.metric)
     out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
     (out / "convergence.json").write_text(
         json.dumps({"case": case.name, "parameters": given, "rows": rows}, indent=2)
     )
