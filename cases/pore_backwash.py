@@ -8,9 +8,11 @@ interactions and with pp or pw scaled by 0.5 and 0.1.
 
 Writes the filtration and backwash runs (HDF5), the backwash efficiency against velocity
 for every variant (mean and spread over the clog states), snapshots of the clog during
-the backwash, and ``summary.json``: per variant and clog state ``velocity`` (m/s per
-step), ``efficiency``, ``attached_initial`` and ``attached_final`` (a backwash that blows up
-is recorded as ``{"failed": diagnostic}``, the means are over the states that did not).
+the backwash, a video of the backwash with particle–wall adhesion scaled by 0.1
+(``backwash_pw_x0.1_state1.gif``), and ``summary.json``: per variant and clog state
+``velocity`` (m/s per step), ``efficiency``, ``attached_initial`` and ``attached_final``
+(a backwash that blows up is recorded as ``{"failed": diagnostic}``, the means are over
+the states that did not).
 ``--quick``: a 60 µm pore, one clog state after 15 ms, the schedule compressed 20×, on the
 study's inputs (at the reduced modulus 3.6e6 Pa the xDLVO adhesion at D0 = 0.158 nm sinks
 particles to half their radius into one another and the run stops).
@@ -228,6 +230,10 @@ def run(out: Path, quick: bool = False, **params: float) -> dict[str, Any]:
             path=str(out / f"backwash_snapshot_{k:02d}.png"),
             title=f"backwash, t = {fr['time'] * 1e3:.3g} ms (colour: cluster)",
         )
+    # the clog leaving when the particle–wall adhesion is weak: the whole backwash
+    weak = out / "backwash_pw_x0.1_state1.h5"
+    if weak.exists():
+        cd.plots.animate(cd.open(weak), geom, str(out / "backwash_pw_x0.1_state1.gif"))
     return write_summary(out, result)
 
 
