@@ -567,15 +567,6 @@ impl PySimulation {
             .transpose()
     }
 
-    fn write_frame(&mut self) -> PyResult<()> {
-        self.run.write_frame().map_err(py_err)
-    }
-
-    /// Adds the coupled fluid's fields to the last frame (and the fluid series).
-    fn write_fluid_frame(&mut self) -> PyResult<()> {
-        self.run.write_fluid_frame().map_err(py_err)
-    }
-
     /// Writes the checkpoint, with the current configuration and `session` (JSON: what
     /// a resumed run needs beyond the simulation's state).
     #[pyo3(signature = (session=None))]
