@@ -149,15 +149,20 @@ class Profile:
             f"a = {r['radius'] * 1e6:.3g} µm, {medium['temperature'] - 273.15:.4g} °C, "
             f"{medium['salt']:g} mM"
         )
-        parts = []
-        for name, e in (
+        parts = [
+            f"{name} {e.energy_kT:.4g} kT at {e.distance * 1e9:.3g} nm"
+            for name, e in self.extrema()
+        ]
+        return f"Profile({head}: {', '.join(parts) or 'no extremum'})"
+
+    def extrema(self) -> list[tuple[str, Extremum]]:
+        """The profile's barrier, secondary and primary minimum that exist, named."""
+        named = (
             ("barrier", self.barrier),
             ("secondary minimum", self.secondary_minimum),
             ("primary minimum", self.primary_minimum),
-        ):
-            if e is not None:
-                parts.append(f"{name} {e.energy_kT:.4g} kT at {e.distance * 1e9:.3g} nm")
-        return f"Profile({head}: {', '.join(parts) or 'no extremum'})"
+        )
+        return [(name, e) for name, e in named if e is not None]
 
     def save(self, path: str | os.PathLike[str]) -> None:
         """Writes the profile to HDF5 (``/profile``, request in ``/config``)."""
@@ -176,15 +181,10 @@ class Profile:
                     -self.max_attractive_force * 1e9,
                 )
             ]
-        out = []
-        for name, e in (
-            ("barrier", self.barrier),
-            ("secondary minimum", self.secondary_minimum),
-            ("primary minimum", self.primary_minimum),
-        ):
-            if e is not None:
-                out.append((f"{name} {_kt(e.energy_kT)} kT", e.distance * 1e9, e.energy_kT))
-        return out
+        return [
+            (f"{name} {_kt(e.energy_kT)} kT", e.distance * 1e9, e.energy_kT)
+            for name, e in self.extrema()
+        ]
 
     def view(self, what: str = "energy") -> tuple[float, float]:
         """The y range (kT or nN) :meth:`plot` shows: every marked point with room for its
