@@ -168,6 +168,23 @@ def open(path: str | os.PathLike[str]) -> Run:  # noqa: A001 - mirrors h5py/buil
     return _read(path)
 
 
+#: Size and modification time of each run file whose heaps were checked.
+_HEAPS_CHECKED: dict[str, tuple[int, int]] = {}
+
+
+def check_heaps(path: str | os.PathLike[str]) -> None:
+    """Refuses a run file whose HDF5 global heaps would make the HDF5 library loop for
+    ever (``_core.check_run_file``), before h5py reads it; a file is scanned again only
+    when its size or time changed (a run reads its file once per frame)."""
+    from . import _core
+
+    st = os.stat(path)
+    key, version = os.path.realpath(path), (st.st_size, st.st_mtime_ns)
+    if _HEAPS_CHECKED.get(key) != version:
+        _core.check_run_file(path)
+        _HEAPS_CHECKED[key] = version
+
+
 @contextlib.contextmanager
 def readable(path: str | os.PathLike[str]) -> Iterator[h5py.File]:
     """The run file ``path`` open for reading; while a simulation writes it (the writer
@@ -182,10 +199,7 @@ def readable(path: str | os.PathLike[str]) -> Iterator[h5py.File]:
         raise ValueError(f"{path} is a directory, not a run file")
     if not os.path.exists(path):
         raise ValueError(f"{path}: no such run file")
-    from . import _core
-
-    # a damaged global heap would make the HDF5 library loop for ever: refused first
-    _core.check_run_file(path)
+    check_heaps(path)
     try:
         f = h5py.File(path, "r")
     except OSError as e:

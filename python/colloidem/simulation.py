@@ -25,7 +25,7 @@ from .interactions import XDLVO
 from .materials import Material
 from .medium import Water
 from .progress import Bar, RunLog, shown
-from .results import rewrite_intact
+from .results import check_heaps, rewrite_intact
 from .walls import Wall
 
 if TYPE_CHECKING:
@@ -238,7 +238,7 @@ def stored_session(path: str | os.PathLike[str]) -> dict[str, Any]:
     path = os.fspath(path)
     if not os.path.exists(path):
         raise ValueError(f"{path} cannot be continued: no such file")
-    _core.check_run_file(path)  # a damaged global heap would hang the HDF5 library
+    check_heaps(path)  # a damaged global heap would hang the HDF5 library
     try:
         f = h5py.File(path, "r")
     except OSError as e:
