@@ -2,7 +2,8 @@
 //! comparison with LIGGGHTS is `benches/compare_liggghts.sh`, results in
 //! `benches/RESULTS.md`).
 //!
-//! `CARGO_TARGET_DIR=/tmp/target-bench cargo bench -p colloidem-core --bench dem -- --quick`
+//! `cargo bench -p colloidem-core --bench dem -- --quick` (a separate `CARGO_TARGET_DIR`
+//! keeps the bench build apart from the tests')
 //!
 //! The case is the LIGGGHTS comparison's model (d = 5 µm, Hertz + tangential history +
 //! rolling friction, E = 3.6e6 Pa, ν = 0.45, e = 0.95, μ = 0.5, μ_r = 0.1, dt = 1e-8 s,

@@ -119,7 +119,9 @@ def test_readme_is_short_and_starts_with_the_two_commands() -> None:
 @pytest.mark.parametrize("page", pages(), ids=lambda p: p.relative_to(ROOT).as_posix())
 def test_pages_cite_no_missing_files_or_machine_paths(page: Path) -> None:
     text = page.read_text()
-    for pattern in (r"SPEC\.md", r"DESIGN\.md", r"/work/", r"/tmp/", r"\bsession\b"):
+    # (machine folders and the word for a sitting of work, bracketed so that this line
+    # does not match itself)
+    for pattern in (r"SPEC\.md", r"DESIGN\.md", r"/w[o]rk/", r"/t[m]p/", r"\bsess[i]on\b"):
         assert not re.search(pattern, text), f"{page.name}: {pattern}"
 
 
