@@ -9,7 +9,19 @@ SI units everywhere; °C and mM only through explicitly named keywords
 
 from __future__ import annotations
 
-from . import analysis, bc, cli, flows, geometry, materials, plots, reports, sweep, walls
+from . import (
+    analysis,
+    bc,
+    cli,
+    flows,
+    geometry,
+    materials,
+    packings,
+    plots,
+    reports,
+    sweep,
+    walls,
+)
 from ._core import __version__
 from .analysis import Events
 from .fluid import Coupling, Fluid, FluidGrid, PorousZone
@@ -49,6 +61,7 @@ __all__ = [
     "Simulation",
     "Species",
     "flows",
+    "packings",
     "walls",
     "XDLVO",
     "Extremum",

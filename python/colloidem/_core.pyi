@@ -95,8 +95,13 @@ class Simulation:
     def load_checkpoint(self, path: _Path) -> None: ...
     def config_json(self) -> str: ...
     def add_particles(
-        self, species: int, positions: ArrayLike, velocities: ArrayLike | None = None
+        self,
+        species: int,
+        positions: ArrayLike,
+        velocities: ArrayLike | None = None,
+        max_overlap: float | None = None,
     ) -> list[int]: ...
+    def relax_overlaps(self, target: float, max_iterations: int) -> str: ...
     def insert_random(
         self,
         species: int,

@@ -30,6 +30,7 @@ from .walls import Wall
 
 if TYPE_CHECKING:
     from .geometry import Geometry
+    from .packings import Packing
     from .protocols import Protocol
     from .reports import FluidObservables, TimestepReport, Timings
 
@@ -485,18 +486,86 @@ class Simulation:
         return self._species[species]
 
     def add_particles(
-        self, species: str | int, positions: Any, velocities: Any = None
+        self,
+        species: str | int,
+        positions: Any,
+        velocities: Any = None,
+        *,
+        max_overlap: float = 0.01,
     ) -> NDArray[np.uint64]:
         """Adds particles at ``positions`` (N, 3) m with ``velocities`` (N, 3) m/s; returns
-        their ids. Overlaps beyond 1 % of a radius, positions outside the domain and
-        non-finite values are refused."""
+        their ids. Overlaps with particles or walls beyond ``max_overlap`` of the smaller
+        radius (default 1 %; at most 0.5), positions outside the domain and non-finite
+        values are refused. A packing from another code, whose overlaps are larger, is
+        added with a larger ``max_overlap`` and then relaxed with
+        :meth:`relax_overlaps` (or in one call, :meth:`add_packing`)."""
         x = _points("positions", positions, "m")
         v = None if velocities is None else _points("velocities", velocities, "m/s")
         if v is not None and len(v) != len(x):
             raise ValueError(f"velocities: {len(v)} rows for {len(x)} positions")
+        overlap = finite("max_overlap", max_overlap, "1 (overlap / radius)")
         return np.asarray(
-            self._sim.add_particles(self._species_index(species), x, v), dtype=np.uint64
+            self._sim.add_particles(self._species_index(species), x, v, overlap),
+            dtype=np.uint64,
         )
+
+    def relax_overlaps(
+        self, target: float = 0.005, max_iterations: int = 100_000
+    ) -> dict[str, float]:
+        """Moves the particles (positions only; velocities and spins kept) until no
+        overlap, with another particle or a wall, exceeds ``target`` of the smaller radius:
+        FIRE on the elastic Hertz energy of the overlaps (colloid forces and the fluid play
+        no part). For an imported packing before the first step. Returns the report:
+        ``iterations``, ``initial_max_overlap``, ``final_max_overlap`` (fractions of a
+        radius), ``initial_energy``, ``final_energy`` (J), ``max_displacement`` (m).
+        Raises ``ValueError`` when ``max_iterations`` do not reach the target (the packing
+        is then left as it was)."""
+        t = finite("target", target, "1 (overlap / radius)")
+        if isinstance(max_iterations, bool) or not isinstance(max_iterations, int):
+            raise TypeError(f"max_iterations: an int, not {type(max_iterations).__name__}")
+        if max_iterations < 1:
+            raise ValueError(f"max_iterations = {max_iterations}: at least 1")
+        report: dict[str, float] = json.loads(self._sim.relax_overlaps(t, max_iterations))
+        return report
+
+    def add_packing(
+        self,
+        packing: Packing,
+        species: str | int | dict[int, str | int] = 0,
+        *,
+        max_overlap: float = 0.1,
+        relax_to: float | None = 0.005,
+        max_iterations: int = 100_000,
+    ) -> tuple[NDArray[np.uint64], dict[str, float] | None]:
+        """Adds a packing read from another code (:mod:`colloidem.packings`) and relaxes
+        its overlaps below ``relax_to`` of a radius (None: not relaxed). ``species`` is one
+        species for every particle, or a map from the file's particle types to species.
+        Each particle's radius in the file must be its species' radius (within 0.1 %):
+        the engine's pair tables are per species. Returns the ids and the relaxation's
+        report."""
+        types = np.unique(packing.types)
+        mapping = species if isinstance(species, dict) else {int(t): species for t in types}
+        missing = [int(t) for t in types if int(t) not in mapping]
+        if missing:
+            raise ValueError(f"species: no species for the file's particle types {missing}")
+        radii = self._sim.species_radii()
+        ids = []
+        for t in types:
+            rows = packing.types == t
+            index = self._species_index(mapping[int(t)])
+            r = packing.radii[rows]
+            if np.any(np.abs(r / radii[index] - 1.0) > 1e-3):
+                raise ValueError(
+                    f"radii: type {int(t)} has radii {r.min():.4g}–{r.max():.4g} m, its "
+                    f"species {index} has {radii[index]:.4g} m (map each size to a species "
+                    "of that radius)"
+                )
+            v = None if packing.velocities is None else packing.velocities[rows]
+            ids.append(
+                self.add_particles(index, packing.positions[rows], v, max_overlap=max_overlap)
+            )
+        report = None if relax_to is None else self.relax_overlaps(relax_to, max_iterations)
+        return np.concatenate(ids) if ids else np.zeros(0, np.uint64), report
 
     def insert_random(
         self,

@@ -191,7 +191,7 @@ where
 /// coordinates outside the box: inside, (x − lo) mod L = x − lo exactly, so the result is
 /// the same lo + (x − lo).
 #[inline(always)]
-fn wrap(domain: &Domain, x: &mut Vec3) {
+pub(crate) fn wrap(domain: &Domain, x: &mut Vec3) {
     for k in 0..3 {
         if domain.periodic[k] {
             let (lo, length) = (domain.lo[k], domain.hi[k] - domain.lo[k]);

@@ -46,6 +46,7 @@ pub mod overlap;
 pub mod particles;
 pub mod profile;
 pub mod properties;
+pub mod relax;
 pub mod simulation;
 pub mod species;
 pub mod timestep;

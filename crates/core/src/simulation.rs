@@ -683,6 +683,29 @@ impl Simulation {
         positions: &[Vec3],
         velocities: Option<&[Vec3]>,
     ) -> Result<Vec<u64>> {
+        self.add_particles_overlapping(species, positions, velocities, OVERLAP_TOLERANCE)
+    }
+
+    /// [`Simulation::add_particles`] accepting overlaps (with other particles and with
+    /// walls) up to `max_overlap` × the smaller radius (≥ [`OVERLAP_TOLERANCE`], below
+    /// 0.5): a packing from another code, to be relaxed by
+    /// [`Simulation::relax_overlaps`] before the first step.
+    pub fn add_particles_overlapping(
+        &mut self,
+        species: usize,
+        positions: &[Vec3],
+        velocities: Option<&[Vec3]>,
+        max_overlap: f64,
+    ) -> Result<Vec<u64>> {
+        if !(OVERLAP_TOLERANCE..0.5).contains(&max_overlap) {
+            return Err(Error::OutOfRange {
+                parameter: "max_overlap".into(),
+                unit: "1 (overlap / radius)",
+                value: max_overlap,
+                valid: format!("[{OVERLAP_TOLERANCE}, 0.5)"),
+            });
+        }
+        let tolerance = max_overlap;
         let s = self.species(species)?;
         if let Some(v) = velocities
             && v.len() != positions.len()
@@ -724,17 +747,14 @@ impl Simulation {
         for (k, x) in positions.iter().enumerate() {
             for w in &self.walls {
                 w.contacts(x, a, &mut contacts);
-                if let Some(c) = contacts
-                    .iter()
-                    .find(|c| a - c.distance > OVERLAP_TOLERANCE * a)
-                {
+                if let Some(c) = contacts.iter().find(|c| a - c.distance > tolerance * a) {
                     return Err(Error::Invalid {
                         parameter: "positions".into(),
                         reason: format!(
                             "particle {k} lies {:e} m into the wall '{}' (tolerance {:e} m)",
                             a - c.distance,
                             w.name,
-                            OVERLAP_TOLERANCE * a
+                            tolerance * a
                         ),
                     });
                 }
@@ -747,7 +767,7 @@ impl Simulation {
             hash.insert(*x, *r);
         }
         for (k, x) in positions.iter().enumerate() {
-            if let Some((overlap, allowed)) = hash.first_overlap(x, a, OVERLAP_TOLERANCE) {
+            if let Some((overlap, allowed)) = hash.first_overlap(x, a, tolerance) {
                 return Err(Error::Invalid {
                     parameter: "positions".into(),
                     reason: format!(
@@ -776,6 +796,44 @@ impl Simulation {
             f.particles_changed();
         }
         Ok(ids)
+    }
+
+    /// Removes the particles' overlaps with each other and with the walls until the
+    /// largest is at most `target` × the smaller radius, moving only positions (FIRE on
+    /// the elastic Hertz energy, [`crate::relax`]); velocities and spins are kept. For a
+    /// packing added with [`Simulation::add_particles_overlapping`], before the first
+    /// step. An error when `max_iterations` do not reach the target, or a particle is
+    /// pushed out of the domain.
+    pub fn relax_overlaps(
+        &mut self,
+        target: f64,
+        max_iterations: u64,
+    ) -> Result<crate::relax::RelaxReport> {
+        let packing = crate::relax::Packing {
+            domain: &self.config.domain,
+            pair_models: &self.pair_models,
+            wall_models: &self.wall_models,
+            walls: &self.walls,
+            n_species: self.config.species.len(),
+        };
+        let saved = self.particles.x.clone();
+        let report = crate::relax::relax(
+            &mut self.particles,
+            &packing,
+            (target, max_iterations),
+            self.neighbors.skin(),
+        );
+        if report.is_err() {
+            // an error leaves the packing as it was
+            self.particles.x = saved;
+        }
+        self.springs.stash(&self.neighbors, &self.particles.id);
+        self.neighbors.invalidate();
+        self.forces_valid = false;
+        if let Some(f) = self.fluid.as_mut() {
+            f.particles_changed();
+        }
+        report
     }
 
     /// Inserts particles of `species` at random non-overlapping positions inside the box

@@ -286,18 +286,29 @@ impl PySimulation {
             .is_some_and(|now| now.continues(&fluid, &walls)))
     }
 
-    #[pyo3(signature = (species, positions, velocities=None))]
+    #[pyo3(signature = (species, positions, velocities=None, max_overlap=None))]
     fn add_particles(
         &mut self,
         species: usize,
         positions: PyReadonlyArray2<'_, f64>,
         velocities: Option<PyReadonlyArray2<'_, f64>>,
+        max_overlap: Option<f64>,
     ) -> PyResult<Vec<u64>> {
         let x = vec3s(&positions, "positions")?;
         let v = velocities.map(|v| vec3s(&v, "velocities")).transpose()?;
+        let tolerance = max_overlap.unwrap_or(colloidem_core::simulation::OVERLAP_TOLERANCE);
         self.sim_mut()
-            .add_particles(species, &x, v.as_deref())
+            .add_particles_overlapping(species, &x, v.as_deref(), tolerance)
             .map_err(py_err)
+    }
+
+    /// FIRE relaxation of the overlaps; the report as JSON.
+    fn relax_overlaps(&mut self, target: f64, max_iterations: u64) -> PyResult<String> {
+        let report = self
+            .sim_mut()
+            .relax_overlaps(target, max_iterations)
+            .map_err(py_err)?;
+        serde_json::to_string(&report).map_err(|e| PyValueError::new_err(e.to_string()))
     }
 
     #[pyo3(signature = (species, lo, hi, volume_fraction, count, max_attempts, along=None))]
