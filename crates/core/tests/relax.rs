@@ -48,7 +48,7 @@ fn overlapping_pair_relaxes_to_its_target() {
     let x = &sim.particles().x;
     let gap = (x[1] - x[0]).norm() - 2.0 * A;
     // within the target, and not thrown apart (FIRE may stop just past contact)
-    assert!(gap >= -1e-3 * A && gap < 1e-3 * A, "gap {gap:e} m");
+    assert!((-1e-3 * A..1e-3 * A).contains(&gap), "gap {gap:e} m");
     let centre = (x[0] + x[1]) * 0.5 - (before[0] + before[1]) * 0.5;
     assert!(
         centre.norm() < 1e-6 * A,
