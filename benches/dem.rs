@@ -82,6 +82,7 @@ fn config(n: [usize; 3], colloid_and_lubrication: bool) -> SimulationConfig {
         allow_unstable_dt: false,
         events: None,
         brownian: Default::default(),
+        wall_mobility: Default::default(),
     }
 }
 

@@ -358,6 +358,7 @@ fn main() {
         allow_unstable_dt: false,
         events: None,
         brownian: Default::default(),
+        wall_mobility: Default::default(),
     };
     let rss_base = rss("VmRSS:");
     reset_peak_rss();

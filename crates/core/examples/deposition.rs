@@ -61,6 +61,7 @@ fn main() -> colloidem_core::Result<()> {
         allow_unstable_dt: true,
         events: None,
         brownian: Default::default(),
+        wall_mobility: Default::default(),
     };
     // ask the engine for its bounds, then run at the suggested step
     let report = Simulation::new(config.clone())?.suggest_timestep(0.01)?;

@@ -31,8 +31,9 @@
 //! [`half_kick`] (exact drag, rotational drag, noise); the implicit lubrication sweep
 //! follows each as before, taking the kick's effective force (F − γv₀)φ; the noise is a
 //! velocity change the damper then acts on (pairwise random impulses matched to the
-//! dampers, and near-wall corrections to γ and γ_r, are further parts of issue 27:
-//! [`Mobility`] is where the latter enter). With Brownian motion on, the fluid leaves its
+//! dampers are a further part of issue 27). Near a wall the translational drag is the
+//! anisotropic tensor of [`crate::walls::mobility`] and the update runs along its
+//! principal axes, each with its own coefficient ([`half_kick`]). With Brownian motion on, the fluid leaves its
 //! linear drag and the rotational Stokes drag out of the forces and torques
 //! ([`crate::flow::CouplingView::exact_drag`]).
 //!
@@ -53,6 +54,7 @@ use crate::Vec3;
 use crate::particles::ParticleSet;
 use crate::properties::Water;
 use crate::species::Species;
+use crate::walls::mobility::WallDrag;
 
 /// Whether particles move by Brownian motion (`SimulationConfig::brownian`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -103,7 +105,8 @@ pub fn peclet(species: &Species, water: &Water) -> f64 {
 }
 
 /// The drag coefficients the Brownian kicks match: γ from the fluid (`damping`), and the
-/// rotational Stokes drag γ_r = 8πη a_h³ (N m s). Near-wall corrections enter here.
+/// rotational Stokes drag γ_r = 8πη a_h³ (N m s); the near-wall correction of the
+/// translational drag is [`crate::walls::mobility`].
 #[derive(Clone, Copy, Debug)]
 pub struct Mobility {
     /// 8πη, Pa s.
@@ -273,9 +276,16 @@ const CHUNK: usize = 1024;
 /// σ_ω ζ (module docs), with a_h the particles' hydrodynamic radii. Writes each
 /// particle's effective force (F − γv₀)φ to `effective` (for the lubrication sweep).
 /// Per particle, so the result does not depend on the thread count.
+///
+/// Near a wall (`wall_drag[k]` not the bulk; `wall_drag` empty: bulk everywhere) the
+/// drag tensor is γ Σ_d k_d e_d e_dᵀ ([`crate::walls::mobility`]) and the same update
+/// runs along each principal axis e_d with γ k_d: its own φ and noise amplitudes, the
+/// normals projected on the axes (ξ·e_d, again independent standard normals), so that
+/// fluctuation–dissipation holds per direction.
 pub fn half_kick(
     p: &mut ParticleSet,
     hydrodynamic_radius: &[f64],
+    wall_drag: &[WallDrag],
     thermostat: &Thermostat,
     (dt, step, half): (f64, u64, usize),
     memo: &mut Memo,
@@ -296,6 +306,27 @@ pub fn half_kick(
         let inputs = [g[k], m[k], inertia[k], gamma_r, kt];
         if fac.key != inputs {
             *fac = Factors::new(inputs, dt);
+        }
+        if let Some(wall) = wall_drag.get(k).filter(|d| !d.is_bulk()) {
+            let z = if kt > 0.0 {
+                kick_normals(thermostat.seed, step, id[k], half as u64)
+            } else {
+                [0.0; 6]
+            };
+            let xi = Vec3::new(z[0], z[1], z[2]);
+            let (mut dv, mut eff) = (Vec3::zeros(), Vec3::zeros());
+            for (axis, factor) in wall.axes.iter().zip(wall.factors) {
+                let gamma = g[k] * factor;
+                let (phi, sigma) = Factors::drag(gamma, m[k], kt, 0.5 * dt);
+                let fd = (f[k].dot(axis) - gamma * v.dot(axis)) * phi;
+                eff += axis * fd;
+                dv += axis * (fd * fac.h_over_m + sigma[half] * xi.dot(axis));
+            }
+            *v += dv;
+            *w += (t[k] - *w * gamma_r) * fac.phi_r * fac.h_over_i;
+            *w += Vec3::new(z[3], z[4], z[5]) * fac.sigma_w[half];
+            *e = eff;
+            return;
         }
         let eff = (f[k] - *v * g[k]) * fac.phi;
         *v += eff * fac.h_over_m;

@@ -26,6 +26,7 @@ use crate::properties::{Water, WaterConfig};
 use crate::species::{Body, Species};
 use crate::timestep::{Damper, Spring, TimestepReport, adhesive_contact_bound, rayleigh_time};
 use crate::timing::{StepTimings, lap};
+use crate::walls::mobility::{self, WallDrag, WallMobility};
 use crate::walls::{Wall, WallContact, WallShape};
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64;
@@ -127,6 +128,11 @@ pub struct SimulationConfig {
     /// Péclet number says it matters, with a fluid; off for the studies' 4–5 µm spheres).
     #[serde(default, skip_serializing_if = "Brownian::is_default")]
     pub brownian: Brownian,
+    /// Near-wall correction of the drag and of the Brownian noise
+    /// ([`crate::walls::mobility`]; default `off`). Needs a flow or a fluid; replaces the
+    /// sphere–wall squeeze film of `lubrication`, whose 6πηa²/h is its close limit.
+    #[serde(default, skip_serializing_if = "WallMobility::is_default")]
+    pub wall_mobility: WallMobility,
 }
 
 /// Impact speed at which the Hertz collision-time bound is checked before a run, m/s
@@ -197,6 +203,11 @@ pub struct Simulation {
     /// Some species has Brownian motion: with a fluid, the steps run the Brownian kicks
     /// and the fluid's drag is exact ([`CouplingView::exact_drag`]).
     thermal: bool,
+    /// Each particle's near-wall drag (empty with `wall_mobility = off`), from the
+    /// positions of the last force evaluation.
+    wall_drag: Vec<WallDrag>,
+    /// Scratch of the near-wall drag's wall queries.
+    wall_scratch: Vec<WallContact>,
     /// The largest move of the last Brownian step in radii, with that particle's id.
     brownian_move: Option<(f64, u64)>,
     hydro_radius: Vec<f64>,
@@ -496,6 +507,9 @@ impl Simulation {
                 if w.contact_only {
                     model.colloid = None;
                 }
+                if config.wall_mobility != WallMobility::Off {
+                    model.lubrication = None;
+                }
                 wall_models.push(model);
             }
         }
@@ -567,6 +581,8 @@ impl Simulation {
             thermostat,
             brownian_memo: brownian::Memo::default(),
             thermal: false,
+            wall_drag: Vec::new(),
+            wall_scratch: Vec::new(),
             brownian_move: None,
             hydro_radius: Vec::new(),
             escaped: [0; 6],
@@ -1288,7 +1304,7 @@ impl Simulation {
                 mass: &p.mass,
                 dt: self.config.dt,
                 viscosity: self.water.viscosity,
-                exact_drag: self.thermal,
+                exact_drag: self.thermal || self.config.wall_mobility != WallMobility::Off,
             };
             if exchange && self.steps % fluid.interval().max(1) == 0 {
                 fluid.exchange(&view, self.time)?;
@@ -1296,11 +1312,38 @@ impl Simulation {
             }
             fluid.add_forces(&view, &mut p.f, &mut p.t, &mut p.damping);
             lap(t, &mut self.timings.fluid_forces);
+            if self.config.wall_mobility != WallMobility::Off {
+                self.update_wall_drag();
+            }
         }
         if self.lubricated && self.lubrication_explicit {
             integrate::explicit_lubrication(&mut self.particles, &self.lubricated_pairs);
         }
         Ok(())
+    }
+
+    /// Each particle's near-wall drag at the current positions: the walls within
+    /// [`mobility::RANGE`] hydrodynamic radii of its surface (gap = centre distance − a_h).
+    fn update_wall_drag(&mut self) {
+        let law = self.config.wall_mobility;
+        let p = &self.particles;
+        self.wall_drag.resize(p.len(), WallDrag::BULK);
+        let mut near: [(f64, Vec3); 8] = [(0.0, Vec3::zeros()); 8];
+        for k in 0..p.len() {
+            let a = self.hydro_radius[k];
+            let mut count = 0;
+            for w in &self.walls {
+                w.contacts(&p.x[k], a * (1.0 + mobility::RANGE), &mut self.wall_scratch);
+                for c in &self.wall_scratch {
+                    // the nearest eight faces (more only in the corners of meshes)
+                    if count < near.len() {
+                        near[count] = (c.distance - a, c.normal);
+                        count += 1;
+                    }
+                }
+            }
+            self.wall_drag[k] = WallDrag::new(law, a, &near[..count]);
+        }
     }
 
     /// A half kick and the implicit lubrication over half a step; with a fluid, the
@@ -1325,6 +1368,7 @@ impl Simulation {
         brownian::half_kick(
             p,
             &self.hydro_radius,
+            &self.wall_drag,
             &self.thermostat,
             (dt, self.steps, half),
             &mut self.brownian_memo,
@@ -1335,10 +1379,22 @@ impl Simulation {
         }
     }
 
-    /// Whether the steps run the Brownian kicks: some species has Brownian motion and a
-    /// fluid gives the drag. With `brownian = on` and no fluid, an error.
+    /// Whether the steps run the Brownian kicks: some species has Brownian motion, or
+    /// the drag has a near-wall correction, and a fluid gives the drag. With `brownian =
+    /// on` or a `wall_mobility` and no fluid, an error.
     fn brownian_active(&self) -> Result<bool> {
-        let thermal = self.thermal;
+        let walls = self.config.wall_mobility != WallMobility::Off;
+        if walls && self.fluid.is_none() {
+            return Err(Error::Invalid {
+                parameter: "wall_mobility".into(),
+                reason: format!(
+                    "{:?} corrects the fluid's drag near walls but there is no fluid: set a \
+                     prescribed flow (e.g. Quiescent) or couple a fluid",
+                    self.config.wall_mobility.name()
+                ),
+            });
+        }
+        let thermal = self.thermal || walls;
         if thermal && self.fluid.is_none() && self.config.brownian == Brownian::On {
             return Err(Error::Invalid {
                 parameter: "brownian".into(),
@@ -1658,6 +1714,7 @@ mod tests {
             allow_unstable_dt: false,
             events: None,
             brownian: Default::default(),
+            wall_mobility: Default::default(),
         };
         cfg.dt = suggested_dt(&cfg);
         let mut sim = Simulation::new(cfg).unwrap();
@@ -1850,6 +1907,7 @@ mod tests {
             allow_unstable_dt: false,
             events: None,
             brownian: Default::default(),
+            wall_mobility: Default::default(),
         };
         cfg.dt = suggested_dt(&cfg);
         let mut sim = Simulation::new(cfg.clone()).unwrap();

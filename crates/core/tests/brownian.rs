@@ -51,6 +51,7 @@ impl Case {
             allow_unstable_dt: true,
             events: None,
             brownian: Brownian::Auto,
+            wall_mobility: Default::default(),
         };
         let mut sim = Simulation::new(config).unwrap();
         let mut x = Vec::new();

@@ -38,6 +38,7 @@ fn config(restitution: f64, walls: Vec<WallSpec>, dt: f64) -> SimulationConfig {
         allow_unstable_dt: false,
         events: None,
         brownian: Default::default(),
+        wall_mobility: Default::default(),
     }
 }
 

@@ -54,6 +54,7 @@ fn config(dt: f64, events: Option<EventSpec>) -> SimulationConfig {
         allow_unstable_dt: false,
         events,
         brownian: Default::default(),
+        wall_mobility: Default::default(),
     }
 }
 

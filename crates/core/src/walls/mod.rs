@@ -34,6 +34,7 @@
 
 mod inside_grid;
 mod mesh;
+pub mod mobility;
 mod primitives;
 mod stl;
 

@@ -83,6 +83,7 @@ pub fn build(case: &Case, fill: f64) -> (Simulation, f64) {
         allow_unstable_dt: true,
         events: None,
         brownian: Default::default(),
+        wall_mobility: Default::default(),
     };
     let mut probe = Simulation::new(config(1e-9, G)).unwrap();
     let (eta, rho_f) = (probe.water().viscosity, probe.water().density);
