@@ -1,6 +1,7 @@
 //! Analysis of a particle state (SPEC §8): the contact graph, clusters and the attached
 //! set, coordination numbers, slab profiles along the flow, solid fractions of regions,
-//! backwash efficiency, and the microscopic event log.
+//! backwash efficiency, the microscopic event log, and the diffusion and deposition
+//! statistics of Brownian particles (mean-squared displacement, D, collector efficiency).
 //!
 //! Everything works on plain arrays ([`contacts::State`]), so the same code serves a live
 //! [`crate::simulation::Simulation`], a frame read back from a file and a state built by
@@ -11,6 +12,7 @@ pub mod backwash;
 pub mod clusters;
 pub mod contacts;
 pub mod coordination;
+pub mod diffusion;
 pub mod events;
 pub mod slabs;
 pub mod thresholds;
@@ -20,6 +22,9 @@ pub use backwash::backwash_efficiency;
 pub use clusters::{Clusters, clusters};
 pub use contacts::{BondRules, ContactGraph, KindRule, State, WallBond, contact_graph};
 pub use coordination::{coordination, histogram};
+pub use diffusion::{
+    CollectorEfficiency, DiffusionFit, collector_efficiency, diffusion_coefficient, msd,
+};
 pub use events::{Event, EventDetector, EventKind, EventSpec, EventState};
 pub use slabs::{SlabProfiles, SlabSpec, slab_profiles};
 pub use volumes::{VolumeMethod, solid_fraction, sphere_box_volume, sphere_slab_volume};
