@@ -3,7 +3,7 @@ units). Checked against the built module by ``mypy.stubtest`` in CI."""
 
 from collections.abc import Callable, Sequence
 from os import PathLike
-from typing import Any, final
+from typing import Any, TypedDict, final
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -28,6 +28,10 @@ __all__ = [
     "slab_profiles",
     "solid_fraction",
     "backwash_efficiency",
+    "msd",
+    "diffusion_coefficient",
+    "collector_efficiency",
+    "wilson_interval",
     "event_kinds",
 ]
 
@@ -78,6 +82,27 @@ def solid_fraction(
     positions: ArrayLike, radii: ArrayLike, lo: _Vec, hi: _Vec, domain: str | None = None
 ) -> tuple[float, str]: ...
 def backwash_efficiency(n_attached: ArrayLike) -> list[float]: ...
+def msd(
+    positions: ArrayLike, lags: Sequence[int], domain: str | None = None
+) -> NDArray[np.float64]: ...
+
+class _DiffusionFit(TypedDict):
+    coefficient: float
+    std_error: float
+    intercept: float
+    groups: int
+
+def diffusion_coefficient(
+    positions: ArrayLike,
+    frame_dt: float,
+    lags: Sequence[int],
+    axes: Sequence[int],
+    domain: str | None = None,
+) -> _DiffusionFit: ...
+def collector_efficiency(
+    attached: int, released: int, area_ratio: float = 1.0, confidence: float = 0.95
+) -> tuple[float, float, float]: ...
+def wilson_interval(k: int, n: int, z: float) -> tuple[float, float]: ...
 
 @final
 class Simulation:

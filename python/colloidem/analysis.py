@@ -14,7 +14,6 @@ well for walls (see the README, "Analysis and events").
 from __future__ import annotations
 
 import json
-import math
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -143,6 +142,13 @@ def _positions(positions: Any) -> NDArray[np.float64]:
     x = np.ascontiguousarray(positions, dtype=np.float64)
     if x.ndim != 2 or x.shape[1] != 3:
         raise ValueError(f"positions must have shape (N, 3) in m, got {x.shape}")
+    return x
+
+
+def _trajectories(positions: Any) -> NDArray[np.float64]:
+    x = np.ascontiguousarray(positions, dtype=np.float64)
+    if x.ndim != 3 or x.shape[2] != 3:
+        raise ValueError(f"positions must have shape (frames, particles, 3), got {x.shape}")
     return x
 
 
@@ -334,10 +340,63 @@ def wilson_interval(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
     when n = 0."""
     if n == 0:
         return (0.0, 1.0)
-    p = k / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return (max(0.0, centre - half), min(1.0, centre + half))
+    return _core.wilson_interval(int(k), int(n), float(z))
+
+
+def msd(positions: Any, lags: Sequence[int], domain: Domain | None = None) -> NDArray[np.float64]:
+    """Mean-squared displacement per axis (m², one row per lag) of trajectories
+    ``positions`` of shape (frames, particles, 3) (m; the same particles in the same order
+    in every frame, e.g. sorted by id), over every particle and origin; ``lags`` in frames
+    (1 to frames − 1). Jumps across ``domain``'s periodic faces are removed first (valid
+    while a particle moves less than half a period between frames)."""
+    x = _trajectories(positions)
+    dom = None if domain is None else json.dumps(domain.to_config())
+    return np.asarray(_core.msd(x, [int(v) for v in lags], dom))
+
+
+@dataclass(frozen=True)
+class DiffusionFit:
+    """A diffusion coefficient fitted to a mean-squared displacement (SI units)."""
+
+    #: D, m²/s: the slope of MSD(t) = 2kDt + c over 2k (k axes summed).
+    coefficient: float
+    #: Standard error of D over ``groups`` disjoint groups of particles, m²/s.
+    std_error: float
+    #: The intercept c, m² (a position noise or the ballistic start).
+    intercept: float
+    #: Groups of particles the error is from (particle k in group k mod groups).
+    groups: int
+
+
+def diffusion_coefficient(
+    positions: Any,
+    frame_dt: float,
+    lags: Sequence[int],
+    axes: Sequence[int] = (0, 1, 2),
+    domain: Domain | None = None,
+) -> DiffusionFit:
+    """D from the least-squares line through the MSD of ``positions`` (frames, particles,
+    3; frames ``frame_dt`` s apart) at ``lags`` (frames, at least two distinct), summing
+    the ``axes`` (e.g. ``(2,)`` normal to a wall at z); the error is that of the same fit
+    over up to 10 groups of particles (at least 2 particles)."""
+    x = _trajectories(positions)
+    dom = None if domain is None else json.dumps(domain.to_config())
+    fit = _core.diffusion_coefficient(
+        x, finite("frame_dt", frame_dt, "s"), [int(v) for v in lags], [int(a) for a in axes], dom
+    )
+    return DiffusionFit(**fit)
+
+
+def collector_efficiency(
+    attached: int, released: int, area_ratio: float = 1.0, confidence: float = 0.95
+) -> tuple[float, float, float]:
+    """Single-collector efficiency η = area_ratio · attached/released and its Wilson
+    interval at ``confidence``: ``(eta, lower, upper)``. ``area_ratio`` is the release
+    area over the collector's projected area (1 when the particles are released over
+    it)."""
+    return _core.collector_efficiency(
+        int(attached), int(released), finite("area_ratio", area_ratio, "1"), float(confidence)
+    )
 
 
 def attributed(

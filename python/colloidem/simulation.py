@@ -274,6 +274,11 @@ class Simulation:
     ``dt`` above the stability bound of :meth:`suggest_timestep` is refused unless
     ``allow_unstable_dt=True``. ``brownian``: Brownian motion, ``"on"``, ``"off"`` or
     ``"auto"`` (on for species of Péclet number ≤ 10 at 1e-5 m/s, with a flow or fluid).
+    ``wall_mobility``: the near-wall correction of the drag and of the Brownian noise,
+    ``"off"`` (default), ``"brenner"`` (Brenner's series normal to the wall,
+    Goldman–Cox–Brenner joined to Faxén parallel) or ``"bevan_prieve"`` (Bevan & Prieve's
+    approximation of Brenner's series normal); it needs a flow or a fluid and replaces the
+    sphere–wall squeeze film of ``lubrication``.
     """
 
     def __init__(
@@ -297,6 +302,7 @@ class Simulation:
         coupling: Coupling | None = None,
         events: Events | None = None,
         brownian: str = "auto",
+        wall_mobility: str = "off",
     ) -> None:
         _expect("medium", medium, Water, "a colloidem.Water")
         if brownian not in ("auto", "on", "off"):
@@ -355,6 +361,8 @@ class Simulation:
         }
         if brownian != "auto":
             self.config["brownian"] = brownian
+        if wall_mobility != "off":
+            self.config["wall_mobility"] = str(wall_mobility)
         self._sim = _core.Simulation(json.dumps(self.config))
         if fluid is not None:
             if flow is not None:

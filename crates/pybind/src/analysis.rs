@@ -1,5 +1,6 @@
 //! The analysis layer for Python (`colloidem.analysis`): contact graphs of arrays or of a
-//! live simulation, slab profiles, solid fractions, backwash efficiency, the event log.
+//! live simulation, slab profiles, solid fractions, backwash efficiency, the event log,
+//! mean-squared displacements, diffusion coefficients and collector efficiencies.
 //! Conversion only; the physics is in `colloidem_core::analysis`.
 
 use colloidem_core::Vec3;
@@ -9,7 +10,7 @@ use colloidem_core::analysis::{
 use colloidem_core::domain::Domain;
 use colloidem_core::simulation::Simulation;
 use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2};
+use numpy::{IntoPyArray, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArray3};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -326,12 +327,103 @@ fn backwash_efficiency(n_attached: PyReadonlyArray1<'_, f64>) -> PyResult<Vec<f6
     analysis::backwash_efficiency(n_attached.as_slice()?).map_err(py_err)
 }
 
+/// Positions of shape (frames, particles, 3) as one frame after the other, with the
+/// particle count.
+fn trajectories(a: &PyReadonlyArray3<'_, f64>) -> PyResult<(Vec<Vec3>, usize)> {
+    let view = a.as_array();
+    let shape = view.shape();
+    if shape[2] != 3 {
+        return Err(PyValueError::new_err(format!(
+            "positions must have shape (frames, particles, 3), got {shape:?}"
+        )));
+    }
+    let x = view
+        .outer_iter()
+        .flat_map(|frame| {
+            frame
+                .outer_iter()
+                .map(|r| Vec3::new(r[0], r[1], r[2]))
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    Ok((x, shape[1]))
+}
+
+/// Mean-squared displacement per axis (m²), one row per lag (frames).
+#[pyfunction]
+#[pyo3(signature = (positions, lags, domain=None))]
+fn msd<'py>(
+    py: Python<'py>,
+    positions: PyReadonlyArray3<'_, f64>,
+    lags: Vec<usize>,
+    domain: Option<&str>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let (x, n) = trajectories(&positions)?;
+    let domain = domain.map(domain_from_json).transpose()?;
+    let m = analysis::msd(&x, n, &lags, domain.as_ref()).map_err(py_err)?;
+    let mut a = Array2::zeros((m.len(), 3));
+    for (k, row) in m.iter().enumerate() {
+        for c in 0..3 {
+            a[[k, c]] = row[c];
+        }
+    }
+    Ok(a.into_pyarray(py))
+}
+
+/// D fitted to the MSD over `lags`, summing `axes`: a dict of coefficient, std_error,
+/// intercept, groups.
+#[pyfunction]
+#[pyo3(signature = (positions, frame_dt, lags, axes, domain=None))]
+fn diffusion_coefficient<'py>(
+    py: Python<'py>,
+    positions: PyReadonlyArray3<'_, f64>,
+    frame_dt: f64,
+    lags: Vec<usize>,
+    axes: Vec<usize>,
+    domain: Option<&str>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let (x, n) = trajectories(&positions)?;
+    let domain = domain.map(domain_from_json).transpose()?;
+    let fit = analysis::diffusion_coefficient(&x, n, frame_dt, &lags, &axes, domain.as_ref())
+        .map_err(py_err)?;
+    let d = PyDict::new(py);
+    d.set_item("coefficient", fit.coefficient)?;
+    d.set_item("std_error", fit.std_error)?;
+    d.set_item("intercept", fit.intercept)?;
+    d.set_item("groups", fit.groups)?;
+    Ok(d)
+}
+
+/// Single-collector efficiency (η, lower, upper) with the Wilson interval.
+#[pyfunction]
+#[pyo3(signature = (attached, released, area_ratio=1.0, confidence=0.95))]
+fn collector_efficiency(
+    attached: u64,
+    released: u64,
+    area_ratio: f64,
+    confidence: f64,
+) -> PyResult<(f64, f64, f64)> {
+    let e = analysis::collector_efficiency(attached, released, area_ratio, confidence)
+        .map_err(py_err)?;
+    Ok((e.eta, e.lower, e.upper))
+}
+
+/// The Wilson score interval (lower, upper) of k/n at z standard deviations.
+#[pyfunction]
+fn wilson_interval(k: u64, n: u64, z: f64) -> PyResult<(f64, f64)> {
+    analysis::wilson_interval(k, n, z).map_err(py_err)
+}
+
 /// Adds the analysis functions to the module.
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(contacts, m)?)?;
     m.add_function(wrap_pyfunction!(slab_profiles, m)?)?;
     m.add_function(wrap_pyfunction!(solid_fraction, m)?)?;
     m.add_function(wrap_pyfunction!(backwash_efficiency, m)?)?;
+    m.add_function(wrap_pyfunction!(msd, m)?)?;
+    m.add_function(wrap_pyfunction!(diffusion_coefficient, m)?)?;
+    m.add_function(wrap_pyfunction!(collector_efficiency, m)?)?;
+    m.add_function(wrap_pyfunction!(wilson_interval, m)?)?;
     m.add_function(wrap_pyfunction!(event_kinds, m)?)?;
     Ok(())
 }

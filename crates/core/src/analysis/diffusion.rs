@@ -278,16 +278,29 @@ pub fn collector_efficiency(
         });
     }
     let s = Check::new("area_ratio", "1", area_ratio).positive()?;
-    let z = normal_quantile(confidence)?;
-    let (n, p) = (released as f64, attached as f64 / released as f64);
-    let z2n = z * z / n;
-    let centre = (p + 0.5 * z2n) / (1.0 + z2n);
-    let half = z / (1.0 + z2n) * (p * (1.0 - p) / n + 0.25 * z2n / n).sqrt();
+    let (lower, upper) = wilson_interval(attached, released, normal_quantile(confidence)?)?;
     Ok(CollectorEfficiency {
-        eta: s * p,
-        lower: s * (centre - half).max(0.0),
-        upper: s * (centre + half).min(1.0),
+        eta: s * attached as f64 / released as f64,
+        lower: s * lower,
+        upper: s * upper,
     })
+}
+
+/// The Wilson score interval (module docs) of the binomial fraction k/n at `z` standard
+/// deviations (1.96: 95 %), n ≥ 1.
+pub fn wilson_interval(k: u64, n: u64, z: f64) -> Result<(f64, f64)> {
+    if n == 0 || k > n {
+        return Err(Error::Invalid {
+            parameter: "k".into(),
+            reason: format!("{k} of {n}: valid is 0 ≤ k ≤ n, n ≥ 1"),
+        });
+    }
+    let z = Check::new("z", "1", z).non_negative()?;
+    let (nf, p) = (n as f64, k as f64 / n as f64);
+    let z2n = z * z / nf;
+    let centre = (p + 0.5 * z2n) / (1.0 + z2n);
+    let half = z / (1.0 + z2n) * (p * (1.0 - p) / nf + 0.25 * z2n / nf).sqrt();
+    Ok(((centre - half).max(0.0), (centre + half).min(1.0)))
 }
 
 #[cfg(test)]

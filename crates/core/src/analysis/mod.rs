@@ -24,6 +24,7 @@ pub use contacts::{BondRules, ContactGraph, KindRule, State, WallBond, contact_g
 pub use coordination::{coordination, histogram};
 pub use diffusion::{
     CollectorEfficiency, DiffusionFit, collector_efficiency, diffusion_coefficient, msd,
+    wilson_interval,
 };
 pub use events::{Event, EventDetector, EventKind, EventSpec, EventState};
 pub use slabs::{SlabProfiles, SlabSpec, slab_profiles};
