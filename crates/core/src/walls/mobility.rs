@@ -29,7 +29,10 @@
 //! resistance tensor (the linear superposition approximation). Rotation and the
 //! translation–rotation coupling near the wall are not corrected; the force a fluid
 //! exerts on a particle held fixed is left unchanged (only the particle's own motion sees
-//! the wall), so a free sphere carried by a flow near a wall moves at λ·u.
+//! the wall), so a free sphere carried by a flow near a wall moves at λ·u. Not included:
+//! the drift kT ∇·(1/γ) that steps much longer than m/γ need where the mobility varies
+//! (without it the density near a wall is biased towards it over long times; short-lag
+//! diffusivities are unaffected).
 
 use serde::{Deserialize, Serialize};
 
