@@ -27,6 +27,7 @@ fn pair(overlap: f64) -> Simulation {
         allow_unstable_dt: false,
         events: None,
         brownian: Default::default(),
+        wall_mobility: Default::default(),
     };
     let mut sim = Simulation::new(cfg).unwrap();
     let c = Vec3::new(20e-6, 20e-6, 20e-6);
