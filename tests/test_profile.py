@@ -154,3 +154,44 @@ def test_full_hamaker_form_is_selectable() -> None:
     # D ≪ a: the two agree; at D = 100 nm = a/21 they differ by several percent
     assert full.energy[0] == pytest.approx(der.energy[0], rel=1e-3)
     assert abs(full.energy[-1] / der.energy[-1] - 1) > 1e-2
+
+
+def test_surface_element_integration_against_derjaguin() -> None:
+    """Surface element integration and Derjaguin agree where the decay lengths are small
+    against the radius (the study's 2.1 µm spheres in 100 mM salt, κa ≈ 2200: the
+    barrier within 0.2 %; the secondary minimum 1.5–3 % shallower, van der Waals being in
+    Hamaker's exact form) and part where they are not: a 50 nm particle in 1 mM
+    salt (κa ≈ 5) has a double layer a quarter weaker at its closest approach by SEI
+    (0.76 of Derjaguin's: the sphere's true surface recedes faster than Derjaguin's
+    paraboloid, 2πCa e^{−κD}/κ × (1 − 1/(κa)) for a plate law).
+    Seen failing with the integration left at Derjaguin in the spec passed to the core."""
+    aps, pdms = cd.materials.get("aps"), cd.materials.get("pdms")
+    big = cd.Water(celsius=20, millimolar=100)
+    kinds = {
+        name: cd.profile(
+            aps, pdms, big, radius=2.1e-6, interactions=cd.DLVO(integration=name), points=400
+        )
+        for name in ("derjaguin", "surface_element")
+    }
+    d, s = kinds["derjaguin"], kinds["surface_element"]
+    assert s.barrier_kT == pytest.approx(d.barrier_kT, rel=2e-3)
+    # van der Waals in Hamaker's exact form is weaker by O(D/a · ln(2a/D)): 1.5 % at the
+    # secondary minimum's 4.9 nm
+    assert d.secondary_minimum_kT < s.secondary_minimum_kT < 0.97 * d.secondary_minimum_kT
+
+    small = cd.Water(celsius=20, millimolar=1)
+    edl = {
+        name: cd.profile(
+            aps,
+            pdms,
+            small,
+            radius=50e-9,
+            interactions=cd.DLVO(integration=name, families=("edl",)),
+            points=200,
+        )
+        for name in ("derjaguin", "surface_element")
+    }
+    ratio = edl["surface_element"].energy[0] / edl["derjaguin"].energy[0]
+    assert 0.6 < ratio < 0.95, ratio
+    with pytest.raises(ValueError, match="integration"):
+        cd.XDLVO(integration="exact")

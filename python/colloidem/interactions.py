@@ -15,6 +15,7 @@ from ._validate import finite
 FAMILIES = ("vdw", "edl", "ab", "steric")
 _CORE_NAME = {"vdw": "vdw", "edl": "edl", "ab": "acid_base", "steric": "steric"}
 FORMS = ("derjaguin", "full")
+INTEGRATIONS = ("derjaguin", "surface_element")
 
 
 def _family_names(families: Iterable[str]) -> list[str]:
@@ -38,6 +39,11 @@ class XDLVO:
         family_scale: {"ab": (pp, pw), ...} further factors per family.
         steric: (strength J, sigma m, exponent) switches on the steric family.
         families: override of the family list.
+        integration: "derjaguin" (the study's forms) or "surface_element": the double
+            layer and acid–base by surface element integration over the spheres' true
+            curvature, van der Waals in Hamaker's exact sphere forms (steric stays in its
+            Derjaguin form). They differ where the decay length is not small against the
+            radius (κa of a few).
     """
 
     default_families: tuple[str, ...] = ("vdw", "edl", "ab")
@@ -55,7 +61,11 @@ class XDLVO:
         family_scale: Mapping[str, tuple[float, float]] | None = None,
         steric: tuple[float, float, float] | None = None,
         families: Iterable[str] | None = None,
+        integration: str = "derjaguin",
     ) -> None:
+        if integration not in INTEGRATIONS:
+            raise ValueError(f"integration {integration!r}: valid are {', '.join(INTEGRATIONS)}")
+        self.integration = integration
         fams = _family_names(self.default_families if families is None else families)
         if not fams:
             raise ValueError("families must name at least one of " + ", ".join(FAMILIES))
@@ -103,6 +113,8 @@ class XDLVO:
             },
             "steric": None,
         }
+        if self.integration != "derjaguin":
+            cfg["integration"] = self.integration
         if self.steric is not None:
             strength, sigma, exponent = self.steric
             cfg["steric"] = {

@@ -342,6 +342,7 @@ def profile(
         family_scale=base.family_scale,
         steric=base.steric,
         families=tuple(families) if families is not None else base.families,
+        integration=base.integration,
     )
     if hamaker is not None:
         if geometry == "sphere-sphere":

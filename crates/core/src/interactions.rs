@@ -8,13 +8,15 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use crate::colloid::acid_base::{AcidBase, delta_g_ab};
-use crate::colloid::edl::DoubleLayer;
+use crate::colloid::edl::{DoubleLayer, plate_reduced};
+use crate::colloid::sei::{PlateLaw, SurfaceElement};
 use crate::colloid::steric::Steric;
 use crate::colloid::vdw::{HamakerForm, VanDerWaals};
 use crate::colloid::{Combined, Family, PairGeometry};
 use crate::error::{Check, Error, Result};
 use crate::materials::Material;
 use crate::properties::{Water, lifshitz_hamaker};
+use crate::units::{BOLTZMANN, ELEMENTARY_CHARGE, VACUUM_PERMITTIVITY};
 
 /// Which kind of pair a law is for; scale factors and Hamaker overrides are per kind.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -72,6 +74,34 @@ pub struct InteractionSpec {
     pub family_scale: BTreeMap<Family, KindScale>,
     /// Steric family parameters (required when `families` holds steric).
     pub steric: Option<StericSpec>,
+    /// How the plate laws are carried to curved bodies: Derjaguin's approximation, or
+    /// surface element integration ([`Integration`]).
+    #[serde(skip_serializing_if = "Integration::is_default")]
+    pub integration: Integration,
+}
+
+/// How the double-layer and acid–base laws (and van der Waals) are carried from plates to
+/// spheres.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Integration {
+    /// Derjaguin's approximation (D ≪ a), with Ohshima's sphere potential for the double
+    /// layer: the study's forms.
+    #[default]
+    Derjaguin,
+    /// Surface element integration ([`crate::colloid::sei`]): the double layer and
+    /// acid–base integrated over the spheres' true curvature, van der Waals in Hamaker's
+    /// exact sphere forms (which SEI reproduces for a sphere and a plate); steric stays in
+    /// its Derjaguin form.
+    SurfaceElement,
+}
+
+impl Integration {
+    /// The default (Derjaguin): left out of a serialised configuration, so that
+    /// configurations written before the setting read back unchanged.
+    pub fn is_default(&self) -> bool {
+        *self == Self::Derjaguin
+    }
 }
 
 impl Default for InteractionSpec {
@@ -87,6 +117,7 @@ impl Default for InteractionSpec {
             scale_pw: 1.0,
             family_scale: BTreeMap::new(),
             steric: None,
+            integration: Integration::Derjaguin,
         }
     }
 }
@@ -183,9 +214,48 @@ impl InteractionSpec {
         );
         let decay_length = self.decay_length.unwrap_or(medium.acid_base_decay_length);
         let mut law = Combined::new(self.closest_approach)?;
+        let sei = self.integration == Integration::SurfaceElement;
         for &family in &self.families {
             let scale = self.scale(family, kind);
             law = match family {
+                Family::Vdw if sei => law.with(
+                    family,
+                    Box::new(VanDerWaals::new(hamaker, geometry, HamakerForm::Full)?),
+                    scale,
+                ),
+                Family::Edl if sei => {
+                    let t = medium.temperature;
+                    let kappa = 1.0 / medium.debye_length;
+                    let kt_e = BOLTZMANN * t / ELEMENTARY_CHARGE;
+                    // C = 2 ε0 εr κ (kT/e)² Y1 Y2 with the plates' Y = 4 tanh(eψ/4kT)
+                    let amplitude = 2.0
+                        * VACUUM_PERMITTIVITY
+                        * medium.permittivity
+                        * kappa
+                        * kt_e
+                        * kt_e
+                        * plate_reduced(potential_1, t)
+                        * plate_reduced(potential_2, t);
+                    let plate = PlateLaw::Exponential { amplitude, kappa };
+                    law.with(
+                        family,
+                        Box::new(SurfaceElement::new(plate, geometry)?),
+                        scale,
+                    )
+                }
+                Family::AcidBase if sei => {
+                    let lambda =
+                        Check::new("acid-base decay length", "m", decay_length).positive()?;
+                    let plate = PlateLaw::Exponential {
+                        amplitude: delta_g * (self.closest_approach / lambda).exp(),
+                        kappa: 1.0 / lambda,
+                    };
+                    law.with(
+                        family,
+                        Box::new(SurfaceElement::new(plate, geometry)?),
+                        scale,
+                    )
+                }
                 Family::Vdw => law.with(
                     family,
                     Box::new(VanDerWaals::new(hamaker, geometry, self.hamaker_form)?),
