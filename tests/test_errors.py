@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
@@ -324,6 +325,22 @@ def test_contradictory_set_ups_are_refused() -> None:
     assert len(sim.add_particles("ps", [[1e-5, 1e-5, 2e-6]])) == 1  # touching is fine
 
 
+@pytest.fixture
+def sigint_delivered() -> Iterator[None]:
+    """Python's Ctrl-C handler for the test: a process started in the background of a
+    non-interactive shell (a CI runner, ``nohup ... &``) inherits SIGINT ignored, and the
+    signal the test sends would never arrive (the insertion below then ran its 10**9
+    attempts)."""
+    import signal
+
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, before)
+
+
+@pytest.mark.usefixtures("sigint_delivered")
 def test_a_long_insertion_stops_on_ctrl_c() -> None:
     """insert_random(count=10**7, max_attempts=10**9) ignored Ctrl-C for over 60 s; now
     the pending signal stops it within milliseconds, with nothing inserted."""
@@ -345,6 +362,7 @@ def test_a_long_insertion_stops_on_ctrl_c() -> None:
     assert time.monotonic() - start < 5.0 and len(sim) == 0
 
 
+@pytest.mark.usefixtures("sigint_delivered")
 def test_a_long_steady_solve_stops_on_ctrl_c() -> None:
     """Fluid.solve_steady reacted only when the solve was done; now Ctrl-C stops it
     within a second, leaving the last complete iterate (a finite field). The tolerance
