@@ -887,7 +887,7 @@ const AHEAD: usize = 4;
 /// sweep's recent rows and their partners: 64 particles hold about 10 kB of the arrays
 /// [`prefetch`] would fetch), so that only the partners farther along the curve are
 /// prefetched, and a row without any costs one comparison. A trade measured in paired
-/// runs (`benches/RESULTS.md`): 256 gave 7 % fewer instructions than prefetching every
+/// runs (`benches/paired_runs.sh`): 256 gave 7 % fewer instructions than prefetching every
 /// partner on the 10k bed, but 2.6 % more time at 200k, where nearer partners miss too;
 /// 64 against 256: 4–5 % less time at 200k (eight rounds), 1.3 % more instructions and
 /// no measurable time at 10k.
@@ -924,7 +924,7 @@ const _: () = assert!(FORCE_BLOCK % CHUNK == 0);
 /// 10k bed in Morton order 16.5 / 12.3 / 2.9 % of the contact pairs cross blocks of
 /// 1024 / 2048 / 5120 (`bench_bed` prints the shares), and on 2 threads blocks of 5120
 /// ran at 9.8–10.4e6 particle-steps/s against 8.6–9.6e6 for 1024 and 8.5–9.7e6 for 2560
-/// (`benches/RESULTS.md`). The result does not depend on the block: every particle sums
+/// (`benches/compare_liggghts.sh`). The result does not depend on the block: every particle sums
 /// its contributions in the same order whatever the blocks (see [`compute`]).
 pub fn force_block(n: usize, threads: usize) -> usize {
     n.div_ceil(threads.max(1))

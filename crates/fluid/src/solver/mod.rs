@@ -95,7 +95,7 @@
 //! per step rather than one per kernel; grids below 16 384 elements run their loops on
 //! one thread. Measured on the OpenFOAM icoFoam duct (tests/throughput.rs, 2-core Xeon
 //! VM): 1.3e6 cell-updates/s at 131k cells and 8.3e5 at 1M on one thread, against
-//! icoFoam's 3.4e5–5.2e5 and 1.1e5–1.2e5 (benches/RESULTS.md).
+//! icoFoam's 3.4e5–5.2e5 and 1.1e5–1.2e5 (`benches/compare_openfoam.sh`).
 //!
 //! # For the coupling
 //! - Pass ε, K_pf = Σ_i β_i / V_cell (kg m⁻³ s⁻¹) and ⟨u_p⟩ per cell (C order) to
