@@ -19,6 +19,7 @@ from . import (
     packings,
     plots,
     reports,
+    roughness,
     sweep,
     walls,
 )
@@ -62,6 +63,7 @@ __all__ = [
     "Species",
     "flows",
     "packings",
+    "roughness",
     "walls",
     "XDLVO",
     "Extremum",

@@ -186,6 +186,91 @@ impl InteractionSpec {
         }
     }
 
+    /// The plate–plate law per unit area of `family` (None for van der Waals, whose plate
+    /// law takes only A, and for steric, which has none): the double layer
+    /// 2 ε0 εr κ (kT/e)² Y1 Y2 e^{−κh} with the plates' Y = 4 tanh(eψ/4kT) of the
+    /// `potentials` (V), acid–base ΔG e^{(D0 − h)/λ} of (ΔG J/m², λ m).
+    fn plate_law(
+        &self,
+        family: Family,
+        potentials: (f64, f64),
+        (delta_g, decay_length): (f64, f64),
+        medium: &Water,
+    ) -> Result<Option<PlateLaw>> {
+        Ok(match family {
+            Family::Edl => {
+                let t = medium.temperature;
+                let kappa = 1.0 / medium.debye_length;
+                let kt_e = BOLTZMANN * t / ELEMENTARY_CHARGE;
+                let amplitude = 2.0
+                    * VACUUM_PERMITTIVITY
+                    * medium.permittivity
+                    * kappa
+                    * kt_e
+                    * kt_e
+                    * plate_reduced(potentials.0, t)
+                    * plate_reduced(potentials.1, t);
+                Some(PlateLaw::Exponential { amplitude, kappa })
+            }
+            Family::AcidBase => {
+                let lambda = Check::new("acid-base decay length", "m", decay_length).positive()?;
+                Some(PlateLaw::Exponential {
+                    amplitude: delta_g * (self.closest_approach / lambda).exp(),
+                    kappa: 1.0 / lambda,
+                })
+            }
+            Family::Vdw | Family::Steric => None,
+        })
+    }
+
+    /// The plate–plate laws of `particle` (radius `a`, m) against the wall `wall` in
+    /// `medium`, each with its particle–wall scale and the range (m) past which it is
+    /// negligible (ten decay lengths; 30 nm for van der Waals, whose roughness correction
+    /// falls as the inverse cube of the gap): what a rough wall integrates
+    /// ([`crate::colloid::rough`]). Steric, which has no plate law, is refused.
+    pub fn plate_laws(
+        &self,
+        particle: &Material,
+        wall: &Material,
+        medium: &Water,
+        a: f64,
+    ) -> Result<Vec<(Family, PlateLaw, f64, f64)>> {
+        let hamaker = self
+            .hamaker_pw
+            .unwrap_or_else(|| lifshitz_hamaker(&particle.optical, &wall.optical, medium));
+        let potentials = (
+            particle.surface_potential(medium, a)?,
+            wall.surface_potential(medium, a)?,
+        );
+        let delta_g = delta_g_ab(
+            &particle.surface_tension,
+            &wall.surface_tension,
+            &medium.surface_tension,
+        );
+        let decay_length = self.decay_length.unwrap_or(medium.acid_base_decay_length);
+        let mut out = Vec::new();
+        for &family in &self.families {
+            let scale = self.scale(family, PairKind::Pw);
+            let (law, range) = match family {
+                Family::Vdw => (PlateLaw::VanDerWaals { hamaker }, 30e-9),
+                Family::Steric => {
+                    return Err(Error::Invalid {
+                        parameter: "roughness".into(),
+                        reason: "the steric family has no plate law to integrate over a rough \
+                                 wall: leave it out of the families"
+                            .into(),
+                    });
+                }
+                _ => match self.plate_law(family, potentials, (delta_g, decay_length), medium)? {
+                    Some(law @ PlateLaw::Exponential { kappa, .. }) => (law, 10.0 / kappa),
+                    _ => unreachable!("the double layer and acid–base have exponential laws"),
+                },
+            };
+            out.push((family, law, scale, range));
+        }
+        Ok(out)
+    }
+
     /// Builds the law between `particle` (radius of `geometry`) and `other` (a second
     /// particle or a wall, as `geometry` says) in `medium`.
     pub fn pair_law(
@@ -223,33 +308,15 @@ impl InteractionSpec {
                     Box::new(VanDerWaals::new(hamaker, geometry, HamakerForm::Full)?),
                     scale,
                 ),
-                Family::Edl if sei => {
-                    let t = medium.temperature;
-                    let kappa = 1.0 / medium.debye_length;
-                    let kt_e = BOLTZMANN * t / ELEMENTARY_CHARGE;
-                    // C = 2 ε0 εr κ (kT/e)² Y1 Y2 with the plates' Y = 4 tanh(eψ/4kT)
-                    let amplitude = 2.0
-                        * VACUUM_PERMITTIVITY
-                        * medium.permittivity
-                        * kappa
-                        * kt_e
-                        * kt_e
-                        * plate_reduced(potential_1, t)
-                        * plate_reduced(potential_2, t);
-                    let plate = PlateLaw::Exponential { amplitude, kappa };
-                    law.with(
-                        family,
-                        Box::new(SurfaceElement::new(plate, geometry)?),
-                        scale,
-                    )
-                }
-                Family::AcidBase if sei => {
-                    let lambda =
-                        Check::new("acid-base decay length", "m", decay_length).positive()?;
-                    let plate = PlateLaw::Exponential {
-                        amplitude: delta_g * (self.closest_approach / lambda).exp(),
-                        kappa: 1.0 / lambda,
-                    };
+                Family::Edl | Family::AcidBase if sei => {
+                    let plate = self
+                        .plate_law(
+                            family,
+                            (potential_1, potential_2),
+                            (delta_g, decay_length),
+                            medium,
+                        )?
+                        .expect("the double layer and acid–base have plate laws");
                     law.with(
                         family,
                         Box::new(SurfaceElement::new(plate, geometry)?),

@@ -255,3 +255,211 @@ pub fn profile(request: &ProfileRequest) -> Result<Profile> {
         stokes_velocity,
     })
 }
+
+/// The surface of a rough wall, as a profile request gives it ([`crate::colloid::rough`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum SurfaceSpec {
+    /// Hemispherical asperities.
+    Asperities {
+        /// Asperity radius b, m.
+        radius: f64,
+        /// Surface density, 1/m².
+        density: f64,
+        /// Protrusions (true) or depressions.
+        protrusions: bool,
+        /// Seed of a random placement; None: a square lattice.
+        seed: Option<u64>,
+    },
+    /// A measured square height map, `heights[j * nx + i]` m at `spacing` m.
+    HeightMap {
+        /// Spacing of the map, m.
+        spacing: f64,
+        /// Points per side.
+        nx: usize,
+        /// Heights, m.
+        heights: Vec<f64>,
+    },
+}
+
+/// A profile of a sphere against a rough wall over many placements.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RoughRequest {
+    /// The smooth request (a wall: `other_radius` None); its `points` separations.
+    pub profile: ProfileRequest,
+    /// The wall's surface.
+    pub surface: SurfaceSpec,
+    /// Number of placements of the sphere over the surface (≥ 1).
+    pub placements: usize,
+    /// Seed of the placements.
+    #[serde(default)]
+    pub seed: u64,
+}
+
+/// Energies and forces of a sphere over a rough wall, one row per placement.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RoughProfile {
+    /// Separations from first contact, m: the gap between the sphere and the highest
+    /// point of the wall under it, from the closest approach on (the same for every
+    /// placement).
+    pub distance: Vec<f64>,
+    /// Where the sphere's axis sits, m.
+    pub placements: Vec<(f64, f64)>,
+    /// Per placement, the height above the base plane (m) at which the sphere touches:
+    /// separation from the base plane = `touch` + `distance`.
+    pub touch: Vec<f64>,
+    /// Energy (J), placements × separations, row-major.
+    pub energy: Vec<f64>,
+    /// Force (N, positive repels), as `energy`.
+    pub force: Vec<f64>,
+    /// Per placement: the barrier (None without one) and the largest attractive force
+    /// (N, ≥ 0).
+    pub barrier: Vec<Option<Extremum>>,
+    pub max_attractive_force: Vec<f64>,
+    /// kT, J.
+    pub thermal_energy: f64,
+}
+
+/// Most separations of a rough profile (each costs a surface integral per placement).
+pub const MAX_ROUGH_POINTS: usize = 2000;
+
+/// The profile of a sphere against a rough wall (SEI over the wall's height map,
+/// [`crate::colloid::rough`]), for each of `request.placements` seeded placements.
+pub fn rough_profile(request: &RoughRequest) -> Result<RoughProfile> {
+    use crate::colloid::rough::{
+        Asperities, HeightMap, Placement, RoughPlate, Surface, placements,
+    };
+    use rayon::prelude::*;
+
+    let p = &request.profile;
+    if p.other_radius.is_some() {
+        return Err(Error::Invalid {
+            parameter: "geometry".into(),
+            reason: "a rough profile is of a sphere against a wall (sphere-plate)".into(),
+        });
+    }
+    if !(16..=MAX_ROUGH_POINTS).contains(&p.points) {
+        return Err(Error::OutOfRange {
+            parameter: "points".into(),
+            unit: "1",
+            value: p.points as f64,
+            valid: format!("16 to {MAX_ROUGH_POINTS} for a rough wall"),
+        });
+    }
+    if !(1..=10_000).contains(&request.placements) {
+        return Err(Error::OutOfRange {
+            parameter: "placements".into(),
+            unit: "1",
+            value: request.placements as f64,
+            valid: "1 to 10000".into(),
+        });
+    }
+    let radius = Check::new("radius", "m", p.radius).open_closed(0.0, 1.0)?;
+    let particle = p.particle.clone().validated()?;
+    let wall = p.other.clone().validated()?;
+    let medium = p.medium.resolve()?;
+    let spec = p.interactions.clone().validated()?;
+    let d0 = spec.closest_approach;
+    let d_max = Check::new("d_max", "m", p.d_max).positive()?;
+    if d_max <= d0 * 1.01 {
+        return Err(Error::OutOfRange {
+            parameter: "d_max".into(),
+            unit: "m",
+            value: d_max,
+            valid: format!("> 1.01 × closest_approach = {:e} m", d0 * 1.01),
+        });
+    }
+    let surface: Box<dyn Surface> = match &request.surface {
+        SurfaceSpec::Asperities {
+            radius: b,
+            density,
+            protrusions,
+            seed,
+        } => Box::new(Asperities::new(
+            *b,
+            *density,
+            *protrusions,
+            seed.map_or(Placement::Lattice, |seed| Placement::Random { seed }),
+        )?),
+        SurfaceSpec::HeightMap {
+            spacing,
+            nx,
+            heights,
+        } => Box::new(HeightMap::new(*spacing, *nx, heights.clone())?),
+    };
+    let laws = spec.plate_laws(&particle, &wall, &medium, radius)?;
+    let plates = laws
+        .iter()
+        .map(|&(_, law, scale, range)| {
+            Ok((
+                RoughPlate::new(law, range, radius, surface.as_ref(), d0)?,
+                scale,
+            ))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let n = p.points;
+    let ratio = (d_max / d0).ln() / (n - 1) as f64;
+    let distance: Vec<f64> = (0..n).map(|i| d0 * (ratio * i as f64).exp()).collect();
+    let spots = placements(surface.period(), request.placements, request.seed);
+    let kt = medium.thermal_energy();
+    let touch: Vec<f64> = spots
+        .par_iter()
+        .map(|&xy| {
+            plates
+                .iter()
+                .map(|(p, _)| p.touch(xy))
+                .fold(f64::NEG_INFINITY, f64::max)
+        })
+        .collect();
+    let rows: Vec<(Vec<f64>, Vec<f64>)> = spots
+        .par_iter()
+        .zip(&touch)
+        .map(|(&xy, &top)| {
+            distance
+                .iter()
+                .map(|&d| {
+                    plates.iter().fold((0.0, 0.0), |(u, f), (plate, scale)| {
+                        let (du, df) = plate.at(top + d, xy);
+                        (u + scale * du, f + scale * df)
+                    })
+                })
+                .unzip()
+        })
+        .collect();
+    let mut out = RoughProfile {
+        distance,
+        placements: spots,
+        touch,
+        energy: Vec::with_capacity(n * rows.len()),
+        force: Vec::with_capacity(n * rows.len()),
+        barrier: Vec::new(),
+        max_attractive_force: Vec::new(),
+        thermal_energy: kt,
+    };
+    for (energy, force) in rows {
+        if let Some(k) = (0..n).find(|&k| !(energy[k].is_finite() && force[k].is_finite())) {
+            return Err(Error::Invalid {
+                parameter: "profile".into(),
+                reason: format!(
+                    "the energy or force is not finite at D = {:e} m",
+                    out.distance[k]
+                ),
+            });
+        }
+        let i = argmax(&energy);
+        out.barrier.push((energy[i] > 0.0).then(|| {
+            let (d, w) = refine(&out.distance, &energy, i);
+            Extremum {
+                distance: d,
+                energy: w,
+                energy_kt: w / kt,
+            }
+        }));
+        out.max_attractive_force
+            .push((-force[argmin(&force)]).max(0.0));
+        out.energy.extend(energy);
+        out.force.extend(force);
+    }
+    Ok(out)
+}

@@ -17,11 +17,11 @@ use colloidem_core::{Error, Vec3};
 use colloidem_fluid::coupling::CouplingConfig;
 use colloidem_fluid::solver::FluidConfig;
 use colloidem_run::{Action, Advance, FluidSetup, Run, RunConfig};
-use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2};
+use numpy::{PyArrayMethods, ndarray::Array2};
 use pyo3::exceptions::{PyOSError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyList};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
@@ -113,6 +113,37 @@ fn run_profile(py: Python<'_>, json: &str) -> PyResult<(ProfileRequest, Profile)
     let request: ProfileRequest = parse("profile request", json)?;
     let p = py.detach(|| compute_profile(&request)).map_err(py_err)?;
     Ok((request, p))
+}
+
+/// A profile against a rough wall from a request (JSON): distance from first contact
+/// (N), placements (P, 2), energy and force (P, N), per placement the barrier (None or a
+/// dict), the largest attractive force and the height of first contact, and kT.
+#[pyfunction]
+fn rough_profile<'py>(py: Python<'py>, request: &str) -> PyResult<Bound<'py, PyDict>> {
+    let request: colloidem_core::profile::RoughRequest = parse("rough profile request", request)?;
+    let p = py
+        .detach(|| colloidem_core::profile::rough_profile(&request))
+        .map_err(py_err)?;
+    let rows = p.placements.len();
+    let n = p.distance.len();
+    let d = PyDict::new(py);
+    d.set_item("distance", p.distance.into_pyarray(py))?;
+    let xy: Vec<f64> = p.placements.iter().flat_map(|&(x, y)| [x, y]).collect();
+    d.set_item("placements", xy.into_pyarray(py).reshape([rows, 2])?)?;
+    d.set_item("energy", p.energy.into_pyarray(py).reshape([rows, n])?)?;
+    d.set_item("force", p.force.into_pyarray(py).reshape([rows, n])?)?;
+    let barriers = PyList::empty(py);
+    for b in &p.barrier {
+        barriers.append(extremum(py, b)?)?;
+    }
+    d.set_item("barrier", barriers)?;
+    d.set_item(
+        "max_attractive_force",
+        p.max_attractive_force.into_pyarray(py),
+    )?;
+    d.set_item("touch", p.touch.into_pyarray(py))?;
+    d.set_item("thermal_energy", p.thermal_energy)?;
+    Ok(d)
 }
 
 /// Computes a potential profile from a request (JSON); returns a dict of numpy arrays
@@ -680,6 +711,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(water, m)?)?;
     m.add_function(wrap_pyfunction!(hamaker_constant, m)?)?;
     m.add_function(wrap_pyfunction!(profile, m)?)?;
+    m.add_function(wrap_pyfunction!(rough_profile, m)?)?;
     m.add_function(wrap_pyfunction!(save_profile, m)?)?;
     analysis::register(m)?;
     Ok(())
