@@ -28,11 +28,12 @@ use crate::lubricated_pairs::{LUBRICATION_BLOCK, LubricatedPair, LubricatedPairs
 use crate::particles::ParticleSet;
 
 /// Particle count from which the kick and drift passes run in parallel (when the pool
-/// has more than one thread). Not measured separately (the shared machine was too loaded
-/// for a 2-thread timing): set where a pass of a few ns per particle (tens of µs) clearly
-/// outweighs a rayon fork-join (a few µs); compare [`crate::neighbor`]'s measured
-/// thresholds. Results do not depend on it (the passes are per particle).
-pub const PARALLEL_THRESHOLD: usize = 8192;
+/// has more than one thread). Measured with the held fluid forces' threshold on study
+/// 1's staggered chip at 30 ms (3880 particles, 2 threads, six paired alternating
+/// rounds): at 2048 against 8192, 51 against 60 ns per particle-step (median per-round
+/// ratio 0.86), one thread unchanged. Results do not depend on it (the passes are per
+/// particle).
+pub const PARALLEL_THRESHOLD: usize = 2048;
 
 /// Particles per parallel task of the passes.
 const CHUNK: usize = 1024;

@@ -246,7 +246,9 @@ const PARTICLES_PER_TASK: usize = 512;
 /// Particles from which the per-step held forces run in parallel (on more than one
 /// thread): a few ns per particle, against a hand-off to the pool and back that costs
 /// two context switches (on one thread they were 20 % of a 2025-particle study-1 run).
-const HELD_PARALLEL: usize = 8192;
+/// 2048 with the kick passes' threshold (`colloidem_core::integrate::PARALLEL_THRESHOLD`,
+/// where the measurement is).
+const HELD_PARALLEL: usize = 2048;
 
 /// Fraction of the fluid's time scale per fluid step of the automatic interval.
 const AUTOMATIC_FRACTION: f64 = 0.1;
