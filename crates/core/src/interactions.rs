@@ -235,19 +235,9 @@ impl InteractionSpec {
         medium: &Water,
         a: f64,
     ) -> Result<Vec<(Family, PlateLaw, f64, f64)>> {
-        let hamaker = self
-            .hamaker_pw
-            .unwrap_or_else(|| lifshitz_hamaker(&particle.optical, &wall.optical, medium));
-        let potentials = (
-            particle.surface_potential(medium, a)?,
-            wall.surface_potential(medium, a)?,
-        );
-        let delta_g = delta_g_ab(
-            &particle.surface_tension,
-            &wall.surface_tension,
-            &medium.surface_tension,
-        );
-        let decay_length = self.decay_length.unwrap_or(medium.acid_base_decay_length);
+        let r = self.parameters(particle, wall, medium, PairGeometry::sphere_plate(a)?)?;
+        let (hamaker, potentials) = (r.hamaker, (r.potential_1, r.potential_2));
+        let (delta_g, decay_length) = (r.delta_g_ab, r.decay_length);
         let mut out = Vec::new();
         for &family in &self.families {
             let scale = self.scale(family, PairKind::Pw);
@@ -271,6 +261,36 @@ impl InteractionSpec {
         Ok(out)
     }
 
+    /// The resolved inputs of the pair law of `particle` and `other` in `medium` for
+    /// `geometry`: the Hamaker constant (given per pair kind, or Lifshitz), both surface
+    /// potentials, ΔG_AB and the acid–base decay length.
+    fn parameters(
+        &self,
+        particle: &Material,
+        other: &Material,
+        medium: &Water,
+        geometry: PairGeometry,
+    ) -> Result<PairParameters> {
+        let (given, a1, a2) = match geometry {
+            PairGeometry::SphereSphere { a1, a2 } => (self.hamaker_pp, a1, a2),
+            PairGeometry::SpherePlate { a } => (self.hamaker_pw, a, a),
+        };
+        Ok(PairParameters {
+            hamaker: given
+                .unwrap_or_else(|| lifshitz_hamaker(&particle.optical, &other.optical, medium)),
+            hamaker_lifshitz: given.is_none(),
+            potential_1: particle.surface_potential(medium, a1)?,
+            potential_2: other.surface_potential(medium, a2)?,
+            debye_length: medium.debye_length,
+            delta_g_ab: delta_g_ab(
+                &particle.surface_tension,
+                &other.surface_tension,
+                &medium.surface_tension,
+            ),
+            decay_length: self.decay_length.unwrap_or(medium.acid_base_decay_length),
+        })
+    }
+
     /// Builds the law between `particle` (radius of `geometry`) and `other` (a second
     /// particle or a wall, as `geometry` says) in `medium`.
     pub fn pair_law(
@@ -280,24 +300,19 @@ impl InteractionSpec {
         medium: &Water,
         geometry: PairGeometry,
     ) -> Result<PairLaw> {
-        let (kind, a1, a2) = match geometry {
-            PairGeometry::SphereSphere { a1, a2 } => (PairKind::Pp, a1, Some(a2)),
-            PairGeometry::SpherePlate { a } => (PairKind::Pw, a, None),
+        let kind = match geometry {
+            PairGeometry::SphereSphere { .. } => PairKind::Pp,
+            PairGeometry::SpherePlate { .. } => PairKind::Pw,
         };
-        let given = match kind {
-            PairKind::Pp => self.hamaker_pp,
-            PairKind::Pw => self.hamaker_pw,
-        };
-        let hamaker =
-            given.unwrap_or_else(|| lifshitz_hamaker(&particle.optical, &other.optical, medium));
-        let potential_1 = particle.surface_potential(medium, a1)?;
-        let potential_2 = other.surface_potential(medium, a2.unwrap_or(a1))?;
-        let delta_g = delta_g_ab(
-            &particle.surface_tension,
-            &other.surface_tension,
-            &medium.surface_tension,
-        );
-        let decay_length = self.decay_length.unwrap_or(medium.acid_base_decay_length);
+        let parameters = self.parameters(particle, other, medium, geometry)?;
+        let PairParameters {
+            hamaker,
+            potential_1,
+            potential_2,
+            delta_g_ab: delta_g,
+            decay_length,
+            ..
+        } = parameters;
         let mut law = Combined::new(self.closest_approach)?;
         let sei = self.integration == Integration::SurfaceElement;
         for &family in &self.families {
@@ -363,17 +378,6 @@ impl InteractionSpec {
                 }
             };
         }
-        Ok(PairLaw {
-            law,
-            parameters: PairParameters {
-                hamaker,
-                hamaker_lifshitz: given.is_none(),
-                potential_1,
-                potential_2,
-                debye_length: medium.debye_length,
-                delta_g_ab: delta_g,
-                decay_length,
-            },
-        })
+        Ok(PairLaw { law, parameters })
     }
 }

@@ -137,6 +137,37 @@ fn argmin(v: &[f64]) -> usize {
 /// Most points a profile takes.
 pub const MAX_POINTS: usize = 1_000_000;
 
+/// `d_max` (m) checked against the closest approach `d0`: > 0 and above 1.01 d0.
+fn checked_d_max(d0: f64, d_max: f64) -> Result<f64> {
+    let d_max = Check::new("d_max", "m", d_max).positive()?;
+    if d_max <= d0 * 1.01 {
+        return Err(Error::OutOfRange {
+            parameter: "d_max".into(),
+            unit: "m",
+            value: d_max,
+            valid: format!("> 1.01 × closest_approach = {:e} m", d0 * 1.01),
+        });
+    }
+    Ok(d_max)
+}
+
+/// `n` separations log-spaced from `d0` to `d_max` (m).
+fn separations(d0: f64, d_max: f64, n: usize) -> Vec<f64> {
+    let ratio = (d_max / d0).ln() / (n - 1) as f64;
+    (0..n).map(|i| d0 * (ratio * i as f64).exp()).collect()
+}
+
+/// The extremum at index `i` of `energy` over `distance`, refined by a parabola, with
+/// its energy in units of `kt`.
+fn extremum_at(distance: &[f64], energy: &[f64], i: usize, kt: f64) -> Extremum {
+    let (d, w) = refine(distance, energy, i);
+    Extremum {
+        distance: d,
+        energy: w,
+        energy_kt: w / kt,
+    }
+}
+
 /// Computes a profile.
 pub fn profile(request: &ProfileRequest) -> Result<Profile> {
     // colloids: the laws' Derjaguin and Hamaker forms overflow for bodies of metres
@@ -163,21 +194,12 @@ pub fn profile(request: &ProfileRequest) -> Result<Profile> {
         });
     }
     let d0 = spec.closest_approach;
-    let d_max = Check::new("d_max", "m", request.d_max).positive()?;
-    if d_max <= d0 * 1.01 {
-        return Err(Error::OutOfRange {
-            parameter: "d_max".into(),
-            unit: "m",
-            value: d_max,
-            valid: format!("> 1.01 × closest_approach = {:e} m", d0 * 1.01),
-        });
-    }
+    let d_max = checked_d_max(d0, request.d_max)?;
     let pair = spec.pair_law(&particle, &other, &medium, geometry)?;
     // distance, energy and force of every family and the sum, per point
     crate::memory::check("points", request.points as f64, 16.0 * 8.0)?;
     let n = request.points;
-    let ratio = (d_max / d0).ln() / (n - 1) as f64;
-    let distance: Vec<f64> = (0..n).map(|i| d0 * (ratio * i as f64).exp()).collect();
+    let distance = separations(d0, d_max, n);
     let energy: Vec<f64> = distance.iter().map(|&d| pair.law.energy(d)).collect();
     let force: Vec<f64> = distance.iter().map(|&d| pair.law.force(d)).collect();
     if let Some(k) = (0..n).find(|&k| !(energy[k].is_finite() && force[k].is_finite())) {
@@ -207,14 +229,7 @@ pub fn profile(request: &ProfileRequest) -> Result<Profile> {
         .collect();
 
     let kt = medium.thermal_energy();
-    let extremum = |i: usize| {
-        let (d, w) = refine(&distance, &energy, i);
-        Extremum {
-            distance: d,
-            energy: w,
-            energy_kt: w / kt,
-        }
-    };
+    let extremum = |i: usize| extremum_at(&distance, &energy, i, kt);
     let i_max = argmax(&energy);
     let barrier = (energy[i_max] > 0.0).then(|| extremum(i_max));
     let (primary_minimum, secondary_minimum) = match barrier {
@@ -361,15 +376,7 @@ pub fn rough_profile(request: &RoughRequest) -> Result<RoughProfile> {
     let medium = p.medium.resolve()?;
     let spec = p.interactions.clone().validated()?;
     let d0 = spec.closest_approach;
-    let d_max = Check::new("d_max", "m", p.d_max).positive()?;
-    if d_max <= d0 * 1.01 {
-        return Err(Error::OutOfRange {
-            parameter: "d_max".into(),
-            unit: "m",
-            value: d_max,
-            valid: format!("> 1.01 × closest_approach = {:e} m", d0 * 1.01),
-        });
-    }
+    let d_max = checked_d_max(d0, p.d_max)?;
     let surface: Box<dyn Surface> = match &request.surface {
         SurfaceSpec::Asperities {
             radius: b,
@@ -399,8 +406,7 @@ pub fn rough_profile(request: &RoughRequest) -> Result<RoughProfile> {
         })
         .collect::<Result<Vec<_>>>()?;
     let n = p.points;
-    let ratio = (d_max / d0).ln() / (n - 1) as f64;
-    let distance: Vec<f64> = (0..n).map(|i| d0 * (ratio * i as f64).exp()).collect();
+    let distance = separations(d0, d_max, n);
     let spots = placements(surface.period(), request.placements, request.seed);
     let kt = medium.thermal_energy();
     let touch: Vec<f64> = spots
@@ -448,14 +454,8 @@ pub fn rough_profile(request: &RoughRequest) -> Result<RoughProfile> {
             });
         }
         let i = argmax(&energy);
-        out.barrier.push((energy[i] > 0.0).then(|| {
-            let (d, w) = refine(&out.distance, &energy, i);
-            Extremum {
-                distance: d,
-                energy: w,
-                energy_kt: w / kt,
-            }
-        }));
+        out.barrier
+            .push((energy[i] > 0.0).then(|| extremum_at(&out.distance, &energy, i, kt)));
         out.max_attractive_force
             .push((-force[argmin(&force)]).max(0.0));
         out.energy.extend(energy);

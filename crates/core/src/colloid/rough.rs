@@ -284,50 +284,42 @@ impl<'s> RoughPlate<'s> {
     /// (x₀, y₀), first touches the wall: the largest η − (a − √(a² − r²)) over the disc
     /// (0 over a flat wall; above it under a protrusion, below it over a pit).
     pub fn touch(&self, (x0, y0): (f64, f64)) -> f64 {
+        self.elements()
+            .map(|(x, y, rise)| self.surface.height(x0 + x, y0 + y) - rise)
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// The elements of the disc: their offsets (x, y) from the axis (m) and the sphere's
+    /// height there above its lowest point, a − √(a² − r²) (m, written without
+    /// cancellation).
+    fn elements(&self) -> impl Iterator<Item = (f64, f64, f64)> + '_ {
         let (a, h) = (self.a, self.step);
         let reach2 = (self.half as f64 * h).powi(2);
-        let mut top = f64::NEG_INFINITY;
-        for j in -self.half..=self.half {
-            let y = j as f64 * h;
-            for i in -self.half..=self.half {
-                let x = i as f64 * h;
+        (-self.half..=self.half).flat_map(move |j| {
+            (-self.half..=self.half).filter_map(move |i| {
+                let (x, y) = (i as f64 * h, j as f64 * h);
                 let r2 = x * x + y * y;
-                if r2 <= reach2 {
-                    let rise = r2 / (a + (a * a - r2).max(0.0).sqrt());
-                    top = top.max(self.surface.height(x0 + x, y0 + y) - rise);
-                }
-            }
-        }
-        top
+                (r2 <= reach2).then(|| (x, y, r2 / (a + (a * a - r2).max(0.0).sqrt())))
+            })
+        })
     }
 
     /// Energy (J) and force (N, positive repels) at separation `d` (m, from the base
     /// plane) with the sphere's axis over (x₀, y₀) (m).
     pub fn at(&self, d: f64, (x0, y0): (f64, f64)) -> (f64, f64) {
         let (mut du, mut df) = (0.0, 0.0);
-        let (a, h) = (self.a, self.step);
-        let reach2 = (self.half as f64 * h).powi(2);
-        for j in -self.half..=self.half {
-            let y = j as f64 * h;
-            for i in -self.half..=self.half {
-                let x = i as f64 * h;
-                let r2 = x * x + y * y;
-                if r2 > reach2 {
-                    continue;
-                }
-                // the sphere's height above its lowest point, without cancellation
-                let rise = r2 / (a + (a * a - r2).max(0.0).sqrt());
-                let smooth = d + rise;
-                let eta = self.surface.height(x0 + x, y0 + y);
-                if eta == 0.0 {
-                    continue;
-                }
-                let g = (smooth - eta).max(self.closest_approach);
-                let s = smooth.max(self.closest_approach);
-                du += self.law.energy(g) - self.law.energy(s);
-                df += self.law.pressure(g) - self.law.pressure(s);
+        for (x, y, rise) in self.elements() {
+            let eta = self.surface.height(x0 + x, y0 + y);
+            if eta == 0.0 {
+                continue;
             }
+            let smooth = d + rise;
+            let g = (smooth - eta).max(self.closest_approach);
+            let s = smooth.max(self.closest_approach);
+            du += self.law.energy(g) - self.law.energy(s);
+            df += self.law.pressure(g) - self.law.pressure(s);
         }
+        let h = self.step;
         let area = h * h;
         let base = d.max(self.closest_approach);
         (
