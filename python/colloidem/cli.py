@@ -128,8 +128,16 @@ PLOTS = ("series", "pressure", "snapshot", "geometry", "events", "coordination")
 
 
 def _run_parsers(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    p = sub.add_parser("run", help="run a case script (cases/*.py)")
-    p.add_argument("case", help="path of the case script")
+    p = sub.add_parser(
+        "run", help="run a case script (cases/*.py) or a plan file (PLAN.toml, PLAN.json)"
+    )
+    p.add_argument("case", help="path of the case script, or of a plan file (.toml, .json)")
+    p.add_argument(
+        "--stop-at",
+        type=float,
+        metavar="SECONDS",
+        help="a plan: stop at this simulated time (s) with a checkpoint (continue: --resume)",
+    )
     p.add_argument("--quick", action="store_true", help="the case's small, fast size")
     p.add_argument("--out", help="output folder (default out/<case name>)")
     p.add_argument("--resume", action="store_true", help=RESUME_HELP)
@@ -180,6 +188,14 @@ def _run_case(args: argparse.Namespace) -> int:
     from .sweep import load_case, run_case
 
     case = Path(args.case)
+    if case.suffix in (".toml", ".json"):
+        from . import plan
+
+        if args.quick or args.out or args.carry or args.set:
+            raise ValueError("a plan file takes --resume, --overwrite and --stop-at only")
+        outcome = plan.run(case, resume=args.resume, overwrite=args.overwrite, stop_at=args.stop_at)
+        print(f"{plan.read(case)['output']['path']}: {outcome}")
+        return 0
     out = Path(args.out) if args.out else Path("out") / case.stem
     given: dict[str, str] = {}
     for item in args.set:

@@ -93,6 +93,14 @@ class Protocol:
         """What the output stores about the stage under ``/run``."""
         raise NotImplementedError
 
+    def stage_configs(self) -> list[dict[str, Any]]:
+        """The stages as a plan's ``stages`` (``colloidem_run::Stage``): what the Rust run
+        executes (:func:`colloidem.plan.run`)."""
+        raise ValueError(
+            f"{type(self).__name__} has no Rust stage: a plan runs Filtration, "
+            "PressureSteps and Backwash stages"
+        )
+
     def max_speed(self, sim: Simulation) -> float:
         """Largest mean fluid speed the stage imposes (m/s), for pre-flight checks."""
         raise NotImplementedError
@@ -137,6 +145,9 @@ class Chain(Protocol):
 
     def max_speed(self, sim: Simulation) -> float:
         return max(s.max_speed(sim) for s in self._stages)
+
+    def stage_configs(self) -> list[dict[str, Any]]:
+        return [c for s in self._stages for c in s.stage_configs()]
 
 
 def _need_fluid(sim: Simulation, what: str) -> None:
@@ -446,6 +457,24 @@ class Filtration(Protocol):
             "prefill": self.prefill,
         }
 
+    def stage_configs(self) -> list[dict[str, Any]]:
+        drive = (
+            {"velocity": [list(p) for p in self.velocity]}
+            if self.velocity is not None
+            else {"pressure": [list(p) for p in self.pressure or []]}
+        )
+        return [
+            {
+                "kind": "filtration",
+                "duration": self.duration,
+                "feed_fraction": self.feed_fraction,
+                **drive,
+                "species": self.species,
+                "every": self._every,
+                "prefill": self.prefill,
+            }
+        ]
+
 
 class PressureSteps(Filtration):
     """Constant-TMP filtration following a pressure schedule (SPEC §7, soft cakes):
@@ -624,6 +653,16 @@ class Backwash(Protocol):
             "attached_initial": self.n0,
             "every": self.every,
         }
+
+    def stage_configs(self) -> list[dict[str, Any]]:
+        return [
+            {
+                "kind": "backwash",
+                "schedule": [list(p) for p in self.schedule],
+                "keep_attached": self.keep_attached,
+                "every": self._every,
+            }
+        ]
 
     def efficiency_by_step(self) -> list[dict[str, float]]:
         """Backwash efficiency at the end of each constant-velocity hold of the schedule:

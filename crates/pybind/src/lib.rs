@@ -16,7 +16,7 @@ use colloidem_core::simulation::{InsertionTarget, Simulation, SimulationConfig, 
 use colloidem_core::{Error, Vec3};
 use colloidem_fluid::coupling::CouplingConfig;
 use colloidem_fluid::solver::FluidConfig;
-use colloidem_run::{Action, Advance, FluidSetup, Run, RunConfig};
+use colloidem_run::{Action, Advance, Existing, FluidSetup, Outcome, Plan, Run, RunConfig};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2};
 use numpy::{PyArrayMethods, ndarray::Array2};
 use pyo3::exceptions::{PyOSError, PyValueError};
@@ -61,6 +61,46 @@ fn to_json<T: Serialize>(value: &T) -> PyResult<String> {
 #[pyfunction]
 fn material(name: &str) -> PyResult<String> {
     to_json(&materials::get(name).map_err(py_err)?)
+}
+
+/// Runs a plan (JSON: `colloidem_run::Plan`) with the GIL released: `existing` is
+/// "refuse", "resume" or "overwrite"; stops at `stop_at` (s) with a checkpoint. Returns
+/// "finished" or "stopped".
+#[pyfunction]
+fn run_plan(py: Python<'_>, plan: &str, existing: &str, stop_at: f64) -> PyResult<String> {
+    let plan = Plan::from_json(plan).map_err(py_err)?;
+    let existing = match existing {
+        "refuse" => Existing::Refuse,
+        "resume" => Existing::Resume,
+        "overwrite" => Existing::Overwrite,
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "existing = {other:?}: valid are 'refuse', 'resume', 'overwrite'"
+            )));
+        }
+    };
+    let outcome = py
+        .detach(|| colloidem_run::execute(&plan, existing, stop_at))
+        .map_err(py_err)?;
+    Ok(match outcome {
+        Outcome::Finished => "finished",
+        Outcome::Stopped => "stopped",
+    }
+    .into())
+}
+
+/// A plan's TOML form (from its JSON), checked.
+#[pyfunction]
+fn plan_toml(plan: &str) -> PyResult<String> {
+    Plan::from_json(plan)
+        .and_then(|p| p.to_toml())
+        .map_err(py_err)
+}
+
+/// A plan file (TOML or JSON) read, checked and given as JSON.
+#[pyfunction]
+fn read_plan(path: PathBuf) -> PyResult<String> {
+    Ok(Plan::read(&path).map_err(py_err)?.to_json())
 }
 
 /// Names of the built-in materials.
@@ -701,6 +741,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<fluid::PyFluid>()?;
     m.add_function(wrap_pyfunction!(load_stl, m)?)?;
     m.add_function(wrap_pyfunction!(check_run_file, m)?)?;
+    m.add_function(wrap_pyfunction!(run_plan, m)?)?;
+    m.add_function(wrap_pyfunction!(plan_toml, m)?)?;
+    m.add_function(wrap_pyfunction!(read_plan, m)?)?;
     m.add_function(wrap_pyfunction!(fluid::automatic_interval, m)?)?;
     m.add_function(wrap_pyfunction!(fluid::schedule_value, m)?)?;
     m.add_function(wrap_pyfunction!(fluid::schedule_integral, m)?)?;

@@ -11,6 +11,9 @@
 //!   configuration or restored from a run file's checkpoint, coupled runs included.
 //! - [`Cadence`] and [`Advance`]: when frames, fluid frames, checkpoints and a protocol's
 //!   hook are due, and a run advanced to a time as the actions its caller carries out.
+//! - [`Stage`] (filtration at a velocity or a pressure, fed as a flux; backwash) and
+//!   [`Plan`]: a whole run in one TOML or JSON file, run or continued by [`execute`]
+//!   (`colloidem-run PLAN.toml`).
 //!
 //! Invariant: a run restored from its checkpoint continues the trajectory of the
 //! uninterrupted run bit for bit (the DEM state, the fluid state and the event detector
@@ -19,9 +22,13 @@
 pub mod advance;
 pub mod cadence;
 pub mod config;
+pub mod plan;
 pub mod run;
+pub mod stage;
 
 pub use advance::{Action, Advance, Driver, advance};
 pub use cadence::Cadence;
 pub use config::{FluidSetup, RunConfig};
+pub use plan::{Existing, Outcome, Plan, execute};
 pub use run::Run;
+pub use stage::{Backwash, Drive, Filtration, FlowPath, Stage, StageState};

@@ -58,10 +58,10 @@ pub(crate) fn build_viscous(
             if b != a && lay.periodic[b] && d[b] == 1 {
                 continue;
             }
-            let c = 3 - a - b; // the third axis when b ≠ a
             let coef = if b == a {
                 nu * area_a / h[a]
             } else {
+                let c = 3 - a - b; // the third axis
                 nu * da * h[c] / h[b]
             };
             for up in [true, false] {
