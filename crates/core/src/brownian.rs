@@ -33,9 +33,11 @@
 //! velocity change the damper then acts on (pairwise random impulses matched to the
 //! dampers are a further part of issue 27). Near a wall the translational drag is the
 //! anisotropic tensor of [`crate::walls::mobility`] and the update runs along its
-//! principal axes, each with its own coefficient ([`half_kick`]). With Brownian motion on, the fluid leaves its
-//! linear drag and the rotational Stokes drag out of the forces and torques
-//! ([`crate::flow::CouplingView::exact_drag`]).
+//! principal axes, each with its own coefficient ([`half_kick`]); the kick before the
+//! drift also moves the centre by the near-wall drift w(y) ∇·D Δt that keeps the
+//! equilibrium density unbiased at any step ([`crate::walls::mobility`], **Drift**).
+//! With Brownian motion on, the fluid leaves its linear drag and the rotational Stokes
+//! drag out of the forces and torques ([`crate::flow::CouplingView::exact_drag`]).
 //!
 //! **Random numbers.** Counter-based: the normals of a particle's half kick are a
 //! function of (run seed, step, particle id, half kick, component) only — SplitMix64
@@ -208,6 +210,24 @@ pub fn noise_split(x: f64) -> (f64, f64) {
     (a - b, a + (1.0 - a) * b)
 }
 
+/// The weight w(y) = 1 − y/sinh y of the near-wall drift ∇·D Δt along an axis with
+/// y = γ_d Δt/m ([`crate::walls::mobility`], **Drift**): → y²/6 for y → 0 (the inertial
+/// dynamics makes the drift itself), → 1 for y → ∞ (Brownian dynamics), in [0, 1);
+/// the Taylor series below y = 1e-2 (truncation < 1e-15 relative), the closed form above
+/// (round-off ~ 6e-16/y² relative, from the cancellation in 1 − y/sinh y).
+/// A negative or NaN y gives 0 (no drift).
+pub fn drift_weight(y: f64) -> f64 {
+    if y.is_nan() || y <= 0.0 {
+        0.0
+    } else if y < 1e-2 {
+        let y2 = y * y;
+        y2 * (1.0 / 6.0 - y2 * (7.0 / 360.0 - y2 * (31.0 / 15120.0)))
+    } else {
+        // sinh overflows to ∞ beyond y ≈ 710, where y/sinh y is 0 to double precision
+        1.0 - y / y.sinh()
+    }
+}
+
 /// The factors of one particle's Brownian half kick, with the inputs they came from.
 #[derive(Clone, Copy, Debug)]
 pub struct Factors {
@@ -281,7 +301,10 @@ const CHUNK: usize = 1024;
 /// drag tensor is γ Σ_d k_d e_d e_dᵀ ([`crate::walls::mobility`]) and the same update
 /// runs along each principal axis e_d with γ k_d: its own φ and noise amplitudes, the
 /// normals projected on the axes (ξ·e_d, again independent standard normals), so that
-/// fluctuation–dissipation holds per direction.
+/// fluctuation–dissipation holds per direction. The kick before the drift (`half` 0)
+/// also moves the centre by the near-wall drift Σ_d w(γ k_d Δt/m) e_d (e_d·∇·D) Δt
+/// ([`drift_weight`], [`crate::walls::mobility`] **Drift**), with ∇·D = (kT/γ)
+/// `WallDrag::divergence` at the start of the step; nothing without noise (kT = 0).
 pub fn half_kick(
     p: &mut ParticleSet,
     hydrodynamic_radius: &[f64],
@@ -297,10 +320,13 @@ pub fn half_kick(
         memo.entries.clear();
     }
     memo.entries.resize(n, Factors::NONE);
-    let (v, w) = (&mut p.v, &mut p.w);
+    let (x, v, w) = (&mut p.x, &mut p.v, &mut p.w);
     let (f, t, g, m, inertia) = (&p.f, &p.t, &p.damping, &p.mass, &p.inertia);
     let (id, species) = (&p.id, &p.species);
-    let body = |k: usize, v: &mut Vec3, w: &mut Vec3, e: &mut Vec3, fac: &mut Factors| {
+    let body = |k: usize,
+                (x, v, w): (&mut Vec3, &mut Vec3, &mut Vec3),
+                e: &mut Vec3,
+                fac: &mut Factors| {
         let kt = thermostat.kt[species[k] as usize];
         let gamma_r = thermostat.mobility.rotational(hydrodynamic_radius[k]);
         let inputs = [g[k], m[k], inertia[k], gamma_r, kt];
@@ -323,6 +349,9 @@ pub fn half_kick(
                 dv += axis * (fd * fac.h_over_m + sigma[half] * xi.dot(axis));
             }
             *v += dv;
+            if half == 0 && kt > 0.0 && g[k] > 0.0 {
+                *x += wall_drift(wall, (g[k], m[k], kt), dt);
+            }
             *w += (t[k] - *w * gamma_r) * fac.phi_r * fac.h_over_i;
             *w += Vec3::new(z[3], z[4], z[5]) * fac.sigma_w[half];
             *e = eff;
@@ -340,22 +369,35 @@ pub fn half_kick(
     };
     let entries = &mut memo.entries[..n];
     if n >= crate::integrate::PARALLEL_THRESHOLD && rayon::current_num_threads() > 1 {
-        v.par_iter_mut()
+        x.par_iter_mut()
+            .zip(v.par_iter_mut())
             .zip(w.par_iter_mut())
             .zip(effective[..n].par_iter_mut().zip(entries.par_iter_mut()))
             .enumerate()
             .with_min_len(CHUNK)
-            .for_each(|(k, ((v, w), (e, fac)))| body(k, v, w, e, fac));
+            .for_each(|(k, (((x, v), w), (e, fac)))| body(k, (x, v, w), e, fac));
     } else {
-        for (k, ((v, w), (e, fac))) in v
+        for (k, (((x, v), w), (e, fac))) in x
             .iter_mut()
+            .zip(v.iter_mut())
             .zip(w.iter_mut())
             .zip(effective.iter_mut().zip(entries.iter_mut()))
             .enumerate()
         {
-            body(k, v, w, e, fac);
+            body(k, (x, v, w), e, fac);
         }
     }
+}
+
+/// The near-wall drift of one step Δt = `dt` of a particle of bulk drag γ > 0, mass m and
+/// kT ([`half_kick`]): (kT/γ) Δt Σ_d w(γ k_d Δt/m) e_d (e_d · `WallDrag::divergence`).
+fn wall_drift(wall: &WallDrag, (gamma, mass, kt): (f64, f64, f64), dt: f64) -> Vec3 {
+    let mut b = Vec3::zeros();
+    for (axis, factor) in wall.axes.iter().zip(wall.factors) {
+        let weight = drift_weight(gamma * factor * dt / mass);
+        b += axis * (weight * axis.dot(&wall.divergence));
+    }
+    b * (kt / gamma * dt)
 }
 
 /// The largest move of the step in radii, |u| Δt/a, over the particles at their drift
@@ -399,6 +441,33 @@ mod tests {
         let (c1, c2) = noise_split(1e-8);
         assert!((c1 / 2e-8 - 1.0).abs() < 1e-7 && (c2 / 2e-8 - 1.0).abs() < 1e-7);
         assert_eq!(noise_split(0.0), (0.0, 0.0));
+    }
+
+    /// w(y) = 1 − y/sinh y: against its closed form where that is accurate (y ≥ 1e-2,
+    /// 1e-12 relative), continuous across the switch to the series (1e-11 relative, the
+    /// closed form's round-off there), → y²/6
+    /// at small y and → 1 at large y (within 1e-15 at y = 40), 1 where sinh
+    /// overflows, 0 for y ≤ 0 or NaN, and increasing.
+    #[test]
+    fn drift_weight_limits_and_accuracy() {
+        for y in [1e-2, 0.1, 1.0, 10.0, 100.0] {
+            let w = drift_weight(y);
+            assert!((w / (1.0 - y / y.sinh()) - 1.0).abs() < 1e-12, "y = {y}");
+        }
+        let (below, above) = (drift_weight(1e-2 * (1.0 - 1e-15)), drift_weight(1e-2));
+        assert!((below / above - 1.0).abs() < 1e-11, "{below} vs {above}");
+        assert!((drift_weight(1e-6) / (1e-12 / 6.0) - 1.0).abs() < 1e-12);
+        assert!((1.0 - drift_weight(40.0)).abs() < 1e-15);
+        assert_eq!(drift_weight(1e3), 1.0);
+        assert_eq!(drift_weight(0.0), 0.0);
+        assert_eq!(drift_weight(-1.0), 0.0);
+        assert_eq!(drift_weight(f64::NAN), 0.0);
+        let mut last = 0.0;
+        for k in 1..=400 {
+            let w = drift_weight(10f64.powf(-4.0 + 0.02 * k as f64));
+            assert!(w > last && w < 1.0 || w == 1.0, "step {k}");
+            last = w;
+        }
     }
 
     /// The normals have mean 0, variance 1 and kurtosis 3 (1.2e6 draws: tolerances
