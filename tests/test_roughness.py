@@ -77,3 +77,31 @@ def test_rough_walls_refuse_what_they_cannot_integrate() -> None:
         cd.roughness.HeightMap(np.zeros((3, 4)), spacing=1e-9).to_config()
     with pytest.raises(ValueError, match="placements"):
         cd.roughness.profile("cps", "pa", w, radius=A, surface=bumps, placements=0)
+
+
+def test_charge_patches_lower_the_barrier_with_their_coverage() -> None:
+    """Patches of the opposite sign (−30 mV, 20 nm) on the polyamide wall (+21.5 mV at
+    10 mM; the CPS particle +65.5 mV) open holes in the barrier of the uniform wall
+    (1102 kT): over 12 placements the mean barrier (none counted as 0) is about 720 kT at
+    10 % coverage (275 to 1002) and about 150 kT at 30 % (a third of the placements with
+    none), while patches of the wall's sign and more charge (+60 mV) raise it. Checked to
+    fail with the patches' potential ignored (every placement then has the uniform
+    barrier). Patches of the wall's own potential give the uniform wall to round-off
+    (``crates/core/src/colloid/patchy.rs``)."""
+    w = cd.Water(celsius=20, millimolar=10)
+    smooth = cd.profile("cps", "pa", w, radius=A, interactions=SEI, points=100)
+    assert smooth.barrier_kT is not None and smooth.barrier_kT > 1000
+
+    def mean_barrier(fraction: float, zeta: float) -> float:
+        patches = cd.roughness.Patches(radius=20e-9, fraction=fraction, zeta=zeta, seed=2)
+        p = cd.roughness.profile(
+            "cps", "pa", w, radius=A, surface=patches, interactions=SEI, placements=12, points=60
+        )
+        np.testing.assert_array_equal(p.touch, 0.0)  # a flat wall
+        return float(np.nan_to_num(p.barrier_kT, nan=0.0).mean())
+
+    low, high = mean_barrier(0.1, -30e-3), mean_barrier(0.3, -30e-3)
+    assert high < 0.3 * smooth.barrier_kT < low < 0.8 * smooth.barrier_kT
+    assert mean_barrier(0.1, 60e-3) > smooth.barrier_kT
+    with pytest.raises(ValueError, match="patch fraction"):
+        mean_barrier(0.99, -30e-3)

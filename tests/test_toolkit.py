@@ -6,7 +6,6 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
-from typing import Any
 
 import h5py
 import numpy as np
@@ -316,70 +315,34 @@ def test_a_deposit_in_the_feed_region_does_not_change_the_feed() -> None:
     assert counts == [owed, owed], (counts, owed)
 
 
-def test_a_feed_that_does_not_fit_warns_and_records_the_shortfall(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
+def test_a_feed_that_does_not_fit_warns_and_records_the_shortfall(tmp_path: Path) -> None:
     """When the feed owed no longer fits into the inlet slab (the engine's insertion
     gives up: region too full, as when a deposit reaches the inlet), the filtration goes
-    on without it, warns once and records what did not enter at every interval."""
+    on: the particles that fit one by one enter, the rest is recorded as shortfall at
+    every interval (inserted + shortfall is the feed owed), and it warns once. Here a
+    feed of 0.5 at 0.3 m/s owes the slab (3 diameters deep) 0.5 × 30 µm / 15 µm = 1.0 of
+    its volume per interval, more than random placement fills. Checked to fail with the
+    all-or-nothing insertion (nothing inserted, every particle recorded as shortfall)."""
     geom = small_array("straight")
     sim = sim_in(geom)
     lo, hi = geom.feed_region
-    # the engine's refusal, as the protocol recognises it
+    # the engine's refusal, as the stage recognises it
     with pytest.raises(ValueError, match="region too full"):
         sim.insert_random("ps", lo, hi, count=10_000, max_attempts=1000)
     assert len(sim) == 0
-
-    def full(*args: object, **kwargs: object) -> None:
-        raise ValueError("insertion: placed 0 of 11 particles in 200000 attempts: region too full")
-
-    monkeypatch.setattr(sim, "insert_random", full)
     out = tmp_path / "full.h5"
-    u, every = 0.045, 1e-4
+    u, every = 0.3, 1e-4
     with pytest.warns(RuntimeWarning, match="do not fit into the inlet slab") as caught:
         sim.run(
-            cd.Filtration(velocity=u, feed_fraction=0.05, duration=3 * every, every=every),
+            cd.Filtration(velocity=u, feed_fraction=0.5, duration=3 * every, every=every),
             output=cd.Output(out, every=every),
+            force=True,  # the pre-flight check refuses so dense a feed
         )
     assert len([w for w in caught if "inlet slab" in str(w.message)]) == 1
-    owed = 0.05 * u * geom.inlet_area * 3 * every / (math.pi / 6 * D**3)
-    shortfall = cd.open(out).protocol["feed_shortfall"]
-    assert len(shortfall) == 3 and (shortfall > 0).all()
-    assert abs(shortfall.sum() - owed) < 1.0, (shortfall, owed)
-
-
-def test_a_feed_that_fits_in_part_places_what_fits(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    """When the particles owed do not all fit at once, those that fit one by one enter and
-    only the rest is recorded as shortfall: inserted + shortfall is the feed owed. (Here
-    the slab takes at most two particles per interval.) Checked to fail with the
-    all-or-nothing insertion (every particle of an interval recorded as shortfall)."""
-    geom = small_array("straight")
-    sim = sim_in(geom)
-    real = sim.insert_random
-    per_interval = {"t": -1.0, "n": 0}
-
-    def two_at_most(species: str, lo: Any, hi: Any, count: int, **kw: Any) -> Any:
-        if per_interval["t"] != sim.time:
-            per_interval["t"], per_interval["n"] = sim.time, 0
-        if per_interval["n"] + count > 2:
-            raise ValueError("insertion: region too full")
-        per_interval["n"] += count
-        return real(species, lo, hi, count=count, **kw)
-
-    monkeypatch.setattr(sim, "insert_random", two_at_most)
-    out = tmp_path / "part.h5"
-    u, every = 0.3, 1e-4
-    with pytest.warns(RuntimeWarning, match="do not fit into"):
-        sim.run(
-            cd.Filtration(velocity=u, feed_fraction=0.05, duration=3 * every, every=every),
-            output=cd.Output(out, every=every),
-        )
     table = cd.open(out).protocol
-    owed = 0.05 * u * geom.inlet_area * 3 * every / (math.pi / 6 * D**3)
+    owed = 0.5 * u * geom.inlet_area * 3 * every / (math.pi / 6 * D**3)
     inserted, shortfall = table["inserted"], table["feed_shortfall"]
-    assert (inserted[inserted > 0] <= 2).all() and inserted.sum() > 0 and shortfall.sum() > 0
+    assert len(shortfall) == 3 and (shortfall > 0).all() and inserted.sum() > 0
     assert abs(inserted.sum() + shortfall.sum() - owed) < 1.0, (inserted, shortfall, owed)
 
 

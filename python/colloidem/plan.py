@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from . import _core
-from .protocols import Protocol
+from .protocols import Protocol, flow_path, stage_fluid
 from .simulation import Output, Simulation
 
 
@@ -34,26 +34,10 @@ def build(sim: Simulation, protocol: Protocol, output: Output) -> dict[str, Any]
             "a plan starts from the simulation as built (no particles, no fluid): build "
             "its particles with the plan's stages"
         )
-    base = geom.fluid(sim.medium, sim.fluid_cell, velocity=0.0)
     return {
         "config": {k: v for k, v in sim.config.items() if k != "fluid"},
-        "geometry": {
-            "flow_axis": geom.flow_axis,
-            "flow_sign": geom.flow_sign,
-            "feed_region": [list(c) for c in geom.feed_region],
-            "outlet_region": None
-            if geom.outlet_region is None
-            else [list(c) for c in geom.outlet_region],
-            "prefill_region": None
-            if geom.prefill_region is None
-            else [list(c) for c in geom.prefill_region],
-            "membrane_resistance": geom.membrane_resistance,
-        },
-        "fluid": {
-            "fluid": base.config,
-            "walls": base.walls_config,
-            "coupling": sim.coupling.to_config(),
-        },
+        "geometry": flow_path(sim),
+        "fluid": stage_fluid(sim),
         "output": {
             "path": os.fspath(output.path),
             "every": output.every,

@@ -11,7 +11,6 @@ its start), strictly increasing in t; a protocol is run by :meth:`Simulation.run
 from __future__ import annotations
 
 import json
-import math
 import warnings
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any, ClassVar
@@ -27,8 +26,8 @@ if TYPE_CHECKING:
 
 Schedule = list[tuple[float, float]]
 
-#: Longest default interval between a protocol's records and feed refills, s.
-RECORD_EVERY = 1e-4
+#: Longest default interval between a protocol's records and feed deliveries, s.
+RECORD_EVERY: float = _core.RECORD_EVERY
 
 
 def schedule(points: float | Sequence[tuple[float, float]], name: str, unit: str) -> Schedule:
@@ -159,52 +158,75 @@ def _need_fluid(sim: Simulation, what: str) -> None:
         raise ValueError(f"{what} needs a fluid: give the Simulation fluid_cell= (m)")
 
 
-def _attached_count(sim: Simulation) -> int:
-    if len(sim) == 0:
-        return 0
-    return int(np.count_nonzero(sim.contacts().attached))
+def flow_path(sim: Simulation) -> dict[str, Any]:
+    """The geometry's flow path as the Rust stages take it (``colloidem_run::FlowPath``)."""
+    geom = sim.geometry
+    assert geom is not None
+
+    def region(r: Any) -> list[list[float]] | None:
+        return None if r is None else [[float(x) for x in c] for c in r]
+
+    return {
+        "flow_axis": geom.flow_axis,
+        "flow_sign": geom.flow_sign,
+        "feed_region": region(geom.feed_region),
+        "outlet_region": region(geom.outlet_region),
+        "prefill_region": region(geom.prefill_region),
+        "membrane_resistance": geom.membrane_resistance,
+    }
 
 
-class _Window:
-    """Means of the pressure drop and superficial velocity over the fluid steps between
-    two records (SPEC §8: time-averaged windows), from the fluid's running sums."""
+def stage_fluid(sim: Simulation) -> dict[str, Any]:
+    """The fluid every stage couples (``colloidem_run::FluidSetup``): the geometry's on
+    the simulation's fluid cell with its coupling; each stage replaces the inlet."""
+    geom = sim.geometry
+    assert geom is not None and sim.fluid_cell is not None
+    base = geom.fluid(sim.medium, sim.fluid_cell, velocity=0.0)
+    return {"fluid": base.config, "walls": base.walls_config, "coupling": sim.coupling.to_config()}
 
-    def __init__(self) -> None:
-        self.last: dict[str, float] | None = None
 
-    def start(self, sim: Simulation) -> None:
-        self.last = sim.fluid_observables()
+class _RustStage(Protocol):
+    """A stage run by the Rust run (``colloidem_run::Stage``): its begin and interval
+    bookkeeping (feed, deletions, fluid, records) are Rust's; Python keeps its state
+    between calls and in the checkpoint."""
 
-    @classmethod
-    def resumed(cls, start: dict[str, float] | None) -> _Window:
-        """The window continued on a restored fluid (whose running sums are restored with
-        it): ``start`` is the sums at the window's start, as :meth:`start` read them."""
-        w = cls()
-        w.last = None if start is None else {k: float(v) for k, v in start.items()}
-        return w
+    _state: dict[str, Any]
 
-    def row(self, sim: Simulation) -> dict[str, tuple[float, str]]:
-        obs = sim.fluid_observables() or {}
-        prev = self.last or {}
-        n = obs.get("steps", 0) - prev.get("steps", 0)
-        mean = {
-            key: (obs[f"{key}_sum"] - prev.get(f"{key}_sum", 0.0)) / n if n > 0 else math.nan
-            for key in ("pressure_drop", "superficial_velocity")
-        }
-        self.last = obs
-        return {
-            "pressure_drop": (mean["pressure_drop"], "Pa"),
-            "superficial_velocity": (mean["superficial_velocity"], "m/s"),
-            "pressure_drop_now": (obs.get("pressure_drop", math.nan), "Pa"),
-            "mean_voidage": (obs.get("mean_voidage", math.nan), "1"),
-        }
+    def _config(self) -> str:
+        return json.dumps(self.stage_configs()[0])
+
+    def _begin(self, sim: Simulation) -> None:
+        text = sim._sim.stage_begin(
+            self._config(), json.dumps(flow_path(sim)), json.dumps(stage_fluid(sim))
+        )
+        self._state = json.loads(text)
+        self.t0, self.every = float(self._state["t0"]), float(self._state["every"])
+        # the stage coupled its fluid: the simulation's configuration says so
+        stored = json.loads(sim._sim.config_json())["fluid"]
+        sim.config["fluid"] = stored
+        sim.run_info["fluid"], sim.run_info["coupling"] = stored["fluid"], stored["coupling"]
+
+    def _interval(self, sim: Simulation) -> dict[str, float]:
+        if self._state.get("species") is None:
+            self._state["species"] = sim._species_index(getattr(self, "_species", None) or 0)
+        text, record = sim._sim.stage_interval(
+            self._config(), json.dumps(flow_path(sim)), json.dumps(self._state)
+        )
+        self._state = json.loads(text)
+        return {name: value for name, _, value in record}
+
+    @staticmethod
+    def _window(old: Any) -> dict[str, Any] | None:
+        """A window's start as an earlier version stored it (a dict of the fluid's
+        observables, or empty / None without a fluid)."""
+        return dict(old) if old else None
 
 
 #: Thickness of the inlet slab the feed enters through, in particle diameters.
-FEED_SLAB_DIAMETERS = 3.0
+FEED_SLAB_DIAMETERS: float = _core.FEED_SLAB_DIAMETERS
 
 
-class Filtration(Protocol):
+class Filtration(_RustStage):
     """Filtration for ``duration`` (s) at a mean inlet ``velocity`` (m/s) or a
     transmembrane ``pressure`` (Pa), each a constant or a schedule, fed with a suspension
     of ``feed_fraction`` (volume fraction of ``species``), with particles deleted in the
@@ -257,12 +279,6 @@ class Filtration(Protocol):
         self.species = species
         self.prefill = bool(prefill)
         self._every = None if every is None else finite("every", every, "s")
-        # set when the feed first does not fit (the warning is given once)
-        self._warned_full = False
-        # particles owed to the feed (fraction carried over) and the stage time (s) the
-        # feed has been delivered up to
-        self._owed = 0.0
-        self._fed_until = 0.0
         if self._every is not None and self._every <= 0:
             raise ValueError(f"every = {every} s is out of range: valid is > 0 s")
         self.t0 = 0.0
@@ -284,165 +300,50 @@ class Filtration(Protocol):
 
     def begin(self, sim: Simulation) -> None:
         _need_fluid(sim, "Filtration")
-        geom = sim.geometry
-        assert geom is not None and sim.fluid_cell is not None
-        self.t0 = sim.time
-        species = self._species_name(sim)
-        fluid = geom.fluid(
-            sim.medium,
-            sim.fluid_cell,
-            velocity=None if self.velocity is None else _shift(self.velocity, self.t0),
-            pressure=None if self.pressure is None else _shift(self.pressure, self.t0),
-        )
-        # a stage after another on the same grid continues its flow (the cake keeps the
-        # flow through it); a first stage starts from the clean geometry's steady flow
-        if sim.continues_fluid(fluid):
-            sim.attach_fluid(fluid, keep_state=True)
-        else:
-            fluid.solve_steady(tol=1e-6, max_iterations=2000)
-            sim.attach_fluid(fluid)
-        self._window = _Window()
-        self._window.start(sim)
-        if self._every is None:
-            lo, hi = geom.feed_region
-            length = hi[geom.flow_axis] - lo[geom.flow_axis]
-            crossing = 0.5 * length / max(self.max_speed(sim), 1e-12)
-            self.every = max(sim.coupling.every * sim.dt, min(crossing, RECORD_EVERY))
-        else:
-            self.every = self._every
-        self._species = species
-        self._owed, self._fed_until = 0.0, 0.0
-        if self.prefill and geom.prefill_region is not None and self.feed_fraction > 0:
-            lo, hi = geom.prefill_region
-            sim.insert_random(
-                species, lo, hi, volume_fraction=self.feed_fraction, max_attempts=10**7
-            )
+        self._species = self._species_name(sim)
+        self._begin(sim)
 
     def inlet_slab(self, sim: Simulation) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """The box (lo, hi) m the feed enters through: the feed region's
         :data:`FEED_SLAB_DIAMETERS` particle diameters next to the inlet face (all of it
         when it is thinner)."""
-        geom = sim.geometry
-        assert geom is not None
-        lo, hi = (np.array(c, dtype=float) for c in geom.feed_region)
-        k = geom.flow_axis
-        a = sim._sim.species_radii()[sim._species_index(self._species)]
-        h = min(FEED_SLAB_DIAMETERS * 2.0 * a, hi[k] - lo[k])
-        if geom.flow_sign > 0:
-            hi[k] = lo[k] + h
-        else:
-            lo[k] = hi[k] - h
-        return lo, hi
-
-    def _feed(self, sim: Simulation, t: float, mean_u: float) -> tuple[int, int]:
-        """Delivers the feed of the stage times (``_fed_until``, ``t``] s: φ Q dt of
-        particle volume into the inlet slab (``mean_u`` m/s: the interval's mean
-        superficial velocity under a pressure); returns how many particles entered, and
-        how many did not fit."""
-        geom = sim.geometry
-        assert geom is not None
-        t_a, self._fed_until = self._fed_until, t
-        if self.feed_fraction <= 0 or t <= t_a:
-            return 0, 0
-        if self.velocity is not None:
-            travel = integral(self.velocity, t_a, t)
-        else:
-            travel = (mean_u if math.isfinite(mean_u) else 0.0) * (t - t_a)
-        a = sim._sim.species_radii()[sim._species_index(self._species)]
-        volume = self.feed_fraction * max(travel, 0.0) * geom.inlet_area
-        self._owed += volume / (4.0 / 3.0 * math.pi * a**3)
-        count = int(self._owed)
-        if count <= 0:
-            return 0, 0
-        self._owed -= count
-        lo, hi = self.inlet_slab(sim)
-        along = [0.0, 0.0, 0.0]
-        along[geom.flow_axis] = float(geom.flow_sign)
-        placed = 0
-        try:
-            placed = len(
-                sim.insert_random(
-                    self._species, lo, hi, count=count, max_attempts=200_000, along=along
-                )
-            )
-        except ValueError as e:
-            if "region too full" not in str(e):
-                raise
-            # all or nothing failed: place what fits, one at a time
-            try:
-                while placed < count:
-                    sim.insert_random(
-                        self._species, lo, hi, count=1, max_attempts=200_000, along=along
-                    )
-                    placed += 1
-            except ValueError as e1:
-                if "region too full" not in str(e1):
-                    raise
-            if not self._warned_full:
-                self._warned_full = True
-                warnings.warn(
-                    f"Filtration: {count - placed} of {count} feed particles do not fit into "
-                    f"the inlet slab {lo.tolist()}–{hi.tolist()} m at t = {sim.time:.6g} s: "
-                    "the deposit has reached the inlet, or the feed is too dense for the "
-                    "slab; the feed falls short while the slab is full (the records' "
-                    "feed_shortfall and deposit_at_inlet; a longer feed channel avoids the "
-                    "first)",
-                    RuntimeWarning,
-                    stacklevel=2,
-                )
-        return placed, count - placed
+        species = sim._species_index(self._species_name(sim))
+        lo, hi = sim._sim.inlet_slab(self._config(), json.dumps(flow_path(sim)), species)
+        return np.array(lo), np.array(hi)
 
     def on_interval(self, sim: Simulation, session: _Session) -> None:
-        geom = sim.geometry
-        assert geom is not None
-        removed = 0
-        if geom.outlet_region is not None:
-            removed = sim.delete_in(*geom.outlet_region)
-        t = sim.time - self.t0
-        window = self._window.row(sim)
-        inserted, shortfall = self._feed(sim, t, window["superficial_velocity"][0])
-        attached = (
-            np.asarray(sim.contacts().attached, dtype=bool) if len(sim) else np.zeros(0, bool)
-        )
-        lo, hi = self.inlet_slab(sim)
-        x = sim.positions
-        in_slab = np.all((x >= lo) & (x <= hi), axis=1) if len(x) else np.zeros(0, bool)
-        row: dict[str, tuple[float, str]] = {
-            "time": (sim.time, "s"),
-            "inserted": (inserted, "1"),
-            "feed_shortfall": (shortfall, "1"),
-            "deposit_at_inlet": (int(np.count_nonzero(attached & in_slab)), "1"),
-            "removed": (removed, "1"),
-            "escaped": (sum(sim.escaped.values()), "1"),
-            "n_particles": (len(sim), "1"),
-            "n_attached": (int(np.count_nonzero(attached)), "1"),
-            **window,
-        }
-        if self.velocity is not None:
-            row["velocity_setpoint"] = (value_at(self.velocity, t), "m/s")
-        else:
-            assert self.pressure is not None
-            row["pressure_setpoint"] = (value_at(self.pressure, t), "Pa")
-        session.record("protocol", row)
+        was_full = bool(self._state["warned_full"])
+        record = self._interval(sim)
+        if self._state["warned_full"] and not was_full:
+            warnings.warn(
+                f"Filtration: {int(record['feed_shortfall'])} feed particles do not fit into "
+                f"the inlet slab at t = {sim.time:.6g} s: the deposit has reached the inlet, "
+                "or the feed is too dense for the slab; the feed falls short while the slab "
+                "is full (the records' feed_shortfall and deposit_at_inlet; a longer feed "
+                "channel avoids the first)",
+                RuntimeWarning,
+                stacklevel=2,
+            )
 
     def state(self, sim: Simulation | None) -> dict[str, Any]:
-        return {
-            "t0": self.t0,
-            "every": self.every,
-            "species": getattr(self, "_species", None),
-            "window": None if sim is None else self._window.last,
-            "feed_owed": self._owed,
-            "fed_until": self._fed_until,
-            "warned_full": self._warned_full,
-        }
+        return {"stage": self._state, "t0": self.t0, "every": self.every}
 
     def restore(self, state: dict[str, Any]) -> None:
-        self.t0, self.every = float(state["t0"]), float(state["every"])
-        self._species = state["species"]
-        self._window = _Window.resumed(state["window"])
-        self._owed = float(state.get("feed_owed", 0.0))
-        self._fed_until = float(state.get("fed_until", 0.0))
-        self._warned_full = bool(state.get("warned_full", False))
+        if "stage" in state:
+            self._state = dict(state["stage"])
+        else:  # as an earlier version stored it
+            self._state = {
+                "t0": float(state["t0"]),
+                "every": float(state["every"]),
+                "species": None,  # the index of the stored name, at the next interval
+                "window": self._window(state["window"]),
+                "owed": float(state.get("feed_owed", 0.0)),
+                "fed_until": float(state.get("fed_until", 0.0)),
+                "warned_full": bool(state.get("warned_full", False)),
+                "n0": 0,
+            }
+            self._species = state["species"]
+        self.t0, self.every = float(self._state["t0"]), float(self._state["every"])
 
     def describe(self) -> dict[str, Any]:
         return {
@@ -525,7 +426,7 @@ class PressureSteps(Filtration):
         return {**super().describe(), "kind": "pressure_steps"}
 
 
-class Backwash(Protocol):
+class Backwash(_RustStage):
     """Backwash (SPEC §7): keeps only the attached particles of the current state (drops
     the rest), reverses the flow and drives it along ``schedule`` ([(t s, mean velocity
     m/s)], positive values = reversed flow; default the study's stepped ramp,
@@ -588,60 +489,47 @@ class Backwash(Protocol):
 
     def begin(self, sim: Simulation) -> None:
         _need_fluid(sim, "Backwash")
-        geom = sim.geometry
-        assert geom is not None and sim.fluid_cell is not None
-        self.t0 = sim.time
-        if self.keep_attached and len(sim):
-            g = sim.contacts()
-            loose = sim.ids[~np.asarray(g.attached, dtype=bool)]
-            sim.delete_ids(loose)
-        self.n0 = _attached_count(sim)
-        fluid = geom.fluid(
-            sim.medium, sim.fluid_cell, velocity=_shift(self.schedule, self.t0, scale=-1.0)
-        )
-        fluid.solve_steady(tol=1e-6, max_iterations=2000)
-        sim.attach_fluid(fluid)
-        self._window = _Window()
-        self._window.start(sim)
+        self._begin(sim)
+        self.n0 = int(self._state["n0"])
         self.history = [(0.0, value_at(self.schedule, 0.0), self.n0, 0.0)]
 
     def on_interval(self, sim: Simulation, session: _Session) -> None:
-        geom = sim.geometry
-        assert geom is not None
-        lo, hi = (list(c) for c in geom.feed_region)
-        removed = sim.delete_in(lo, hi)
-        t = sim.time - self.t0
-        n = _attached_count(sim)
-        eff = 1.0 - n / self.n0 if self.n0 > 0 else math.nan
-        u = value_at(self.schedule, t)
-        self.history.append((t, u, n, eff))
-        session.record(
-            "protocol",
-            {
-                "time": (sim.time, "s"),
-                "velocity_setpoint": (u, "m/s"),
-                "removed": (removed, "1"),
-                "escaped": (sum(sim.escaped.values()), "1"),
-                "n_particles": (len(sim), "1"),
-                "n_attached": (n, "1"),
-                "backwash_efficiency": (eff, "1"),
-                **self._window.row(sim),
-            },
+        r = self._interval(sim)
+        self.history.append(
+            (
+                r["time"] - self.t0,
+                r["velocity_setpoint"],
+                int(r["n_attached"]),
+                r["backwash_efficiency"],
+            )
         )
 
     def state(self, sim: Simulation | None) -> dict[str, Any]:
         return {
+            "stage": self._state,
             "t0": self.t0,
             "every": self.every,
             "n0": self.n0,
             "history": self.history,
-            "window": None if sim is None else self._window.last,
         }
 
     def restore(self, state: dict[str, Any]) -> None:
-        self.t0, self.every, self.n0 = float(state["t0"]), float(state["every"]), int(state["n0"])
+        if "stage" in state:
+            self._state = dict(state["stage"])
+        else:  # as an earlier version stored it
+            self._state = {
+                "t0": float(state["t0"]),
+                "every": float(state["every"]),
+                "species": 0,
+                "window": self._window(state["window"]),
+                "owed": 0.0,
+                "fed_until": 0.0,
+                "warned_full": False,
+                "n0": int(state["n0"]),
+            }
+        self.t0, self.every = float(self._state["t0"]), float(self._state["every"])
+        self.n0 = int(self._state["n0"])
         self.history = [(float(t), float(u), int(n), float(e)) for t, u, n, e in state["history"]]
-        self._window = _Window.resumed(state["window"])
 
     def describe(self) -> dict[str, Any]:
         return {

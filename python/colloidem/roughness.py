@@ -1,6 +1,8 @@
-"""Rough walls: a sphere's interaction with a wall carrying hemispherical asperities or a
-measured height map, by surface element integration over the wall's heights
-(``crates/core/src/colloid/rough.rs``), over many placements of the sphere.
+"""Rough and patchy walls: a sphere's interaction with a wall carrying hemispherical
+asperities or a measured height map, by surface element integration over the wall's
+heights (``crates/core/src/colloid/rough.rs``), or patches of a second surface potential
+(charge heterogeneity, ``crates/core/src/colloid/patchy.rs``), over many placements of the
+sphere.
 
 The interaction depends on where the sphere sits over the texture, so a rough profile is
 a distribution: its mean and spread, and per placement the barrier and the bond force.
@@ -31,7 +33,7 @@ from .interactions import XDLVO
 from .materials import Material
 from .medium import Water
 
-__all__ = ["Asperities", "HeightMap", "RoughProfile", "profile"]
+__all__ = ["Asperities", "HeightMap", "Patches", "RoughProfile", "profile"]
 
 
 @dataclass(frozen=True)
@@ -53,6 +55,31 @@ class Asperities:
                 "radius": finite("radius", self.radius, "m"),
                 "density": finite("density", self.density, "1/m^2"),
                 "protrusions": bool(self.protrusions),
+                "seed": None if self.seed is None else int(self.seed),
+            }
+        }
+
+
+@dataclass(frozen=True)
+class Patches:
+    """Disc-shaped patches of surface potential ``zeta`` (V) and ``radius`` (m) covering
+    the area ``fraction`` of a flat wall (whose own potential is the wall material's):
+    placed at random with ``seed`` (overlapping; fraction < 0.95), or on a square lattice
+    with ``seed=None`` (fraction ≤ π/4). Only the double layer sees them."""
+
+    radius: float
+    fraction: float
+    zeta: float
+    seed: int | None = 0
+
+    def to_config(self) -> dict[str, Any]:
+        if self.seed is not None and (isinstance(self.seed, bool) or self.seed < 0):
+            raise ValueError(f"seed = {self.seed!r}: a non-negative int, or None for a lattice")
+        return {
+            "patches": {
+                "radius": finite("radius", self.radius, "m"),
+                "fraction": finite("fraction", self.fraction, "1"),
+                "zeta": finite("zeta", self.zeta, "V"),
                 "seed": None if self.seed is None else int(self.seed),
             }
         }
@@ -147,7 +174,7 @@ def profile(
     medium: Water,
     *,
     radius: float,
-    surface: Asperities | HeightMap,
+    surface: Asperities | HeightMap | Patches,
     interactions: XDLVO | None = None,
     placements: int = 24,
     seed: int = 0,
@@ -155,7 +182,8 @@ def profile(
     points: int = 200,
 ) -> RoughProfile:
     """The profile of ``particle`` (``radius`` m) against a ``wall`` whose surface is
-    ``surface``, over ``placements`` seeded positions of the sphere. ``interactions``
+    ``surface`` (asperities, a height map, or charge patches), over ``placements`` seeded
+    positions of the sphere. ``interactions``
     gives the families (default :class:`XDLVO`; steric has no plate law and is refused).
     Separations are log-spaced from the closest approach to ``d_max`` (m)."""
     from .profile import _material

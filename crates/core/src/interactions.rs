@@ -253,12 +253,43 @@ impl InteractionSpec {
                 }
                 _ => match self.plate_law(family, potentials, (delta_g, decay_length), medium)? {
                     Some(law @ PlateLaw::Exponential { kappa, .. }) => (law, 10.0 / kappa),
-                    _ => unreachable!("the double layer and acid–base have exponential laws"),
+                    other => {
+                        return Err(Error::Invalid {
+                            parameter: "roughness".into(),
+                            reason: format!(
+                                "the {family:?} family has no exponential plate law ({other:?})"
+                            ),
+                        });
+                    }
                 },
             };
             out.push((family, law, scale, range));
         }
         Ok(out)
+    }
+
+    /// The double layer's plate–plate law of `particle` (radius `a`, m) against a patch
+    /// of surface potential `zeta` (V) on `wall` in `medium` (the wall's own potential
+    /// replaced by the patch's; [`InteractionSpec::plate_laws`] gives the wall's).
+    pub fn patch_law(
+        &self,
+        particle: &Material,
+        wall: &Material,
+        medium: &Water,
+        a: f64,
+        zeta: f64,
+    ) -> Result<PlateLaw> {
+        let r = self.parameters(particle, wall, medium, PairGeometry::sphere_plate(a)?)?;
+        let law = self.plate_law(
+            Family::Edl,
+            (r.potential_1, zeta),
+            (r.delta_g_ab, r.decay_length),
+            medium,
+        )?;
+        law.ok_or_else(|| Error::Invalid {
+            parameter: "patches".into(),
+            reason: "the double layer has no plate law here".into(),
+        })
     }
 
     /// The resolved inputs of the pair law of `particle` and `other` in `medium` for

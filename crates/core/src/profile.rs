@@ -286,6 +286,17 @@ pub enum SurfaceSpec {
         /// Seed of a random placement; None: a square lattice.
         seed: Option<u64>,
     },
+    /// Disc-shaped patches of a second surface potential on a flat wall.
+    Patches {
+        /// Patch radius, m.
+        radius: f64,
+        /// Area fraction the patches cover.
+        fraction: f64,
+        /// The patches' surface potential, V.
+        zeta: f64,
+        /// Seed of a random placement; None: a square lattice.
+        seed: Option<u64>,
+    },
     /// A measured square height map, `heights[j * nx + i]` m at `spacing` m.
     HeightMap {
         /// Spacing of the map, m.
@@ -342,8 +353,9 @@ pub const MAX_ROUGH_POINTS: usize = 2000;
 /// The profile of a sphere against a rough wall (SEI over the wall's height map,
 /// [`crate::colloid::rough`]), for each of `request.placements` seeded placements.
 pub fn rough_profile(request: &RoughRequest) -> Result<RoughProfile> {
+    use crate::colloid::patchy::{FlatPlate, Patches, PatchyPlate};
     use crate::colloid::rough::{
-        Asperities, HeightMap, Placement, RoughPlate, Surface, placements,
+        Asperities, HeightMap, Placement, RoughPlate, Surface, TexturedPlate, placements,
     };
     use rayon::prelude::*;
 
@@ -377,37 +389,60 @@ pub fn rough_profile(request: &RoughRequest) -> Result<RoughProfile> {
     let spec = p.interactions.clone().validated()?;
     let d0 = spec.closest_approach;
     let d_max = checked_d_max(d0, p.d_max)?;
-    let surface: Box<dyn Surface> = match &request.surface {
+    /// What the wall carries: a height texture, or charge patches with their potential.
+    enum Texture {
+        Rough(Box<dyn Surface>),
+        Patchy(Patches, f64),
+    }
+    let placement =
+        |seed: &Option<u64>| seed.map_or(Placement::Lattice, |seed| Placement::Random { seed });
+    let texture = match &request.surface {
         SurfaceSpec::Asperities {
             radius: b,
             density,
             protrusions,
             seed,
-        } => Box::new(Asperities::new(
+        } => Texture::Rough(Box::new(Asperities::new(
             *b,
             *density,
             *protrusions,
-            seed.map_or(Placement::Lattice, |seed| Placement::Random { seed }),
-        )?),
+            placement(seed),
+        )?)),
         SurfaceSpec::HeightMap {
             spacing,
             nx,
             heights,
-        } => Box::new(HeightMap::new(*spacing, *nx, heights.clone())?),
+        } => Texture::Rough(Box::new(HeightMap::new(*spacing, *nx, heights.clone())?)),
+        SurfaceSpec::Patches {
+            radius: r,
+            fraction,
+            zeta,
+            seed,
+        } => Texture::Patchy(
+            Patches::new(*r, *fraction, placement(seed))?,
+            Check::new("patch zeta", "V", *zeta).finite()?,
+        ),
     };
     let laws = spec.plate_laws(&particle, &wall, &medium, radius)?;
-    let plates = laws
-        .iter()
-        .map(|&(_, law, scale, range)| {
-            Ok((
-                RoughPlate::new(law, range, radius, surface.as_ref(), d0)?,
-                scale,
-            ))
-        })
-        .collect::<Result<Vec<_>>>()?;
+    let mut plates: Vec<(Box<dyn TexturedPlate + '_>, f64)> = Vec::new();
+    for &(family, law, scale, range) in &laws {
+        let plate: Box<dyn TexturedPlate + '_> = match &texture {
+            Texture::Rough(s) => Box::new(RoughPlate::new(law, range, radius, s.as_ref(), d0)?),
+            Texture::Patchy(pattern, zeta) if family == Family::Edl => {
+                let patch = spec.patch_law(&particle, &wall, &medium, radius, *zeta)?;
+                Box::new(PatchyPlate::new(law, patch, range, radius, pattern, d0)?)
+            }
+            Texture::Patchy(..) => Box::new(FlatPlate::new(law, radius, d0)?),
+        };
+        plates.push((plate, scale));
+    }
+    let period = match &texture {
+        Texture::Rough(s) => s.period(),
+        Texture::Patchy(pattern, _) => pattern.period(),
+    };
     let n = p.points;
     let distance = separations(d0, d_max, n);
-    let spots = placements(surface.period(), request.placements, request.seed);
+    let spots = placements(period, request.placements, request.seed);
     let kt = medium.thermal_energy();
     let touch: Vec<f64> = spots
         .par_iter()

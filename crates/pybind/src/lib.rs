@@ -16,7 +16,11 @@ use colloidem_core::simulation::{InsertionTarget, Simulation, SimulationConfig, 
 use colloidem_core::{Error, Vec3};
 use colloidem_fluid::coupling::CouplingConfig;
 use colloidem_fluid::solver::FluidConfig;
-use colloidem_run::{Action, Advance, Existing, FluidSetup, Outcome, Plan, Run, RunConfig};
+use colloidem_run::stage::Filtration;
+use colloidem_run::{
+    Action, Advance, Existing, FlowPath, FluidSetup, Outcome, Plan, Run, RunConfig, Stage,
+    StageState,
+};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2};
 use numpy::{PyArrayMethods, ndarray::Array2};
 use pyo3::exceptions::{PyOSError, PyValueError};
@@ -102,6 +106,9 @@ fn plan_toml(plan: &str) -> PyResult<String> {
 fn read_plan(path: PathBuf) -> PyResult<String> {
     Ok(Plan::read(&path).map_err(py_err)?.to_json())
 }
+
+/// A table column's (name, unit, value).
+type Column = (String, String, f64);
 
 /// Names of the built-in materials.
 #[pyfunction]
@@ -342,6 +349,61 @@ impl PySimulation {
 
     fn config_json(&self) -> String {
         self.run.config().to_json()
+    }
+
+    /// Begins a stage (JSON `colloidem_run::Stage`) at the current time, on the
+    /// geometry's flow path (JSON `FlowPath`) with the fluid every stage couples (JSON
+    /// `FluidSetup`; the stage replaces its inlet); returns the stage's state (JSON).
+    fn stage_begin(&mut self, stage: &str, path: &str, fluid: &str) -> PyResult<String> {
+        let stage: Stage = parse("stage", stage)?;
+        let path: FlowPath = parse("geometry", path)?;
+        let fluid: FluidSetup = parse("fluid", fluid)?;
+        stage.validate().map_err(py_err)?;
+        path.validate().map_err(py_err)?;
+        let state = stage.begin(&mut self.run, &path, &fluid).map_err(py_err)?;
+        to_json(&state)
+    }
+
+    /// A stage's interval bookkeeping (deletions, feed) from its state (JSON); its record
+    /// goes to the run file's `protocol` table when a file is open. Returns the new state
+    /// (JSON) and the record as (column, unit, value).
+    fn stage_interval(
+        &mut self,
+        stage: &str,
+        path: &str,
+        state: &str,
+    ) -> PyResult<(String, Vec<Column>)> {
+        let stage: Stage = parse("stage", stage)?;
+        let path: FlowPath = parse("geometry", path)?;
+        let mut state: StageState = parse("stage state", state)?;
+        let record = stage
+            .on_interval(&mut self.run, &path, &mut state)
+            .map_err(py_err)?;
+        if self.run.has_output() {
+            let w = self.run.writer().map_err(py_err)?;
+            w.append_row("protocol", &record).map_err(py_err)?;
+        }
+        let record = record
+            .into_iter()
+            .map(|(n, u, v)| (n.to_string(), u.to_string(), v))
+            .collect();
+        Ok((to_json(&state)?, record))
+    }
+
+    /// The box (lo, hi) m a filtration (JSON stage) feeds species `species` into.
+    fn inlet_slab(
+        &self,
+        stage: &str,
+        path: &str,
+        species: usize,
+    ) -> PyResult<([f64; 3], [f64; 3])> {
+        let f: Filtration = match parse::<Stage>("stage", stage)? {
+            Stage::Filtration(f) => f,
+            Stage::Backwash(_) => return Err(PyValueError::new_err("a backwash has no feed")),
+        };
+        let path: FlowPath = parse("geometry", path)?;
+        let (lo, hi) = f.inlet_slab(&self.run, &path, species).map_err(py_err)?;
+        Ok((lo.into(), hi.into()))
     }
 
     /// Whether a fluid of configuration `fluid` (JSON) with `walls` (JSON) can continue
@@ -748,6 +810,11 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(fluid::schedule_value, m)?)?;
     m.add_function(wrap_pyfunction!(fluid::schedule_integral, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("RECORD_EVERY", colloidem_run::stage::RECORD_EVERY)?;
+    m.add(
+        "FEED_SLAB_DIAMETERS",
+        colloidem_run::stage::FEED_SLAB_DIAMETERS,
+    )?;
     m.add_function(wrap_pyfunction!(material, m)?)?;
     m.add_function(wrap_pyfunction!(material_names, m)?)?;
     m.add_function(wrap_pyfunction!(validate_material, m)?)?;

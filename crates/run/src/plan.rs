@@ -210,7 +210,8 @@ impl Driver for StageDriver<'_> {
             parameter: "session".into(),
             reason: "a stage's hook ran before it began".into(),
         })?;
-        self.stage.on_interval(run, self.path, state)
+        let record = self.stage.on_interval(run, self.path, state)?;
+        run.writer()?.append_row("protocol", &record)
     }
 
     fn session(&mut self, run: &Run) -> Result<String> {

@@ -41,6 +41,9 @@ const FEED_ATTEMPTS: u64 = 200_000;
 /// Rejected draws for a stage's prefill.
 const PREFILL_ATTEMPTS: u64 = 10_000_000;
 
+/// A stage's record: (column, unit, value) per column of the `protocol` table.
+pub type Record = Vec<(&'static str, &'static str, f64)>;
+
 /// A box, lower and upper corner, m.
 pub type Region = [[f64; 3]; 2];
 
@@ -406,13 +409,14 @@ impl Stage {
         Ok(state)
     }
 
-    /// The stage's bookkeeping at an interval: deletions, the feed, the record.
+    /// The stage's bookkeeping at an interval: deletions, the feed; returns the record
+    /// (the `protocol` table's row: column, unit, value).
     pub fn on_interval(
         &self,
         run: &mut Run,
         path: &FlowPath,
         state: &mut StageState,
-    ) -> Result<()> {
+    ) -> Result<Record> {
         let t = run.simulation().time() - state.t0;
         match self {
             Stage::Filtration(f) => {
@@ -449,7 +453,7 @@ impl Stage {
                     Drive::Velocity(_) => ("velocity_setpoint", "m/s", s),
                     Drive::Pressure(_) => ("pressure_setpoint", "Pa", s),
                 });
-                run.writer()?.append_row("protocol", &row)
+                Ok(row)
             }
             Stage::Backwash(b) => {
                 let [lo, hi] = path.feed_region;
@@ -477,7 +481,7 @@ impl Stage {
                     ("backwash_efficiency", "1", efficiency),
                 ];
                 row.extend(window_row(run, state));
-                run.writer()?.append_row("protocol", &row)
+                Ok(row)
             }
         }
     }
@@ -656,7 +660,7 @@ fn escaped(run: &Run) -> f64 {
 /// The window's means of the pressure drop and superficial velocity over the fluid
 /// steps since its start (NaN with none), the current pressure drop and mean voidage;
 /// the window restarts here.
-fn window_row(run: &Run, state: &mut StageState) -> Vec<(&'static str, &'static str, f64)> {
+fn window_row(run: &Run, state: &mut StageState) -> Record {
     let now = run.simulation().fluid_observables();
     let prev = state.window;
     let (steps0, dp0, u0) = prev.map_or((0, 0.0, 0.0), |p| {

@@ -8,6 +8,7 @@
 pub mod acid_base;
 pub mod edl;
 pub mod lubrication;
+pub mod patchy;
 pub mod rough;
 pub mod sei;
 pub mod steric;

@@ -239,12 +239,68 @@ impl Surface for HeightMap {
 pub struct RoughPlate<'s> {
     law: PlateLaw,
     smooth: SurfaceElement,
-    a: f64,
     surface: &'s dyn Surface,
     closest_approach: f64,
-    /// Grid of the disc: spacing and half-width in elements.
+    disc: Disc,
+}
+
+/// The square grid of surface elements over the part of a sphere's projected disc where
+/// a textured wall can matter (r ≤ reach), at a spacing that resolves the texture.
+#[derive(Clone, Copy, Debug)]
+pub struct Disc {
+    a: f64,
+    /// Spacing of the grid, m, and its half-width in elements.
     step: f64,
     half: i64,
+}
+
+impl Disc {
+    /// The disc of a sphere of radius `a` (m) over r ≤ `reach` (m), with [`PER_FEATURE`]
+    /// elements per `feature` (m) and at most [`MAX_ACROSS`] across.
+    pub fn new(a: f64, reach: f64, feature: f64) -> Self {
+        let step = (feature / PER_FEATURE).max(2.0 * reach / MAX_ACROSS);
+        Self {
+            a,
+            step,
+            half: (reach / step).ceil() as i64,
+        }
+    }
+
+    /// The reach of a law of `range` (m) over a texture `height` (m) high: the disc where
+    /// the local gap is within range of the closest one, √(2a (range + height)) ≤ a.
+    pub fn reach(a: f64, range: f64, height: f64) -> f64 {
+        (2.0 * a * (range + height)).sqrt().min(a)
+    }
+
+    /// Area of one element, m².
+    pub fn element_area(&self) -> f64 {
+        self.step * self.step
+    }
+
+    /// The elements: their offsets (x, y) from the axis (m) and the sphere's height there
+    /// above its lowest point, a − √(a² − r²) (m, written without cancellation).
+    pub fn elements(&self) -> impl Iterator<Item = (f64, f64, f64)> + '_ {
+        let (a, h) = (self.a, self.step);
+        let reach2 = (self.half as f64 * h).powi(2);
+        (-self.half..=self.half).flat_map(move |j| {
+            (-self.half..=self.half).filter_map(move |i| {
+                let (x, y) = (i as f64 * h, j as f64 * h);
+                let r2 = x * x + y * y;
+                (r2 <= reach2).then(|| (x, y, r2 / (a + (a * a - r2).max(0.0).sqrt())))
+            })
+        })
+    }
+}
+
+/// A wall a sphere's interaction depends on the placement over: rough ([`RoughPlate`])
+/// or charge-patchy ([`super::patchy::PatchyPlate`]).
+pub trait TexturedPlate: Sync {
+    /// The separation from the base plane (m) at which the sphere, its axis over
+    /// (x₀, y₀), first touches the wall.
+    fn touch(&self, xy: (f64, f64)) -> f64;
+    /// Energy (J) and force (N, positive repels) at separation `d` (m, from the base
+    /// plane) with the sphere's axis over (x₀, y₀) (m).
+    fn at(&self, d: f64, xy: (f64, f64)) -> (f64, f64);
 }
 
 /// Elements per smallest feature of the surface across the integration grid.
@@ -267,16 +323,13 @@ impl<'s> RoughPlate<'s> {
         let d0 = Check::new("closest approach", "m", closest_approach).positive()?;
         let range = Check::new("range", "m", range).positive()?;
         let smooth = SurfaceElement::new(law, PairGeometry::SpherePlate { a })?;
-        let reach = (2.0 * a * (range + surface.max_height())).sqrt().min(a);
-        let step = (surface.feature() / PER_FEATURE).max(2.0 * reach / MAX_ACROSS);
+        let reach = Disc::reach(a, range, surface.max_height());
         Ok(Self {
             law,
             smooth,
-            a,
             surface,
             closest_approach: d0,
-            step,
-            half: (reach / step).ceil() as i64,
+            disc: Disc::new(a, reach, surface.feature()),
         })
     }
 
@@ -284,31 +337,17 @@ impl<'s> RoughPlate<'s> {
     /// (x₀, y₀), first touches the wall: the largest η − (a − √(a² − r²)) over the disc
     /// (0 over a flat wall; above it under a protrusion, below it over a pit).
     pub fn touch(&self, (x0, y0): (f64, f64)) -> f64 {
-        self.elements()
+        self.disc
+            .elements()
             .map(|(x, y, rise)| self.surface.height(x0 + x, y0 + y) - rise)
             .fold(f64::NEG_INFINITY, f64::max)
-    }
-
-    /// The elements of the disc: their offsets (x, y) from the axis (m) and the sphere's
-    /// height there above its lowest point, a − √(a² − r²) (m, written without
-    /// cancellation).
-    fn elements(&self) -> impl Iterator<Item = (f64, f64, f64)> + '_ {
-        let (a, h) = (self.a, self.step);
-        let reach2 = (self.half as f64 * h).powi(2);
-        (-self.half..=self.half).flat_map(move |j| {
-            (-self.half..=self.half).filter_map(move |i| {
-                let (x, y) = (i as f64 * h, j as f64 * h);
-                let r2 = x * x + y * y;
-                (r2 <= reach2).then(|| (x, y, r2 / (a + (a * a - r2).max(0.0).sqrt())))
-            })
-        })
     }
 
     /// Energy (J) and force (N, positive repels) at separation `d` (m, from the base
     /// plane) with the sphere's axis over (x₀, y₀) (m).
     pub fn at(&self, d: f64, (x0, y0): (f64, f64)) -> (f64, f64) {
         let (mut du, mut df) = (0.0, 0.0);
-        for (x, y, rise) in self.elements() {
+        for (x, y, rise) in self.disc.elements() {
             let eta = self.surface.height(x0 + x, y0 + y);
             if eta == 0.0 {
                 continue;
@@ -319,13 +358,21 @@ impl<'s> RoughPlate<'s> {
             du += self.law.energy(g) - self.law.energy(s);
             df += self.law.pressure(g) - self.law.pressure(s);
         }
-        let h = self.step;
-        let area = h * h;
+        let area = self.disc.element_area();
         let base = d.max(self.closest_approach);
         (
             self.smooth.energy(base) + du * area,
             self.smooth.force(base) + df * area,
         )
+    }
+}
+
+impl TexturedPlate for RoughPlate<'_> {
+    fn touch(&self, xy: (f64, f64)) -> f64 {
+        RoughPlate::touch(self, xy)
+    }
+    fn at(&self, d: f64, xy: (f64, f64)) -> (f64, f64) {
+        RoughPlate::at(self, d, xy)
     }
 }
 
