@@ -7,6 +7,20 @@
 //! of the lower id), its spring kept in a flat per-pair store ([`PairSprings`]), and
 //! every particle sums its contributions in a fixed order, so the run is identical for
 //! any thread count (see [`compute`]; rayon-parallel above a size threshold).
+//!
+//! This module holds the physics dispatch: the pair models, the evaluation of a pair and
+//! of a particle's walls and weight, and [`compute`]. Around it: the spring store
+//! (`springs`: [`PairSprings`], [`History`]), the wall cache (`wall_cache`) and the pair
+//! loop's scheduling (`schedule`: blocks, tasks and the fixed order of the sums).
+
+mod schedule;
+mod springs;
+#[cfg(test)]
+mod tests;
+mod wall_cache;
+
+pub use schedule::{FORCE_BLOCK, force_block};
+pub use springs::{History, KeyedSpring, PairSprings, wall_key};
 
 use crate::Vec3;
 use crate::colloid::lubrication::Lubrication;
@@ -17,11 +31,14 @@ use crate::contact::multi_hertz::MultiHertz;
 use crate::contact::tangential::contact_velocity;
 use crate::domain::Domain;
 use crate::lubricated_pairs::{
-    DamperMasses, HalfStep, HeldDamper, LubricatedPair, LubricatedPairs, PairWriters, damper_masses,
+    DamperMasses, HalfStep, HeldDamper, LubricatedPair, LubricatedPairs, damper_masses,
 };
 use crate::neighbor::NeighborList;
 use crate::particles::ParticleSet;
 use crate::walls::{Wall, WallContact};
+use schedule::{BlockState, CrossState, Crossing, evaluate_block, in_tasks, pairs_across_blocks};
+use springs::{Spring, SpringSlots, find, find_keyed, pair_key};
+use wall_cache::WallClearance;
 
 /// Particle count above which the force loop runs in parallel (per-step dispatch costs
 /// more than it saves below it).
@@ -130,20 +147,6 @@ impl PairModel {
     }
 }
 
-/// One stored tangential spring.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct History {
-    /// Partner key: the other particle's id, or [`wall_key`] for a wall contact.
-    pub key: u64,
-    /// Spring ξ in the canonical frame, m.
-    pub xi: Vec3,
-}
-
-/// Key of the k-th contact of wall `wall` in a history list.
-pub fn wall_key(wall: usize, k: usize) -> u64 {
-    (1 << 63) | ((wall as u64) << 8) | k as u64
-}
-
 /// Per-particle outputs of the loop.
 #[derive(Clone, Debug, Default)]
 pub struct ParticleOutput {
@@ -202,110 +205,6 @@ pub struct ForceContext<'a> {
     pub fluid_density: f64,
 }
 
-/// An id-keyed spring: (lower id, higher id, ξ in the frame of the lower id).
-pub type KeyedSpring = (u64, u64, Vec3);
-
-/// The tangential springs ξ of the particle pairs (SPEC §1.2 history), one per slot of the
-/// neighbour lists' half list ([`NeighborList::half_offsets`]), updated in place by the
-/// pair that owns the slot; zero while a pair is not in contact. When the lists are
-/// rebuilt or the particles reordered, inserted or deleted, [`Self::stash`] first moves
-/// the non-zero springs to a list keyed by the ids of the two particles; the next force
-/// evaluation, on the new lists, picks each contact's spring from it (a merge by
-/// (id, id) across rebuilds). Also holds the other state that follows the lists: the
-/// buffers of the parallel pass and which particles are clear of every wall.
-#[derive(Clone, Debug, Default)]
-pub struct PairSprings {
-    /// ξ per pair slot (frame of the lower id), m.
-    xi: Vec<Vec3>,
-    /// Per pair slot: whether ξ may be non-zero (false: it is zero), see [`Spring`].
-    engaged: Vec<bool>,
-    /// Generation of the neighbour lists whose slots `xi` follows (None: see `pending`).
-    layout: Option<u64>,
-    /// Springs waiting for the next lists, sorted by (lower id, higher id).
-    pending: Vec<KeyedSpring>,
-    /// Per-pair results of the parallel loop's pairs across blocks ([`force_block`]),
-    /// slot-aligned with the half list (valid for those pairs, where `active`).
-    buffer: Vec<PairOutput>,
-    /// Whether the pair of a slot across blocks is in range (a compact array, so that the
-    /// many skin entries cost one byte each instead of a zero [`PairOutput`]).
-    active: Vec<bool>,
-    /// Per-particle contact counts of the loop (compact: scattered to both partners).
-    tally: Vec<Tally>,
-    /// Which particles are out of reach of every wall, refreshed with the lists.
-    clearance: WallClearance,
-}
-
-/// Which walls each particle can reach, so that the wall queries can be skipped or
-/// limited: at a refresh, each particle's position x₀, the walls within its reach plus a
-/// margin m (reach = radius + the model's range), and its slack s = min over their
-/// contacts of (distance − reach) (s = m when none is that close). The distance to a
-/// fixed surface changes by at most the displacement, so a particle with |x − x₀| < s is
-/// out of reach of every wall, and one with |x − x₀| < m out of reach of every wall but
-/// those listed (a wrap through a periodic side is a displacement of a box length: every
-/// wall is queried).
-#[derive(Clone, Debug, Default)]
-struct WallClearance {
-    /// Positions at the refresh, m.
-    origin: Vec<Vec3>,
-    /// s² (0: never skip), m².
-    slack2: Vec<f64>,
-    /// m², m².
-    margin2: f64,
-    /// `near[offsets[i]..offsets[i + 1]]`: the walls within reach + m of particle i at the
-    /// refresh, ascending.
-    offsets: Vec<u32>,
-    near: Vec<u32>,
-    /// Scratch buffer of the wall queries.
-    scratch: Vec<WallContact>,
-}
-
-impl WallClearance {
-    /// Recomputes the walls within reach and the slacks of every particle (margin:
-    /// `ctx.neighbors.skin()`).
-    fn refresh(&mut self, p: &ParticleSet, ctx: &ForceContext<'_>) {
-        let margin = ctx.neighbors.skin();
-        self.margin2 = margin * margin;
-        self.origin.clear();
-        self.origin.extend_from_slice(&p.x);
-        self.slack2.clear();
-        self.offsets.clear();
-        self.offsets.push(0);
-        self.near.clear();
-        for i in 0..p.len() {
-            let si = p.species[i] as usize;
-            let mut slack = margin;
-            for (w, wall) in ctx.walls.iter().enumerate() {
-                let model = &ctx.wall_models[si * ctx.walls.len() + w];
-                let reach = p.radius[i] + model.range().max(0.0);
-                wall.contacts(&p.x[i], reach + margin, &mut self.scratch);
-                if !self.scratch.is_empty() {
-                    self.near.push(w as u32);
-                }
-                for c in &self.scratch {
-                    slack = slack.min(c.distance - reach);
-                }
-            }
-            self.slack2
-                .push(if slack > 0.0 { slack * slack } else { 0.0 });
-            self.offsets.push(self.near.len() as u32);
-        }
-    }
-
-    /// The walls particle `i` at `x` may reach: Some(none) within its slack of where it
-    /// was at the refresh, Some(those listed then, ascending) within the margin, else None
-    /// (every wall).
-    #[inline(always)]
-    fn walls_in_reach(&self, i: usize, x: &Vec3) -> Option<&[u32]> {
-        let moved2 = (x - self.origin[i]).norm_squared();
-        if moved2 < self.slack2[i] {
-            Some(&[])
-        } else {
-            (moved2 < self.margin2)
-                .then(|| &self.near[self.offsets[i] as usize..self.offsets[i + 1] as usize])
-        }
-    }
-}
-
 /// Contacts of a particle: counted in [`ParticleOutput`], and in a compact per-particle
 /// array by the pair loop.
 #[derive(Clone, Copy, Debug, Default)]
@@ -327,67 +226,6 @@ impl Tally {
     }
 }
 
-fn pair_key(a: u64, b: u64) -> (u64, u64) {
-    if a < b { (a, b) } else { (b, a) }
-}
-
-impl PairSprings {
-    /// Moves the springs from the slots of `neighbors` (indices as in `ids`, the particle
-    /// ids of that build) to the id-keyed list. Call it before the lists are rebuilt or
-    /// invalidated and before particles are reordered, inserted or deleted; a second call
-    /// before the next force evaluation does nothing.
-    pub fn stash(&mut self, neighbors: &NeighborList, ids: &[u64]) {
-        if self.layout != Some(neighbors.generation()) {
-            return;
-        }
-        let half = neighbors.half_offsets();
-        for i in 0..neighbors.len() {
-            let first = half[i] as usize;
-            for (k, &j) in neighbors.upper_neighbors(i).iter().enumerate() {
-                let xi = self.xi[first + k];
-                if xi != Vec3::zeros() {
-                    let (a, b) = pair_key(ids[i], ids[j as usize]);
-                    self.pending.push((a, b, xi));
-                }
-            }
-        }
-        self.pending.sort_unstable_by_key(|&(a, b, _)| (a, b));
-        self.layout = None;
-    }
-
-    /// Replaces every spring by `springs` (any order; a pair listed twice must carry the
-    /// same spring): e.g. from a checkpoint.
-    pub fn set(&mut self, mut springs: Vec<KeyedSpring>) {
-        springs.sort_unstable_by_key(|&(a, b, _)| (a, b));
-        springs.dedup_by_key(|&mut (a, b, _)| (a, b));
-        self.pending = springs;
-        self.layout = None;
-        self.xi.clear();
-        self.engaged.clear();
-    }
-
-    /// The non-zero springs as (lower id, higher id, ξ), for particles with ids `ids`
-    /// (indices as in the last build of `neighbors`).
-    pub fn springs(&self, neighbors: &NeighborList, ids: &[u64]) -> Vec<KeyedSpring> {
-        if self.layout != Some(neighbors.generation()) {
-            return self.pending.clone();
-        }
-        let half = neighbors.half_offsets();
-        let mut out = Vec::new();
-        for i in 0..neighbors.len() {
-            let first = half[i] as usize;
-            for (k, &j) in neighbors.upper_neighbors(i).iter().enumerate() {
-                let xi = self.xi[first + k];
-                if xi != Vec3::zeros() {
-                    let (a, b) = pair_key(ids[i], ids[j as usize]);
-                    out.push((a, b, xi));
-                }
-            }
-        }
-        out
-    }
-}
-
 /// What a pair contributes, in its slot of the half list.
 #[derive(Clone, Copy, Debug, Default)]
 struct PairOutput {
@@ -399,13 +237,6 @@ struct PairOutput {
     torque_second: Vec3,
     /// Overlap when in contact, m; 0 otherwise.
     overlap: f64,
-}
-
-fn find(history: &[History], key: u64) -> Vec3 {
-    match history.binary_search_by_key(&key, |h| h.key) {
-        Ok(k) => history[k].xi,
-        Err(_) => Vec3::zeros(),
-    }
 }
 
 /// Normal force and tangential coefficients of a microgel contact (SPEC §1.4): the
@@ -468,13 +299,6 @@ fn contact_force(
     model.kernel.friction(&normal, n, &v_t, &(wa - wb), xi, dt)
 }
 
-fn find_keyed(springs: &[KeyedSpring], key: (u64, u64)) -> Vec3 {
-    match springs.binary_search_by_key(&key, |&(a, b, _)| (a, b)) {
-        Ok(k) => springs[k].2,
-        Err(_) => Vec3::zeros(),
-    }
-}
-
 /// What the pair loop needs of the box and the interaction reach, set once per evaluation.
 #[derive(Clone, Copy, Debug)]
 struct Near {
@@ -522,81 +346,6 @@ impl Near {
             d[k] -= self.length[k] * shift;
         }
         d
-    }
-}
-
-/// A pair slot's spring ξ and whether it may be non-zero (false: ξ = 0). Most slots are
-/// skin entries or pairs apart, whose springs are zero: releasing them reads a byte
-/// instead of ξ's 24 (the load the pair loop waited on most), and writes nothing (not
-/// dirtying their cache lines saves the memory traffic of writing them back).
-struct Spring<'a> {
-    xi: &'a mut Vec3,
-    engaged: &'a mut bool,
-}
-
-impl Spring<'_> {
-    /// ξ (m).
-    #[inline(always)]
-    fn get(&self) -> Vec3 {
-        if *self.engaged {
-            *self.xi
-        } else {
-            Vec3::zeros()
-        }
-    }
-
-    /// Sets ξ (m) of a pair in contact.
-    #[inline(always)]
-    fn set(&mut self, xi: Vec3) {
-        *self.xi = xi;
-        *self.engaged = true;
-    }
-
-    /// Zeroes the spring of a pair out of contact.
-    #[inline(always)]
-    fn release(&mut self) {
-        if *self.engaged {
-            *self.xi = Vec3::zeros();
-            *self.engaged = false;
-        }
-    }
-}
-
-/// The springs of a range of pair slots.
-struct SpringSlots<'a> {
-    xi: &'a mut [Vec3],
-    engaged: &'a mut [bool],
-}
-
-impl<'a> SpringSlots<'a> {
-    fn split_at(self, slots: usize) -> (Self, Self) {
-        let (xi, xi_rest) = self.xi.split_at_mut(slots);
-        let (engaged, engaged_rest) = self.engaged.split_at_mut(slots);
-        (
-            Self { xi, engaged },
-            Self {
-                xi: xi_rest,
-                engaged: engaged_rest,
-            },
-        )
-    }
-
-    /// The spring of slot `s`.
-    #[inline(always)]
-    fn slot(&mut self, s: usize) -> Spring<'_> {
-        Spring {
-            xi: &mut self.xi[s],
-            engaged: &mut self.engaged[s],
-        }
-    }
-
-    /// The springs of the slots `range`, in order.
-    #[inline(always)]
-    fn slots(&mut self, range: std::ops::Range<usize>) -> impl Iterator<Item = Spring<'_>> {
-        let (xi, engaged) = (&mut self.xi[range.clone()], &mut self.engaged[range]);
-        xi.iter_mut()
-            .zip(engaged)
-            .map(|(xi, engaged)| Spring { xi, engaged })
     }
 }
 
@@ -874,377 +623,6 @@ fn wall_contacts(
     }
 }
 
-/// Rows ahead of the sweep whose partners' data [`prefetch`] asks for: while particle i's
-/// pairs are evaluated, the positions, velocities, angular velocities, radii, ids,
-/// forces, torques and tallies of particle i + 4's partners are fetched. Most partners
-/// are near in index (Morton order), but some lie across a boundary of the curve: with
-/// 200k particles their data no longer stays in cache, and those loads were the hottest
-/// instructions of the loop (one thread, ns per particle-step at 10k / 200k: 157 / 230
-/// before, 161 / 175 after).
-const AHEAD: usize = 4;
-
-/// Index distance within which a partner's data is taken to be in cache already (the
-/// sweep's recent rows and their partners: 64 particles hold about 10 kB of the arrays
-/// [`prefetch`] would fetch), so that only the partners farther along the curve are
-/// prefetched, and a row without any costs one comparison. A trade measured in paired
-/// runs (`benches/paired_runs.sh`): 256 gave 7 % fewer instructions than prefetching every
-/// partner on the 10k bed, but 2.6 % more time at 200k, where nearer partners miss too;
-/// 64 against 256: 4–5 % less time at 200k (eight rounds), 1.3 % more instructions and
-/// no measurable time at 10k.
-const NEAR_INDEX: usize = 64;
-
-/// Asks the cache for element `k` of `slice` (no effect on any value; nothing when `k`
-/// is out of bounds or on other architectures).
-#[inline(always)]
-fn prefetch<T>(slice: &[T], k: usize) {
-    #[cfg(target_arch = "x86_64")]
-    if let Some(x) = slice.get(k) {
-        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
-        // SAFETY: a prefetch has no architectural effect and never faults; the address is
-        // that of an element in bounds.
-        unsafe { _mm_prefetch::<_MM_HINT_T0>((x as *const T).cast::<i8>()) }
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    let _ = (slice, k);
-}
-
-/// Granularity of the blocks of the parallel pair loop ([`force_block`]).
-const CHUNK: usize = 256;
-
-/// Fewest particles per block of the parallel pair loop ([`force_block`]).
-pub const FORCE_BLOCK: usize = 1024;
-
-const _: () = assert!(FORCE_BLOCK % CHUNK == 0);
-
-/// Particles per block of the parallel pair loop over `n` particles on `threads` threads
-/// (see [`compute`]): a pair whose two particles lie in the same block of consecutive
-/// indices is evaluated and scattered by the task of that block; only a pair across
-/// blocks goes through its slot, at the cost of a second pass. One block per thread
-/// (a multiple of `CHUNK`, at least [`FORCE_BLOCK`]) leaves the fewest such pairs: on the
-/// 10k bed in Morton order 16.5 / 12.3 / 2.9 % of the contact pairs cross blocks of
-/// 1024 / 2048 / 5120 (`bench_bed` prints the shares), and on 2 threads blocks of 5120
-/// ran at 9.8–10.4e6 particle-steps/s against 8.6–9.6e6 for 1024 and 8.5–9.7e6 for 2560
-/// (`benches/compare_liggghts.sh`). The result does not depend on the block: every particle sums
-/// its contributions in the same order whatever the blocks (see [`compute`]).
-pub fn force_block(n: usize, threads: usize) -> usize {
-    n.div_ceil(threads.max(1))
-        .div_ceil(CHUNK)
-        .saturating_mul(CHUNK)
-        .max(FORCE_BLOCK)
-}
-
-/// The mutable state of a range of particles and of their pair slots (the half list's,
-/// which follow the particles in index order), cut in two for two tasks.
-trait Split: Sized + Send {
-    /// The state of the first `particles` particles, whose pairs fill the first `slots`
-    /// slots, and that of the rest.
-    fn split_at(self, particles: usize, slots: usize) -> (Self, Self);
-}
-
-/// Runs `leaf` on ranges of `lo..hi` that start at multiples of `grain` and hold at most
-/// `grain` particles (`lo` a multiple of it), each with its part of `state`, as a tree of
-/// rayon tasks, and folds the results with `combine` (slot offsets `half`).
-fn in_tasks<S: Split, R: Send>(
-    (lo, hi): (usize, usize),
-    grain: usize,
-    half: &[u32],
-    state: S,
-    leaf: &(impl Fn((usize, usize), S) -> R + Sync),
-    combine: fn(R, R) -> R,
-) -> R {
-    if hi - lo <= grain {
-        return leaf((lo, hi), state);
-    }
-    let mid = lo + ((hi - lo) / 2).div_ceil(grain) * grain;
-    let (first, second) = state.split_at(mid - lo, (half[mid] - half[lo]) as usize);
-    let (a, b) = rayon::join(
-        || in_tasks((lo, mid), grain, half, first, leaf, combine),
-        || in_tasks((mid, hi), grain, half, second, leaf, combine),
-    );
-    combine(a, b)
-}
-
-/// What the first phase of the parallel loop writes: springs, results and in-range flags
-/// of the pair slots, and the particles' outputs.
-struct CrossState<'a> {
-    xi: SpringSlots<'a>,
-    slots: &'a mut [PairOutput],
-    active: &'a mut [bool],
-    outputs: &'a mut [ParticleOutput],
-}
-
-impl Split for CrossState<'_> {
-    fn split_at(self, particles: usize, slots: usize) -> (Self, Self) {
-        let Self {
-            xi,
-            slots: results,
-            active,
-            outputs,
-        } = self;
-        let (xi, xi_rest) = xi.split_at(slots);
-        let (results, results_rest) = results.split_at_mut(slots);
-        let (active, active_rest) = active.split_at_mut(slots);
-        let (outputs, outputs_rest) = outputs.split_at_mut(particles);
-        (
-            Self {
-                xi,
-                slots: results,
-                active,
-                outputs,
-            },
-            Self {
-                xi: xi_rest,
-                slots: results_rest,
-                active: active_rest,
-                outputs: outputs_rest,
-            },
-        )
-    }
-}
-
-/// What the evaluation of a block writes: forces, torques, contact tallies, outputs,
-/// wall springs and lubricated pairs of its particles, and the springs of their pair
-/// slots.
-struct BlockState<'a> {
-    f: &'a mut [Vec3],
-    t: &'a mut [Vec3],
-    tally: &'a mut [Tally],
-    outputs: &'a mut [ParticleOutput],
-    walls: &'a mut [Vec<History>],
-    xi: SpringSlots<'a>,
-    lubricated: PairWriters<'a>,
-}
-
-impl Split for BlockState<'_> {
-    fn split_at(self, particles: usize, slots: usize) -> (Self, Self) {
-        let Self {
-            f,
-            t,
-            tally,
-            outputs,
-            walls,
-            xi,
-            lubricated,
-        } = self;
-        let (f, f_rest) = f.split_at_mut(particles);
-        let (t, t_rest) = t.split_at_mut(particles);
-        let (tally, tally_rest) = tally.split_at_mut(particles);
-        let (outputs, outputs_rest) = outputs.split_at_mut(particles);
-        let (walls, walls_rest) = walls.split_at_mut(particles);
-        let (xi, xi_rest) = xi.split_at(slots);
-        let (lubricated, lubricated_rest) = lubricated.split_at(particles);
-        (
-            Self {
-                f,
-                t,
-                tally,
-                outputs,
-                walls,
-                xi,
-                lubricated,
-            },
-            Self {
-                f: f_rest,
-                t: t_rest,
-                tally: tally_rest,
-                outputs: outputs_rest,
-                walls: walls_rest,
-                xi: xi_rest,
-                lubricated: lubricated_rest,
-            },
-        )
-    }
-}
-
-/// The pairs across blocks of `block` particles, as the first phase of the parallel loop
-/// left them: result and in-range flag per pair slot (valid for those pairs only).
-#[derive(Clone, Copy)]
-struct Crossing<'a> {
-    block: usize,
-    slots: &'a [PairOutput],
-    active: &'a [bool],
-}
-
-/// Where the partners of particle `i` in a later block of `block` particles than its own
-/// begin in its upper list `upper` (ascending); None when it has none (most particles:
-/// tested first on the last entry alone).
-#[inline(always)]
-fn later_partners(i: usize, upper: &[u32], block: usize) -> Option<usize> {
-    let block_end = (i / block + 1) * block;
-    let last = *upper.last()? as usize;
-    (last >= block_end).then(|| upper.partition_point(|&j| (j as usize) < block_end))
-}
-
-/// First phase of the parallel loop, on the particles `lo..hi` (their slots and outputs in
-/// `state`): each pair whose partner lies in a later block of `block` particles into its
-/// slot, and its lubricated pair into the owner's [`ParticleOutput::later`] (emptied
-/// first; untouched for a particle without such partners).
-fn pairs_across_blocks(
-    (lo, hi): (usize, usize),
-    mut state: CrossState<'_>,
-    p: &ParticleSet,
-    (ctx, near): (&ForceContext<'_>, &Near),
-    pending: Option<&[KeyedSpring]>,
-    block: usize,
-) {
-    let half = ctx.neighbors.half_offsets();
-    let base = half[lo] as usize;
-    for (i, out) in (lo..hi).zip(state.outputs.iter_mut()) {
-        let upper = ctx.neighbors.upper_neighbors(i);
-        let Some(inside) = later_partners(i, upper, block) else {
-            continue;
-        };
-        // not dirtying the cache line of an empty list (contact-only runs)
-        if !out.later.is_empty() {
-            out.later.clear();
-        }
-        let first = half[i] as usize - base;
-        let row = Row::new(i, p, ctx);
-        for (k, &j) in upper.iter().enumerate().skip(inside) {
-            let s = first + k;
-            let pair = pair_forces(
-                (&row, j as usize),
-                p,
-                (ctx, near),
-                state.xi.slot(s),
-                pending,
-                &mut out.later,
-            );
-            state.active[s] = pair.is_some();
-            if let Some(po) = pair {
-                state.slots[s] = po;
-            }
-        }
-    }
-}
-
-/// Evaluates the block of particles `lo..hi` (its state in `state`): sweeping them in
-/// index order, each pair within the block is evaluated and scattered to both partners;
-/// a pair across blocks is taken from `crossing` — before the block's own pairs for a
-/// partner in an earlier block (whose owner comes first in index order), after them for a
-/// partner in a later one. Then each particle's walls and weight. `crossing` None: the
-/// serial loop, the block being every particle. Returns the largest
-/// [`ParticleOutput::max_overlap_ratio`] of the block.
-fn evaluate_block(
-    (lo, hi): (usize, usize),
-    state: BlockState<'_>,
-    p: &ParticleSet,
-    (ctx, near): (&ForceContext<'_>, &Near),
-    (pending, crossing): (Option<&[KeyedSpring]>, Option<Crossing<'_>>),
-    clearance: &WallClearance,
-) -> f64 {
-    let half = ctx.neighbors.half_offsets();
-    let base = half[lo] as usize;
-    let BlockState {
-        f,
-        t,
-        tally,
-        outputs,
-        walls,
-        mut xi,
-        lubricated,
-    } = state;
-    let mut lubricated = lubricated.group();
-    for (k, i) in (lo..hi).enumerate() {
-        let (mut force, mut torque, mut count) = (Vec3::zeros(), Vec3::zeros(), Tally::default());
-        if let Some(c) = crossing {
-            let (lower, lower_slots) = ctx.neighbors.lower_neighbors(i);
-            for (_, &s) in lower
-                .iter()
-                .zip(lower_slots)
-                .take_while(|&(&j, _)| (j as usize) < lo)
-            {
-                let s = s as usize;
-                if c.active[s] {
-                    let po = &c.slots[s];
-                    force -= po.force;
-                    torque += po.torque_second;
-                    count.record(po.overlap);
-                }
-            }
-        }
-        f[k] = force;
-        t[k] = torque;
-        tally[k] = count;
-    }
-    let mut worst = 0.0f64;
-    for (k, i) in (lo..hi).enumerate() {
-        let upper = ctx.neighbors.upper_neighbors(i);
-        let start = lubricated.start();
-        // a block's partners in later blocks are in `crossing`, and the first phase left
-        // their lubricated pairs in `later` (`hi` is the block's end, or n: no partner)
-        let later = crossing.and_then(|c| Some((c, later_partners(i, upper, c.block)?)));
-        let inside = later.map_or(upper.len(), |(_, inside)| inside);
-        let first = half[i] as usize - base;
-        if i + AHEAD < hi {
-            // ascending: the far partners last, most rows have none
-            let ahead = ctx.neighbors.upper_neighbors(i + AHEAD);
-            for &j in ahead
-                .iter()
-                .rev()
-                .take_while(|&&j| j as usize > i + AHEAD + NEAR_INDEX)
-            {
-                let j = j as usize;
-                prefetch(&p.x, j);
-                prefetch(&p.v, j);
-                prefetch(&p.w, j);
-                prefetch(&p.radius, j);
-                prefetch(&p.id, j);
-                prefetch(f, j - lo);
-                prefetch(t, j - lo);
-                prefetch(tally, j - lo);
-            }
-        }
-        let row = Row::new(i, p, ctx);
-        for (&j, spring) in upper[..inside].iter().zip(xi.slots(first..first + inside)) {
-            let j = j as usize;
-            if let Some(po) =
-                pair_forces((&row, j), p, (ctx, near), spring, pending, lubricated.list)
-            {
-                f[k] += po.force;
-                t[k] += po.torque_first;
-                f[j - lo] -= po.force;
-                t[j - lo] += po.torque_second;
-                tally[k].record(po.overlap);
-                tally[j - lo].record(po.overlap);
-            }
-        }
-        if let Some((c, _)) = later {
-            let later_slots = half[i] as usize + inside..half[i + 1] as usize;
-            for (po, _) in c.slots[later_slots.clone()]
-                .iter()
-                .zip(&c.active[later_slots])
-                .filter(|(_, a)| **a)
-            {
-                f[k] += po.force;
-                t[k] += po.torque_first;
-                tally[k].record(po.overlap);
-            }
-            // ascending partner index: the later blocks' partners after the block's own
-            lubricated.list.extend_from_slice(&outputs[k].later);
-        }
-        lubricated.end_pairs((k, i), start);
-        let out = &mut outputs[k];
-        out.tally = tally[k];
-        let (mut force, mut torque) = (f[k], t[k]);
-        wall_and_body_forces(
-            i,
-            p,
-            (ctx, &near.step),
-            (&mut *out, &mut *lubricated.list),
-            &mut walls[k],
-            (&mut force, &mut torque),
-            clearance,
-        );
-        lubricated.close(k, p.mass[i]);
-        f[k] = force;
-        t[k] = torque;
-        // particle i has all its contributions now
-        worst = worst.max(out.finish(p.radius[i]));
-    }
-    worst
-}
-
 /// Computes contact, colloid and wall forces, torques and buoyant weights of every
 /// particle into `p.f`, `p.t` (overwritten), the per-particle outputs and the lubricated
 /// pairs `lubricated`, and advances the pair springs `springs` and the wall springs
@@ -1297,7 +675,7 @@ pub fn compute(
     let mut t = std::mem::take(&mut p.t);
     let state: &ParticleSet = p;
     let near = Near::new(ctx, state);
-    if !ctx.walls.is_empty() && (fresh || clearance.origin.len() != n) {
+    if !ctx.walls.is_empty() && (fresh || !clearance.covers(n)) {
         clearance.refresh(state, ctx);
     }
     let clearance: &WallClearance = clearance;
@@ -1402,66 +780,5 @@ pub fn lubricated_pairs(p: &ParticleSet, ctx: &ForceContext<'_>, lubricated: &mu
             }
         }
         group.close(i, p.mass[i]);
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// A model of two polystyrene spheres of radii `a`, `b` (mass density 1000 kg/m³)
-    /// with the damper of range a/2 and D_lub,min = 1 nm, for the step `dt`.
-    fn lubricated_model(a: f64, b: f64, dt: f64) -> (PairModel, (f64, f64)) {
-        use crate::colloid::PairGeometry;
-        use crate::materials::Mechanical;
-        let ps = Mechanical {
-            young: 3.6e9,
-            poisson: 0.45,
-            restitution: 0.6,
-            friction: 0.5,
-            rolling_friction: 0.01,
-            density: 1000.0,
-        };
-        let mass = |r: f64| 4.0 / 3.0 * std::f64::consts::PI * r.powi(3) * ps.density;
-        let hertz = HertzPair::new(&ps, a, mass(a), &ps, b, mass(b)).unwrap();
-        let geometry = PairGeometry::sphere_sphere(a, b).unwrap();
-        let lub = Lubrication::new(1e-3, geometry, 1e-9, 0.5 * a).unwrap();
-        let model =
-            PairModel::new(hertz, None, None, Some(lub), 1e-26).with_damper(mass(a), mass(b), dt);
-        (model, (mass(a), mass(b)))
-    }
-
-    /// At or below the minimum gap the model's ready-made damper is the one computed for
-    /// the pair, bit for bit, in either order of the masses; bodies of other masses, or
-    /// another step, get theirs computed (and differ).
-    #[test]
-    fn held_damper_at_the_minimum_gap_is_the_computed_one() {
-        let (a, dt) = (2.5e-6, 1e-8);
-        let (model, (m_a, m_b)) = lubricated_model(a, 1.5 * a, dt);
-        let lub = model.lubrication.unwrap();
-        let n = Vec3::new(0.0, 0.6, 0.8);
-        let step = HalfStep::new(dt);
-        let computed = |gap: f64, masses: (f64, f64), step: &HalfStep| {
-            let at = lub.coefficient_and_inverse(gap);
-            LubricatedPair::new(3, n, at, damper_masses(masses.0, masses.1), step)
-        };
-        for gap in [-2e-8, -1e-10, 0.0, 0.5e-9, 1e-9] {
-            for masses in [(m_a, m_b), (m_b, m_a)] {
-                let got = model.lubricated(&lub, (3, n), gap, masses, &step);
-                assert_eq!(got, computed(gap, masses, &step), "gap {gap:e}");
-                assert_eq!(got, computed(1e-9, masses, &step));
-            }
-        }
-        // above the minimum gap, another mass and another step: computed
-        let (m_c, other) = (2.0 * m_a, HalfStep::new(0.5 * dt));
-        for (gap, masses, step) in [
-            (3e-9, (m_a, m_b), &step),
-            (0.0, (m_c, m_b), &step),
-            (0.0, (m_a, m_b), &other),
-        ] {
-            let got = model.lubricated(&lub, (3, n), gap, masses, step);
-            assert_eq!(got, computed(gap, masses, step));
-            assert_ne!(got.hold, model.held.unwrap().pair.hold);
-        }
     }
 }
