@@ -25,7 +25,7 @@ pub use springs::{History, KeyedSpring, PairSprings, wall_key};
 use crate::Vec3;
 use crate::colloid::lubrication::Lubrication;
 use crate::colloid::table::ForceTable;
-use crate::contact::hertz::{HertzPair, damping_coefficient};
+use crate::contact::hertz::HertzPair;
 use crate::contact::kernel::{ContactForces, ContactKernel, Normal};
 use crate::contact::multi_hertz::MultiHertz;
 use crate::contact::tangential::contact_velocity;
@@ -239,35 +239,11 @@ struct PairOutput {
     overlap: f64,
 }
 
-/// Normal force and tangential coefficients of a microgel contact (SPEC §1.4): the
-/// multi-Hertz force F(r) at centre distance r = contact distance − overlap, Hertz-type
-/// damping γ_n = −2√(5/6) β √(S m*) and tangential stiffness k_t = S · 4G*/Y* with
-/// S = dF/d(−r) the stiffness of the active terms (for one Hertz term these are exactly
-/// SPEC §1.1–1.2's S_n and S_t = 8G*√(R*δ)).
-fn multi_hertz_contact(
-    model: &PairModel,
-    mh: &MultiHertz,
-    contact_distance: f64,
-    overlap: f64,
-    approach: f64,
-) -> Normal {
-    let h = &model.hertz;
-    let r = contact_distance - overlap;
-    let elastic = mh.force(r);
-    let stiffness = mh.stiffness(r);
-    let gamma = damping_coefficient(h.beta, stiffness, h.m_eff);
-    let k_t = stiffness * 4.0 * h.g_eff / h.y_eff;
-    let gamma_t = damping_coefficient(h.beta, k_t, h.m_eff);
-    Normal {
-        total: elastic + gamma * approach,
-        elastic,
-        k_t,
-        gamma_t,
-    }
-}
-
 /// Contact of two bodies seen from body `a` (canonical order): unit normal `n` from a to
 /// b, `gap` < 0, velocities, angular velocities, radii (b: ∞ for a wall), spring `xi`.
+/// The normal part is the Hertz law of the model's kernel (SPEC §1.1), or for microgels
+/// the multi-Hertz force F(r) and stiffness at centre distance r = contact distance −
+/// overlap with Hertz-type damping ([`Normal::damped`], SPEC §1.4).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn contact_force(
@@ -293,7 +269,9 @@ fn contact_force(
         Some(mh) => {
             // centre distance at touching shells: a_a + a_b, or a for a wall
             let contact_distance = if rb.is_finite() { ra + rb } else { ra };
-            multi_hertz_contact(model, mh, contact_distance, overlap, approach)
+            // the multi-Hertz force F(r) and stiffness dF/d(−r) at centre distance r
+            let r = contact_distance - overlap;
+            Normal::damped(&model.hertz, mh.force(r), mh.stiffness(r), approach)
         }
     };
     model.kernel.friction(&normal, n, &v_t, &(wa - wb), xi, dt)

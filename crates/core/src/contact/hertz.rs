@@ -28,8 +28,8 @@ const SQRT_FIVE_SIXTHS: f64 = 0.912_870_929_175_276_8;
 /// restitution factor β ([`restitution_beta`]), the contact stiffness S (N/m) and the
 /// effective mass m* (kg): SPEC §1.1 with S = S_n = 2Y*√(R*δ), §1.2 with S = S_t =
 /// 8G*√(R*δ), §1.4 with the microgel's multi-Hertz stiffness. The one place the law is
-/// written: the pair ([`HertzPair`]), the contact kernel (which factors √(R*δ) out of S)
-/// and the microgel contact call it.
+/// written: the Hertz law ([`HertzLaw`], which factors √(R*δ) out of S) and the microgel
+/// contact ([`super::kernel::Normal::damped`]) call it.
 #[inline]
 pub fn damping_coefficient(beta: f64, stiffness: f64, m_eff: f64) -> f64 {
     -2.0 * SQRT_FIVE_SIXTHS * beta * (stiffness * m_eff).sqrt()
@@ -78,6 +78,69 @@ pub struct NormalForce {
     pub stiffness: f64,
     /// Damping coefficient γ_n ≥ 0, N s/m.
     pub gamma: f64,
+}
+
+/// The Hertz normal law with its viscoelastic damping and the tangential coefficients
+/// (SPEC §1.1–§1.2) of one pair, its constants folded. For an overlap δ ≥ 0 let
+/// ρ = √(R* δ); then
+/// F_n = k_n δ + γ_n δ̇ with k_n δ = (4/3) Y* √R* δ^{3/2}, k_n = (4/3 Y*) ρ,
+/// γ_n = −2√(5/6) β √(S_n m*) with S_n = 2 Y* ρ, evaluated as [−2√(5/6) β √(2 Y* m*)] · √ρ,
+/// k_t = 8 G* ρ, γ_t = [−2√(5/6) β √(8 G* m*)] · √ρ
+/// (the bracketed factors are [`damping_coefficient`] at S = 2Y*, 8G*): two square roots
+/// per contact and no division. The one spelling of the law that runs: the engine's contact
+/// kernel ([`super::kernel::ContactKernel::hertz`]) and the reference [`HertzPair::normal`]
+/// evaluate [`Self::at`], so the two agree bit for bit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HertzLaw {
+    /// R*, m.
+    r_eff: f64,
+    /// 4/3 Y*, Pa.
+    normal_stiffness: f64,
+    /// −2√(5/6) β √(2 Y* m*), N s/m per m^{1/2}.
+    normal_damping: f64,
+    /// 8 G*, Pa.
+    tangential_stiffness: f64,
+    /// −2√(5/6) β √(8 G* m*), N s/m per m^{1/2}.
+    tangential_damping: f64,
+}
+
+impl HertzLaw {
+    /// The law of the pair `hertz`.
+    pub fn new(hertz: &HertzPair) -> Self {
+        // γ = damping_coefficient(β, S, m*) with S = c √(R*δ) is this factor · (R*δ)^{1/4}
+        let factor = |c: f64| damping_coefficient(hertz.beta, c, hertz.m_eff);
+        Self {
+            r_eff: hertz.r_eff,
+            normal_stiffness: 4.0 / 3.0 * hertz.y_eff,
+            normal_damping: factor(2.0 * hertz.y_eff),
+            tangential_stiffness: 8.0 * hertz.g_eff,
+            tangential_damping: factor(8.0 * hertz.g_eff),
+        }
+    }
+
+    /// The normal force and the tangential coefficients (k_t N/m, γ_t N s/m) at overlap
+    /// δ = `overlap` (m, ≥ 0) and overlap rate δ̇ = `rate` (m/s, positive approaching).
+    #[inline(always)]
+    pub fn at(&self, overlap: f64, rate: f64) -> (NormalForce, (f64, f64)) {
+        let root = (self.r_eff * overlap).sqrt();
+        let quarter = root.sqrt();
+        let stiffness = self.normal_stiffness * root;
+        let gamma = self.normal_damping * quarter;
+        let elastic = stiffness * overlap;
+        let damping = gamma * rate;
+        let normal = NormalForce {
+            total: elastic + damping,
+            elastic,
+            damping,
+            stiffness,
+            gamma,
+        };
+        let tangential = (
+            self.tangential_stiffness * root,
+            self.tangential_damping * quarter,
+        );
+        (normal, tangential)
+    }
 }
 
 /// Accepts a radius or mass that is either finite and > 0 or +∞ (a wall).
@@ -135,37 +198,20 @@ impl HertzPair {
         Self::new(particle, radius, mass, wall, f64::INFINITY, f64::INFINITY)
     }
 
-    /// [`damping_coefficient`] of this pair at contact stiffness S (N/m).
-    #[inline]
-    fn damping_coefficient(&self, stiffness: f64) -> f64 {
-        damping_coefficient(self.beta, stiffness, self.m_eff)
+    /// The Hertz law of this pair ([`HertzLaw`]).
+    pub fn law(&self) -> HertzLaw {
+        HertzLaw::new(self)
     }
 
     /// Normal force for overlap δ (m) and overlap rate δ̇ (m/s, positive while
     /// approaching): F_n = k_n δ + γ_n δ̇, k_n = 4/3 Y* √(R*δ), S_n = 2Y*√(R*δ),
-    /// γ_n = −2√(5/6) β √(S_n m*) (SPEC §1.1, corrected). Zero for δ ≤ 0 (no contact).
+    /// γ_n = −2√(5/6) β √(S_n m*) (SPEC §1.1, corrected), evaluated by [`HertzLaw::at`].
+    /// Zero for δ ≤ 0 (no contact).
     ///
     /// `total` is not clipped at 0 (see the module documentation): the caller decides.
     #[inline]
     pub fn normal(&self, overlap: f64, overlap_rate: f64) -> NormalForce {
-        let delta = overlap.max(0.0);
-        self.normal_at(delta, (self.r_eff * delta).sqrt(), overlap_rate)
-    }
-
-    /// [`Self::normal`] at δ = `delta` ≥ 0 with `root` = √(R*δ).
-    #[inline]
-    fn normal_at(&self, delta: f64, root: f64, overlap_rate: f64) -> NormalForce {
-        let stiffness = 4.0 / 3.0 * self.y_eff * root;
-        let gamma = self.damping_coefficient(2.0 * self.y_eff * root);
-        let elastic = stiffness * delta;
-        let damping = gamma * overlap_rate;
-        NormalForce {
-            total: elastic + damping,
-            elastic,
-            damping,
-            stiffness,
-            gamma,
-        }
+        self.normal_and_tangential(overlap, overlap_rate).0
     }
 
     /// Elastic energy of the normal spring, 8/15 Y* √R* δ^{5/2} (J), with
@@ -179,25 +225,18 @@ impl HertzPair {
     /// k_t = S_t = 8 G* √(R*δ) (N/m), γ_t = −2√(5/6) β √(S_t m*) (N s/m); zero for δ ≤ 0.
     #[inline]
     pub fn tangential_coefficients(&self, overlap: f64) -> (f64, f64) {
-        let k_t = 8.0 * self.g_eff * (self.r_eff * overlap.max(0.0)).sqrt();
-        (k_t, self.damping_coefficient(k_t))
+        self.normal_and_tangential(overlap, 0.0).1
     }
 
-    /// [`Self::normal`] and [`Self::tangential_coefficients`] together, sharing √(R*δ)
-    /// (the same numbers, one square root fewer).
+    /// [`Self::normal`] and [`Self::tangential_coefficients`] together ([`HertzLaw::at`]
+    /// at δ = max(`overlap`, 0)).
     #[inline]
     pub fn normal_and_tangential(
         &self,
         overlap: f64,
         overlap_rate: f64,
     ) -> (NormalForce, (f64, f64)) {
-        let delta = overlap.max(0.0);
-        let root = (self.r_eff * delta).sqrt();
-        let k_t = 8.0 * self.g_eff * root;
-        (
-            self.normal_at(delta, root, overlap_rate),
-            (k_t, self.damping_coefficient(k_t)),
-        )
+        self.law().at(overlap.max(0.0), overlap_rate)
     }
 
     /// Elastic Hertz collision duration t_c = 2.868 (m*²/(R* Y*² v))^{1/5} (s) of a
@@ -285,7 +324,7 @@ mod tests {
         HertzPair::with_wall(&ps, A, mass(&ps), &pdms(e)).unwrap()
     }
 
-    /// The fused evaluation gives bit-for-bit the separate ones (it only shares √(R*δ)).
+    /// The fused evaluation gives bit-for-bit the separate ones (one [`HertzLaw::at`]).
     #[test]
     fn fused_normal_and_tangential_equal_separate() {
         let pair = HertzPair::new(

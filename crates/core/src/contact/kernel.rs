@@ -7,12 +7,14 @@
 //! k_t = 8 G* ρ,      γ_t = −2√(5/6) β √(8 G* m*) · √ρ,
 //! ω_reg = μ_r R* / (½ I*) · k_n δ · dt,
 //! so both damping coefficients share the one square root √ρ: two roots per contact for
-//! the four coefficients instead of three, and no division. The laws themselves are those
-//! of [`super::hertz::HertzPair`], [`super::tangential::tangential_force`] and
-//! [`super::rolling::rolling_torque`] (with [`super::rolling::default_regularisation`]);
-//! the forces agree with them to rounding (tested below).
+//! the four coefficients instead of three, and no division. The normal law is
+//! [`HertzLaw`], the one spelling shared with [`HertzPair::normal`] (bit for bit); the
+//! others are [`super::tangential::tangential_force`] and
+//! [`super::rolling::rolling_torque`] (with [`super::rolling::default_regularisation`]'s
+//! constants folded: they agree to rounding, tested below). A microgel's normal part,
+//! whose stiffness is not of the form c ρ, is [`Normal::damped`].
 
-use super::hertz::{HertzPair, damping_coefficient};
+use super::hertz::{HertzLaw, HertzPair, damping_coefficient};
 use super::rolling::rolling_torque;
 use super::tangential::tangential_force;
 use crate::Vec3;
@@ -34,6 +36,28 @@ pub struct Normal {
     pub gamma_t: f64,
 }
 
+impl Normal {
+    /// The normal part of a contact of elastic force F = `elastic` (N) and stiffness
+    /// S = dF/dδ = `stiffness` (N/m) of any law (a microgel's multi-Hertz, SPEC §1.4) with
+    /// Hertz-type damping, for the pair `hertz` at overlap rate δ̇ = `rate` (m/s):
+    /// γ_n = −2√(5/6) β √(S m*) ([`damping_coefficient`]), k_t = S · 4G*/Y* and
+    /// γ_t = −2√(5/6) β √(k_t m*). For one Hertz term S = 2Y*√(R*δ), and these are the
+    /// S_n and S_t = 8G*√(R*δ) of SPEC §1.1–1.2 ([`HertzLaw`], to rounding: it folds the
+    /// constants).
+    #[inline(always)]
+    pub fn damped(hertz: &HertzPair, elastic: f64, stiffness: f64, rate: f64) -> Self {
+        let gamma = damping_coefficient(hertz.beta, stiffness, hertz.m_eff);
+        let k_t = stiffness * 4.0 * hertz.g_eff / hertz.y_eff;
+        let gamma_t = damping_coefficient(hertz.beta, k_t, hertz.m_eff);
+        Self {
+            total: elastic + gamma * rate,
+            elastic,
+            k_t,
+            gamma_t,
+        }
+    }
+}
+
 /// What a contact does to body a (−force on b; the rolling torque −m_r on b).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactForces {
@@ -48,16 +72,8 @@ pub struct ContactForces {
 /// The precomputed constants of a pair kind (one per species pair or species–wall pair).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactKernel {
-    /// R*, m.
-    r_eff: f64,
-    /// 4/3 Y*, Pa.
-    normal_stiffness: f64,
-    /// −2√(5/6) β √(2 Y* m*), N s/m per m^{1/2}.
-    normal_damping: f64,
-    /// 8 G*, Pa.
-    tangential_stiffness: f64,
-    /// −2√(5/6) β √(8 G* m*), N s/m per m^{1/2}.
-    tangential_damping: f64,
+    /// The normal law and the tangential coefficients.
+    hertz: HertzLaw,
     /// Coulomb friction coefficient μ.
     friction: f64,
     /// μ_r R*, m.
@@ -70,14 +86,8 @@ impl ContactKernel {
     /// The constants of the pair `hertz` whose bodies have the effective moment of inertia
     /// I* = I_a I_b/(I_a + I_b) (`inertia_eff`, kg m²; I_a for a wall).
     pub fn new(hertz: &HertzPair, inertia_eff: f64) -> Self {
-        // γ = damping_coefficient(β, S, m*) with S = c √(R*δ) is this factor · (R*δ)^{1/4}
-        let factor = |c: f64| damping_coefficient(hertz.beta, c, hertz.m_eff);
         Self {
-            r_eff: hertz.r_eff,
-            normal_stiffness: 4.0 / 3.0 * hertz.y_eff,
-            normal_damping: factor(2.0 * hertz.y_eff),
-            tangential_stiffness: 8.0 * hertz.g_eff,
-            tangential_damping: factor(8.0 * hertz.g_eff),
+            hertz: HertzLaw::new(hertz),
             friction: hertz.friction,
             rolling_arm: hertz.rolling_friction * hertz.r_eff,
             rolling_regularisation: hertz.rolling_friction * hertz.r_eff
@@ -86,17 +96,15 @@ impl ContactKernel {
     }
 
     /// Hertz normal force and tangential coefficients at overlap δ = `overlap` (m, > 0)
-    /// and overlap rate δ̇ = `rate` (m/s, positive approaching).
+    /// and overlap rate δ̇ = `rate` (m/s, positive approaching): [`HertzLaw::at`].
     #[inline(always)]
     pub fn hertz(&self, overlap: f64, rate: f64) -> Normal {
-        let root = (self.r_eff * overlap).sqrt();
-        let quarter = root.sqrt();
-        let elastic = self.normal_stiffness * root * overlap;
+        let (normal, (k_t, gamma_t)) = self.hertz.at(overlap, rate);
         Normal {
-            total: elastic + self.normal_damping * quarter * rate,
-            elastic,
-            k_t: self.tangential_stiffness * root,
-            gamma_t: self.tangential_damping * quarter,
+            total: normal.total,
+            elastic: normal.elastic,
+            k_t,
+            gamma_t,
         }
     }
 
@@ -239,8 +247,8 @@ mod tests {
                 let normal = kernel.hertz(overlap, rate);
                 let got = kernel.friction(&normal, &n, &v_t, &w_rel, &mut xi, dt);
                 // Tolerance 1e-13 relative to each vector's magnitude: the two differ only
-                // in the order of a few roundings (one √ of √ρ instead of √(S m*), μ_r R*
-                // and 1/(½ I*) folded into constants).
+                // in the order of a few roundings (μ_r R* and 1/(½ I*) folded into
+                // constants); the normal law is the same code.
                 let close = |a: Vec3, b: Vec3| (a - b).norm() <= 1e-13 * b.norm().max(1e-300);
                 assert!(
                     close(got.force, want.force),
@@ -255,8 +263,11 @@ mod tests {
                 assert!(close(got.rolling, want.rolling), "{got:?} vs {want:?}");
                 assert!(close(xi, xi_ref), "{xi} vs {xi_ref}");
                 let hn = h.normal(overlap, rate);
-                assert_relative_eq!(normal.total, hn.total, max_relative = 1e-13);
-                assert_relative_eq!(normal.elastic, hn.elastic, max_relative = 1e-13);
+                assert_eq!((normal.total, normal.elastic), (hn.total, hn.elastic));
+                assert_eq!(
+                    (normal.k_t, normal.gamma_t),
+                    h.tangential_coefficients(overlap)
+                );
             }
         }
     }
