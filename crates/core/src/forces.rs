@@ -506,6 +506,9 @@ fn pair_forces(
 /// Adds the wall forces and torques of particle `i` (wall springs `springs`, replaced by
 /// this step's) and its buoyant weight to `force`, `torque`, one contribution at a time;
 /// its lubricated wall pairs (over the half step `step`) are appended to `lubricated`.
+/// (`inline`: its one caller, [`schedule`]'s block sweep, is in another codegen unit; left
+/// out of line it cost the loop 2 % more instructions.)
+#[inline]
 fn wall_and_body_forces(
     i: usize,
     p: &ParticleSet,
