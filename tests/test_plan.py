@@ -149,3 +149,38 @@ def test_bad_plans_name_the_field(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="plan"):
         cd.plan.read(tmp_path / "z.toml")
     np.testing.assert_equal(cd.plan.read(EXAMPLE)["geometry"]["flow_axis"], 0)
+
+
+def test_a_backwash_from_a_saved_clog_runs_from_its_plan(tmp_path: Path) -> None:
+    """A plan that starts from a run file's checkpoint with the adhesion replaced (study
+    2's backwash of a clog with scaled interactions) reaches the state and records of the
+    Python run of the same backwash, bit for bit; the plan names the checkpoint and the
+    replacement. Checked to fail with the stored interactions kept (the replacement
+    dropped): the attached set then differs."""
+    clog = tmp_path / "clog.h5"
+    cd.Simulation.run(
+        pore_sim(),
+        cd.Filtration(velocity=30e-3, feed_fraction=0.1, duration=0.8e-3, every=1e-4),
+        output=cd.Output(clog, every=4e-4),
+    )
+    weak = cd.DLVO(closest_approach=0.4e-9, hamaker_pp=1.4e-20, hamaker_pw=0.7e-20)
+
+    def restored() -> cd.Simulation:
+        return cd.Simulation.from_checkpoint(clog, interactions=weak)
+
+    def wash() -> cd.Backwash:
+        return cd.Backwash([(0, 0), (2e-4, 30e-3), (5e-4, 60e-3)], every=1e-4)
+
+    py = restored()
+    py.run(wash(), output=cd.Output(tmp_path / "py.h5", every=2e-4))
+    plan = cd.plan.build(restored(), wash(), cd.Output(tmp_path / "rs.h5", every=2e-4))
+    assert plan["start"]["checkpoint"] == str(clog) and "config" not in plan
+    assert plan["start"]["interactions"]["hamaker_pw"] == 0.7e-20
+    cd.plan.write(tmp_path / "wash.toml", plan)
+    assert cd.plan.run(tmp_path / "wash.toml") == "finished"
+    assert_same_state(end_state(tmp_path / "rs.h5"), py)
+    assert_same_rows(tmp_path / "rs.h5", tmp_path / "py.h5")
+    moved = restored()
+    moved.step(10)
+    with pytest.raises(ValueError, match="stepped since its restart"):
+        cd.plan.build(moved, wash(), cd.Output(tmp_path / "x.h5", every=2e-4))

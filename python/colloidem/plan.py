@@ -24,18 +24,38 @@ from .simulation import Output, Simulation
 
 
 def build(sim: Simulation, protocol: Protocol, output: Output) -> dict[str, Any]:
-    """The plan of running ``protocol`` on ``sim`` (built with a geometry and a
-    ``fluid_cell``, no particles yet) into ``output``."""
+    """The plan of running ``protocol`` on ``sim`` into ``output``: ``sim`` built with a
+    geometry and a ``fluid_cell`` and no particles yet, or restored from a run file's
+    checkpoint (:meth:`Simulation.from_checkpoint`, its interactions replaced or not) and
+    not changed since: the plan then starts from that checkpoint."""
     geom = sim.geometry
     if geom is None or sim.fluid_cell is None:
         raise ValueError("a plan needs a Simulation built with geometry= and fluid_cell= (m)")
-    if len(sim) or "fluid" in sim.config:
+    restored = sim.run_info.get("restarted_from")
+    start: dict[str, Any] | None = None
+    if restored is not None:
+        if sim.steps != _checkpoint_step(restored):
+            raise ValueError(
+                f"the simulation has stepped since its restart from {restored}: a plan "
+                "starts from the checkpoint as stored"
+            )
+        interactions = sim.config.get("interactions")
+        start = {
+            "checkpoint": os.fspath(restored),
+            "interactions": interactions,
+            "contact_only": interactions is None,
+        }
+        if interactions is None:
+            del start["interactions"]
+    elif len(sim) or "fluid" in sim.config:
         raise ValueError(
-            "a plan starts from the simulation as built (no particles, no fluid): build "
-            "its particles with the plan's stages"
+            "a plan starts from the simulation as built (no particles, no fluid) or from "
+            "a checkpoint (Simulation.from_checkpoint): build its particles with the "
+            "plan's stages"
         )
     return {
-        "config": {k: v for k, v in sim.config.items() if k != "fluid"},
+        **({} if start else {"config": {k: v for k, v in sim.config.items() if k != "fluid"}}),
+        **({"start": start} if start else {}),
         "geometry": flow_path(sim),
         "fluid": stage_fluid(sim),
         "output": {
@@ -47,6 +67,14 @@ def build(sim: Simulation, protocol: Protocol, output: Output) -> dict[str, Any]
         "stages": protocol.stage_configs(),
         "info": dict(sim.run_info),
     }
+
+
+def _checkpoint_step(path: str | os.PathLike[str]) -> int:
+    """The step of a run file's checkpoint."""
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        return int(f["checkpoint"].attrs["steps"])
 
 
 def write(path: str | os.PathLike[str], plan: dict[str, Any]) -> Path:

@@ -16,6 +16,8 @@ use colloidem_core::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
+use colloidem_core::interactions::InteractionSpec;
+
 use crate::advance::{Driver, advance};
 use crate::cadence::Cadence;
 use crate::config::{FluidSetup, RunConfig, parse};
@@ -38,13 +40,50 @@ pub struct OutputPlan {
     pub fluid_every: Option<f64>,
 }
 
+/// A run that starts from a saved state: the checkpoint of a run file (its particles,
+/// contact histories and configuration), e.g. a clog to backwash.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Start {
+    /// The run file whose `/checkpoint` the run starts from.
+    pub checkpoint: PathBuf,
+    /// Colloid forces replacing the stored ones (e.g. adhesion scaled for a backwash
+    /// variant; absent: the stored ones).
+    #[serde(default)]
+    pub interactions: Option<InteractionSpec>,
+    /// No colloid forces from the start on (contact only).
+    #[serde(default)]
+    pub contact_only: bool,
+}
+
+impl Start {
+    /// The replacement of the stored interactions `Run::from_checkpoint` takes.
+    fn replacement(&self) -> Result<Option<Option<InteractionSpec>>> {
+        match (&self.interactions, self.contact_only) {
+            (Some(_), true) => Err(Error::Invalid {
+                parameter: "start".into(),
+                reason: "give interactions or contact_only, not both".into(),
+            }),
+            (Some(spec), false) => Ok(Some(Some(spec.clone()))),
+            (None, true) => Ok(Some(None)),
+            (None, false) => Ok(None),
+        }
+    }
+}
+
 /// A run's plan (see the module doc). `config` is the run file's `/config` form of the
-/// simulation (medium, species, walls, domain, forces, step, seed, events).
+/// simulation (medium, species, walls, domain, forces, step, seed, events); a run from a
+/// saved state takes its configuration from there instead (`start`).
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Plan {
-    /// The simulation's configuration (without a fluid: the stages couple theirs).
+    /// The simulation's configuration (without a fluid: the stages couple theirs); absent
+    /// when the run starts from a saved state.
+    #[serde(default, skip_serializing_if = "Value::is_null")]
     pub config: Value,
+    /// The saved state the run starts from (absent: from `config`, with no particles).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start: Option<Start>,
     /// Where the feed enters and leaves.
     pub geometry: FlowPath,
     /// The fluid every stage couples, its inlet replaced by the stage's.
@@ -109,6 +148,14 @@ impl Plan {
     /// The run's configuration: the simulation's with the plan's fluid (coupled by the
     /// first stage; a fluid in `config` is refused, the plan has one).
     pub fn run_config(&self) -> Result<RunConfig> {
+        if self.config.is_null() {
+            return Err(Error::Invalid {
+                parameter: "plan.config".into(),
+                reason:
+                    "a plan needs the simulation's configuration, or a start from a saved state"
+                        .into(),
+            });
+        }
         if self.config.get("fluid").is_some_and(|f| !f.is_null()) {
             return Err(Error::Invalid {
                 parameter: "plan.config.fluid".into(),
@@ -145,7 +192,16 @@ impl Plan {
                 });
             }
         }
-        self.run_config().map(|_| ())
+        match &self.start {
+            None => self.run_config().map(|_| ()),
+            Some(start) if self.config.is_null() => start.replacement().map(|_| ()),
+            Some(_) => Err(Error::Invalid {
+                parameter: "plan.config".into(),
+                reason:
+                    "a run from a saved state takes its configuration from there: leave config out"
+                        .into(),
+            }),
+        }
     }
 }
 
@@ -288,7 +344,10 @@ pub fn execute(plan: &Plan, existing: Existing, stop_at: f64) -> Result<Outcome>
 }
 
 fn start(plan: &Plan, plan_json: Value) -> Result<(Run, Session)> {
-    let mut run = Run::new(plan.run_config()?)?;
+    let mut run = match &plan.start {
+        None => Run::new(plan.run_config()?)?,
+        Some(s) => Run::from_checkpoint(&s.checkpoint, s.replacement()?)?,
+    };
     let o = &plan.output;
     let time = run.simulation().time();
     run.cadence = Cadence {
