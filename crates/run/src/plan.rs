@@ -266,7 +266,16 @@ impl Driver for StageDriver<'_> {
             parameter: "session".into(),
             reason: "a stage's hook ran before it began".into(),
         })?;
+        let was_full = state.warned_full;
         let record = self.stage.on_interval(run, self.path, state)?;
+        if state.warned_full && !was_full {
+            eprintln!(
+                "warning: filtration: the feed does not fit into the inlet slab at t = {:.6e} s (the deposit \
+                 has reached the inlet, or the feed is too dense for the slab): the records' feed_shortfall \
+                 and deposit_at_inlet say how much",
+                run.simulation().time()
+            );
+        }
         run.writer()?.append_row("protocol", &record)
     }
 

@@ -587,16 +587,8 @@ impl Filtration {
                         Err(e) => return Err(e),
                     }
                 }
-                if !state.warned_full {
-                    state.warned_full = true;
-                    eprintln!(
-                        "warning: filtration: {} of {count} feed particles do not fit into the inlet slab at t = {:.6e} s: \
-                         the deposit has reached the inlet, or the feed is too dense for the slab; the feed falls \
-                         short while the slab is full (the records' feed_shortfall and deposit_at_inlet)",
-                        count - placed,
-                        sim.time()
-                    );
-                }
+                // the caller warns once, when this first turns true
+                state.warned_full = true;
                 placed
             }
             Err(e) => return Err(e),
