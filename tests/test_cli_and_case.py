@@ -41,6 +41,22 @@ def test_cli_profile_table_and_plot(tmp_path: Path) -> None:
     assert png.stat().st_size > 10_000
 
 
+def test_cli_profile_over_a_patchy_or_rough_wall() -> None:
+    """``--patches`` and ``--asperities`` give the barrier over placements; opposite-sign
+    patches leave the mean barrier below the uniform wall's (1102 kT); bad use names the
+    option."""
+    common = ["-m", "colloidem.cli", "profile", "--particle", "cps", "--wall", "pa"]
+    r = run(*common, "--salt-mM", "10", "--patches", "20e-9", "0.1", "-0.03", "--json")
+    assert r.returncode == 0, r.stderr
+    (row,) = json.loads(r.stdout)
+    assert 0 < row["barrier_kT_mean"] < 1000 and row["barrier_kT_sd"] > 0
+    r = run(*common, "--salt-mM", "10", "--asperities", "20e-9", "2e13", "--placements", "4")
+    assert r.returncode == 0, r.stderr
+    assert "no barrier" in r.stdout and "4 placements" in r.stdout
+    r = run(*common[:5], "--other", "pa", "--salt-mM", "10", "--patches", "2e-8", "0.1", "0")
+    assert r.returncode == 2 and "give --wall" in r.stderr
+
+
 def test_cli_json_and_h5(tmp_path: Path) -> None:
     r = run(
         "-m",

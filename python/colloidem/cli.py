@@ -14,6 +14,7 @@ import numpy as np
 
 from ._core import __version__
 from .interactions import DLVO, XDLVO
+from .materials import Material
 from .medium import Water
 from .profile import Profile, profile
 from .sweep import case_main as case_main
@@ -45,6 +46,25 @@ def _profile_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[ty
     p.add_argument("--plot", help="save a figure of W/kT and F to this file")
     p.add_argument("--h5", help="save each profile to HDF5 (suffix _<celsius>C_<mM>mM added)")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    texture = p.add_mutually_exclusive_group()
+    texture.add_argument(
+        "--asperities",
+        type=float,
+        nargs=2,
+        metavar=("RADIUS", "DENSITY"),
+        help="a rough wall: hemispherical protrusions of RADIUS m at DENSITY per m²",
+    )
+    texture.add_argument(
+        "--patches",
+        type=float,
+        nargs=3,
+        metavar=("RADIUS", "FRACTION", "ZETA"),
+        help="a patchy wall: discs of RADIUS m and potential ZETA V covering FRACTION",
+    )
+    p.add_argument(
+        "--placements", type=int, default=24, help="rough/patchy wall: sphere placements"
+    )
+    p.add_argument("--surface-seed", type=int, default=0, help="rough/patchy wall: seed")
 
 
 def _fmt(x: float | None, scale: float = 1.0, spec: str = ".3g") -> str:
@@ -67,6 +87,68 @@ def profile_figure(results: Sequence[tuple[float, float, Profile]]) -> Figure:
     return fig
 
 
+def _run_textured_profile(
+    args: argparse.Namespace, particle: Material, wall: Material, wall_name: str
+) -> int:
+    """``colloidem profile`` against a rough or patchy wall: the barrier and bond force
+    over the placements (mean ± sd, extremes, the share without a barrier)."""
+    from . import roughness
+
+    if not args.wall:
+        raise ValueError("--asperities and --patches describe a wall: give --wall")
+    if args.plot or args.h5:
+        raise ValueError("--plot and --h5 are for smooth profiles; use cd.roughness in Python")
+    surface: roughness.Asperities | roughness.Patches
+    if args.asperities:
+        b, density = args.asperities
+        surface = roughness.Asperities(radius=b, density=density, seed=args.surface_seed)
+    else:
+        r, fraction, zeta = args.patches
+        surface = roughness.Patches(radius=r, fraction=fraction, zeta=zeta, seed=args.surface_seed)
+    base = DLVO if args.dlvo else XDLVO
+    spec = base(closest_approach=args.closest_approach, integration="surface_element")
+    rows = []
+    for mm in args.salt_mM:
+        for c in args.celsius:
+            prof = roughness.profile(
+                particle,
+                wall,
+                Water(celsius=c, millimolar=mm),
+                radius=args.radius,
+                surface=surface,
+                interactions=spec,
+                placements=args.placements,
+            )
+            rows.append({"celsius": c, "salt_mM": mm, **prof.summary()})
+    if args.json:
+        json.dump(rows, sys.stdout, indent=2)
+        print()
+        return 0
+    where = f"{args.particle} – {wall_name} ({surface}), a = {args.radius:g} m"
+    print(f"{where}, {args.placements} placements")
+    print(
+        f"{'T °C':>6} {'salt mM':>8} {'no barrier':>10} {'barrier kT mean ± sd':>22} "
+        f"{'min–max':>13} {'F_max nN mean ± sd':>20}"
+    )
+    for r_ in rows:
+        barrier = (
+            f"{r_['barrier_kT_mean']:.4g} ± {r_['barrier_kT_sd']:.2g}"
+            if "barrier_kT_mean" in r_
+            else "—"
+        )
+        spread = (
+            f"{r_['barrier_kT_min']:.3g}–{r_['barrier_kT_max']:.3g}"
+            if "barrier_kT_min" in r_
+            else "—"
+        )
+        force = f"{r_['bond_force_mean'] * 1e9:.3g} ± {r_['bond_force_sd'] * 1e9:.2g}"
+        print(
+            f"{r_['celsius']:>6g} {r_['salt_mM']:>8g} {r_['no_barrier_fraction']:>10.2f} "
+            f"{barrier:>22} {spread:>13} {force:>20}"
+        )
+    return 0
+
+
 def _run_profile(args: argparse.Namespace) -> int:
     from .materials import get
 
@@ -78,6 +160,8 @@ def _run_profile(args: argparse.Namespace) -> int:
     if args.zeta_other is not None:
         other = other.with_(zeta=args.zeta_other)
     spec = (DLVO if args.dlvo else XDLVO)(closest_approach=args.closest_approach)
+    if args.asperities or args.patches:
+        return _run_textured_profile(args, particle, other, other_name)
     geometry = "sphere-plate" if args.wall else "sphere-sphere"
     results: list[tuple[float, float, Profile]] = []
     for mm in args.salt_mM:
