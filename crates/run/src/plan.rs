@@ -254,10 +254,26 @@ pub enum Outcome {
     Stopped,
 }
 
+/// What a caller of [`execute_observed`] hears of a planned run as it goes (default:
+/// nothing), e.g. to log it.
+pub trait Observer {
+    /// The run starts (`resumed`: from its run file's checkpoint) at `time` s.
+    fn started(&mut self, _time: f64, _particles: usize, _resumed: bool) {}
+    /// Stage `index` (`kind`) begins at `time` s.
+    fn stage_begins(&mut self, _index: usize, _kind: &str, _time: f64) {}
+    /// A checkpoint was written at `time` s, step `step`.
+    fn checkpoint(&mut self, _time: f64, _step: u64) {}
+}
+
+/// An [`Observer`] that hears nothing.
+pub struct Silent;
+impl Observer for Silent {}
+
 struct StageDriver<'a> {
     stage: &'a Stage,
     path: &'a FlowPath,
     session: Session,
+    observer: &'a mut dyn Observer,
 }
 
 impl Driver for StageDriver<'_> {
@@ -281,6 +297,8 @@ impl Driver for StageDriver<'_> {
 
     fn session(&mut self, run: &Run) -> Result<String> {
         self.session.cadence = run.cadence.clone();
+        let sim = run.simulation();
+        self.observer.checkpoint(sim.time(), sim.steps());
         Ok(serde_json::to_string(&self.session).unwrap_or_default())
     }
 }
@@ -288,6 +306,16 @@ impl Driver for StageDriver<'_> {
 /// Runs `plan` (stopping at the simulated time `stop_at`, s, with a checkpoint), or
 /// continues it from its run file ([`Existing::Resume`]).
 pub fn execute(plan: &Plan, existing: Existing, stop_at: f64) -> Result<Outcome> {
+    execute_observed(plan, existing, stop_at, &mut Silent)
+}
+
+/// [`execute`], telling `observer` of the start, each stage and each checkpoint.
+pub fn execute_observed(
+    plan: &Plan,
+    existing: Existing,
+    stop_at: f64,
+    observer: &mut dyn Observer,
+) -> Result<Outcome> {
     let path = plan.output.path.as_path();
     // (nulls dropped: the TOML and JSON forms of one plan are the same plan)
     let mut plan_json: Value = serde_json::to_value(plan).unwrap_or_default();
@@ -309,10 +337,14 @@ pub fn execute(plan: &Plan, existing: Existing, stop_at: f64) -> Result<Outcome>
         }
         start(plan, plan_json)?
     };
+    let resumed = session.stage > 0 || session.begun || session.finished;
+    let sim = run.simulation();
+    observer.started(sim.time(), sim.particles().len(), resumed);
     let mut driver = StageDriver {
         stage: &plan.stages[0],
         path: &plan.geometry,
         session,
+        observer,
     };
     if driver.session.finished {
         run.close_output();
@@ -324,6 +356,9 @@ pub fn execute(plan: &Plan, existing: Existing, stop_at: f64) -> Result<Outcome>
         driver.session.stage = k;
         if !driver.session.begun {
             let state = stage.begin(&mut run, &plan.geometry, &plan.fluid)?;
+            driver
+                .observer
+                .stage_begins(k, stage.kind(), run.simulation().time());
             run.write_fluid_if_due()?;
             let time = run.simulation().time();
             run.writer()?

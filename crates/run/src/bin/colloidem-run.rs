@@ -5,12 +5,36 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use colloidem_run::{Existing, Outcome, Plan, execute};
+use std::time::Instant;
+
+use colloidem_run::{Existing, Observer, Outcome, Plan, execute_observed};
 
 const USAGE: &str = "usage: colloidem-run PLAN.toml [--resume | --overwrite] [--stop-at SECONDS]\n\
   Runs the plan's stages into its output file; --resume continues the file's run from its\n\
   checkpoint, --overwrite replaces the file; --stop-at stops at that simulated time (s)\n\
   with a checkpoint.";
+
+/// A line on stderr per event, with the wall time since the start.
+struct Log(Instant);
+
+impl Log {
+    fn line(&self, text: String) {
+        eprintln!("[{:>8.1} s] {text}", self.0.elapsed().as_secs_f64());
+    }
+}
+
+impl Observer for Log {
+    fn started(&mut self, time: f64, particles: usize, resumed: bool) {
+        let how = if resumed { "resumed" } else { "started" };
+        self.line(format!("{how} at t = {time:.6e} s, {particles} particles"));
+    }
+    fn stage_begins(&mut self, index: usize, kind: &str, time: f64) {
+        self.line(format!("stage {index} ({kind}) begins at t = {time:.6e} s"));
+    }
+    fn checkpoint(&mut self, time: f64, step: u64) {
+        self.line(format!("checkpoint at t = {time:.6e} s (step {step})"));
+    }
+}
 
 fn main() -> ExitCode {
     match run(std::env::args().skip(1).collect()) {
@@ -50,7 +74,8 @@ fn run(args: Vec<String>) -> Result<String, String> {
     let plan_path = plan_path.ok_or(USAGE)?;
     let plan = Plan::read(&plan_path).map_err(|e| e.to_string())?;
     let out = plan.output.path.display().to_string();
-    match execute(&plan, existing, stop_at).map_err(|e| e.to_string())? {
+    let mut log = Log(Instant::now());
+    match execute_observed(&plan, existing, stop_at, &mut log).map_err(|e| e.to_string())? {
         Outcome::Finished => Ok(format!("{out}: finished")),
         Outcome::Stopped => Ok(format!(
             "{out}: stopped at the requested time; continue with --resume"
