@@ -112,16 +112,23 @@
 // obscure them.
 #![allow(clippy::needless_range_loop)]
 
+mod cells;
 mod cg;
 mod config;
+mod faces;
 mod layout;
 mod momentum;
 mod multigrid;
 pub(crate) mod order;
 mod par;
+mod porous;
 mod pressure;
+mod regions;
+mod state;
 mod steady;
 mod stencil;
+mod systems;
+mod transient;
 
 use std::sync::atomic::AtomicBool;
 
@@ -140,11 +147,11 @@ pub use config::{
 };
 
 use crate::grid::Grid;
-use cg::{CgWork, Floating, Precond, pcg};
-use layout::{FaceBc, Layout, components};
-use momentum::{RhsInputs, ViscousParts, add_couplings, assemble_rhs, build_viscous};
+use cg::{CgWork, Floating};
+use faces::{FaceClasses, classify_faces};
+use layout::Layout;
+use momentum::ViscousParts;
 use multigrid::Multigrid;
-use par::for_chunks;
 
 /// A velocity-inlet face of the staggered grid.
 #[derive(Clone, Copy, Debug)]
@@ -251,6 +258,11 @@ impl FluidSolver {
     /// by solid cells, or solid cells that cut every path from an inlet to an outlet
     /// (reported with the blocked cross-section and the walls that close it), a porous
     /// zone outside the domain.
+    ///
+    /// The steps, in order (private modules of `solver`): the solid mask (`cells`), the
+    /// face classes (`faces`), the pressure regions with the inlet checks (`regions`),
+    /// the flow axis and Darcy sink (`porous`), the momentum and pressure systems
+    /// (`systems`); then the boundary values at t = 0.
     pub fn new(config: FluidConfig, walls: &[Wall]) -> Result<Self> {
         config.validate()?;
         let g = &config.grid;
@@ -266,269 +278,25 @@ impl FluidSolver {
         let rho = config.density;
         let ncell = lay.ncell;
 
-        // solid cells
-        let mut solid = vec![false; ncell];
-        {
-            let lay = &lay;
-            solid
-                .par_iter_mut()
-                .enumerate()
-                .with_min_len(1024)
-                .for_each(|(c, s)| {
-                    let x = lay.centre(lay.cell_coords(c));
-                    *s = walls.iter().any(|w| w.contains(&x));
-                });
-        }
-
-        // faces
-        let mut unknown: [Vec<bool>; 3] = [0, 1, 2].map(|a| vec![false; lay.nface(a)]);
-        let mut inlets = Vec::new();
-        let mut pfaces = Vec::new();
-        for (a, unk) in unknown.iter_mut().enumerate() {
-            for (f, uf) in unk.iter_mut().enumerate() {
-                let q = lay.face_coords(a, f);
-                match lay.face_cells(a, q) {
-                    (Some(l), Some(h)) => *uf = !solid[l] && !solid[h],
-                    (lo, hi) => {
-                        let upper = hi.is_none();
-                        let cell = lo.or(hi).expect("a face has at least one cell");
-                        let face = Face::new(a, upper);
-                        if let FaceBc::Bc(i) = lay.bc[face.index()] {
-                            if solid[cell] {
-                                continue;
-                            }
-                            if config.boundaries[i].is_pressure() {
-                                *uf = true;
-                                let outward = if upper { 1.0 } else { -1.0 };
-                                pfaces.push(PressureFace {
-                                    axis: a,
-                                    face: f,
-                                    cell,
-                                    bc: i,
-                                    outward,
-                                });
-                            } else {
-                                inlets.push(InletFace {
-                                    axis: a,
-                                    face: f,
-                                    cell,
-                                    bc: i,
-                                    sign: face.inward(),
-                                });
-                            }
-                        }
-                    }
-                }
-            }
-        }
-
-        // connectivity: blocked inlets and floating pressure regions
-        let (label, ncomp) = components(&lay, &solid, &unknown);
-        let mut comp_pressure = vec![false; ncomp];
-        let mut comp_outlet = vec![false; ncomp];
-        for pf in &pfaces {
-            let l = label[pf.cell] as usize;
-            comp_pressure[l] = true;
-            if matches!(config.boundaries[pf.bc], Boundary::PressureOutlet { .. }) {
-                comp_outlet[l] = true;
-            }
-        }
-        for (i, b) in config.boundaries.iter().enumerate() {
-            if !b.is_inlet() {
-                continue;
-            }
-            let cells: Vec<usize> = inlets
-                .iter()
-                .filter(|x| x.bc == i)
-                .map(|x| x.cell)
-                .chain(pfaces.iter().filter(|x| x.bc == i).map(|x| x.cell))
-                .collect();
-            let face = b.face();
-            if cells.is_empty() {
-                let names = walls_in_layer(
-                    &lay,
-                    walls,
-                    face.axis(),
-                    if face.upper() {
-                        lay.n[face.axis()] - 1
-                    } else {
-                        0
-                    },
-                );
-                return Err(Error::Invalid {
-                    parameter: format!("boundaries[{i}] ({} on {face})", b.kind()),
-                    reason: format!(
-                        "the inlet is completely blocked: every cell on face {face} (the layer {} ∈ [{:e}, {:e}] m) is \
-                         solid{}",
-                        AXES[face.axis()],
-                        layer_lo(
-                            &lay,
-                            face.axis(),
-                            if face.upper() {
-                                lay.n[face.axis()] - 1
-                            } else {
-                                0
-                            }
-                        ),
-                        layer_lo(
-                            &lay,
-                            face.axis(),
-                            if face.upper() { lay.n[face.axis()] } else { 1 }
-                        ),
-                        names
-                    ),
-                });
-            }
-            for &c in &cells {
-                let l = label[c] as usize;
-                if comp_outlet[l] {
-                    continue;
-                }
-                let a = face.axis();
-                let layers = (0..ncell)
-                    .filter(|&x| label[x] as usize == l)
-                    .map(|x| lay.cell_coords(x)[a]);
-                let (reach, blocked) = if face.upper() {
-                    let m = layers.min().unwrap_or(0);
-                    (m, m.checked_sub(1))
-                } else {
-                    let m = layers.max().unwrap_or(0);
-                    (m, if m + 1 < lay.n[a] { Some(m + 1) } else { None })
-                };
-                let reason = match blocked {
-                    Some(bl) => format!(
-                        "the inlet is blocked: the fluid connected to it ends at layer {}={reach} and the \
-                         cross-section {} ∈ [{:e}, {:e}] m is closed by solid cells{}; no outlet can be reached",
-                        ["i", "j", "k"][a],
-                        AXES[a],
-                        layer_lo(&lay, a, bl),
-                        layer_lo(&lay, a, bl + 1),
-                        walls_in_layer(&lay, walls, a, bl)
-                    ),
-                    None => "the fluid connected to the inlet reaches no pressure outlet (the outlet faces are \
-                             covered by solid cells or lie in another, disconnected region)"
-                        .to_string(),
-                };
-                return Err(Error::Invalid {
-                    parameter: format!("boundaries[{i}] ({} on {face})", b.kind()),
-                    reason,
-                });
-            }
-        }
-        let mut flabel = vec![u32::MAX; ncell];
-        let mut fmap = vec![u32::MAX; ncomp];
-        let mut nfloat = 0u32;
-        for c in 0..ncell {
-            if solid[c] {
-                continue;
-            }
-            let l = label[c] as usize;
-            if !comp_pressure[l] {
-                if fmap[l] == u32::MAX {
-                    fmap[l] = nfloat;
-                    nfloat += 1;
-                }
-                flabel[c] = fmap[l];
-            }
-        }
-
-        // flow axis and porous zones
-        let flow_axis = config
-            .boundaries
-            .iter()
-            .find(|b| matches!(b, Boundary::PressureOutlet { .. }))
-            .or(config.boundaries.first())
-            .map(|b| b.face().axis())
-            .or_else(|| {
-                let f = config.body_force;
-                (f.norm() > 0.0).then(|| f.iamax())
-            });
-        let mut darcy = vec![0.0; ncell];
-        for (zi, z) in config.porous.iter().enumerate() {
-            let clipped = [0, 1, 2].map(|a| z.hi[a].min(g.hi[a]) - z.lo[a].max(g.lo[a]));
-            let ax = flow_axis.unwrap_or_else(|| {
-                (0..3)
-                    .min_by(|&x, &y| clipped[x].total_cmp(&clipped[y]))
-                    .unwrap_or(0)
-            });
-            let ext = g.hi[ax] - g.lo[ax];
-            if z.lo[ax] < g.lo[ax] - 1e-9 * ext || z.hi[ax] > g.hi[ax] + 1e-9 * ext {
-                return Err(Error::Invalid {
-                    parameter: format!("porous[{zi}]"),
-                    reason: format!(
-                        "the zone [{:e}, {:e}] m along the flow axis {} must lie inside the domain [{:e}, {:e}] m",
-                        z.lo[ax], z.hi[ax], AXES[ax], g.lo[ax], g.hi[ax]
-                    ),
-                });
-            }
-            let beta = nu * z.resistance / (z.hi[ax] - z.lo[ax]);
-            let mut shared = 0.0;
-            for (c, d) in darcy.iter_mut().enumerate() {
-                let cc = lay.cell_coords(c);
-                let mut frac = 1.0;
-                for a in 0..3 {
-                    let clo = g.lo[a] + cc[a] as f64 * lay.h[a];
-                    let o = (z.hi[a].min(clo + lay.h[a]) - z.lo[a].max(clo)).max(0.0);
-                    frac *= o / lay.h[a];
-                }
-                if frac > 0.0 && !solid[c] {
-                    *d += frac * beta;
-                    shared += frac;
-                }
-            }
-            if shared == 0.0 {
-                return Err(Error::Invalid {
-                    parameter: format!("porous[{zi}]"),
-                    reason: "the zone shares no volume with the fluid cells of the domain".into(),
-                });
-            }
-        }
-
-        // momentum systems
-        let sweeps = config.settings.smoothing_sweeps;
-        let second = config.settings.second_order_walls;
-        let mom = [0, 1, 2].map(|a| {
-            let nf = lay.nface(a);
-            let mut is_inlet = vec![false; nf];
-            for x in inlets.iter().filter(|x| x.axis == a) {
-                is_inlet[x.face] = true;
-            }
-            let mut mg = Multigrid::new(lay.fd[a], lay.periodic, sweeps);
-            let parts = build_viscous(
-                &lay,
-                a,
-                &unknown[a],
-                &solid,
-                &is_inlet,
-                nu,
-                second,
-                mg.fine_mut(),
-            );
-            Momentum {
-                mg,
-                cg: CgWork::new(nf),
-                parts,
-                eps_f: vec![1.0; nf],
-                eps_old_f: vec![1.0; nf],
-                kup_f: vec![0.0; nf],
-                coef: vec![0.0; nf],
-                rhs: vec![0.0; nf],
-                unew: vec![0.0; nf],
-                y: vec![0.0; nf],
-            }
-        });
-        let pres = PressureSys {
-            mg: Multigrid::new(lay.n, lay.periodic, sweeps),
-            cg: CgWork::new(ncell),
-            floating: Floating::new(flabel, nfloat as usize),
-            rhs: vec![0.0; ncell],
-            pnew: vec![0.0; ncell],
-            r: vec![0.0; ncell],
-            z: vec![0.0; ncell],
-            d: vec![0.0; ncell],
-            sd: vec![0.0; ncell],
-            tmp: vec![0.0; ncell],
-        };
+        let solid = cells::solid_cells(&lay, walls);
+        let FaceClasses {
+            unknown,
+            inlets,
+            pfaces,
+        } = classify_faces(&lay, &config.boundaries, &solid);
+        let floating = regions::pressure_regions(
+            &lay,
+            &config.boundaries,
+            walls,
+            &solid,
+            &unknown,
+            &inlets,
+            &pfaces,
+        )?;
+        let flow_axis = porous::flow_axis(&config);
+        let darcy = porous::darcy_sink(&config, &lay, nu, &solid, flow_axis)?;
+        let mom = systems::momentum_systems(&lay, &unknown, &solid, &inlets, nu, &config.settings);
+        let pres = systems::pressure_system(&lay, floating, config.settings.smoothing_sweeps);
         let flux = [0, 1, 2].map(|a| vec![0.0; lay.nface(a)]);
         let u = [0, 1, 2].map(|a| vec![0.0; lay.nface(a)]);
         let mut s = Self {
@@ -757,178 +525,6 @@ impl FluidSolver {
             .fold(0.0_f64, |m, v| m.max(v.abs()))
     }
 
-    /// The body of [`FluidSolver::step`]; commits the new state only on success.
-    fn transient_step(&mut self, dt: f64, time: f64) -> Result<StepReport> {
-        let t_new = time + dt;
-        let inv_dt = 1.0 / dt;
-        self.update_boundary_values(t_new);
-        self.ensure_coefficients(CoefKey::Transient(dt.to_bits()), inv_dt);
-        let settings = self.config.settings.clone();
-        let lay = &self.lay;
-        let mut report = StepReport {
-            outer_iterations: 1,
-            substeps: 1,
-            ..Default::default()
-        };
-
-        // old-level fluxes (for convection)
-        for a in 0..3 {
-            face_fluxes(
-                lay,
-                a,
-                &self.u[a],
-                &self.mom[a].eps_old_f,
-                &mut self.flux[a],
-            );
-        }
-        let hmin = lay.h.iter().cloned().fold(f64::INFINITY, f64::min);
-        // diagonal preconditioning suffices while the viscous number ν Δt/h² is small
-        let precond = if self.nu * dt / (hmin * hmin) < 0.5 {
-            Precond::Jacobi
-        } else {
-            Precond::Multigrid
-        };
-        for a in 0..3 {
-            report.momentum_iterations += self.solve_momentum(
-                a,
-                t_new,
-                inv_dt,
-                false,
-                settings.momentum_tolerance,
-                precond,
-                &|| format!("momentum ({}) at t = {t_new:e} s", AXES[a]),
-            )?;
-        }
-
-        // pressure correction
-        self.fluxes_of_new();
-        let lay = &self.lay;
-        let flux = [&self.flux[0][..], &self.flux[1][..], &self.flux[2][..]];
-        let pr = &mut self.pres;
-        pressure::divergence(lay, flux, &mut pr.rhs);
-        pressure::throughflow(lay, flux, &mut pr.tmp);
-        let scale = par::norm(&pr.tmp);
-        let vol = lay.volume();
-        {
-            let (eps, eps_old, diag) = (&self.eps, &self.eps_old, &pr.mg.fine().diag);
-            let ch = par::elem_chunk(pr.rhs.len());
-            for_chunks(&mut pr.rhs, ch, |s, out| {
-                for (o, v) in out.iter_mut().enumerate() {
-                    let c = s + o;
-                    *v = if diag[c] > 0.0 {
-                        -(*v + vol * (eps[c] - eps_old[c]) * inv_dt)
-                    } else {
-                        0.0
-                    };
-                }
-            });
-        }
-        par::copy(&pr.rhs, &mut pr.tmp);
-        // boundary-pressure increments: Dirichlet values of φ on the pressure faces
-        let mut phi_bc = [0.0; 6];
-        for (f, v) in phi_bc.iter_mut().enumerate() {
-            *v = self.pbc[f] - self.pbc_old[f];
-        }
-        if phi_bc.iter().any(|&v| v != 0.0) {
-            for pf in &self.pfaces {
-                let m = &self.mom[pf.axis];
-                let w =
-                    lay.area(pf.axis) * m.eps_f[pf.face] * m.coef[pf.face] / (0.5 * lay.h[pf.axis]);
-                pr.rhs[pf.cell] += w * phi_bc[Face::new(pf.axis, pf.outward > 0.0).index()];
-            }
-        }
-        if !pr.floating.is_empty() {
-            pr.floating.project(&mut pr.rhs);
-        }
-        let floating = if pr.floating.is_empty() {
-            None
-        } else {
-            Some(&mut pr.floating)
-        };
-        let out = pcg(
-            &mut pr.mg,
-            &pr.rhs,
-            &mut self.phi,
-            &mut pr.cg,
-            settings.pressure_tolerance,
-            1e-14 * scale,
-            settings.max_linear_iterations,
-            Precond::Multigrid,
-            floating,
-            &|| format!("pressure at t = {t_new:e} s"),
-        );
-        let out = match out {
-            Ok(o) => o,
-            Err(e) => {
-                self.phi.fill(0.0);
-                return Err(e);
-            }
-        };
-        report.pressure_iterations = out.iterations;
-        report.residual = out.relative;
-        for a in 0..3 {
-            let m = &mut self.mom[a];
-            pressure::correct(
-                lay,
-                a,
-                &self.unknown[a],
-                &m.coef,
-                &self.phi,
-                &phi_bc,
-                &mut m.unew,
-            );
-        }
-        {
-            // rotational form: p^{n+1} = p^n + φ − ρν (∇·(εu*) + ∂ε/∂t)/ε², the divergence
-            // being −rhs/V (rhs of the Poisson equation before any boundary term)
-            let (p, phi, diag, b, eps) =
-                (&self.p, &self.phi, &pr.mg.fine().diag, &pr.tmp, &self.eps);
-            let rot = if settings.rotational {
-                self.rho * self.nu / vol
-            } else {
-                0.0
-            };
-            let ch = par::elem_chunk(pr.pnew.len());
-            for_chunks(&mut pr.pnew, ch, |s, out| {
-                for (o, v) in out.iter_mut().enumerate() {
-                    let c = s + o;
-                    *v = if diag[c] > 0.0 {
-                        p[c] + phi[c] + rot * b[c] / (eps[c] * eps[c])
-                    } else {
-                        p[c]
-                    };
-                }
-            });
-        }
-        let (max_div, rel_div) = self.divergence_of_new(inv_dt);
-        if !(max_div.is_finite() && self.pres.pnew.iter().all(|v| v.is_finite())) {
-            self.phi.fill(0.0);
-            return Err(cg::non_finite(
-                &format!("fluid step at t = {t_new:e} s"),
-                max_div,
-            ));
-        }
-        report.max_divergence = max_div;
-        report.relative_divergence = rel_div;
-
-        // commit
-        for a in 0..3 {
-            std::mem::swap(&mut self.u[a], &mut self.mom[a].unew);
-        }
-        std::mem::swap(&mut self.p, &mut self.pres.pnew);
-        if self.eps_old != self.eps {
-            self.eps_old.copy_from_slice(&self.eps);
-            for m in self.mom.iter_mut() {
-                m.eps_old_f.copy_from_slice(&m.eps_f);
-            }
-        }
-        self.pbc_old = self.pbc;
-        self.time = t_new;
-        self.steps += 1;
-        self.update_cell_velocity();
-        Ok(report)
-    }
-
     /// Solves for the steady state (Schur-complement CG per outer iteration, Picard on
     /// convection and the deferred wall coupling; module docs) at the current boundary
     /// values (the schedules at the time of the last step, 0 before any), ignoring
@@ -1125,292 +721,6 @@ impl FluidSolver {
         self.lay.fd[axis]
     }
 
-    /// Sets the state (staggered velocities, pressure), e.g. from a checkpoint. Fixed faces
-    /// (walls, solid cells, inlets) are overwritten by their boundary values on the next step.
-    pub fn set_state(&mut self, face_velocity: [&[f64]; 3], pressure: &[f64]) -> Result<()> {
-        for a in 0..3 {
-            if face_velocity[a].len() != self.lay.nface(a) {
-                return Err(Error::Invalid {
-                    parameter: format!("face_velocity[{a}]"),
-                    reason: format!(
-                        "{} values given, {} faces expected",
-                        face_velocity[a].len(),
-                        self.lay.nface(a)
-                    ),
-                });
-            }
-        }
-        if pressure.len() != self.lay.ncell {
-            return Err(Error::Invalid {
-                parameter: "pressure".into(),
-                reason: format!(
-                    "{} values given, {} cells expected",
-                    pressure.len(),
-                    self.lay.ncell
-                ),
-            });
-        }
-        for a in 0..3 {
-            for (f, (d, s)) in self.u[a].iter_mut().zip(face_velocity[a]).enumerate() {
-                *d = if self.unknown[a][f] { *s } else { 0.0 };
-            }
-        }
-        self.p.copy_from_slice(pressure);
-        self.update_cell_velocity();
-        Ok(())
-    }
-
-    /// Appends the restartable state to `out` (names `solver.*`): the staggered
-    /// velocities, pressure, the last pressure increment (the warm start of the next
-    /// solve), the voidage of the last step, the boundary pressures, time and step count.
-    /// The operators are rebuilt from them, so a restored solver continues bit-identically.
-    pub fn save_state(&self, out: &mut FluidState) {
-        for a in 0..3 {
-            out.push(&format!("solver.u{a}"), self.u[a].clone());
-        }
-        out.push("solver.p", self.p.clone());
-        out.push("solver.phi", self.phi.clone());
-        out.push("solver.eps", self.eps.clone());
-        out.push("solver.eps_old", self.eps_old.clone());
-        out.push("solver.pbc", [self.pbc, self.pbc_old].concat());
-        out.push("solver.clock", vec![self.time, self.steps as f64]);
-    }
-
-    /// Continues from a state of [`FluidSolver::save_state`] of a solver built from the
-    /// same configuration.
-    pub fn restore_state(&mut self, state: &FluidState) -> Result<()> {
-        for a in 0..3 {
-            let u = state.get(&format!("solver.u{a}"), self.lay.nface(a))?;
-            self.u[a].copy_from_slice(u);
-        }
-        let n = self.lay.ncell;
-        self.p.copy_from_slice(state.get("solver.p", n)?);
-        self.phi.copy_from_slice(state.get("solver.phi", n)?);
-        self.eps.copy_from_slice(state.get("solver.eps", n)?);
-        self.eps_old
-            .copy_from_slice(state.get("solver.eps_old", n)?);
-        let pbc = state.get("solver.pbc", 12)?;
-        self.pbc.copy_from_slice(&pbc[..6]);
-        self.pbc_old.copy_from_slice(&pbc[6..]);
-        let clock = state.get("solver.clock", 2)?;
-        self.time = clock[0];
-        self.steps = clock[1] as usize;
-        self.coef_key = None;
-        self.fields_dirty = true;
-        self.update_cell_velocity();
-        Ok(())
-    }
-
-    // ----- internals -----
-
-    /// Solves momentum component `a` into `mom[a].unew` (returns the CG iterations):
-    /// u_new ← u with the inlet values at time `t`, the right-hand side (module docs,
-    /// predictor) with the deferred wall couplings, then PCG to `tol`. Transient: the
-    /// old-level ε^n and boundary pressures of the last step; `steady`: the current ε (the
-    /// pseudo-time term) and boundary pressures. `what` names the solve in errors.
-    #[allow(clippy::too_many_arguments)]
-    fn solve_momentum(
-        &mut self,
-        a: usize,
-        t: f64,
-        inv_dt: f64,
-        steady: bool,
-        tol: f64,
-        precond: Precond,
-        what: &dyn Fn() -> String,
-    ) -> Result<usize> {
-        let m = &mut self.mom[a];
-        par::copy(&self.u[a], &mut m.unew);
-        for x in self.inlets.iter().filter(|x| x.axis == a) {
-            m.unew[x.face] = inlet_value(&self.config.boundaries, x, &self.eps, t);
-        }
-        let inp = RhsInputs {
-            lay: &self.lay,
-            a,
-            unknown: &self.unknown[a],
-            u: &self.u[a],
-            flux: [&self.flux[0], &self.flux[1], &self.flux[2]],
-            eps_f: &m.eps_f,
-            eps_old_f: if steady { &m.eps_f } else { &m.eps_old_f },
-            kup_f: &m.kup_f,
-            p: &self.p,
-            pbc: if steady { self.pbc } else { self.pbc_old },
-            inv_dt,
-            rho: self.rho,
-            body: self.config.body_force[a],
-            convection: self.config.settings.convection,
-        };
-        assemble_rhs(&inp, &mut m.rhs);
-        add_couplings(&m.parts, &m.unew, &self.u[a], &mut m.rhs);
-        let out = pcg(
-            &mut m.mg,
-            &m.rhs,
-            &mut m.unew,
-            &mut m.cg,
-            tol,
-            0.0,
-            self.config.settings.max_linear_iterations,
-            precond,
-            None,
-            what,
-        )?;
-        Ok(out.iterations)
-    }
-
-    /// Pressures of the pressure conditions at time `t`.
-    fn update_boundary_values(&mut self, t: f64) {
-        for f in Face::ALL {
-            if let FaceBc::Bc(i) = self.lay.bc[f.index()] {
-                self.pbc[f.index()] = self.config.boundaries[i].pressure_at(t);
-            }
-        }
-    }
-
-    /// Rebuilds the face coefficients and operators if Δt (or the mode) or the particle
-    /// fields changed.
-    fn ensure_coefficients(&mut self, key: CoefKey, inv_dt: f64) {
-        if self.coef_key == Some(key) && !self.fields_dirty {
-            return;
-        }
-        let lay = &self.lay;
-        for a in 0..3 {
-            let m = &mut self.mom[a];
-            let d = lay.fd[a];
-            let area = lay.area(a);
-            let (eps, kpf, kup, darcy, unknown, rho) = (
-                &self.eps,
-                &self.kpf,
-                &self.kup[a],
-                &self.darcy,
-                &self.unknown[a],
-                self.rho,
-            );
-            let op = m.mg.fine_mut();
-            let eps_old = &self.eps_old;
-            let out = [
-                &mut m.eps_f,
-                &mut m.eps_old_f,
-                &mut m.kup_f,
-                &mut m.coef,
-                &mut op.extra,
-            ]
-            .map(|v| par::SharedMut(v.as_mut_ptr()));
-            let nf = lay.nface(a);
-            par::for_row_starts(d, |q0, q1, base| {
-                let rc = lay.row_cells(a, q0, q1);
-                for k in 0..d[2] {
-                    let (f, q) = (base + k, [q0, q1, k]);
-                    let (lo, hi) = rc.at(k);
-                    let avg = |v: &[f64], none: f64| match (lo, hi) {
-                        (Some(l), Some(h)) => 0.5 * (v[l] + v[h]),
-                        (Some(c), None) | (None, Some(c)) => v[c],
-                        _ => none,
-                    };
-                    let e = avg(eps, 1.0);
-                    let alpha = e * inv_dt + avg(kpf, 0.0) / rho + avg(darcy, 0.0);
-                    let vol = lay.cv_length(a, q[a]) * area;
-                    assert!(f < nf);
-                    // SAFETY: every array has nf elements and each index is written by one
-                    // iteration only.
-                    unsafe {
-                        out[0].write(f, e);
-                        out[1].write(f, avg(eps_old, 1.0));
-                        out[2].write(f, avg(kup, 0.0) / rho);
-                        out[3].write(f, if alpha > 0.0 { e / (rho * alpha) } else { 0.0 });
-                        out[4].write(f, if unknown[f] { vol * alpha } else { 0.0 });
-                    }
-                }
-            });
-            m.mg.rebuild();
-        }
-        let unknown = [
-            &self.unknown[0][..],
-            &self.unknown[1][..],
-            &self.unknown[2][..],
-        ];
-        let eps_f = [
-            &self.mom[0].eps_f[..],
-            &self.mom[1].eps_f[..],
-            &self.mom[2].eps_f[..],
-        ];
-        let coef = [
-            &self.mom[0].coef[..],
-            &self.mom[1].coef[..],
-            &self.mom[2].coef[..],
-        ];
-        pressure::assemble_poisson(lay, unknown, eps_f, coef, self.pres.mg.fine_mut());
-        self.pres.mg.rebuild();
-        self.coef_key = Some(key);
-        self.fields_dirty = false;
-    }
-
-    /// max |∇·(εu) + ∂ε/∂t| of the velocities in `mom[a].unew` (1/s), and relative to
-    /// the largest cell throughflow.
-    fn divergence_of_new(&mut self, inv_dt: f64) -> (f64, f64) {
-        self.fluxes_of_new();
-        self.divergence_from_fluxes(inv_dt)
-    }
-
-    /// flux ← A ε_f u of the velocities in `mom[a].unew`, every axis.
-    fn fluxes_of_new(&mut self) {
-        for a in 0..3 {
-            face_fluxes(
-                &self.lay,
-                a,
-                &self.mom[a].unew,
-                &self.mom[a].eps_f,
-                &mut self.flux[a],
-            );
-        }
-    }
-
-    /// As [`Self::divergence_of_new`] from the fluxes in `self.flux`.
-    fn divergence_from_fluxes(&mut self, inv_dt: f64) -> (f64, f64) {
-        let lay = &self.lay;
-        let flux = [&self.flux[0][..], &self.flux[1][..], &self.flux[2][..]];
-        let pr = &mut self.pres;
-        pressure::divergence(lay, flux, &mut pr.r);
-        pressure::throughflow(lay, flux, &mut pr.tmp);
-        let vol = lay.volume();
-        let (eps, eps_old, solid, r, tmp) = (&self.eps, &self.eps_old, &self.solid, &pr.r, &pr.tmp);
-        let n = r.len();
-        let max_div = par::max_blocks(n, |s, e| {
-            (s..e)
-                .filter(|&c| !solid[c])
-                .map(|c| (r[c] / vol + (eps[c] - eps_old[c]) * inv_dt).abs())
-                .fold(0.0, f64::max)
-        });
-        let max_flow = par::max_blocks(n, |s, e| (s..e).map(|c| tmp[c] / vol).fold(0.0, f64::max));
-        (
-            max_div,
-            if max_flow > 0.0 {
-                max_div / max_flow
-            } else {
-                0.0
-            },
-        )
-    }
-
-    /// Cell-centred velocities from the face values.
-    fn update_cell_velocity(&mut self) {
-        let lay = &self.lay;
-        let (u, solid) = (&self.u, &self.solid);
-        par::for_rows(lay.n, &mut self.ucell, |i, j, row| {
-            let rf = [0, 1, 2].map(|a| lay.row_faces(a, i, j));
-            let base = lay.cell([i, j, 0]);
-            for (k, v) in row.iter_mut().enumerate() {
-                if solid[base + k] {
-                    *v = Vec3::zeros();
-                    continue;
-                }
-                for a in 0..3 {
-                    let (fl, fh) = rf[a].at(k);
-                    v[a] = 0.5 * (u[a][fl] + u[a][fh]);
-                }
-            }
-        });
-    }
-
     /// Pressure on a velocity-inlet face, extrapolated from the first two cells inward.
     fn extrapolated_face_pressure(&self, axis: usize, cell: usize, sign: f64) -> f64 {
         let lay = &self.lay;
@@ -1433,62 +743,5 @@ impl FluidSolver {
             }
             None => p0,
         }
-    }
-}
-
-/// Face value of a velocity inlet at time t: ε u·n = the schedule's velocity, inward.
-fn inlet_value(boundaries: &[Boundary], x: &InletFace, eps: &[f64], t: f64) -> f64 {
-    match &boundaries[x.bc] {
-        Boundary::VelocityInlet { velocity, .. } => x.sign * velocity.value(t) / eps[x.cell],
-        _ => 0.0,
-    }
-}
-
-/// flux ← A_a ε_f u on the faces of axis a.
-fn face_fluxes(lay: &Layout, a: usize, u: &[f64], eps_f: &[f64], flux: &mut [f64]) {
-    let area = lay.area(a);
-    let ch = par::elem_chunk(flux.len());
-    for_chunks(flux, ch, |s, o| {
-        let len = o.len();
-        for (v, (e, x)) in o
-            .iter_mut()
-            .zip(eps_f[s..s + len].iter().zip(&u[s..s + len]))
-        {
-            *v = area * e * x;
-        }
-    });
-}
-
-/// Lower coordinate of layer `layer` along axis a.
-fn layer_lo(lay: &Layout, a: usize, layer: usize) -> f64 {
-    lay.lo[a] + layer as f64 * lay.h[a]
-}
-
-/// " (walls 'a', 'b')" naming the walls that hold cell centres of layer `layer` along a.
-fn walls_in_layer(lay: &Layout, walls: &[Wall], a: usize, layer: usize) -> String {
-    let mut names: Vec<&str> = Vec::new();
-    for c in 0..lay.ncell {
-        let cc = lay.cell_coords(c);
-        if cc[a] != layer {
-            continue;
-        }
-        let x = lay.centre(cc);
-        for w in walls {
-            if !names.contains(&w.name.as_str()) && w.contains(&x) {
-                names.push(&w.name);
-            }
-        }
-    }
-    if names.is_empty() {
-        String::new()
-    } else {
-        format!(
-            " (inside wall(s) {})",
-            names
-                .iter()
-                .map(|n| format!("'{n}'"))
-                .collect::<Vec<_>>()
-                .join(", ")
-        )
     }
 }

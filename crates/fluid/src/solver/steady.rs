@@ -7,7 +7,8 @@ use colloidem_core::error::{Error, Result};
 
 use super::cg::{Precond, pcg};
 use super::par::{self, for_chunks};
-use super::{AXES, CoefKey, FluidSolver, StepReport, face_fluxes, pressure};
+use super::transient::face_fluxes;
+use super::{AXES, CoefKey, FluidSolver, StepReport, pressure};
 
 /// Relative tolerance of the inner momentum solves (Ã y = w) of the Schur operator.
 const INNER_TOL: f64 = 1e-12;
