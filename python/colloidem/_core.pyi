@@ -36,6 +36,7 @@ __all__ = [
     "backwash_efficiency",
     "msd",
     "diffusion_coefficient",
+    "collector_deposit",
     "collector_efficiency",
     "wilson_interval",
     "event_kinds",
@@ -117,6 +118,34 @@ def collector_efficiency(
     attached: int, released: int, area_ratio: float = 1.0, confidence: float = 0.95
 ) -> tuple[float, float, float]: ...
 def wilson_interval(k: int, n: int, z: float) -> tuple[float, float]: ...
+
+class _CollectorDeposit(TypedDict):
+    released: int
+    reached: int
+    passed: int
+    remaining: int
+    steps: int
+    area_ratio: float
+    reached_from: list[float]
+
+def collector_deposit(
+    collector_radius: float,
+    porosity: float,
+    approach_velocity: float,
+    particle_radius: float,
+    particle_density: float,
+    fluid_density: float,
+    viscosity: float,
+    temperature: float,
+    gravity: float,
+    released: int,
+    release_radius: float,
+    dt: float,
+    max_time: float,
+    seed: int,
+    wall_mobility: str,
+    hamaker: float,
+) -> _CollectorDeposit: ...
 
 @final
 class Simulation:

@@ -107,3 +107,52 @@ class Grid(Flow):
                 "velocity": self.velocity.reshape(-1, 3).tolist(),
             }
         }
+
+
+class Happel(Flow):
+    """Happel's (1958) sphere-in-cell Stokes flow past a spherical collector of ``radius``
+    a_c (m) centred at ``centre`` (m), standing for a bed of ``porosity`` ε: the fluid
+    shell reaches b = a_c/(1 − ε)^{1/3}, the approach (superficial) velocity is
+    ``velocity`` (m/s, a vector). Zero inside the collector, the approach flow beyond b.
+    Stream function and coefficients: ``colloidem_core::flow::happel``."""
+
+    def __init__(
+        self,
+        radius: float,
+        porosity: float,
+        velocity: Sequence[float],
+        centre: Sequence[float] = (0.0, 0.0, 0.0),
+    ) -> None:
+        self.radius = finite("radius", radius, "m")
+        if self.radius <= 0:
+            raise ValueError(f"radius must be > 0 m, got {radius}")
+        self.porosity = finite("porosity", porosity, "1")
+        if not 0 < self.porosity < 1:
+            raise ValueError(f"porosity must be in (0, 1) (dimensionless), got {porosity}")
+        self.velocity = [finite(f"velocity[{k}]", v, "m/s") for k, v in enumerate(velocity)]
+        self.centre = [finite(f"centre[{k}]", x, "m") for k, x in enumerate(centre)]
+        if len(self.velocity) != 3 or len(self.centre) != 3:
+            raise ValueError("velocity (m/s) and centre (m) must have 3 components")
+        if not any(self.velocity):
+            raise ValueError("velocity (m/s) must be non-zero")
+
+    @property
+    def cell_radius(self) -> float:
+        """b = a_c/(1 − ε)^{1/3}, m."""
+        return self.radius / (1.0 - self.porosity) ** (1.0 / 3.0)
+
+    def __repr__(self) -> str:
+        return (
+            f"Happel(collector radius {_repr.um(self.radius)} at {_repr.um(self.centre)}, "
+            f"porosity {self.porosity:.3g}, approach {_repr.vec(self.velocity, 'm/s')})"
+        )
+
+    def to_config(self) -> Any:
+        return {
+            "Happel": {
+                "centre": self.centre,
+                "radius": self.radius,
+                "porosity": self.porosity,
+                "velocity": self.velocity,
+            }
+        }

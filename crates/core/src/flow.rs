@@ -10,6 +10,8 @@ use serde::{Deserialize, Serialize};
 use crate::Vec3;
 use crate::error::{Check, Error, Result};
 
+pub mod happel;
+
 /// What a fluid needs to know about the particles, and where it writes its forces.
 pub struct CouplingView<'a> {
     /// Centres, m.
@@ -234,6 +236,19 @@ pub enum Flow {
         /// array of shape (nx, ny, nz, 3)).
         velocity: Vec<Vec3>,
     },
+    /// Happel's sphere-in-cell Stokes flow past a spherical collector ([`happel`]): the
+    /// packed-bed unit cell of the single-collector efficiency. Zero inside the collector,
+    /// the approach flow beyond the cell radius b = a_c/(1 − ε)^{1/3}.
+    Happel {
+        /// Collector centre, m.
+        centre: Vec3,
+        /// Collector radius a_c, m.
+        radius: f64,
+        /// Porosity ε of the bed the cell stands for (0 < ε < 1).
+        porosity: f64,
+        /// Approach (superficial) velocity U ê, m/s (non-zero).
+        velocity: Vec3,
+    },
 }
 
 impl Flow {
@@ -295,8 +310,50 @@ impl Flow {
                     });
                 }
             }
+            Flow::Happel {
+                centre,
+                radius,
+                porosity,
+                velocity,
+            } => {
+                for k in 0..3 {
+                    Check::new("flow.centre", "m", centre[k]).finite()?;
+                    Check::new("flow.velocity", "m/s", velocity[k]).finite()?;
+                }
+                Check::new("flow.radius", "m", *radius).positive()?;
+                if !(*porosity > 0.0 && *porosity < 1.0) {
+                    return Err(Error::Invalid {
+                        parameter: "flow.porosity".into(),
+                        reason: format!("must be in (0, 1) (dimensionless), got {porosity}"),
+                    });
+                }
+                if velocity.norm() == 0.0 {
+                    return Err(Error::Invalid {
+                        parameter: "flow.velocity".into(),
+                        reason: "the approach velocity (m/s) must be non-zero".into(),
+                    });
+                }
+            }
         }
         Ok(self)
+    }
+
+    /// The Happel cell's geometry (None for the other fields).
+    fn happel(&self) -> Option<happel::Cell<'_>> {
+        match self {
+            Flow::Happel {
+                centre,
+                radius,
+                porosity,
+                velocity,
+            } => Some(happel::Cell {
+                centre,
+                radius: *radius,
+                porosity: *porosity,
+                velocity,
+            }),
+            _ => None,
+        }
     }
 
     /// Fluid velocity at `x`, m/s.
@@ -304,6 +361,7 @@ impl Flow {
         match self {
             Flow::Quiescent => Vec3::zeros(),
             Flow::Uniform { velocity } => *velocity,
+            Flow::Happel { .. } => self.happel().map_or(Vec3::zeros(), |c| c.velocity(x)),
             Flow::PlanePoiseuille {
                 flow_axis,
                 normal_axis,
@@ -348,6 +406,7 @@ impl Flow {
     pub fn vorticity(&self, x: &Vec3) -> Vec3 {
         match self {
             Flow::Quiescent | Flow::Uniform { .. } => Vec3::zeros(),
+            Flow::Happel { .. } => self.happel().map_or(Vec3::zeros(), |c| c.vorticity(x)),
             Flow::Grid { spacing, .. } => {
                 let mut d = [Vec3::zeros(); 3]; // d[k] = ∂u/∂x_k
                 for k in 0..3 {
@@ -513,6 +572,31 @@ mod tests {
                 .to_string()
                 .contains("flow.velocity")
         );
+    }
+
+    #[test]
+    fn happel_is_checked_and_round_trips() {
+        let f = Flow::Happel {
+            centre: Vec3::zeros(),
+            radius: 150e-6,
+            porosity: 0.4,
+            velocity: Vec3::new(0.0, 0.0, 4.0 / 86400.0),
+        };
+        let json = serde_json::to_string(&f).unwrap();
+        assert_eq!(serde_json::from_str::<Flow>(&json).unwrap(), f);
+        let x = Vec3::new(0.0, 160e-6, 0.0);
+        assert!(f.velocity(&x).z > 0.0 && f.vorticity(&x).norm() > 0.0);
+        let err = |f: Flow| f.validated().unwrap_err().to_string();
+        let bad = |porosity: f64, radius: f64, u: f64| Flow::Happel {
+            centre: Vec3::zeros(),
+            radius,
+            porosity,
+            velocity: Vec3::new(u, 0.0, 0.0),
+        };
+        assert!(err(bad(1.0, 1e-4, 1.0)).contains("flow.porosity"));
+        assert!(err(bad(0.4, 0.0, 1.0)).contains("flow.radius"));
+        assert!(err(bad(0.4, 1e-4, 0.0)).contains("flow.velocity"));
+        assert!(bad(0.4, 1e-4, 1.0).validated().is_ok());
     }
 
     #[test]

@@ -1,6 +1,7 @@
 //! The analysis layer for Python (`colloidem.analysis`): contact graphs of arrays or of a
 //! live simulation, slab profiles, solid fractions, backwash efficiency, the event log,
-//! mean-squared displacements, diffusion coefficients and collector efficiencies.
+//! mean-squared displacements, diffusion coefficients, collector efficiencies and the
+//! single-collector deposition run.
 //! Conversion only; the physics is in `colloidem_core::analysis`.
 
 use colloidem_core::Vec3;
@@ -408,6 +409,60 @@ fn collector_efficiency(
     Ok((e.eta, e.lower, e.upper))
 }
 
+/// Single-collector deposition by Brownian trajectories in Happel's cell
+/// (`colloidem_core::analysis::collector`): a dict of the counts, the area ratio and the
+/// release radius of each particle that reached the collector.
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+fn collector_deposit<'py>(
+    py: Python<'py>,
+    collector_radius: f64,
+    porosity: f64,
+    approach_velocity: f64,
+    particle_radius: f64,
+    particle_density: f64,
+    fluid_density: f64,
+    viscosity: f64,
+    temperature: f64,
+    gravity: f64,
+    released: usize,
+    release_radius: f64,
+    dt: f64,
+    max_time: f64,
+    seed: u64,
+    wall_mobility: String,
+    hamaker: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let setup = analysis::Deposition {
+        collector_radius,
+        porosity,
+        approach_velocity,
+        particle_radius,
+        particle_density,
+        fluid_density,
+        viscosity,
+        temperature,
+        gravity,
+        released,
+        release_radius,
+        dt,
+        max_time,
+        seed,
+        wall_mobility: wall_mobility.try_into().map_err(py_err)?,
+        hamaker,
+    };
+    let c = py.detach(|| analysis::deposit(&setup)).map_err(py_err)?;
+    let d = PyDict::new(py);
+    d.set_item("released", c.released)?;
+    d.set_item("reached", c.reached)?;
+    d.set_item("passed", c.passed)?;
+    d.set_item("remaining", c.remaining)?;
+    d.set_item("steps", c.steps)?;
+    d.set_item("area_ratio", c.area_ratio)?;
+    d.set_item("reached_from", c.reached_from)?;
+    Ok(d)
+}
+
 /// The Wilson score interval (lower, upper) of k/n at z standard deviations.
 #[pyfunction]
 fn wilson_interval(k: u64, n: u64, z: f64) -> PyResult<(f64, f64)> {
@@ -424,6 +479,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(diffusion_coefficient, m)?)?;
     m.add_function(wrap_pyfunction!(collector_efficiency, m)?)?;
     m.add_function(wrap_pyfunction!(wilson_interval, m)?)?;
+    m.add_function(wrap_pyfunction!(collector_deposit, m)?)?;
     m.add_function(wrap_pyfunction!(event_kinds, m)?)?;
     Ok(())
 }

@@ -1,7 +1,8 @@
 //! Analysis of a particle state (SPEC §8): the contact graph, clusters and the attached
 //! set, coordination numbers, slab profiles along the flow, solid fractions of regions,
 //! backwash efficiency, the microscopic event log, and the diffusion and deposition
-//! statistics of Brownian particles (mean-squared displacement, D, collector efficiency).
+//! statistics of Brownian particles (mean-squared displacement, D, collector efficiency)
+//! and the single-collector deposition run that measures η₀ by trajectories.
 //!
 //! Everything works on plain arrays ([`contacts::State`]), so the same code serves a live
 //! [`crate::simulation::Simulation`], a frame read back from a file and a state built by
@@ -10,6 +11,7 @@
 
 pub mod backwash;
 pub mod clusters;
+pub mod collector;
 pub mod contacts;
 pub mod coordination;
 pub mod diffusion;
@@ -20,6 +22,7 @@ pub mod volumes;
 
 pub use backwash::backwash_efficiency;
 pub use clusters::{Clusters, clusters};
+pub use collector::{Deposition, DepositionCount, deposit};
 pub use contacts::{BondRules, ContactGraph, KindRule, State, WallBond, contact_graph};
 pub use coordination::{coordination, histogram};
 pub use diffusion::{
