@@ -5,6 +5,7 @@ sweep is ``scripts/collector_efficiency.py`` (not run here)."""
 
 import math
 
+import numpy as np
 import pytest
 
 import colloidem as cd
@@ -13,7 +14,8 @@ import colloidem.collector as cc
 
 def test_happel_builder_and_checks() -> None:
     """The builder's configuration, cell radius and refusals name the parameter; the
-    engine accepts the field in a simulation."""
+    engine accepts the field in a simulation with the collector as a sphere wall, whose
+    gap the contact analysis reads back."""
     f = cd.flows.Happel(radius=150e-6, porosity=0.4, velocity=(0, 0, -4 / 86400))
     assert f.to_config()["Happel"]["porosity"] == 0.4
     assert f.cell_radius == pytest.approx(150e-6 / 0.6 ** (1 / 3))
@@ -23,10 +25,13 @@ def test_happel_builder_and_checks() -> None:
         cd.flows.Happel(radius=150e-6, porosity=0.4, velocity=(0, 0, 0))
     with pytest.raises(ValueError, match="radius"):
         cd.flows.Happel(radius=-1.0, porosity=0.4, velocity=(0, 0, 1))
+    pdms = cd.materials.get("pdms")
+    sim_walls = [cd.walls.Sphere(centre=(0, 0, 0), radius=150e-6, material=pdms)]
     sim = cd.Simulation(
         medium=cd.Water(celsius=25, salt_molar=1e-3),
         species=[cd.Species("p", diameter=1e-6, material=cd.materials.get("aps"))],
         domain=cd.Domain(lo=(-2e-4,) * 3, hi=(2e-4,) * 3),
+        walls=sim_walls,
         flow=f,
         dt=1e-3,
         allow_unstable_dt=True,
@@ -35,6 +40,8 @@ def test_happel_builder_and_checks() -> None:
     sim.add_particles("p", positions=[(0.0, 1.6e-4, 0.0)])
     sim.step(3)
     assert len(sim) == 1
+    g = cd.analysis.contacts(sim.positions, sim.radii, walls=sim_walls, wall_gap=20e-6)
+    assert g.wall_gaps[0] == pytest.approx(np.linalg.norm(sim.positions[0]) - 150.5e-6)
 
 
 def test_correlation_groups_by_hand() -> None:
@@ -61,7 +68,7 @@ def test_correlation_groups_by_hand() -> None:
 
 
 def test_eta0_at_one_micron() -> None:
-    """40 000 particles of 1 µm released over the whole cell section, twice (≈ 20 s,
+    """40 000 particles of 1 µm released over the whole cell section, twice (10–20 s,
     release build). Without retardation or van der Waals η₀ = 0.0150 (0.0137–0.0165, 427
     reached), 0.94 × the ideal limit (Levich + Yao + settling, 0.0160; eight other seeds
     of 20 000 pool to 0.0164, 1.03 ×, and halving or quartering Δt moves η₀ by < 3 %):

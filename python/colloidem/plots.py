@@ -137,6 +137,11 @@ def _wall_patches(ax: Axes, geom: Geometry, view: str) -> None:
 
             base = s["base"]
             ax.add_patch(Circle((base[a], base[b]), s["radius"], color="0.55"))
+        elif kind == "Sphere":
+            from matplotlib.patches import Circle
+
+            centre = s["centre"]
+            ax.add_patch(Circle((centre[a], centre[b]), s["radius"], color="0.55"))
         elif kind == "Mesh":
             v = np.asarray(s["vertices"], dtype=float)
             for tri in s["triangles"]:

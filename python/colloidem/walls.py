@@ -194,6 +194,31 @@ class Cylinder(Wall):
         )
 
 
+class Sphere(Wall):
+    """Solid sphere of ``radius`` (m) about ``centre`` (m), e.g. the collector of
+    :class:`colloidem.flows.Happel`; particles outside."""
+
+    kind = "Sphere"
+
+    def __init__(
+        self,
+        centre: Sequence[float],
+        radius: float,
+        material: Material,
+        name: str | None = None,
+        contact_only: bool = False,
+    ) -> None:
+        super().__init__(material, name, contact_only)
+        self.centre = _vec("centre", centre, "m")
+        self.radius = finite("radius", radius, "m")
+
+    def shape_config(self) -> dict[str, Any]:
+        return {"Sphere": {"centre": self.centre, "radius": self.radius}}
+
+    def describe(self) -> str:
+        return f"centre={_repr.um(self.centre)}, radius={_repr.um(self.radius)}"
+
+
 class Mesh(Wall):
     """Triangle mesh: ``vertices`` (n, 3) in m, ``triangles`` (m, 3) vertex indices;
     ``closed`` meshes bound a solid (particles outside)."""

@@ -1,5 +1,5 @@
 //! Walls: the solid boundaries particles touch — planes, boxes, square pillars, cylinders
-//! (SPEC §6) and triangle meshes read from STL for arbitrary chips.
+//! (SPEC §6), spheres (a collector) and triangle meshes read from STL for arbitrary chips.
 //!
 //! # Queries
 //! The DEM wall loop asks [`Wall::contacts`] for every particle near a wall at every step:
@@ -45,7 +45,7 @@ use serde::{Deserialize, Serialize};
 use crate::Vec3;
 use crate::error::Result;
 use mesh::MeshWall;
-use primitives::{BoxWall, CylinderWall, PlaneWall};
+use primitives::{BoxWall, CylinderWall, PlaneWall, SphereWall};
 
 /// Where a sphere centre is relative to a wall surface.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -106,6 +106,13 @@ pub enum WallShape {
         /// Height along the axis, m.
         height: f64,
     },
+    /// Solid sphere (particles outside), e.g. a filter-bed collector.
+    Sphere {
+        /// Centre, m.
+        centre: Vec3,
+        /// Radius, m.
+        radius: f64,
+    },
     /// Triangle mesh, e.g. from [`load_stl`]. An open mesh (`closed == false`) is a
     /// two-sided surface: particles may be on either side and distances are never negative.
     /// A closed mesh bounds a solid, particles live outside and distances inside are
@@ -136,6 +143,7 @@ enum Geometry {
     Plane(PlaneWall),
     Box(BoxWall),
     Cylinder(CylinderWall),
+    Sphere(SphereWall),
     Mesh(Box<MeshWall>),
 }
 
@@ -172,6 +180,9 @@ impl Wall {
                 radius,
                 height,
             } => Geometry::Cylinder(CylinderWall::new(&name, base, axis, *radius, *height)?),
+            WallShape::Sphere { centre, radius } => {
+                Geometry::Sphere(SphereWall::new(&name, centre, *radius)?)
+            }
             WallShape::Mesh {
                 vertices,
                 triangles,
@@ -205,6 +216,7 @@ impl Wall {
             Geometry::Plane(plane) => plane.contact(centre),
             Geometry::Box(cuboid) => cuboid.contact(centre),
             Geometry::Cylinder(cylinder) => cylinder.contact(centre),
+            Geometry::Sphere(sphere) => sphere.contact(centre),
             Geometry::Mesh(mesh) => return mesh.contacts(centre, max_distance, out),
         };
         if single.distance < max_distance {
@@ -220,6 +232,7 @@ impl Wall {
             Geometry::Plane(plane) => plane.aabb(),
             Geometry::Box(cuboid) => cuboid.aabb(),
             Geometry::Cylinder(cylinder) => cylinder.aabb(),
+            Geometry::Sphere(sphere) => sphere.aabb(),
             Geometry::Mesh(mesh) => mesh.aabb(),
         }
     }
@@ -231,6 +244,7 @@ impl Wall {
             Geometry::Plane(plane) => plane.contains(p),
             Geometry::Box(cuboid) => cuboid.contains(p),
             Geometry::Cylinder(cylinder) => cylinder.contains(p),
+            Geometry::Sphere(sphere) => sphere.contains(p),
             Geometry::Mesh(mesh) => mesh.contains(p),
         }
     }

@@ -1,5 +1,5 @@
-//! Primitive walls: plane (analytic), box and square pillar (parry `Cuboid`), finite
-//! cylinder (parry `Cylinder`). Each answers one [`WallContact`] per query, computed in
+//! Primitive walls: plane and sphere (analytic), box and square pillar (parry `Cuboid`),
+//! finite cylinder (parry `Cylinder`). Each answers one [`WallContact`] per query, computed in
 //! coordinates local to the shape.
 //!
 //! A centre exactly on the surface (zero distance) has no centre-to-surface direction; the
@@ -274,5 +274,48 @@ impl CylinderWall {
     pub(super) fn contains(&self, p: &Vec3) -> bool {
         self.cylinder
             .contains_local_point(self.to_local(&(p - self.mid)))
+    }
+}
+
+/// A solid sphere (e.g. the collector of Happel's cell, `crate::flow::happel`): the
+/// distance of a centre c is |c − o| − R, the normal points from c towards o.
+#[derive(Clone, Debug)]
+pub(super) struct SphereWall {
+    centre: Vec3,
+    radius: f64,
+}
+
+impl SphereWall {
+    /// The sphere of `radius` (m, > 0) about `centre`.
+    pub(super) fn new(name: &str, centre: &Vec3, radius: f64) -> Result<Self> {
+        finite_vec(name, "centre", centre)?;
+        let radius = Check::new(&format!("{name}.radius"), "m", radius).positive()?;
+        Ok(Self {
+            centre: *centre,
+            radius,
+        })
+    }
+
+    /// The contact of a centre `c`; at the sphere's own centre the normal is −z.
+    pub(super) fn contact(&self, c: &Vec3) -> WallContact {
+        let d = self.centre - c;
+        let r = d.norm();
+        let normal = if r > 0.0 { d / r } else { -Vec3::z() };
+        WallContact {
+            distance: r - self.radius,
+            normal,
+            point: self.centre - normal * self.radius,
+        }
+    }
+
+    /// The sphere's box.
+    pub(super) fn aabb(&self) -> (Vec3, Vec3) {
+        let h = Vec3::repeat(self.radius);
+        (self.centre - h, self.centre + h)
+    }
+
+    /// Whether `p` is inside the sphere or on its surface.
+    pub(super) fn contains(&self, p: &Vec3) -> bool {
+        (p - self.centre).norm() <= self.radius
     }
 }

@@ -1348,3 +1348,41 @@ fn timing() {
         println!("{label:42} {ns:8.1} ns/query, {mean:.2} contacts/query");
     }
 }
+
+/// A sphere wall: the signed distance |c − o| − R, the normal towards the centre, the
+/// closest point on the surface, its box and inside test; bad radii name the wall.
+#[test]
+fn sphere_wall_contact_box_and_inside() {
+    let o = Vec3::new(1e-4, -2e-4, 3e-4);
+    let w = Wall::new(
+        "collector",
+        WallShape::Sphere {
+            centre: o,
+            radius: 150e-6,
+        },
+    )
+    .unwrap();
+    let mut out = Vec::new();
+    let c = o + Vec3::new(0.0, 160e-6, 0.0);
+    w.contacts(&c, 20e-6, &mut out);
+    assert_eq!(out.len(), 1);
+    assert!((out[0].distance - 10e-6).abs() < 1e-18);
+    assert!((out[0].normal - Vec3::new(0.0, -1.0, 0.0)).norm() < 1e-15);
+    assert!((out[0].point - (o + Vec3::new(0.0, 150e-6, 0.0))).norm() < 1e-18);
+    w.contacts(&c, 5e-6, &mut out);
+    assert!(out.is_empty());
+    let inside = o + Vec3::new(100e-6, 0.0, 0.0);
+    w.contacts(&inside, 0.0, &mut out);
+    assert!((out[0].distance + 50e-6).abs() < 1e-18);
+    assert!(w.contains(&inside) && !w.contains(&c));
+    let (lo, hi) = w.aabb();
+    assert!((hi - lo - Vec3::repeat(300e-6)).norm() < 1e-18);
+    let bad = Wall::new(
+        "collector",
+        WallShape::Sphere {
+            centre: o,
+            radius: 0.0,
+        },
+    );
+    assert!(bad.unwrap_err().to_string().contains("collector.radius"));
+}
