@@ -609,11 +609,8 @@ mod tests {
                 hi[k] + 1e-9,
                 hi[k] - 1e-21,
             ] {
-                // the neighbouring doubles (bit patterns ± 1) of the edges included
-                let (up, down) = (
-                    f64::from_bits(v.to_bits() + 1),
-                    f64::from_bits(v.to_bits() - 1),
-                );
+                // the neighbouring doubles of the edges included (below 0.0: −5e-324)
+                let (up, down) = (v.next_up(), v.next_down());
                 values.extend([v, up, down, v - l[k], v + 3.0 * l[k]]);
             }
         }
