@@ -6,8 +6,9 @@
 use colloidem_core::error::{Error, Result};
 use colloidem_core::properties::water::Water;
 use colloidem_core::simulation::{SimulationConfig, WallSpec};
+use colloidem_core::walls::Wall;
 use colloidem_fluid::coupling::CouplingConfig;
-use colloidem_fluid::solver::FluidConfig;
+use colloidem_fluid::solver::{FluidConfig, FluidSolver};
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -27,6 +28,17 @@ pub struct FluidSetup {
 }
 
 impl FluidSetup {
+    /// The finite-volume solver of this setup: its configuration with the walls' cells
+    /// solid (at rest, not yet solved).
+    pub fn solver(&self) -> Result<FluidSolver> {
+        let walls = self
+            .walls
+            .iter()
+            .map(|w| Wall::new(w.name.clone(), w.shape.clone()))
+            .collect::<Result<Vec<_>>>()?;
+        FluidSolver::new(self.fluid.clone(), &walls)
+    }
+
     /// Refuses a fluid whose viscosity or density is not the medium's (relative 1e-12:
     /// the same correlation evaluated twice agrees to round-off).
     pub fn check_medium(&self, water: &Water) -> Result<()> {

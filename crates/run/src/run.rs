@@ -14,7 +14,6 @@ use colloidem_core::error::{Error, Result};
 use colloidem_core::interactions::InteractionSpec;
 use colloidem_core::io::run::{RunWriter, SeriesRow, read_checkpoint};
 use colloidem_core::simulation::Simulation;
-use colloidem_core::walls::Wall;
 use colloidem_fluid::coupling::{CoupledFluid, check_domain};
 use colloidem_fluid::solver::FluidSolver;
 
@@ -39,15 +38,6 @@ fn no_output() -> Error {
     }
 }
 
-/// The walls of a fluid setup.
-fn walls(setup: &FluidSetup) -> Result<Vec<Wall>> {
-    setup
-        .walls
-        .iter()
-        .map(|w| Wall::new(w.name.clone(), w.shape.clone()))
-        .collect()
-}
-
 /// Couples the solver of `setup` to `sim`: the grid checked against the domain, the
 /// medium against the DEM's.
 fn coupled(sim: &Simulation, solver: FluidSolver, setup: &FluidSetup) -> Result<CoupledFluid> {
@@ -66,7 +56,7 @@ impl Run {
     pub fn new(config: RunConfig) -> Result<Self> {
         let mut sim = Simulation::new(config.simulation.clone())?;
         if let Some(setup) = &config.fluid {
-            let solver = FluidSolver::new(setup.fluid.clone(), &walls(setup)?)?;
+            let solver = setup.solver()?;
             let fluid = coupled(&sim, solver, setup)?;
             sim.set_fluid(Box::new(fluid));
         }
@@ -99,7 +89,7 @@ impl Run {
         let fluid_state = state.fluid.clone();
         let mut sim = Simulation::from_checkpoint(config.simulation.clone(), state)?;
         if let (Some(setup), Some(fluid_state)) = (&config.fluid, fluid_state) {
-            let solver = FluidSolver::new(setup.fluid.clone(), &walls(setup)?)?;
+            let solver = setup.solver()?;
             let fluid = coupled(&sim, solver, setup)?;
             sim.restore_fluid(Box::new(fluid), &fluid_state)?;
         }

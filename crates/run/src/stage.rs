@@ -23,7 +23,7 @@ use colloidem_core::error::{Error, Result};
 use colloidem_core::flow::FluidObservables;
 use colloidem_core::simulation::InsertionTarget;
 use colloidem_fluid::coupling::automatic_interval;
-use colloidem_fluid::solver::{Boundary, Face, FluidSolver, Schedule};
+use colloidem_fluid::solver::{Boundary, Face, Schedule};
 use serde::{Deserialize, Serialize};
 
 use crate::config::FluidSetup;
@@ -621,12 +621,7 @@ fn with_inlet(base: &FluidSetup, inlet: Boundary) -> FluidSetup {
 /// Couples the fluid of `setup`: continuing the coupled fluid's state, or from the
 /// steady solve of its boundary conditions.
 fn attach(run: &mut Run, setup: FluidSetup, keep_state: bool) -> Result<()> {
-    let walls = setup
-        .walls
-        .iter()
-        .map(|w| colloidem_core::walls::Wall::new(w.name.clone(), w.shape.clone()))
-        .collect::<Result<Vec<_>>>()?;
-    let mut solver = FluidSolver::new(setup.fluid.clone(), &walls)?;
+    let mut solver = setup.solver()?;
     if !keep_state {
         solver.solve_steady(STEADY_TOL, STEADY_ITERATIONS)?;
     }
