@@ -47,6 +47,12 @@ PARAMETERS = {
     "feed_fraction": Parameter(C["feed_fraction"], "1", doc="feed volume fraction"),
     "salt_mM": Parameter(C["salt_mM"], "mM", doc="salt concentration"),
     "filtration_time": Parameter(C["duration"], "s", doc="filtration time to the last clog state"),
+    "inertia_scale": Parameter(
+        C["backwash_inertia_scale"],
+        "1",
+        valid=(1.0, 1e4),
+        doc="backwash: the particles' inertia scaled by this (their weight is not)",
+    ),
 } | numerics(seed=2)
 
 DIAMETER = C["particle_diameter"]
@@ -130,17 +136,44 @@ def filtration(out: Path, quick: bool, p: dict[str, float]) -> list[Path]:
     return files
 
 
+def backwash_dt(state: Path, dt: float, inertia_scale: float, quick: bool) -> float:
+    """The filtration's step ``dt`` (s) kept as the same fraction of the stable bound
+    when the inertia is scaled by ``inertia_scale``, for the backwash's fastest pore flow."""
+    if inertia_scale == 1.0:
+        return dt
+    geom = _geometry(quick)
+    speed = (
+        max(b for _, b in cd.Backwash.STUDY_STEPS)
+        * geom.inlet_area
+        / (geom.open_area or geom.inlet_area)
+    )
+
+    def stable(s: float) -> float:
+        probe = cd.Simulation.from_checkpoint(state, dt=1e-12, inertia_scale=s)
+        return float(probe.suggest_timestep(speed=speed)["stable"])
+
+    return dt * stable(inertia_scale) / stable(1.0)
+
+
 def backwash(
-    state: Path, out: Path, scales: tuple[float, float], quick: bool, cfl: float | None = None
+    state: Path,
+    out: Path,
+    scales: tuple[float, float],
+    quick: bool,
+    cfl: float | None = None,
+    inertia_scale: float = 1.0,
 ) -> dict[str, Any]:
     """Backwashes one clog state with the given (pp, pw) scales (``cfl``: the fluid step,
-    :func:`colloidem.studies.coupling_every`)."""
+    :func:`colloidem.studies.coupling_every`; ``inertia_scale``: the particles' inertia
+    scaled by it, the step by :func:`backwash_dt`)."""
     stored = cd.open(state).config
-    dt = stored["dt"]
+    dt = backwash_dt(state, stored["dt"], inertia_scale, quick)
     time_scale = 0.05 if quick else 1.0
     schedule = cd.Backwash.STUDY_STEPS
     sim = cd.Simulation.from_checkpoint(
         state,
+        dt=dt,
+        inertia_scale=inertia_scale,
         fluid_cell=5e-6,
         coupling=coupling(
             dt,
@@ -198,6 +231,7 @@ def run(out: Path, quick: bool = False, **params: float) -> dict[str, Any]:
                 scales,
                 quick,
                 p["coupling_cfl"],
+                p["inertia_scale"],
             )
             for k, s in enumerate(states)
         }

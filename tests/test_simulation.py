@@ -73,6 +73,22 @@ def test_suggest_timestep_reports_bounds() -> None:
     assert b["rayleigh"] == pytest.approx(t_r, rel=1e-9)
 
 
+def test_inertia_scale_passes_to_the_engine_and_to_a_restart(tmp_path: Path) -> None:
+    """S = 100: the Rayleigh bound grows by √S = 10 (t_R ∝ √ρ), and a checkpoint
+    restored at S = 100 keeps its positions while its step may grow; out-of-range S is
+    refused naming it. Seen failing with the keyword dropped on the way to the config."""
+    one = make().suggest_timestep(speed=0.01)["rayleigh"]
+    hundred = make(inertia_scale=100.0).suggest_timestep(speed=0.01)["rayleigh"]
+    assert hundred / one == pytest.approx(10.0, rel=1e-12)
+    with pytest.raises(ValueError, match="inertia_scale"):
+        make(inertia_scale=0.5)
+    sim = make()
+    sim.run(until=100 * 2e-10, output=cd.Output(tmp_path / "a.h5", every=1e-8), progress=False)
+    back = cd.Simulation.from_checkpoint(tmp_path / "a.h5", inertia_scale=100.0, dt=1e-9)
+    assert back.config["inertia_scale"] == 100.0 and back.config["dt"] == 1e-9
+    np.testing.assert_array_equal(back.positions, sim.positions)
+
+
 def test_unstable_step_is_refused_unless_forced() -> None:
     with pytest.raises(ValueError, match=r"dt = .* s is out of range.*allow_unstable_dt"):
         make(dt=1e-7)

@@ -47,6 +47,9 @@ def build(sim: Simulation, protocol: Protocol, output: Output) -> dict[str, Any]
         }
         if interactions is None:
             del start["interactions"]
+        # the step and inertia the restart set (the stored ones when it changed none)
+        start["dt"] = sim.config["dt"]
+        start["inertia_scale"] = sim.config.get("inertia_scale", 1.0)
     elif len(sim) or "fluid" in sim.config:
         raise ValueError(
             "a plan starts from the simulation as built (no particles, no fluid) or from "

@@ -279,7 +279,10 @@ class Simulation:
     ``"off"`` (default), ``"brenner"`` (Brenner's series normal to the wall,
     Goldman–Cox–Brenner joined to Faxén parallel) or ``"bevan_prieve"`` (Bevan & Prieve's
     approximation of Brenner's series normal); it needs a flow or a fluid and replaces the
-    sphere–wall squeeze film of ``lubrication``.
+    sphere–wall squeeze film of ``lubrication``. ``inertia_scale`` S ≥ 1: every
+    particle's inertial mass and moment are S times its own (its weight and buoyancy are
+    not); the stable step grows by √S. Use it where the colloids are overdamped (their
+    relaxation time S m/γ far below the flow's time scales), with a convergence row in S.
     """
 
     def __init__(
@@ -304,6 +307,7 @@ class Simulation:
         events: Events | None = None,
         brownian: str = "auto",
         wall_mobility: str = "off",
+        inertia_scale: float = 1.0,
     ) -> None:
         _expect("medium", medium, Water, "a colloidem.Water")
         if brownian not in ("auto", "on", "off"):
@@ -364,6 +368,8 @@ class Simulation:
             self.config["brownian"] = brownian
         if wall_mobility != "off":
             self.config["wall_mobility"] = str(wall_mobility)
+        if inertia_scale != 1.0:
+            self.config["inertia_scale"] = finite("inertia_scale", inertia_scale, "1")
         self._sim = _core.Simulation(json.dumps(self.config))
         if fluid is not None:
             if flow is not None:
@@ -409,13 +415,16 @@ class Simulation:
         fluid_cell: float | None = None,
         coupling: Coupling | None = None,
         interactions: XDLVO | None | Literal["stored"] = "stored",
+        dt: float | None = None,
+        inertia_scale: float | None = None,
     ) -> Simulation:
         """Continues a run from the ``/checkpoint`` of an output file (its geometry too,
         if the run had one, and the fluid coupled when the checkpoint was written, with
         its state). ``fluid_cell`` and ``coupling`` set up the fluid a following protocol
         attaches (e.g. a backwash from a saved clog; default: those of the run);
         ``interactions`` replaces the stored colloid forces (e.g. adhesion scaled by 0.5
-        for a backwash variant)."""
+        for a backwash variant); ``dt`` (s) and ``inertia_scale`` the stored step and
+        inertia scale (the masses follow it)."""
         import h5py
 
         from .geometry import geometry_from_config
@@ -426,7 +435,12 @@ class Simulation:
             if isinstance(interactions, str)
             else json.dumps(None if interactions is None else interactions.to_config())
         )
-        obj._sim = _core.Simulation.from_checkpoint(os.fspath(path), override)
+        obj._sim = _core.Simulation.from_checkpoint(
+            os.fspath(path),
+            override,
+            None if dt is None else finite("dt", dt, "s"),
+            None if inertia_scale is None else finite("inertia_scale", inertia_scale, "1"),
+        )
         obj.config = json.loads(obj._sim.config_json())
         obj._species = {s["name"]: k for k, s in enumerate(obj.config["species"])}
         obj.medium = Water.from_config(obj.config["medium"])

@@ -356,6 +356,7 @@ fn main() {
         seed: 1,
         skin: args.skin,
         allow_unstable_dt: false,
+        inertia_scale: 1.0,
         events: None,
         brownian: Default::default(),
         wall_mobility: Default::default(),

@@ -59,6 +59,7 @@ fn main() -> colloidem_core::Result<()> {
         seed: 7,
         skin: None,
         allow_unstable_dt: true,
+        inertia_scale: 1.0,
         events: None,
         brownian: Default::default(),
         wall_mobility: Default::default(),

@@ -203,6 +203,8 @@ pub struct ForceContext<'a> {
     pub gravity: Vec3,
     /// Density ρ_f of the medium, kg/m³ (buoyancy).
     pub fluid_density: f64,
+    /// Inertia scale S: a particle's stored mass is S m, its weight m g.
+    pub inertia_scale: f64,
 }
 
 /// Contacts of a particle: counted in [`ParticleOutput`], and in a compact per-particle
@@ -531,7 +533,7 @@ fn wall_and_body_forces(
     }
     if ctx.gravity != Vec3::zeros() {
         let volume = 4.0 / 3.0 * std::f64::consts::PI * p.radius[i].powi(3);
-        *force += (p.mass[i] - ctx.fluid_density * volume) * ctx.gravity;
+        *force += (p.mass[i] / ctx.inertia_scale - ctx.fluid_density * volume) * ctx.gravity;
     }
 }
 

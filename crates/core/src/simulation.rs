@@ -133,6 +133,34 @@ pub struct SimulationConfig {
     /// sphere–wall squeeze film of `lubrication`, whose 6πηa²/h is its close limit.
     #[serde(default, skip_serializing_if = "WallMobility::is_default")]
     pub wall_mobility: WallMobility,
+    /// Inertia (density) scaling S ≥ 1 (default 1: none). Every particle's inertial mass
+    /// and moment of inertia are S times its own; its weight and buoyancy are not. The
+    /// stable step grows by √S (the contact time t ∝ √m). A colloid whose relaxation time
+    /// S m/γ stays far below the flow's time scales keeps its overdamped trajectory: the
+    /// force balance that decides attachment and detachment is unchanged (SPEC §1.5).
+    #[serde(default = "unit_scale", skip_serializing_if = "is_unit_scale")]
+    pub inertia_scale: f64,
+}
+
+fn unit_scale() -> f64 {
+    1.0
+}
+
+#[allow(clippy::trivially_copy_pass_by_ref)] // serde's skip_serializing_if signature
+fn is_unit_scale(s: &f64) -> bool {
+    *s == 1.0
+}
+
+impl SimulationConfig {
+    /// Inertial mass of a particle of species `s`, kg: S × density × 4/3 π a³.
+    pub fn inertial_mass(&self, s: &Species) -> f64 {
+        self.inertia_scale * s.mass()
+    }
+
+    /// Inertial moment of a particle of species `s`, kg m²: S × 2/5 m a².
+    pub fn inertial_moment(&self, s: &Species) -> f64 {
+        self.inertia_scale * s.inertia()
+    }
 }
 
 /// Impact speed at which the Hertz collision-time bound is checked before a run, m/s
@@ -164,6 +192,7 @@ macro_rules! force_context {
             dt: $sim.config.dt,
             gravity: $sim.config.gravity,
             fluid_density: $sim.water.density,
+            inertia_scale: $sim.config.inertia_scale,
         }
     };
 }
@@ -231,7 +260,7 @@ fn pair_model(
     b: Option<&Species>,
     wall: Option<&Material>,
 ) -> Result<PairModel> {
-    let (ra, ma) = (a.radius(), a.mass());
+    let (ra, ma) = (a.radius(), spec.inertial_mass(a));
     let (geometry, hertz, other) = match (b, wall) {
         (Some(b), _) => (
             PairGeometry::sphere_sphere(ra, b.radius())?,
@@ -241,7 +270,7 @@ fn pair_model(
                 ma,
                 &b.material.mechanical,
                 b.radius(),
-                b.mass(),
+                spec.inertial_mass(b),
             )?,
             &b.material,
         ),
@@ -309,14 +338,15 @@ fn pair_model(
         }
     };
     // I* = I_a I_b/(I_a + I_b) (the rolling law's regularisation, SPEC §1.3); I_a at a wall
-    let inertia_eff = match b {
-        Some(b) => a.inertia() * b.inertia() / (a.inertia() + b.inertia()),
-        None => a.inertia(),
+    let (ia, ib) = (spec.inertial_moment(a), b.map(|b| spec.inertial_moment(b)));
+    let inertia_eff = match ib {
+        Some(ib) => ia * ib / (ia + ib),
+        None => ia,
     };
     Ok(
         PairModel::new(hertz, multi_hertz, colloid, lubrication, inertia_eff).with_damper(
             ma,
-            b.map_or(f64::INFINITY, Species::mass),
+            b.map_or(f64::INFINITY, |b| spec.inertial_mass(b)),
             spec.dt,
         ),
     )
@@ -443,6 +473,7 @@ impl Simulation {
             .collect::<Result<_>>()?;
         let config = SimulationConfig { species, ..config };
         Check::new("dt", "s", config.dt).positive()?;
+        Check::new("inertia_scale", "1", config.inertia_scale).within(1.0, 1e6)?;
         for k in 0..3 {
             Check::new("gravity", "m/s^2", config.gravity[k]).finite()?;
         }
@@ -636,7 +667,8 @@ impl Simulation {
             .iter()
             .map(|s| {
                 let m = &s.material.mechanical;
-                rayleigh_time(s.radius(), m.density, m.young, m.poisson)
+                let density = self.config.inertia_scale * m.density;
+                rayleigh_time(s.radius(), density, m.young, m.poisson)
             })
             .fold(f64::INFINITY, f64::min);
         let models = || self.pair_models.iter().chain(self.wall_models.iter());
@@ -731,7 +763,11 @@ impl Simulation {
                 reason: format!("{} velocities for {} positions", v.len(), positions.len()),
             });
         }
-        let (a, m, inertia) = (s.radius(), s.mass(), s.inertia());
+        let (a, m, inertia) = (
+            s.radius(),
+            self.config.inertial_mass(s),
+            self.config.inertial_moment(s),
+        );
         let domain = self.config.domain;
         for (k, x) in positions.iter().enumerate() {
             if !(x.iter().all(|c| c.is_finite())) {
@@ -1211,6 +1247,13 @@ impl Simulation {
             .collect();
         sim.springs.set(pairs);
         sim.particles = state.particles;
+        // the inertia follows this configuration's scale, not the checkpoint's (a clog
+        // filtered at S = 1 may be backwashed at another S); the same values at the same S
+        for i in 0..n {
+            let s = &sim.config.species[sim.particles.species[i] as usize];
+            sim.particles.mass[i] = sim.config.inertial_mass(s);
+            sim.particles.inertia[i] = sim.config.inertial_moment(s);
+        }
         sim.outputs = vec![ParticleOutput::default(); n];
         sim.time = state.time;
         sim.steps = state.steps;
@@ -1770,6 +1813,7 @@ mod tests {
             seed: 1,
             skin: Some(skin),
             allow_unstable_dt: false,
+            inertia_scale: 1.0,
             events: None,
             brownian: Default::default(),
             wall_mobility: Default::default(),
@@ -1963,6 +2007,7 @@ mod tests {
             seed: 1,
             skin: None,
             allow_unstable_dt: false,
+            inertia_scale: 1.0,
             events: None,
             brownian: Default::default(),
             wall_mobility: Default::default(),

@@ -49,6 +49,7 @@ impl Case {
             skin: Some(2.0 * a),
             // the Hertz bound is far below these steps; no two particles meet
             allow_unstable_dt: true,
+            inertia_scale: 1.0,
             events: None,
             brownian: Brownian::Auto,
             wall_mobility: Default::default(),

@@ -36,6 +36,7 @@ fn config(restitution: f64, walls: Vec<WallSpec>, dt: f64) -> SimulationConfig {
         seed: 1,
         skin: None,
         allow_unstable_dt: false,
+        inertia_scale: 1.0,
         events: None,
         brownian: Default::default(),
         wall_mobility: Default::default(),

@@ -25,6 +25,7 @@ fn pair(overlap: f64) -> Simulation {
         seed: 1,
         skin: None,
         allow_unstable_dt: false,
+        inertia_scale: 1.0,
         events: None,
         brownian: Default::default(),
         wall_mobility: Default::default(),

@@ -51,6 +51,7 @@ fn config(law: WallMobility, per_side: usize, dt: f64, seed: u64) -> SimulationC
         skin: Some(A),
         // the Hertz bound is far below these steps; no particle meets another or the wall
         allow_unstable_dt: true,
+        inertia_scale: 1.0,
         events: None,
         brownian: Brownian::On,
         wall_mobility: law,

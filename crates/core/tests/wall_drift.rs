@@ -64,6 +64,7 @@ fn config(per_side: usize, density: f64, dt: f64, seed: u64) -> SimulationConfig
         seed,
         skin: Some(A),
         allow_unstable_dt: true,
+        inertia_scale: 1.0,
         events: None,
         brownian: Brownian::On,
         wall_mobility: WallMobility::BevanPrieve,

@@ -18,7 +18,7 @@ use colloidem_fluid::coupling::CouplingConfig;
 use colloidem_fluid::solver::FluidConfig;
 use colloidem_run::stage::Filtration;
 use colloidem_run::{
-    Action, Advance, Existing, FlowPath, FluidSetup, Outcome, Plan, Run, RunConfig, Stage,
+    Action, Advance, Changes, Existing, FlowPath, FluidSetup, Outcome, Plan, Run, RunConfig, Stage,
     StageState,
 };
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2};
@@ -275,13 +275,9 @@ const SIGNAL_CHECK_STEPS: u64 = 200;
 /// Wall time between two progress updates of an advance, s.
 const PROGRESS_S: f64 = 0.25;
 
-/// The run of a file's `/checkpoint` (`Run::from_checkpoint`); `interactions` (JSON,
-/// "null" for none) replaces the stored colloid forces.
-fn restore(path: &std::path::Path, interactions: Option<&str>) -> PyResult<Run> {
-    let interactions = interactions
-        .map(|json| parse::<Option<InteractionSpec>>("interactions", json))
-        .transpose()?;
-    Run::from_checkpoint(path, interactions).map_err(py_err)
+/// The run of a file's `/checkpoint` (`Run::from_checkpoint`) with `changes`.
+fn restore(path: &std::path::Path, changes: &Changes) -> PyResult<Run> {
+    Run::from_checkpoint(path, changes).map_err(py_err)
 }
 
 /// Refuses a run file whose HDF5 global heaps would make the HDF5 library loop for ever
@@ -323,12 +319,26 @@ impl PySimulation {
     }
 
     /// Restores `/checkpoint`; `interactions` (JSON, "null" for none) replaces the stored
-    /// colloid forces, e.g. to backwash one clog with scaled adhesion.
+    /// colloid forces, e.g. to backwash one clog with scaled adhesion; `dt` (s) and
+    /// `inertia_scale` replace the stored ones.
     #[staticmethod]
-    #[pyo3(signature = (path, interactions=None))]
-    fn from_checkpoint(path: PathBuf, interactions: Option<&str>) -> PyResult<Self> {
+    #[pyo3(signature = (path, interactions=None, dt=None, inertia_scale=None))]
+    fn from_checkpoint(
+        path: PathBuf,
+        interactions: Option<&str>,
+        dt: Option<f64>,
+        inertia_scale: Option<f64>,
+    ) -> PyResult<Self> {
+        let interactions = interactions
+            .map(|json| parse::<Option<InteractionSpec>>("interactions", json))
+            .transpose()?;
+        let changes = Changes {
+            interactions,
+            dt,
+            inertia_scale,
+        };
         Ok(Self {
-            run: restore(&path, interactions)?,
+            run: restore(&path, &changes)?,
         })
     }
 
@@ -342,7 +352,7 @@ impl PySimulation {
         }
         // the cadence is the session's, not the checkpoint's: it stays
         let cadence = self.run.cadence.clone();
-        self.run = restore(&path, None)?;
+        self.run = restore(&path, &Changes::default())?;
         self.run.cadence = cadence;
         Ok(())
     }

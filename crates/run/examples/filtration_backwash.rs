@@ -8,7 +8,7 @@
 
 use std::path::PathBuf;
 
-use colloidem_run::{Existing, Outcome, Plan, Run, execute};
+use colloidem_run::{Changes, Existing, Outcome, Plan, Run, execute};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
@@ -37,7 +37,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         plan.output.path.display(),
         start.elapsed().as_secs_f64()
     );
-    let whole = Run::from_checkpoint(&plan.output.path, None)?;
+    let whole = Run::from_checkpoint(&plan.output.path, &Changes::default())?;
 
     // stopped in the backwash (the filtration's end is the stages' first edge), continued
     let filtration = plan.stages[0].duration()?;
@@ -50,7 +50,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         execute(&plan, Existing::Resume, f64::INFINITY)?,
         Outcome::Finished
     );
-    let part = Run::from_checkpoint(&plan.output.path, None)?;
+    let part = Run::from_checkpoint(&plan.output.path, &Changes::default())?;
 
     let (a, b) = (whole.simulation(), part.simulation());
     assert_eq!(

@@ -30,5 +30,5 @@ pub use advance::{Action, Advance, Driver, advance};
 pub use cadence::Cadence;
 pub use config::{FluidSetup, RunConfig};
 pub use plan::{Existing, Observer, Outcome, Plan, Silent, Start, execute, execute_observed};
-pub use run::Run;
+pub use run::{Changes, Run};
 pub use stage::{Backwash, Drive, Filtration, FlowPath, Stage, StageState};

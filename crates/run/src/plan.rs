@@ -21,7 +21,7 @@ use colloidem_core::interactions::InteractionSpec;
 use crate::advance::{Driver, advance};
 use crate::cadence::Cadence;
 use crate::config::{FluidSetup, RunConfig, parse};
-use crate::run::Run;
+use crate::run::{Changes, Run};
 use crate::stage::{FlowPath, Stage, StageState};
 
 /// The run file and the intervals of its frames, checkpoints and fluid frames.
@@ -54,20 +54,33 @@ pub struct Start {
     /// No colloid forces from the start on (contact only).
     #[serde(default)]
     pub contact_only: bool,
+    /// Time step replacing the stored one, s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dt: Option<f64>,
+    /// Inertia scale replacing the stored one (`SimulationConfig::inertia_scale`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inertia_scale: Option<f64>,
 }
 
 impl Start {
-    /// The replacement of the stored interactions `Run::from_checkpoint` takes.
-    fn replacement(&self) -> Result<Option<Option<InteractionSpec>>> {
-        match (&self.interactions, self.contact_only) {
-            (Some(_), true) => Err(Error::Invalid {
-                parameter: "start".into(),
-                reason: "give interactions or contact_only, not both".into(),
-            }),
-            (Some(spec), false) => Ok(Some(Some(spec.clone()))),
-            (None, true) => Ok(Some(None)),
-            (None, false) => Ok(None),
-        }
+    /// What `Run::from_checkpoint` changes of the stored configuration.
+    fn changes(&self) -> Result<Changes> {
+        let interactions = match (&self.interactions, self.contact_only) {
+            (Some(_), true) => {
+                return Err(Error::Invalid {
+                    parameter: "start".into(),
+                    reason: "give interactions or contact_only, not both".into(),
+                });
+            }
+            (Some(spec), false) => Some(Some(spec.clone())),
+            (None, true) => Some(None),
+            (None, false) => None,
+        };
+        Ok(Changes {
+            interactions,
+            dt: self.dt,
+            inertia_scale: self.inertia_scale,
+        })
     }
 }
 
@@ -194,7 +207,7 @@ impl Plan {
         }
         match &self.start {
             None => self.run_config().map(|_| ()),
-            Some(start) if self.config.is_null() => start.replacement().map(|_| ()),
+            Some(start) if self.config.is_null() => start.changes().map(|_| ()),
             Some(_) => Err(Error::Invalid {
                 parameter: "plan.config".into(),
                 reason:
@@ -390,7 +403,7 @@ pub fn execute_observed(
 fn start(plan: &Plan, plan_json: Value) -> Result<(Run, Session)> {
     let mut run = match &plan.start {
         None => Run::new(plan.run_config()?)?,
-        Some(s) => Run::from_checkpoint(&s.checkpoint, s.replacement()?)?,
+        Some(s) => Run::from_checkpoint(&s.checkpoint, &s.changes()?)?,
     };
     let o = &plan.output;
     let time = run.simulation().time();
@@ -437,7 +450,7 @@ fn run_text(plan: &Plan, plan_json: &Value) -> String {
 
 fn resume(plan: &Plan, plan_json: &Value) -> Result<(Run, Session)> {
     let path = plan.output.path.as_path();
-    let mut run = Run::from_checkpoint(path, None)?;
+    let mut run = Run::from_checkpoint(path, &Changes::default())?;
     let text = run.reopen_output(path, None)?.unwrap_or_default();
     let session: Session = parse("the run file's session", &text).map_err(|_| Error::Invalid {
         parameter: "output.path".into(),

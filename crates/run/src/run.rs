@@ -13,7 +13,7 @@ use colloidem_core::analysis::{self, Clusters, ContactGraph, State};
 use colloidem_core::error::{Error, Result};
 use colloidem_core::interactions::InteractionSpec;
 use colloidem_core::io::run::{RunWriter, SeriesRow, read_checkpoint};
-use colloidem_core::simulation::Simulation;
+use colloidem_core::simulation::{Simulation, SimulationConfig};
 use colloidem_fluid::coupling::{CoupledFluid, check_domain};
 use colloidem_fluid::solver::FluidSolver;
 
@@ -51,6 +51,32 @@ fn coupled(sim: &Simulation, solver: FluidSolver, setup: &FluidSetup) -> Result<
     )
 }
 
+/// What a run started from a checkpoint changes of the stored configuration (each
+/// `None`: kept). The state is the stored one; the masses follow the new inertia scale.
+#[derive(Clone, Debug, Default)]
+pub struct Changes {
+    /// Colloid forces replacing the stored ones (`Some(None)`: contact only).
+    pub interactions: Option<Option<InteractionSpec>>,
+    /// Time step, s.
+    pub dt: Option<f64>,
+    /// Inertia scale S ([`SimulationConfig::inertia_scale`]).
+    pub inertia_scale: Option<f64>,
+}
+
+impl Changes {
+    fn apply(&self, config: &mut SimulationConfig) {
+        if let Some(spec) = &self.interactions {
+            config.interactions.clone_from(spec);
+        }
+        if let Some(dt) = self.dt {
+            config.dt = dt;
+        }
+        if let Some(s) = self.inertia_scale {
+            config.inertia_scale = s;
+        }
+    }
+}
+
 impl Run {
     /// Builds the simulation and, for a coupled configuration, its fluid (at rest).
     pub fn new(config: RunConfig) -> Result<Self> {
@@ -74,18 +100,12 @@ impl Run {
     }
 
     /// The run of the `/checkpoint` of the run file `path`: its configuration, DEM state
-    /// and, for a coupled run, its fluid rebuilt and continued from the stored state.
-    /// `interactions` replaces the stored colloid forces (`Some(None)`: contact only), e.g.
-    /// to backwash a clog with scaled adhesion.
-    pub fn from_checkpoint(
-        path: &Path,
-        interactions: Option<Option<InteractionSpec>>,
-    ) -> Result<Self> {
+    /// and, for a coupled run, its fluid rebuilt and continued from the stored state,
+    /// with what `changes` replaces (e.g. a clog backwashed with scaled adhesion).
+    pub fn from_checkpoint(path: &Path, changes: &Changes) -> Result<Self> {
         let (json, state) = read_checkpoint(path)?;
         let mut config = RunConfig::from_json(&json)?;
-        if let Some(spec) = interactions {
-            config.simulation.interactions = spec;
-        }
+        changes.apply(&mut config.simulation);
         let fluid_state = state.fluid.clone();
         let mut sim = Simulation::from_checkpoint(config.simulation.clone(), state)?;
         if let (Some(setup), Some(fluid_state)) = (&config.fluid, fluid_state) {

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use colloidem_core::Vec3;
 use colloidem_core::error::Result;
 use colloidem_core::simulation::InsertionTarget;
-use colloidem_run::{Cadence, Driver, Run, RunConfig, advance};
+use colloidem_run::{Cadence, Changes, Driver, Run, RunConfig, advance};
 
 const CONFIG: &str = include_str!("data/coupled.json");
 const FRAME: f64 = 1e-7;
@@ -80,7 +80,7 @@ fn stopped_and_continued_equals_uninterrupted() {
     first.close_output();
     drop(first);
 
-    let mut second = Run::from_checkpoint(&b, None).unwrap();
+    let mut second = Run::from_checkpoint(&b, &Changes::default()).unwrap();
     let stored = second.reopen_output(&b, None).unwrap().unwrap();
     second.cadence = serde_json::from_str(&stored).unwrap();
     assert!(!advance(&mut second, END, f64::INFINITY, Some(HOOK), &mut Feed).unwrap());

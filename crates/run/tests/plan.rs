@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use colloidem_run::{Existing, Outcome, Plan, Run, Stage, execute};
+use colloidem_run::{Changes, Existing, Outcome, Plan, Run, Stage, execute};
 
 const PLAN: &str = include_str!("../examples/filtration_backwash.toml");
 
@@ -39,7 +39,7 @@ fn a_plan_stopped_mid_backwash_continues_bit_for_bit() {
         execute(&plan, Existing::Overwrite, f64::INFINITY).unwrap(),
         Outcome::Finished
     );
-    let whole = Run::from_checkpoint(&plan.output.path, None).unwrap();
+    let whole = Run::from_checkpoint(&plan.output.path, &Changes::default()).unwrap();
 
     plan.output.path = path("part");
     assert_eq!(
@@ -52,7 +52,7 @@ fn a_plan_stopped_mid_backwash_continues_bit_for_bit() {
         execute(&plan, Existing::Resume, f64::INFINITY).unwrap(),
         Outcome::Finished
     );
-    let part = Run::from_checkpoint(&plan.output.path, None).unwrap();
+    let part = Run::from_checkpoint(&plan.output.path, &Changes::default()).unwrap();
     assert!(!whole.simulation().particles().is_empty());
     assert_eq!(
         whole.simulation().checkpoint(),

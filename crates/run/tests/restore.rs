@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use colloidem_core::Vec3;
 use colloidem_core::simulation::InsertionTarget;
-use colloidem_run::{Run, RunConfig};
+use colloidem_run::{Changes, Run, RunConfig};
 use serde_json::Value;
 
 /// A filtration cell with a velocity inlet whose schedule reverses, a pressure outlet,
@@ -53,7 +53,7 @@ fn a_coupled_run_restored_from_its_file_continues_bit_for_bit() {
     run.simulation_mut().step(500).unwrap();
     run.close_output();
 
-    let mut back = Run::from_checkpoint(&p, None).unwrap();
+    let mut back = Run::from_checkpoint(&p, &Changes::default()).unwrap();
     assert!(back.simulation().fluid().is_some());
     back.simulation_mut().step(500).unwrap();
     assert_eq!(

@@ -52,6 +52,7 @@ fn config(dt: f64, events: Option<EventSpec>) -> SimulationConfig {
         seed: 1,
         skin: None,
         allow_unstable_dt: false,
+        inertia_scale: 1.0,
         events,
         brownian: Default::default(),
         wall_mobility: Default::default(),

@@ -81,6 +81,7 @@ pub fn build(case: &Case, fill: f64) -> (Simulation, f64) {
         seed: 7,
         skin: None,
         allow_unstable_dt: true,
+        inertia_scale: 1.0,
         events: None,
         brownian: Default::default(),
         wall_mobility: Default::default(),
