@@ -37,6 +37,7 @@ __all__ = [
     "msd",
     "diffusion_coefficient",
     "collector_deposit",
+    "channel_deposit",
     "collector_efficiency",
     "wilson_interval",
     "event_kinds",
@@ -146,6 +147,36 @@ def collector_deposit(
     wall_mobility: str,
     hamaker: float,
 ) -> _CollectorDeposit: ...
+
+class _ChannelDeposit(TypedDict):
+    released: int
+    reached: int
+    passed: int
+    remaining: int
+    steps: int
+    inlet_flux: float
+    diffusivity: float
+    shear_rate: float
+    deposited_at: list[float]
+    x: list[float]
+    sherwood: list[float]
+    sherwood_error: list[float]
+    leveque: list[float]
+
+def channel_deposit(
+    height: float,
+    length: float,
+    mean_velocity: float,
+    particle_radius: float,
+    particle_density: float,
+    viscosity: float,
+    temperature: float,
+    released: int,
+    dt: float,
+    max_time: float,
+    seed: int,
+    edges: Sequence[float],
+) -> _ChannelDeposit: ...
 
 @final
 class Simulation:

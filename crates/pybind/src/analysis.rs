@@ -463,6 +463,71 @@ fn collector_deposit<'py>(
     Ok(d)
 }
 
+/// Deposition onto the walls of a plane channel by Brownian trajectories
+/// (`colloidem_core::analysis::channel`): a dict of the counts, the inlet flux, the x of
+/// each deposit, and per bin of `edges` (m) the local Sherwood number, its standard error
+/// and the Lévêque value.
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+fn channel_deposit<'py>(
+    py: Python<'py>,
+    height: f64,
+    length: f64,
+    mean_velocity: f64,
+    particle_radius: f64,
+    particle_density: f64,
+    viscosity: f64,
+    temperature: f64,
+    released: usize,
+    dt: f64,
+    max_time: f64,
+    seed: u64,
+    edges: Vec<f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let setup = analysis::ChannelDeposition {
+        height,
+        length,
+        mean_velocity,
+        particle_radius,
+        particle_density,
+        viscosity,
+        temperature,
+        released,
+        dt,
+        max_time,
+        seed,
+    };
+    let ascending = |e: &[f64]| e[0].partial_cmp(&e[1]) == Some(std::cmp::Ordering::Less);
+    if edges.len() < 2 || !edges.windows(2).all(ascending) {
+        return Err(PyValueError::new_err(format!(
+            "edges: give at least two ascending bin edges in m, got {edges:?}"
+        )));
+    }
+    let c = py
+        .detach(|| analysis::deposit_in_channel(&setup))
+        .map_err(py_err)?;
+    let bins = analysis::channel::sherwood(&setup, &c, &edges);
+    let d = PyDict::new(py);
+    d.set_item("released", c.released)?;
+    d.set_item("reached", c.reached)?;
+    d.set_item("passed", c.passed)?;
+    d.set_item("remaining", c.remaining)?;
+    d.set_item("steps", c.steps)?;
+    d.set_item("inlet_flux", c.inlet_flux)?;
+    d.set_item("diffusivity", setup.diffusivity())?;
+    d.set_item("shear_rate", setup.shear_rate())?;
+    d.set_item("deposited_at", c.deposited_at)?;
+    d.set_item("x", bins.iter().map(|b| b.0).collect::<Vec<_>>())?;
+    d.set_item("sherwood", bins.iter().map(|b| b.1).collect::<Vec<_>>())?;
+    d.set_item(
+        "sherwood_error",
+        bins.iter().map(|b| b.2).collect::<Vec<_>>(),
+    )?;
+    let leveque: Vec<f64> = bins.iter().map(|b| setup.leveque_sherwood(b.0)).collect();
+    d.set_item("leveque", leveque)?;
+    Ok(d)
+}
+
 /// The Wilson score interval (lower, upper) of k/n at z standard deviations.
 #[pyfunction]
 fn wilson_interval(k: u64, n: u64, z: f64) -> PyResult<(f64, f64)> {
@@ -480,6 +545,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(collector_efficiency, m)?)?;
     m.add_function(wrap_pyfunction!(wilson_interval, m)?)?;
     m.add_function(wrap_pyfunction!(collector_deposit, m)?)?;
+    m.add_function(wrap_pyfunction!(channel_deposit, m)?)?;
     m.add_function(wrap_pyfunction!(event_kinds, m)?)?;
     Ok(())
 }

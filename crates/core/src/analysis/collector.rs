@@ -4,23 +4,16 @@
 //! Non-interacting particles of radius a_p enter Happel's cell ([`crate::flow::happel`])
 //! through its upstream surface r = b, uniformly over the projected disc of radius R ≤ b:
 //! there u_r = U cos θ, so a uniform density per projected area is the convective flux
-//! U C₀ of the approach flow and the R² part of it is released. They move by the engine's
-//! integrator — the flow's exact drag ([`crate::flow::FluidCoupling::add_forces`] with
-//! `exact_drag`), the buoyant weight (m − ρ_f V) g along the flow, the exact
-//! Ornstein–Uhlenbeck kicks of [`crate::brownian::half_kick`] and the drift — with no
-//! pair forces (a dilute suspension). The collector is a perfect sink: a particle whose
-//! surface reaches it, |x − c| ≤ a_c + a_p, is counted and removed; one that leaves the
-//! cell downstream, r > b with (x − c)·ê > 0, has passed. Then
+//! U C₀ of the approach flow and the R² part of it is released.
+//! They move as in [`super::sink`] (exact drag, buoyant weight along the flow, exact
+//! Ornstein–Uhlenbeck kicks and drift, no pair forces). The collector is a perfect sink:
+//! a particle whose surface reaches it, |x − c| ≤ a_c + a_p (with the discrete-monitoring
+//! shift of [`super::sink`]), is counted and removed; one that leaves the cell downstream,
+//! r > b with (x − c)·ê > 0, has passed. Then
 //!
 //! ```text
 //! η₀ = (reached/released) · R²/a_c².
 //! ```
-//!
-//! **Discrete monitoring.** The sink is checked after every step; a Brownian path can
-//! touch it between two checks. Checking the surface gap h against β σ instead of 0,
-//! with σ = √(2 λ⊥ D Δt) the normal diffusive step (λ⊥ = 1 without `wall_mobility`) and
-//! β = −ζ(½)/√(2π) = 0.5826, corrects the first-passage count to O(σ²) (Siegmund 1979;
-//! Broadie, Glasserman & Kou 1997).
 //!
 //! **Near-collector physics, optional.** By default neither the hydrodynamic retardation
 //! near the collector nor van der Waals attraction act (the Smoluchowski–Levich and Yao
@@ -29,8 +22,7 @@
 //! as near a wall ([`crate::walls::mobility`], the collector taken as its tangent plane:
 //! a_p/a_c ≤ 0.02 here), so that a particle carried by the flow moves at λ·u; `hamaker`
 //! adds the non-retarded sphere–sphere attraction of Hamaker's full form
-//! ([`crate::colloid::vdw`]) between particle and collector. With retardation a gap
-//! below the law's floor [`crate::walls::mobility::MIN_GAP`]·a_p is contact.
+//! ([`crate::colloid::vdw`]) between particle and collector.
 //!
 //! Invariants: the trajectories are a function of the inputs and the seed (the noise is
 //! the engine's counter-based stream); reached + passed + remaining = released.
@@ -40,19 +32,35 @@ use std::f64::consts::PI;
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64;
 
+use super::sink::{Sink, Walk, walk};
 use crate::Vec3;
-use crate::brownian::{self, Mobility, Thermostat};
-use crate::colloid::{HamakerForm, PairGeometry, SurfaceForce, VanDerWaals};
+use crate::colloid::{HamakerForm, PairGeometry, VanDerWaals};
 use crate::error::{Check, Error, Result};
-use crate::flow::{CouplingView, Flow, FluidCoupling};
+use crate::flow::Flow;
 use crate::particles::ParticleSet;
-use crate::walls::mobility::{MIN_GAP, WallDrag, WallMobility};
+use crate::walls::mobility::WallMobility;
 
-/// Boltzmann's constant, J/K.
-const BOLTZMANN: f64 = 1.380_649e-23;
+pub use super::sink::MONITORING_SHIFT;
 
-/// β = −ζ(½)/√(2π) of the discrete-monitoring correction.
-pub const MONITORING_SHIFT: f64 = 0.582_597_157_939_010_7;
+/// The collector (centred at the origin) as a sink, in its cell of radius b with the
+/// approach flow along ê.
+struct Collector {
+    collector: f64,
+    particle: f64,
+    cell: f64,
+    e: Vec3,
+}
+
+impl Sink for Collector {
+    fn gap(&self, x: &Vec3) -> (f64, Vec3) {
+        let r = x.norm();
+        (r - self.collector - self.particle, x / r)
+    }
+
+    fn passed(&self, x: &Vec3) -> bool {
+        x.norm() > self.cell && x.dot(&self.e) > 0.0
+    }
+}
 
 /// The conditions of one deposition run (SI units).
 #[derive(Clone, Debug, PartialEq)]
@@ -163,21 +171,21 @@ pub fn deposit(setup: &Deposition) -> Result<DepositionCount> {
     let (ac, ap) = (setup.collector_radius, setup.particle_radius);
     let b = setup.cell_radius();
     let e = Vec3::new(0.0, 0.0, -1.0);
-    let mut flow = Flow::Happel {
+    let flow = Flow::Happel {
         centre: Vec3::zeros(),
         radius: ac,
         porosity: setup.porosity,
         velocity: e * setup.approach_velocity,
     }
     .validated()?;
-    let volume = 4.0 / 3.0 * PI * ap.powi(3);
-    let mass = setup.particle_density * volume;
-    let weight = e * ((mass - setup.fluid_density * volume) * setup.gravity);
-    let kt = BOLTZMANN * setup.temperature;
-    let gamma = 6.0 * PI * setup.viscosity * ap;
-    let shift = MONITORING_SHIFT * (2.0 * kt / gamma * setup.dt).sqrt();
-    let law = setup.wall_mobility;
-    let vdw = (setup.hamaker > 0.0)
+    let (mass, weight) = Walk::body(
+        ap,
+        setup.particle_density,
+        setup.fluid_density,
+        setup.gravity,
+        e,
+    );
+    let attraction = (setup.hamaker > 0.0)
         .then(|| {
             VanDerWaals::new(
                 setup.hamaker,
@@ -186,11 +194,6 @@ pub fn deposit(setup: &Deposition) -> Result<DepositionCount> {
             )
         })
         .transpose()?;
-    let thermostat = Thermostat {
-        seed: setup.seed,
-        kt: vec![kt],
-        mobility: Mobility::bulk(setup.viscosity),
-    };
 
     // release: ρ uniform over the disc's area, on the upstream cell surface
     let mut rng = Pcg64::seed_from_u64(setup.seed);
@@ -206,114 +209,37 @@ pub fn deposit(setup: &Deposition) -> Result<DepositionCount> {
         p.push(0, x, v, Vec3::zeros(), ap, mass, 0.4 * mass * ap * ap);
         from.push(rho);
     }
-    let mut count = DepositionCount {
+    let mut w = Walk {
+        flow,
+        radius: ap,
+        viscosity: setup.viscosity,
+        temperature: setup.temperature,
+        dt: setup.dt,
+        steps: (setup.max_time / setup.dt).ceil() as u64,
+        seed: setup.seed,
+        weight,
+        wall_mobility: setup.wall_mobility,
+        attraction,
+    };
+    let sink = Collector {
+        collector: ac,
+        particle: ap,
+        cell: b,
+        e,
+    };
+    let mut reached_from = Vec::new();
+    let fates = walk(&mut w, &sink, p, |id, _| {
+        reached_from.push(from[id as usize])
+    });
+    Ok(DepositionCount {
         released: setup.released as u64,
-        reached: 0,
-        passed: 0,
-        remaining: 0,
-        steps: 0,
+        reached: fates.reached,
+        passed: fates.passed,
+        remaining: fates.remaining,
+        steps: fates.steps,
         area_ratio: (setup.release_radius / ac).powi(2),
-        reached_from: Vec::new(),
-    };
-    let mut a_h = vec![ap; p.len()];
-    let mut effective = vec![Vec3::zeros(); p.len()];
-    let mut memo = brownian::Memo::default();
-    let mut drag = Vec::new();
-    let mut forces = |p: &mut ParticleSet, a_h: &[f64], drag: &mut Vec<WallDrag>| {
-        drag.clear();
-        for k in 0..p.len() {
-            p.f[k] = weight;
-            p.t[k] = Vec3::zeros();
-            p.damping[k] = 0.0;
-            let r = p.x[k].norm();
-            let gap = r - ac - ap;
-            if let Some(vdw) = &vdw
-                && gap > 0.0
-            {
-                p.f[k] += p.x[k] * (vdw.force(gap) / r);
-            }
-            if law != WallMobility::Off {
-                drag.push(WallDrag::new(law, ap, &[(gap, -p.x[k] / r)]));
-            }
-        }
-        let view = CouplingView {
-            x: &p.x,
-            v: &p.v,
-            w: &p.w,
-            hydrodynamic_radius: a_h,
-            mass: &p.mass,
-            dt: setup.dt,
-            viscosity: setup.viscosity,
-            exact_drag: true,
-        };
-        flow.add_forces(&view, &mut p.f, &mut p.t, &mut p.damping);
-    };
-    forces(&mut p, &a_h, &mut drag);
-    let steps = (setup.max_time / setup.dt).ceil() as u64;
-    let floor = if law == WallMobility::Off {
-        0.0
-    } else {
-        MIN_GAP * ap
-    };
-    while count.steps < steps && !p.is_empty() {
-        let step = count.steps;
-        let n = p.len();
-        brownian::half_kick(
-            &mut p,
-            &a_h,
-            &drag,
-            &thermostat,
-            (setup.dt, step, 0),
-            &mut memo,
-            &mut effective[..n],
-        );
-        for k in 0..n {
-            p.x[k] = p.x[k] + p.v[k] * setup.dt;
-        }
-        forces(&mut p, &a_h, &mut drag);
-        brownian::half_kick(
-            &mut p,
-            &a_h,
-            &drag,
-            &thermostat,
-            (setup.dt, step, 1),
-            &mut memo,
-            &mut effective[..n],
-        );
-        count.steps += 1;
-        let mut keep: Option<Vec<bool>> = None;
-        for k in 0..n {
-            let r = p.x[k].norm();
-            let gap = r - ac - ap;
-            let lambda = law.normal(gap.max(0.0) / ap);
-            let gone = if gap <= floor.max(shift * lambda.sqrt()) {
-                count.reached += 1;
-                count.reached_from.push(from[p.id[k] as usize]);
-                true
-            } else if r > b && p.x[k].dot(&e) > 0.0 {
-                count.passed += 1;
-                true
-            } else {
-                false
-            };
-            if gone {
-                keep.get_or_insert_with(|| vec![true; n])[k] = false;
-            }
-        }
-        if let Some(keep) = keep {
-            p.retain(&keep);
-            a_h.truncate(p.len());
-            if !drag.is_empty() {
-                drag = drag
-                    .iter()
-                    .zip(&keep)
-                    .filter_map(|(d, k)| k.then_some(*d))
-                    .collect();
-            }
-        }
-    }
-    count.remaining = p.len() as u64;
-    Ok(count)
+        reached_from,
+    })
 }
 
 #[cfg(test)]

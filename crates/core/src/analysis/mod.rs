@@ -10,17 +10,20 @@
 //! profile.
 
 pub mod backwash;
+pub mod channel;
 pub mod clusters;
 pub mod collector;
 pub mod contacts;
 pub mod coordination;
 pub mod diffusion;
 pub mod events;
+pub mod sink;
 pub mod slabs;
 pub mod thresholds;
 pub mod volumes;
 
 pub use backwash::backwash_efficiency;
+pub use channel::{ChannelCount, ChannelDeposition, deposit_in_channel};
 pub use clusters::{Clusters, clusters};
 pub use collector::{Deposition, DepositionCount, deposit};
 pub use contacts::{BondRules, ContactGraph, KindRule, State, WallBond, contact_graph};
