@@ -53,6 +53,12 @@ PARAMETERS = {
         valid=(1.0, 1e4),
         doc="backwash: the particles' inertia scaled by this (their weight is not)",
     ),
+    "follow_inlet": Parameter(
+        C["backwash_follow_inlet"],
+        "1",
+        valid=(0.0, 1.0),
+        doc="backwash: 1 = the fluid step follows the inlet's speed, 0 = fixed for its fastest",
+    ),
 } | numerics(seed=2)
 
 DIAMETER = C["particle_diameter"]
@@ -162,10 +168,12 @@ def backwash(
     quick: bool,
     cfl: float | None = None,
     inertia_scale: float = 1.0,
+    follow_inlet: bool = False,
 ) -> dict[str, Any]:
     """Backwashes one clog state with the given (pp, pw) scales (``cfl``: the fluid step,
     :func:`colloidem.studies.coupling_every`; ``inertia_scale``: the particles' inertia
-    scaled by it, the step by :func:`backwash_dt`)."""
+    scaled by it, the step by :func:`backwash_dt`; ``follow_inlet``: the fluid step follows
+    the schedule's speed, :func:`colloidem.studies.coupling`)."""
     stored = cd.open(state).config
     dt = backwash_dt(state, stored["dt"], inertia_scale, quick)
     time_scale = 0.05 if quick else 1.0
@@ -181,6 +189,7 @@ def backwash(
             speed=max(u for _, u in schedule),
             changes=shortest_change(schedule, time_scale),
             cfl=cfl,
+            follow_inlet=follow_inlet,
         ),
         interactions=_interactions(*scales),
     )
@@ -232,6 +241,7 @@ def run(out: Path, quick: bool = False, **params: float) -> dict[str, Any]:
                 quick,
                 p["coupling_cfl"],
                 p["inertia_scale"],
+                p["follow_inlet"] > 0.5,
             )
             for k, s in enumerate(states)
         }

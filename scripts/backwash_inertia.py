@@ -10,8 +10,9 @@ fraction of the stable bound), its fluid step does not.
 runs at scale S are ``OUT/S<S>/backwash_reference_state<k>.h5``, or in the folder given
 after the colon (``100:DIR``: the study's own backwashes, run at its production scale,
 are read back). Every run continues with ``--resume`` semantics, and with ``--carry C``
-is carried in ``C`` (see :mod:`colloidem.studies`). ``OUT/backwash_inertia.json`` and
-``.md`` hold the table.
+is carried in ``C`` (see :mod:`colloidem.studies`). ``--follow-inlet`` runs them with the
+fluid step following the inlet's speed (in ``OUT/S<S>_follow``). ``OUT/backwash_inertia.json``
+and ``.md`` hold the table.
 """
 
 from __future__ import annotations
@@ -43,12 +44,16 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     ap.add_argument("--scale", action="append", required=True, help="S or S:DIR (repeat)")
     ap.add_argument("--state", type=int, action="append", help="clog state k (default all)")
     ap.add_argument("--carry", type=Path, help="folder carrying the unfinished runs")
+    ap.add_argument(
+        "--follow-inlet", action="store_true", help="the fluid step follows the inlet's speed"
+    )
     a = ap.parse_args(argv)
     scales = []
     for text in a.scale:
         value, _, folder = text.partition(":")
         s = float(value)
-        scales.append((s, Path(folder) if folder else a.out / f"S{s:g}"))
+        tag = f"S{s:g}" + ("_follow" if a.follow_inlet else "")
+        scales.append((s, Path(folder) if folder else a.out / tag))
     case = _case()
     cfl = float(case.PARAMETERS["coupling_cfl"].default)
     states = a.state or [k for k in (1, 2, 3) if (a.states / f"clog_state{k}.h5").exists()]
@@ -63,11 +68,11 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             out = folder / f"backwash_reference_state{k}.h5"
             out.parent.mkdir(parents=True, exist_ok=True)
             start = time.process_time()
-            r = case.backwash(clog, out, (1.0, 1.0), False, cfl, s)
+            r = case.backwash(clog, out, (1.0, 1.0), False, cfl, s, a.follow_inlet)
             cpu = time.process_time() - start
             r["cpu_s"] = cpu if cpu > 10.0 else None  # None: a finished run read back
             r["dt"] = cd.open(out).config["dt"]
-            rows[f"state{k} S={s:g}"] = r
+            rows[f"state{k} S={s:g}" + (" follow" if a.follow_inlet else "")] = r
             print(f"state {k}, S = {s:g}: {r['efficiency']} ({cpu:.0f} CPU s)")
     result = {"scales": [s for s, _ in scales], "runs": rows}
     (a.out / "backwash_inertia.json").write_text(json.dumps(result, indent=2))

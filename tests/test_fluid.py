@@ -98,6 +98,12 @@ def test_coupling_options_reach_the_engine() -> None:
     assert auto.interval(fl.config, 1e-6) == int(0.1 * rho * 4e-10 / eta / 1e-6) == 39
     with pytest.raises(ValueError, match="every = 0 DEM steps"):
         cd.Coupling(every=0).to_config()
+    follow = cd.Coupling(every=20, follow_inlet=(0.1, 2.5e-5))
+    assert follow.to_config()["follow_inlet"] == {"cfl": 0.1, "max_interval": 2.5e-5}
+    assert "follow_inlet" not in cd.Coupling().to_config()
+    from colloidem.simulation import _coupling_from_config
+
+    assert _coupling_from_config(follow.to_config()) == follow
 
 
 def test_smoothing_schemes_reach_the_engine_and_keep_the_settling() -> None:

@@ -94,7 +94,11 @@ class Coupling:
     quarter of the passes), and the self-induced velocity correction (the
     drag law sees the fluid velocity without the particle's own disturbance: right for
     suspensions in cells ≥ d; dense beds in cells of about d are outside its range and
-    refused, so it is off by default)."""
+    refused, so it is off by default). ``follow_inlet=(cfl, max_interval)``: the fluid
+    steps by the largest multiple of ``every`` DEM steps, at most ``max_interval`` (s),
+    over which the fastest velocity-inlet speed crosses at most ``cfl`` of the smallest
+    cell, so a stepped schedule takes long fluid steps while its inlet is slow (the
+    exchanges due inside are skipped; None: every ``every``)."""
 
     every: int | None = 100
     drag: str = "gidaspow"
@@ -104,6 +108,7 @@ class Coupling:
     smoothing_scheme: str = "implicit"
     markers: int = 29
     self_induced_correction: bool = False
+    follow_inlet: tuple[float, float] | None = None
 
     def __repr__(self) -> str:
         every = "automatic" if self.every is None else f"{self.every} DEM steps"
@@ -115,7 +120,9 @@ class Coupling:
         return (
             f"Coupling(every={every}, drag={self.drag!r}, voidage={self.voidage!r}, "
             f"min_voidage={self.min_voidage:g}, smoothing={smoothing}, "
-            f"self_induced_correction={self.self_induced_correction})"
+            f"self_induced_correction={self.self_induced_correction}"
+            + ("" if self.follow_inlet is None else f", follow_inlet={self.follow_inlet}")
+            + ")"
         )
 
     def interval(self, fluid_config: dict[str, Any], dt: float) -> int:
@@ -141,7 +148,7 @@ class Coupling:
         method: Any = (
             "centre" if self.voidage == "centre" else {"divided": {"markers": int(self.markers)}}
         )
-        return {
+        out: dict[str, Any] = {
             "every": 0 if self.every is None else int(self.every),
             "drag": self.drag,
             "voidage": method,
@@ -152,6 +159,13 @@ class Coupling:
             "smoothing_scheme": self.smoothing_scheme,
             "self_induced_correction": bool(self.self_induced_correction),
         }
+        if self.follow_inlet is not None:
+            cfl, longest = self.follow_inlet
+            out["follow_inlet"] = {
+                "cfl": finite("follow_inlet cfl", cfl, "1"),
+                "max_interval": finite("follow_inlet max_interval", longest, "s"),
+            }
+        return out
 
 
 class Fluid:

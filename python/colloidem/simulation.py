@@ -227,6 +227,9 @@ def _coupling_from_config(c: dict[str, Any]) -> Coupling:
         smoothing_length=c["smoothing_length"],
         smoothing_scheme=str(c.get("smoothing_scheme", "implicit")),
         self_induced_correction=bool(c["self_induced_correction"]),
+        follow_inlet=None
+        if c.get("follow_inlet") is None
+        else (float(c["follow_inlet"]["cfl"]), float(c["follow_inlet"]["max_interval"])),
     )
 
 

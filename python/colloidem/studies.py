@@ -328,11 +328,20 @@ def coupling(
     smoothing_cells: float = 1.0,
     smoothing_scheme: str | None = None,
     cfl: float | None = None,
+    follow_inlet: bool = False,
 ) -> Coupling:
     """The studies' coupling: Gidaspow drag, divided voidage smoothed over
     ``smoothing_cells`` × ``cell`` (m), a fluid step every :func:`coupling_every` DEM
     steps of ``dt`` (s) for the run's fastest mean flow ``speed`` (m/s) and shortest
-    schedule change ``changes`` (s); ``cfl`` as for :func:`coupling_every`."""
+    schedule change ``changes`` (s); ``cfl`` as for :func:`coupling_every`. With
+    ``follow_inlet`` the same rule follows the inlet's schedule as it goes (the fluid
+    step of the current inlet speed, at most ``changes``/:data:`STEPS_PER_SCHEDULE_CHANGE`;
+    :class:`colloidem.Coupling`)."""
+    follow = None
+    if follow_inlet:
+        if changes is None:
+            raise ValueError("follow_inlet needs the schedule's shortest change (changes, s)")
+        follow = (INTERVAL_CFL if cfl is None else cfl, changes / STEPS_PER_SCHEDULE_CHANGE)
     return Coupling(
         every=coupling_every(dt, cell, speed, changes, cfl),
         drag="gidaspow",
@@ -340,6 +349,7 @@ def coupling(
         smoothing_length=smoothing_cells * cell,
         smoothing_scheme=smoothing_scheme or SMOOTHING_SCHEME,
         min_voidage=min_voidage,
+        follow_inlet=follow,
     )
 
 

@@ -53,7 +53,7 @@ use crate::drag::{DragLaw, pressure_gradient_force};
 use crate::interpolate::{Stencil, deposit, deposit_vec};
 use crate::self_induced::{MAX_BETA_G, SelfInduced};
 use crate::smoothing::{Smoother, SmoothingScheme};
-use crate::solver::{Boundary, FluidConfig, FluidSolver};
+use crate::solver::{Boundary, FluidConfig, FluidSolver, Schedule};
 use crate::voidage::{VoidageMethod, solid_volume, voidage_from_solid};
 
 mod held;
@@ -87,6 +87,29 @@ pub struct CouplingConfig {
     /// its range (β g up to 2) and are refused with it.
     #[serde(default)]
     pub self_induced_correction: bool,
+    /// A fluid step that follows the inlet's speed ([`FollowInlet`]; None: every `every`
+    /// DEM steps).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub follow_inlet: Option<FollowInlet>,
+}
+
+/// A fluid step that follows the velocity inlets' schedules: at each exchange the fluid
+/// steps by m·`every` DEM steps, m ≥ 1 the largest for which the step T = m·every·Δt is
+/// at most `max_interval` and the fastest inlet speed U over [t, t + T] crosses at most
+/// `cfl` of the smallest cell in it, U T ≤ cfl·h_min; the m − 1 exchanges due inside are
+/// skipped. With `every` set for the schedule's fastest speed (the same rule), the step
+/// is that one while the inlet is fastest and m times longer while it is m times slower,
+/// so that a stepped backwash does not pay its last hold's fluid step over its first.
+/// Without a velocity inlet m = 1. The held drag of the last exchange acts over the whole
+/// step, as over any interval.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FollowInlet {
+    /// Fraction of the smallest cell the fastest inlet flow may cross per fluid step.
+    pub cfl: f64,
+    /// Longest fluid step, s (e.g. the shortest ramp or hold of the schedule over the
+    /// fluid steps that must resolve it).
+    pub max_interval: f64,
 }
 
 /// A block of [`CoupledFluid::add_forces`]'s refresh: held drags, their positions, F₀
@@ -177,6 +200,8 @@ pub struct CoupledFluid {
     particles_changed: bool,
     /// (fluid steps, Σ pressure drop Pa, Σ superficial velocity m/s) since the start.
     window: (u64, f64, f64),
+    /// Exchanges still to skip inside the current fluid step ([`FollowInlet`]).
+    skip: u64,
     timings: CouplingTimings,
 }
 
@@ -235,6 +260,10 @@ impl CoupledFluid {
         if config.every == 0 {
             config.every = automatic_interval(solver.config(), dt_dem);
         }
+        if let Some(f) = &config.follow_inlet {
+            Check::new("coupling.follow_inlet.cfl", "1", f.cfl).positive()?;
+            Check::new("coupling.follow_inlet.max_interval", "s", f.max_interval).positive()?;
+        }
         let grid = solver.grid().clone();
         let n = grid.len();
         let correction = if config.self_induced_correction {
@@ -283,6 +312,7 @@ impl CoupledFluid {
             dropped_volume: 0.0,
             particles_changed: false,
             window: (0, 0.0, 0.0),
+            skip: 0,
             timings: CouplingTimings::default(),
             solver,
         };
@@ -436,8 +466,59 @@ impl CoupledFluid {
     }
 }
 
+impl CoupledFluid {
+    /// The number m of `every`-intervals the fluid step from `time` spans ([`FollowInlet`]).
+    fn intervals(&self, time: f64) -> u64 {
+        let Some(f) = &self.config.follow_inlet else {
+            return 1;
+        };
+        let base = self.config.every as f64 * self.dt_dem;
+        let h = self.solver.grid().spacing();
+        let reach = f.cfl * h.x.min(h.y).min(h.z);
+        let inlets: Vec<&Schedule> = self
+            .solver
+            .config()
+            .boundaries
+            .iter()
+            .filter_map(|b| match b {
+                Boundary::VelocityInlet { velocity, .. } => Some(velocity),
+                _ => None,
+            })
+            .collect();
+        if inlets.is_empty() {
+            return 1;
+        }
+        let fastest = |t1: f64| {
+            inlets
+                .iter()
+                .map(|s| {
+                    let inside = s.times.iter().filter(|&&k| time < k && k < t1);
+                    inside
+                        .chain([time, t1].iter())
+                        .map(|&k| s.value(k).abs())
+                        .fold(0.0, f64::max)
+                })
+                .fold(0.0, f64::max)
+        };
+        let mut m = 1;
+        loop {
+            let t = (m + 1) as f64 * base;
+            if t > f.max_interval || fastest(time + t) * t > reach {
+                return m;
+            }
+            m += 1;
+        }
+    }
+}
+
 impl FluidCoupling for CoupledFluid {
     fn exchange(&mut self, view: &CouplingView<'_>, time: f64) -> Result<()> {
+        if self.skip > 0 {
+            self.skip -= 1;
+            return Ok(());
+        }
+        let m = self.intervals(time);
+        self.skip = m - 1;
         let t = Instant::now();
         let grid = self.solver.grid().clone();
         solid_volume(
@@ -495,7 +576,7 @@ impl FluidCoupling for CoupledFluid {
             self.solver.reset_voidage_history();
         }
         self.solver
-            .step(self.config.every as f64 * self.dt_dem, time)?;
+            .step((m * self.config.every) as f64 * self.dt_dem, time)?;
         let t = lap(t, &mut self.timings.fluid_solve);
         self.window.0 += 1;
         self.window.1 += self.solver.pressure_drop();
@@ -663,6 +744,7 @@ impl FluidCoupling for CoupledFluid {
             "coupling.window",
             vec![self.window.0 as f64, self.window.1, self.window.2],
         );
+        out.push("coupling.skip", vec![self.skip as f64]);
         out.push("coupling.held_count", vec![self.held.len() as f64]);
         out.push(
             "coupling.held",
@@ -691,6 +773,8 @@ impl FluidCoupling for CoupledFluid {
         if let Ok(w) = state.get("coupling.window", 3) {
             self.window = (w[0] as u64, w[1], w[2]);
         }
+        // (checkpoints from before the inlet-following step: no exchange to skip)
+        self.skip = state.get("coupling.skip", 1).map_or(0, |s| s[0] as u64);
         self.held = match state
             .get("coupling.held_count", 1)
             .and_then(|count| state.get("coupling.held", Held::LEN * count[0] as usize))

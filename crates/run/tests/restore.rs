@@ -76,3 +76,69 @@ fn a_fluid_of_another_medium_is_refused() {
         "{message}"
     );
 }
+
+/// The fluid step that follows the inlet (`FollowInlet`): the run's inlet at 0.1 mm/s to
+/// 1 µs, ramped to 2 mm/s at 1.2 µs; DEM step 2 ns, an exchange due every 20 (40 ns),
+/// cfl 1e-4 of the 5 µm cells (0.5 nm), steps of at most 0.42 µs. Hand-checked: at 0.1 mm/s
+/// the cap binds (10 intervals, exchanges at steps 0 and 200); from step 400 the ramp
+/// ahead allows 8 (U = 1.24 mm/s at the step's end, 0.40 nm; 9 would cross 0.58 nm);
+/// from step 560 at 2 mm/s, 6 (0.48 nm; 7: 0.56 nm): exchanges at 680, 800 and 920. So
+/// 7 fluid steps in 1000 DEM steps, against 50 without. A run stopped inside a skipped
+/// stretch (step 600) and restored from its file continues bit for bit (seen failing with
+/// the skip count left out of the checkpoint: 8 fluid steps instead of 7).
+#[test]
+fn the_fluid_step_follows_the_inlet_and_restores() {
+    use colloidem_fluid::coupling::FollowInlet;
+    use colloidem_fluid::solver::{Boundary, Schedule};
+    let mut config = RunConfig::from_json(CONFIG).unwrap();
+    let setup = config.fluid.as_mut().unwrap();
+    for b in &mut setup.fluid.boundaries {
+        if let Boundary::VelocityInlet { velocity, .. } = b {
+            *velocity = Schedule::new(vec![0.0, 1e-6, 1.2e-6], vec![1e-4, 1e-4, 2e-3]).unwrap();
+        }
+    }
+    let fixed = config.clone();
+    config.fluid.as_mut().unwrap().coupling.follow_inlet = Some(FollowInlet {
+        cfl: 1e-4,
+        max_interval: 4.2e-7,
+    });
+    let start = |config: RunConfig| {
+        let mut run = Run::new(config).unwrap();
+        let sim = run.simulation_mut();
+        let (lo, hi) = (Vec3::new(4e-6, 0.0, 0.0), Vec3::new(36e-6, 20e-6, 20e-6));
+        sim.insert_random(0, lo, hi, InsertionTarget::Count(8), 100_000)
+            .unwrap();
+        run
+    };
+    let steps = |run: &Run| {
+        run.simulation()
+            .fluid()
+            .unwrap()
+            .observables()
+            .unwrap()
+            .steps
+    };
+    let mut plain = start(fixed);
+    plain.simulation_mut().step(1000).unwrap();
+    assert_eq!(steps(&plain), 50);
+    let mut whole = start(config.clone());
+    whole.simulation_mut().step(1000).unwrap();
+    assert_eq!(steps(&whole), 7);
+
+    let mut part = start(config);
+    part.simulation_mut().step(600).unwrap();
+    let p = path("follow");
+    let _ = std::fs::remove_file(&p);
+    part.open_output(&p, None).unwrap();
+    part.write_checkpoint(None).unwrap();
+    part.close_output();
+    let mut back = Run::from_checkpoint(&p, &Changes::default()).unwrap();
+    back.simulation_mut().step(400).unwrap();
+    assert_eq!(steps(&back), 7);
+    assert_eq!(
+        back.simulation().checkpoint(),
+        whole.simulation().checkpoint()
+    );
+    let _ = std::fs::remove_file(&p);
+    let _ = std::fs::remove_file(p.with_extension("xdmf"));
+}

@@ -44,6 +44,7 @@ fn automatic_interval_from_the_time_scales() {
         smoothing_length: None,
         smoothing_scheme: SmoothingScheme::Implicit,
         self_induced_correction: true,
+        follow_inlet: None,
     };
     let c = CoupledFluid::new(solver, coupling, 1e-9, 1000.0).unwrap();
     assert_eq!(c.interval(), 625);
@@ -62,6 +63,7 @@ fn drag_coefficient_is_the_law_s_for_light_and_heavy_particles() {
         smoothing_length: None,
         smoothing_scheme: SmoothingScheme::Implicit,
         self_induced_correction: false,
+        follow_inlet: None,
     };
     let c = CoupledFluid::new(solver, coupling, 1e-6, 1000.0).unwrap();
     let (x, v, w, a) = (
@@ -116,6 +118,7 @@ fn stokes_channel(
         smoothing_length: None,
         smoothing_scheme: SmoothingScheme::Implicit,
         self_induced_correction: false,
+        follow_inlet: None,
     };
     (cfg, coupling)
 }

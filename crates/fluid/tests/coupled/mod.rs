@@ -149,6 +149,7 @@ pub fn fluid(case: &Case, f: f64, eta: f64, rho_f: f64, dt: f64) -> CoupledFluid
         smoothing_length: case.smoothing_length,
         smoothing_scheme: case.smoothing_scheme,
         self_induced_correction: case.correction,
+        follow_inlet: None,
     };
     CoupledFluid::new(solver, coupling, dt, rho_f).unwrap()
 }
