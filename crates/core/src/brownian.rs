@@ -165,15 +165,50 @@ fn key(seed: u64, step: u64, id: u64, half: u64) -> u64 {
     mix(h ^ (half + 1).wrapping_mul(GOLDEN))
 }
 
+/// Separates the pair noise's stream (`crate::pair_noise`) from the particles'.
+const PAIR_STREAM: u64 = 0x5061_6972_4e6f_6973;
+
+/// The state of the normal of the lubricated pair (`lo`, `hi`) in half kick `half` of
+/// step `step`: `lo` < `hi` the two particle ids, or a particle id and u64::MAX − k for
+/// its k-th wall.
+#[inline(always)]
+fn pair_key(seed: u64, step: u64, (lo, hi): (u64, u64), half: u64) -> u64 {
+    let mut h = mix(seed ^ PAIR_STREAM);
+    h = mix(h ^ step.wrapping_mul(GOLDEN));
+    h = mix(h ^ lo);
+    h = mix(h ^ hi);
+    mix(h ^ (half + 1).wrapping_mul(GOLDEN))
+}
+
+/// The `k`-th SplitMix64 output of state `state` as a uniform on (−1, 1].
+#[inline(always)]
+fn symmetric(state: u64, k: u64) -> f64 {
+    let z = mix(state.wrapping_add(k.wrapping_mul(GOLDEN)));
+    ((z >> 11) + 1) as f64 * (2.0 / (1u64 << 53) as f64) - 1.0
+}
+
+/// The standard normal of the lubricated pair (`lo`, `hi`) ([`pair_key`]) in half kick
+/// `half` of step `step` under `seed`: the first of a pair by Marsaglia's polar method.
+#[inline(always)]
+pub fn pair_normal(seed: u64, step: u64, pair: (u64, u64), half: u64) -> f64 {
+    let state = pair_key(seed, step, pair, half);
+    let mut k = 0;
+    loop {
+        let (u, v) = (symmetric(state, k + 1), symmetric(state, k + 2));
+        k += 2;
+        let s = u * u + v * v;
+        if s < 1.0 && s > 0.0 {
+            return u * (-2.0 * s.ln() / s).sqrt();
+        }
+    }
+}
+
 /// Six standard normals from the SplitMix64 outputs of state `state`: three pairs by
 /// Marsaglia's polar method (pairs of uniforms on (−1, 1] until one falls inside the
 /// unit disc, on average 1.27 tries; no trigonometric function).
 #[inline(always)]
 pub fn normals(state: u64) -> [f64; 6] {
-    let symmetric = |k: u64| {
-        let z = mix(state.wrapping_add(k.wrapping_mul(GOLDEN)));
-        ((z >> 11) + 1) as f64 * (2.0 / (1u64 << 53) as f64) - 1.0
-    };
+    let symmetric = |k: u64| symmetric(state, k);
     let mut out = [0.0; 6];
     let mut k = 0;
     for p in 0..3 {
@@ -252,7 +287,7 @@ impl Factors {
     };
 
     /// φ(x) = (1 − e^{−x})/x (1 at x = 0) and the two noise amplitudes √(kT/m c₁,₂).
-    fn drag(gamma: f64, mass: f64, kt: f64, h: f64) -> (f64, [f64; 2]) {
+    pub(crate) fn drag(gamma: f64, mass: f64, kt: f64, h: f64) -> (f64, [f64; 2]) {
         if gamma > 0.0 {
             let x = gamma * h / mass;
             let (c1, c2) = noise_split(x);
@@ -286,6 +321,19 @@ impl Factors {
 pub struct Memo {
     dt: f64,
     entries: Vec<Factors>,
+}
+
+impl Memo {
+    /// Particle `k`'s drag γ, mass m, kT and translational noise variance (kT/m) c of half
+    /// kick `half` ([`noise_split`]; the bulk one, also for a particle near a wall) as of
+    /// its last [`half_kick`]; None before any.
+    #[inline(always)]
+    pub(crate) fn kick(&self, k: usize, half: usize) -> Option<(f64, f64, f64, f64)> {
+        let f = self.entries.get(k)?;
+        let [gamma, mass, _, _, kt] = f.key;
+        let s = f.sigma_v[half];
+        Some((gamma, mass, kt, s * s))
+    }
 }
 
 /// Particles per parallel task.

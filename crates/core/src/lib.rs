@@ -43,6 +43,7 @@ pub mod materials;
 pub mod memory;
 pub mod neighbor;
 pub mod overlap;
+pub mod pair_noise;
 pub mod particles;
 pub mod profile;
 pub mod properties;

@@ -21,6 +21,7 @@ use crate::lubricated_pairs::LubricatedPairs;
 use crate::materials::Material;
 use crate::neighbor::NeighborList;
 use crate::overlap::CentreHash;
+use crate::pair_noise::{self, PairBath};
 use crate::particles::ParticleSet;
 use crate::properties::{Water, WaterConfig};
 use crate::species::{Body, Species};
@@ -1462,7 +1463,8 @@ impl Simulation {
     }
 
     /// A Brownian half kick (`half` 0 before the drift, 1 after the forces) and, when
-    /// lubricated implicitly, the lubrication sweep with the kick's effective forces.
+    /// lubricated implicitly, the lubrication sweep with the kick's effective forces and
+    /// the lubricated pairs' noise and drift ([`pair_noise`]).
     fn brownian_half_kick(&mut self, dt: f64, half: usize, implicit: bool) {
         let p = &mut self.particles;
         self.kicked.resize(p.len(), Vec3::zeros());
@@ -1475,8 +1477,22 @@ impl Simulation {
             &mut self.brownian_memo,
             &mut self.kicked,
         );
-        if implicit {
+        if implicit && !self.thermal {
             integrate::lubricate(p, Some(&self.kicked), &self.lubricated_pairs);
+        } else if implicit {
+            // the sweep with the other forces, then each pair's response to them made
+            // that of its whole resistance, its noise and its drift
+            integrate::lubricate(p, None, &self.lubricated_pairs);
+            if let Some(spec) = self.config.lubrication {
+                let bath = PairBath {
+                    seed: self.thermostat.seed,
+                    memo: &self.brownian_memo,
+                    wall_drag: &self.wall_drag,
+                    viscosity: self.water.viscosity,
+                    min_gap: spec.min_gap,
+                };
+                pair_noise::half_kick(p, &self.lubricated_pairs, &bath, (dt, self.steps, half));
+            }
         }
     }
 

@@ -1,0 +1,272 @@
+//! Brownian noise of the squeeze film (issue 27 §1): random impulses along the line of
+//! centres of each lubricated pair, matched to its damper, and the pair drift that keeps
+//! the separation distribution Boltzmann's with the gap-dependent damper.
+//!
+//! **Noise.** A pair of masses m_a, m_b (m_b = ∞ for a wall), reduced mass m*, drags
+//! γ_a, γ_b along n (ζ_γ = γ_a γ_b/(γ_a + γ_b), γ_a for a wall) and damper c: in each
+//! half kick over h = Δt/2 the particles' kicks (`crate::brownian`) and the damper's exact
+//! update (`crate::integrate::lubricate`, which takes the drag's effective force as the
+//! pair's other force) take the relative normal velocity u to ρ u plus the kicks' noise
+//! (variance s_a + s_b along n) times e^{−x_c}, with
+//!
+//! ```text
+//! ρ = e^{−x_c} e^{−x_γ} − (1 − e^{−x_γ}) g(x_c),   x_c = c h/m*,   x_γ = ζ_γ h/m*,
+//! g(x) = (1 − e^{−x})/x − e^{−x}   (exact for equal γ/m and for a wall).
+//! ```
+//!
+//! The drift velocities are then AR(1) with coefficient ρ², and as in `crate::brownian`
+//! the one split of the half kicks' variances V₁ (before the drift), V₂ (after it) that
+//! gives ⟨u²⟩ = kT/m* at the end of each step and the long-time relative diffusivity
+//! Δt ⟨u_drift²⟩ (1 + ρ²)/(2(1 − ρ²)) = kT/(ζ_γ + c) at any step is
+//!
+//! ```text
+//! V₁ = (kT/m*)(t − ρ²),   V₂ = (kT/m*)(1 − ρ² t),   t = (1 − ρ²)/((1 + ρ²) X),   X = (ζ_γ + c) h/m*
+//! ```
+//!
+//! (`crate::brownian`'s c₁, c₂ when ρ = e^{−X}). kT/(ζ_γ + c) is Brownian dynamics' relative
+//! diffusivity with the two-body resistance R = diag(γ_a, γ_b) + c (1, −1)(1, −1)ᵀ:
+//! (1, −1) R⁻¹ (1, −1)ᵀ = 1/(ζ_γ + c). The pair supplies the difference by the impulses
+//! ±J n, J = m* σ ξ (ξ standard normal), σ² = V₁,₂ − e^{−2x_c}(s_a + s_b) (a negative
+//! round-off taken as 0); without the drags it is the damper's own balance
+//! (kT/m*)(1 − e^{−2x_c}) for unsplit noise, and σ → 0 as c → 0. The impulses follow
+//! the whole sweep, so a pair's noise is not damped by the other pairs of its particles
+//! in the same half kick: exact per isolated pair, approximate for a particle with
+//! several dampers (and for pairs of unequal γ/m, where x_γ is the relative motion's
+//! mean decay).
+//!
+//! **Drift.** With D_n = kT/(ζ_γ + c(h)) along n and D_t = kT/ζ_γ across it, the relative
+//! coordinate's diffusivity D = D_n n nᵀ + D_t (I − n nᵀ) varies with the separation r, and
+//! the kicks evaluated at the start of the step bias the density as near a wall
+//! (`crate::walls::mobility`, **Drift**) unless the centres are moved by the Itô drift
+//! ∇·D Δt weighted as there. With ∇·(f n nᵀ + g(I − n nᵀ)) = (f′ + 2(f − g)/r) n in 3D,
+//!
+//! ```text
+//! b = Δt [w(y_n) D_n′ + (2/r)(w(y_n) D_n − w(y_t) D_t)] n,   D_n′ = kT c/(h (ζ_γ + c)²),
+//! y_n = (ζ_γ + c) Δt/m*,   y_t = ζ_γ Δt/m*,   w(y) = 1 − y/sinh y,
+//! ```
+//!
+//! (c = 6πηR*²/h, so dc/dh = −c/h; D_n′ = 0 at or below the minimum gap, where c is held;
+//! a wall is its tangent plane, no 2/r term) is the drift of the separation; it is shared
+//! as the two-body mobility shares it, −(ζ_γ/γ_a) b on a and +(ζ_γ/γ_b) b on b (nothing on
+//! a wall), which leaves the centre of friction in place. Applied by the kick before the
+//! drift. Invariants: zero without noise, without c and for w = 0 (inertial limit, where
+//! the Langevin dynamics is exact in equilibrium); Brownian dynamics' ∇·D for long steps.
+//! The damper's jump from c(range) to 0 at the range is not smoothed: the density keeps
+//! a step there for long steps (the test's potential keeps its pairs inside the range).
+//!
+//! **Random numbers.** One normal per pair and half kick, keyed by (run seed, step, lower
+//! id, higher id, half kick) — a wall by (particle id, u64::MAX − k) for the particle's
+//! k-th wall pair — in a stream of its own (`crate::brownian::pair_normal`); the pairs
+//! are visited in the sweep's order of owners, serially, so a trajectory is the same for
+//! any thread count and after a restart. With no pair in Brownian motion nothing runs.
+
+use crate::Vec3;
+use crate::brownian::{self, Memo};
+use crate::lubricated_pairs::LubricatedPairs;
+use crate::particles::ParticleSet;
+use crate::walls::mobility::WallDrag;
+
+/// What the pair noise needs besides the particles and the pairs.
+#[derive(Clone, Copy, Debug)]
+pub struct PairBath<'a> {
+    /// Run seed.
+    pub seed: u64,
+    /// The Brownian kicks' factors of the half kick just done (γ, m, kT and noise of each
+    /// particle; kT = 0 where Brownian motion is off).
+    pub memo: &'a Memo,
+    /// Each particle's near-wall drag (empty: the bulk everywhere).
+    pub wall_drag: &'a [WallDrag],
+    /// Viscosity η, Pa s (the damper's 6πηR*²).
+    pub viscosity: f64,
+    /// The damper's minimum gap, m.
+    pub min_gap: f64,
+}
+
+/// One particle's drag along the unit `n`, n·Γ·n, its kick's noise variance of v·n in
+/// half kick `half` over h, and its kT; None without drag.
+#[inline(always)]
+fn along(
+    bath: &PairBath<'_>,
+    k: usize,
+    n: &Vec3,
+    (h, half): (f64, usize),
+) -> Option<(f64, f64, f64)> {
+    let (gamma, mass, kt, variance) = bath.memo.kick(k, half)?;
+    if !(gamma > 0.0) {
+        return None;
+    }
+    match bath.wall_drag.get(k).filter(|d| !d.is_bulk()) {
+        None => Some((gamma, variance, kt)),
+        Some(wall) => {
+            let (mut g, mut s) = (0.0, 0.0);
+            for (axis, factor) in wall.axes.iter().zip(wall.factors) {
+                let p = axis.dot(n).powi(2);
+                let (_, sigma) = brownian::Factors::drag(gamma * factor, mass, kt, h);
+                g += gamma * factor * p;
+                s += sigma[half] * sigma[half] * p;
+            }
+            Some((g, s, kt))
+        }
+    }
+}
+
+/// The pair's impulse J (on a; −J on b): the response correction and the noise; and, in
+/// the kick before the drift, the drift b of the separation along n (module docs).
+struct PairKick {
+    impulse: f64,
+    /// (b ζ_γ/γ_a, b ζ_γ/γ_b): the displacements of a (−) and b (+) along n, m.
+    drift: (f64, f64),
+}
+
+/// One pair: kT (0: no noise), drags along n γ_a, γ_b (∞ for a wall), the kicks' noise
+/// variance s_a + s_b along n, inverse masses 1/m_a, 1/m_b, damper c with its `hold` H =
+/// m*(1 − e^{−x_c}) and `drive` D = m* h g(x_c), the relative normal acceleration of the
+/// other forces, the gap (0: held at the minimum gap) and the separation r (∞ for a wall).
+struct PairInputs {
+    kt: f64,
+    gamma: (f64, f64),
+    variance: f64,
+    inv_mass: (f64, f64),
+    coefficient: f64,
+    hold: f64,
+    drive: f64,
+    accel: f64,
+    gap: f64,
+    separation: f64,
+}
+
+/// φ(x) = (1 − e^{−x})/x for x > 0.
+#[inline(always)]
+fn phi(x: f64) -> f64 {
+    -(-x).exp_m1() / x
+}
+
+impl PairInputs {
+    fn kick(&self, bath: &PairBath<'_>, (dt, half): (f64, usize), xi: f64) -> PairKick {
+        let (ga, gb) = self.gamma;
+        let inv_sum = self.inv_mass.0 + self.inv_mass.1;
+        let m_eff = 1.0 / inv_sum;
+        let zeta = if gb.is_finite() {
+            ga * gb / (ga + gb)
+        } else {
+            ga
+        };
+        let c = self.coefficient;
+        let h = 0.5 * dt;
+        let (x_drag, big_x) = (zeta * h * inv_sum, (zeta + c) * h * inv_sum);
+        // e^{−x_c} and g(x_c) of the damper's J = D a − H u (`LubricatedPair`)
+        let (decay, g) = (1.0 - self.hold * inv_sum, self.drive * inv_sum / h);
+        let response = phi(big_x) - phi(x_drag) * decay - g;
+        let rho = decay * (-x_drag).exp();
+        let r = rho * rho;
+        let t = (1.0 - r) / ((1.0 + r) * big_x);
+        let share = if half == 0 { t - r } else { 1.0 - r * t };
+        let variance = (self.kt * share * inv_sum - decay * decay * self.variance).max(0.0);
+        let impulse = m_eff * (self.accel * h * response + variance.sqrt() * xi);
+        let drift = if half == 0 {
+            let zn = zeta + c;
+            let (dn, dtan) = (self.kt / zn, self.kt / zeta);
+            let (wn, wt) = (
+                brownian::drift_weight(zn * dt * inv_sum),
+                brownian::drift_weight(zeta * dt * inv_sum),
+            );
+            let slope = if self.gap > bath.min_gap {
+                dn * (c / self.gap) / zn
+            } else {
+                0.0
+            };
+            let geometric = if self.separation.is_finite() {
+                2.0 / self.separation * (wn * dn - wt * dtan)
+            } else {
+                0.0
+            };
+            let b = dt * (wn * slope + geometric);
+            (
+                b * zeta / ga,
+                if gb.is_finite() { b * zeta / gb } else { 0.0 },
+            )
+        } else {
+            (0.0, 0.0)
+        };
+        PairKick { impulse, drift }
+    }
+}
+
+/// The pair noise of half kick `half` (0 before the drift, 1 after the forces) of step
+/// `step` over dt/2, after the lubrication sweep of that half kick: on every lubricated
+/// pair whose particle(s) move by Brownian motion, the impulses ±J n and (`half` 0) the
+/// drift of the separation (module docs). Serial, in the order of the pairs' owners.
+pub fn half_kick(
+    p: &mut ParticleSet,
+    lubricated: &LubricatedPairs,
+    bath: &PairBath<'_>,
+    (dt, step, half): (f64, u64, usize),
+) {
+    let h = 0.5 * dt;
+    for a in 0..lubricated.len() {
+        let pairs = lubricated.of(a);
+        if pairs.is_empty() {
+            continue;
+        }
+        let inv_a = 1.0 / p.mass[a];
+        let mut walls = 0u64;
+        for lp in pairs {
+            let n = lp.normal;
+            let Some((ga, sa, kt_a)) = along(bath, a, &n, (h, half)) else {
+                break;
+            };
+            let wall = lp.other == usize::MAX;
+            let (gb, sb, kt_b, key) = if wall {
+                walls += 1;
+                let key = (p.id[a], u64::MAX - (walls - 1));
+                (f64::INFINITY, 0.0, kt_a, key)
+            } else {
+                let Some((gb, sb, kt_b)) = along(bath, lp.other, &n, (h, half)) else {
+                    continue;
+                };
+                let (i, j) = (p.id[a], p.id[lp.other]);
+                (gb, sb, kt_b, (i.min(j), i.max(j)))
+            };
+            let kt = if kt_a > 0.0 && kt_b > 0.0 { kt_a } else { 0.0 };
+            // the damper's gap from c = 6πηR*²/h (R* of the bodies' radii, as the damper's)
+            let (ra, rb) = (p.radius[a], if wall { 0.0 } else { p.radius[lp.other] });
+            let r_eff = if wall { ra } else { ra * rb / (ra + rb) };
+            let strength = 6.0 * std::f64::consts::PI * bath.viscosity * r_eff * r_eff;
+            let gap = strength / lp.coefficient;
+            let fb = if wall {
+                Vec3::zeros()
+            } else {
+                p.f[lp.other] * lp.partner_inv_mass
+            };
+            let inputs = PairInputs {
+                kt,
+                gamma: (ga, gb),
+                variance: sa + sb,
+                inv_mass: (inv_a, lp.partner_inv_mass),
+                coefficient: lp.coefficient,
+                hold: lp.hold,
+                drive: lp.drive,
+                accel: (p.f[a] * inv_a - fb).dot(&n),
+                // within round-off of the minimum gap: held
+                gap: if gap <= bath.min_gap * (1.0 + 1e-9) {
+                    0.0
+                } else {
+                    gap
+                },
+                separation: if wall { f64::INFINITY } else { ra + rb + gap },
+            };
+            let xi = if kt > 0.0 {
+                brownian::pair_normal(bath.seed, step, key, half as u64)
+            } else {
+                0.0
+            };
+            let kick = inputs.kick(bath, (dt, half), xi);
+            p.v[a] += n * (kick.impulse * inv_a);
+            p.x[a] -= n * kick.drift.0;
+            if !wall {
+                p.v[lp.other] -= n * (kick.impulse * lp.partner_inv_mass);
+                p.x[lp.other] += n * kick.drift.1;
+            }
+        }
+    }
+}
