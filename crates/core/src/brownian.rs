@@ -29,13 +29,14 @@
 //!
 //! **Composition.** The Brownian path replaces each half kick of velocity Verlet by
 //! [`half_kick`] (exact drag, rotational drag, noise); the implicit lubrication sweep
-//! follows each as before, taking the kick's effective force (F − γv₀)φ; the noise is a
-//! velocity change the damper then acts on (pairwise random impulses matched to the
-//! dampers are a further part of issue 27). Near a wall the translational drag is the
-//! anisotropic tensor of [`crate::walls::mobility`] and the update runs along its
-//! principal axes, each with its own coefficient ([`half_kick`]); the kick before the
-//! drift also moves the centre by the near-wall drift w(y) ∇·D Δt that keeps the
-//! equilibrium density unbiased at any step ([`crate::walls::mobility`], **Drift**).
+//! follows each, taking the other forces F as the pairs' forces, and then each lubricated
+//! pair's response correction, noise and drift ([`crate::pair_noise`]); without noise
+//! (only a near-wall drag) the sweep takes the kick's effective force (F − γv₀)φ. Near a
+//! wall the translational drag is the anisotropic tensor of [`crate::walls::mobility`]
+//! and the update runs along its principal axes, each with its own coefficient
+//! ([`half_kick`]); the kick before the drift also moves the centre by the near-wall
+//! drift w(y) ∇·D Δt that keeps the equilibrium density unbiased at any step
+//! ([`crate::walls::mobility`], **Drift**).
 //! With Brownian motion on, the fluid leaves its linear drag and the rotational Stokes
 //! drag out of the forces and torques ([`crate::flow::CouplingView::exact_drag`]).
 //!

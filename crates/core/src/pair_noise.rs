@@ -1,38 +1,41 @@
-//! Brownian noise of the squeeze film (issue 27 §1): random impulses along the line of
-//! centres of each lubricated pair, matched to its damper, and the pair drift that keeps
-//! the separation distribution Boltzmann's with the gap-dependent damper.
+//! Brownian motion of lubricated pairs (issue 27 §1): each pair's response to the other
+//! forces made that of its whole resistance, random impulses along its line of centres
+//! matched to that resistance, and the drift that keeps the separation distribution
+//! Boltzmann's with the gap-dependent damper.
 //!
-//! **Noise.** A pair of masses m_a, m_b (m_b = ∞ for a wall), reduced mass m*, drags
-//! γ_a, γ_b along n (ζ_γ = γ_a γ_b/(γ_a + γ_b), γ_a for a wall) and damper c: in each
-//! half kick over h = Δt/2 the particles' kicks (`crate::brownian`) and the damper's exact
-//! update (`crate::integrate::lubricate`, which takes the drag's effective force as the
-//! pair's other force) take the relative normal velocity u to ρ u plus the kicks' noise
-//! (variance s_a + s_b along n) times e^{−x_c}, with
+//! **Response.** A pair of masses m_a, m_b (m_b = ∞ for a wall), reduced mass m*, drags
+//! γ_a, γ_b along n and damper c has the relative resistance ζ_γ + c along n, ζ_γ =
+//! γ_a γ_b/(γ_a + γ_b) (γ_a for a wall): Brownian dynamics' relative mobility with the
+//! two-body resistance R = diag(γ_a, γ_b) + c (1, −1)(1, −1)ᵀ is (1, −1) R⁻¹ (1, −1)ᵀ =
+//! 1/(ζ_γ + c). Over a half kick h = Δt/2 with the relative normal acceleration a of the
+//! other forces, the exact update of the relative normal velocity u is
+//! u e^{−X} + a h φ(X), X = (ζ_γ + c) h/m*, φ(x) = (1 − e^{−x})/x. The kicks
+//! (`crate::brownian`, x_γ = ζ_γ h/m*) and then the damper's exact update
+//! (`crate::integrate::lubricate`, x_c = c h/m*, with the other forces as the pair's
+//! forces) give u e^{−x_γ} e^{−x_c} + a h [φ(x_γ) e^{−x_c} + g(x_c)], g(x) = φ(x) − e^{−x}:
+//! the decay is e^{−X} (for equal γ/m and for a wall), the response is not (at x_γ ≫ 1
+//! and x_c ≫ 1, 1/x_c against 1/X; with the kick's effective force in place of the other
+//! forces, φ(x_γ) φ(x_c), 1/x_γ times too weak). The pair's impulse J = m* a h [φ(X) −
+//! φ(x_γ) e^{−x_c} − g(x_c)] on a (−J on b) makes it exact, so that the force response
+//! is the mobility whose kT multiple the noise's diffusivity is.
+//!
+//! **Noise.** The kicks' noise (variance s_a + s_b of the relative normal velocity, each
+//! particle's (kT/m) c₁,₂ along n) is damped by e^{−x_c} in the sweep. The pair adds the
+//! impulses ±J n, J = m* σ ξ (ξ standard normal),
 //!
 //! ```text
-//! ρ = e^{−x_c} e^{−x_γ} − (1 − e^{−x_γ}) g(x_c),   x_c = c h/m*,   x_γ = ζ_γ h/m*,
-//! g(x) = (1 − e^{−x})/x − e^{−x}   (exact for equal γ/m and for a wall).
+//! σ² = (kT/m*) c₁,₂(X) − e^{−2x_c} (s_a + s_b)   (c₁ before the drift, c₂ after it),
 //! ```
 //!
-//! The drift velocities are then AR(1) with coefficient ρ², and as in `crate::brownian`
-//! the one split of the half kicks' variances V₁ (before the drift), V₂ (after it) that
-//! gives ⟨u²⟩ = kT/m* at the end of each step and the long-time relative diffusivity
-//! Δt ⟨u_drift²⟩ (1 + ρ²)/(2(1 − ρ²)) = kT/(ζ_γ + c) at any step is
-//!
-//! ```text
-//! V₁ = (kT/m*)(t − ρ²),   V₂ = (kT/m*)(1 − ρ² t),   t = (1 − ρ²)/((1 + ρ²) X),   X = (ζ_γ + c) h/m*
-//! ```
-//!
-//! (`crate::brownian`'s c₁, c₂ when ρ = e^{−X}). kT/(ζ_γ + c) is Brownian dynamics' relative
-//! diffusivity with the two-body resistance R = diag(γ_a, γ_b) + c (1, −1)(1, −1)ᵀ:
-//! (1, −1) R⁻¹ (1, −1)ᵀ = 1/(ζ_γ + c). The pair supplies the difference by the impulses
-//! ±J n, J = m* σ ξ (ξ standard normal), σ² = V₁,₂ − e^{−2x_c}(s_a + s_b) (a negative
-//! round-off taken as 0); without the drags it is the damper's own balance
-//! (kT/m*)(1 − e^{−2x_c}) for unsplit noise, and σ → 0 as c → 0. The impulses follow
-//! the whole sweep, so a pair's noise is not damped by the other pairs of its particles
-//! in the same half kick: exact per isolated pair, approximate for a particle with
-//! several dampers (and for pairs of unequal γ/m, where x_γ is the relative motion's
-//! mean decay).
+//! with c₁, c₂ of `crate::brownian`, so that the composed update of u is that module's
+//! Ornstein–Uhlenbeck step at X: at any step ⟨u²⟩ = kT/m* at the end of each step and
+//! the long-time relative diffusivity along n is kT/(ζ_γ + c) (exact for equal γ/m and
+//! for wall pairs; for unequal γ/m x_γ is the relative motion's mean decay). Without the
+//! drags it is the damper's own balance, (kT/m*)(1 − e^{−2x_c}) for unsplit noise; σ → 0
+//! as c → 0 (beyond the range there is no pair); a negative round-off is taken as 0. The
+//! impulses follow the whole sweep, so a pair's noise is not damped by the other pairs
+//! of its particles in the same half kick: exact per isolated pair, approximate for a
+//! particle with several dampers.
 //!
 //! **Drift.** With D_n = kT/(ζ_γ + c(h)) along n and D_t = kT/ζ_γ across it, the relative
 //! coordinate's diffusivity D = D_n n nᵀ + D_t (I − n nᵀ) varies with the separation r, and
@@ -58,7 +61,9 @@
 //! id, higher id, half kick) — a wall by (particle id, u64::MAX − k) for the particle's
 //! k-th wall pair — in a stream of its own (`crate::brownian::pair_normal`); the pairs
 //! are visited in the sweep's order of owners, serially, so a trajectory is the same for
-//! any thread count and after a restart. With no pair in Brownian motion nothing runs.
+//! any thread count and after a restart. All of it runs only when some species moves by
+//! Brownian motion and lubrication is implicit; otherwise the steps are those of
+//! `crate::integrate`, bit for bit.
 
 use crate::Vec3;
 use crate::brownian::{self, Memo};
@@ -157,10 +162,8 @@ impl PairInputs {
         // e^{−x_c} and g(x_c) of the damper's J = D a − H u (`LubricatedPair`)
         let (decay, g) = (1.0 - self.hold * inv_sum, self.drive * inv_sum / h);
         let response = phi(big_x) - phi(x_drag) * decay - g;
-        let rho = decay * (-x_drag).exp();
-        let r = rho * rho;
-        let t = (1.0 - r) / ((1.0 + r) * big_x);
-        let share = if half == 0 { t - r } else { 1.0 - r * t };
+        let split = brownian::noise_split(big_x);
+        let share = if half == 0 { split.0 } else { split.1 };
         let variance = (self.kt * share * inv_sum - decay * decay * self.variance).max(0.0);
         let impulse = m_eff * (self.accel * h * response + variance.sqrt() * xi);
         let drift = if half == 0 {
@@ -192,10 +195,11 @@ impl PairInputs {
     }
 }
 
-/// The pair noise of half kick `half` (0 before the drift, 1 after the forces) of step
-/// `step` over dt/2, after the lubrication sweep of that half kick: on every lubricated
-/// pair whose particle(s) move by Brownian motion, the impulses ±J n and (`half` 0) the
-/// drift of the separation (module docs). Serial, in the order of the pairs' owners.
+/// The pairs' part of half kick `half` (0 before the drift, 1 after the forces) of step
+/// `step` over dt/2, after the lubrication sweep of that half kick with the other forces:
+/// on every lubricated pair whose particles have drag, the response correction; where
+/// they (or the one) move by Brownian motion, the noise ±J n and (`half` 0) the drift of
+/// the separation (module docs). Serial, in the order of the pairs' owners.
 pub fn half_kick(
     p: &mut ParticleSet,
     lubricated: &LubricatedPairs,
