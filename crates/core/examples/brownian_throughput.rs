@@ -1,6 +1,6 @@
 //! What Brownian motion costs a step (issue 27 §1: at most 15 %): a lubricated bed of
-//! 500 nm spheres on an FCC lattice (nearest gaps 25 nm, twelve lubricated neighbours a
-//! sphere, DLVO at 100 mM) in water at rest, stepped with Brownian motion off and on
+//! 500 nm spheres on an FCC lattice (nearest gaps 25 nm ± 10 nm, twelve lubricated
+//! neighbours a sphere, DLVO at 100 mM) in water at rest, stepped with Brownian motion off and on
 //! (particle kicks, the lubricated pairs' response, noise and drift) in alternating
 //! rounds; prints each round's time per step and the median ratio on/off. Also prints a
 //! hash of the state after the off rounds' first run (with `--hash`), to compare the
@@ -78,6 +78,14 @@ fn bed(cells: usize, brownian: Brownian) -> Simulation {
                 let o = Vec3::new(i as f64, j as f64, k as f64);
                 x.extend(basis.iter().map(|b| (o + b) * cell));
             }
+        }
+    }
+    // each centre moved by up to ±5 nm per axis (a fixed pseudo-random pattern), so that
+    // the bed is not at rest without noise
+    for (k, xk) in x.iter_mut().enumerate() {
+        for axis in 0..3 {
+            let u = ((3 * k + axis) as f64 * 0.618_033_988_749_895).fract();
+            xk[axis] += (2.0 * u - 1.0) * 5e-9;
         }
     }
     sim.add_particles(0, &x, None).unwrap();
