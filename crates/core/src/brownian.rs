@@ -235,15 +235,34 @@ pub fn kick_normals(seed: u64, step: u64, id: u64, half: u64) -> [f64; 6] {
 
 /// (c₁, c₂) of the module docs at x = γh/m ≥ 0, without cancellation for small x.
 pub fn noise_split(x: f64) -> (f64, f64) {
-    let a = -(-2.0 * x).exp_m1(); // 1 − e^{−2x}
+    split_from(x, -(-2.0 * x).exp_m1(), || x.tanh())
+}
+
+/// [`noise_split`] from a = 1 − e^{−2x} and tanh x (asked for only at x ≥ 1e-2).
+#[inline(always)]
+fn split_from(x: f64, a: f64, tanh: impl FnOnce() -> f64) -> (f64, f64) {
     let b = if x < 1e-2 {
         // 1 − tanh(x)/x
         let x2 = x * x;
         x2 * (1.0 / 3.0 - x2 * (2.0 / 15.0 - x2 * (17.0 / 315.0)))
     } else {
-        1.0 - x.tanh() / x
+        1.0 - tanh() / x
     };
     (a - b, a + (1.0 - a) * b)
+}
+
+/// φ(x) = (1 − e^{−x})/x, [`noise_split`] (c₁, c₂) and [`drift_weight`] w(2x) at x > 0,
+/// from one exponential: with e = e^{−x} − 1, 1 − e^{−2x} = −e(2 + e), tanh x = a/(2 − a)
+/// and sinh 2x = a(2 − a)/(2(1 − a)), a = 1 − e^{−2x} (the forms each of those functions
+/// evaluates, to a few ulp).
+#[inline(always)]
+pub(crate) fn step_factors(x: f64) -> (f64, (f64, f64), f64) {
+    let e = (-x).exp_m1();
+    let a = -e * (2.0 + e);
+    let split = split_from(x, a, || a / (2.0 - a));
+    // e^{−2x} below ε/2 leaves a = 1: sinh 2x = ∞, w = 1
+    let weight = weight_from(2.0 * x, || a * (2.0 - a) / (2.0 * (1.0 - a)));
+    (-e / x, split, weight)
 }
 
 /// The weight w(y) = 1 − y/sinh y of the near-wall drift ∇·D Δt along an axis with
@@ -253,6 +272,12 @@ pub fn noise_split(x: f64) -> (f64, f64) {
 /// (round-off ~ 6e-16/y² relative, from the cancellation in 1 − y/sinh y).
 /// A negative or NaN y gives 0 (no drift).
 pub fn drift_weight(y: f64) -> f64 {
+    weight_from(y, || y.sinh())
+}
+
+/// [`drift_weight`] from sinh y (asked for only at y ≥ 1e-2).
+#[inline(always)]
+fn weight_from(y: f64, sinh: impl FnOnce() -> f64) -> f64 {
     if y.is_nan() || y <= 0.0 {
         0.0
     } else if y < 1e-2 {
@@ -260,7 +285,7 @@ pub fn drift_weight(y: f64) -> f64 {
         y2 * (1.0 / 6.0 - y2 * (7.0 / 360.0 - y2 * (31.0 / 15120.0)))
     } else {
         // sinh overflows to ∞ beyond y ≈ 710, where y/sinh y is 0 to double precision
-        1.0 - y / y.sinh()
+        1.0 - y / sinh()
     }
 }
 
@@ -516,6 +541,28 @@ mod tests {
             let w = drift_weight(10f64.powf(-4.0 + 0.02 * k as f64));
             assert!(w > last && w < 1.0 || w == 1.0, "step {k}");
             last = w;
+        }
+    }
+
+    /// [`step_factors`] agrees with φ, [`noise_split`] and [`drift_weight`] evaluated
+    /// separately at x from 1e-8 to 400: within 1e-13 relative (a few ulp of each form),
+    /// w within that plus the closed form's round-off 4e-15/y² (y = 2x; the series below
+    /// y = 1e-2 are the same).
+    #[test]
+    fn step_factors_are_the_separate_ones() {
+        for x in [
+            1e-8, 1e-4, 4e-3, 6e-3, 9.9e-3, 1e-2, 0.1, 0.7, 3.0, 20.0, 60.0, 400.0,
+        ] {
+            let (phi, (c1, c2), w) = step_factors(x);
+            let (s1, s2) = noise_split(x);
+            let close = |a: f64, b: f64| (a - b).abs() <= 1e-13 * b.abs();
+            assert!(close(phi, -(-x).exp_m1() / x), "φ at x = {x}");
+            assert!(close(c1, s1) && close(c2, s2), "c at x = {x}: {c1} {s1}");
+            let (y, want) = (2.0 * x, drift_weight(2.0 * x));
+            assert!(
+                (w - want).abs() <= (1e-13 + 4e-15 / (y * y)) * want,
+                "w at x = {x}"
+            );
         }
     }
 

@@ -140,46 +140,75 @@ struct PairInputs {
     separation: f64,
 }
 
-/// φ(x) = (1 − e^{−x})/x for x > 0.
-#[inline(always)]
-fn phi(x: f64) -> f64 {
-    -(-x).exp_m1() / x
+/// The factors of a pair's drags over the half step (bulk pairs of one kind share
+/// them), with the inputs (γ_a, γ_b, 1/m_a, 1/m_b, Δt) they came from.
+#[derive(Clone, Copy, Debug)]
+struct DragFactors {
+    key: [f64; 5],
+    /// ζ_γ, N s/m.
+    zeta: f64,
+    /// φ(x_γ).
+    phi: f64,
+    /// w(y_t) D_t / kT = w(ζ_γ Δt/m*)/ζ_γ.
+    tangential: f64,
 }
 
-impl PairInputs {
-    fn kick(&self, bath: &PairBath<'_>, (dt, half): (f64, usize), xi: f64) -> PairKick {
-        let (ga, gb) = self.gamma;
-        let inv_sum = self.inv_mass.0 + self.inv_mass.1;
-        let m_eff = 1.0 / inv_sum;
+impl DragFactors {
+    const NONE: Self = Self {
+        key: [f64::NAN; 5],
+        zeta: 0.0,
+        phi: 0.0,
+        tangential: 0.0,
+    };
+
+    fn new(key: [f64; 5]) -> Self {
+        let [ga, gb, inv_a, inv_b, dt] = key;
         let zeta = if gb.is_finite() {
             ga * gb / (ga + gb)
         } else {
             ga
         };
-        let c = self.coefficient;
-        let h = 0.5 * dt;
-        let (x_drag, big_x) = (zeta * h * inv_sum, (zeta + c) * h * inv_sum);
+        let x = zeta * 0.5 * dt * (inv_a + inv_b);
+        let e = (-x).exp_m1();
+        Self {
+            key,
+            zeta,
+            phi: -e / x,
+            tangential: brownian::drift_weight(2.0 * x) / zeta,
+        }
+    }
+}
+
+impl PairInputs {
+    fn kick(
+        &self,
+        drag: &DragFactors,
+        bath: &PairBath<'_>,
+        (dt, half): (f64, usize),
+        xi: f64,
+    ) -> PairKick {
+        let (ga, gb) = self.gamma;
+        let inv_sum = self.inv_mass.0 + self.inv_mass.1;
+        let m_eff = 1.0 / inv_sum;
+        let (zeta, c, h) = (drag.zeta, self.coefficient, 0.5 * dt);
+        let big_x = (zeta + c) * h * inv_sum;
+        let (phi, split, wn) = brownian::step_factors(big_x);
         // e^{−x_c} and g(x_c) of the damper's J = D a − H u (`LubricatedPair`)
         let (decay, g) = (1.0 - self.hold * inv_sum, self.drive * inv_sum / h);
-        let response = phi(big_x) - phi(x_drag) * decay - g;
-        let split = brownian::noise_split(big_x);
+        let response = phi - drag.phi * decay - g;
         let share = if half == 0 { split.0 } else { split.1 };
         let variance = (self.kt * share * inv_sum - decay * decay * self.variance).max(0.0);
         let impulse = m_eff * (self.accel * h * response + variance.sqrt() * xi);
-        let drift = if half == 0 {
+        let drift = if half == 0 && self.kt > 0.0 {
             let zn = zeta + c;
-            let (dn, dtan) = (self.kt / zn, self.kt / zeta);
-            let (wn, wt) = (
-                brownian::drift_weight(zn * dt * inv_sum),
-                brownian::drift_weight(zeta * dt * inv_sum),
-            );
+            let dn = self.kt / zn;
             let slope = if self.gap > bath.min_gap {
                 dn * (c / self.gap) / zn
             } else {
                 0.0
             };
             let geometric = if self.separation.is_finite() {
-                2.0 / self.separation * (wn * dn - wt * dtan)
+                2.0 / self.separation * (wn * dn - self.kt * drag.tangential)
             } else {
                 0.0
             };
@@ -207,6 +236,7 @@ pub fn half_kick(
     (dt, step, half): (f64, u64, usize),
 ) {
     let h = 0.5 * dt;
+    let mut drag = DragFactors::NONE;
     for a in 0..lubricated.len() {
         let pairs = lubricated.of(a);
         if pairs.is_empty() {
@@ -264,7 +294,11 @@ pub fn half_kick(
             } else {
                 0.0
             };
-            let kick = inputs.kick(bath, (dt, half), xi);
+            let key = [ga, gb, inv_a, lp.partner_inv_mass, dt];
+            if drag.key != key {
+                drag = DragFactors::new(key);
+            }
+            let kick = inputs.kick(&drag, bath, (dt, half), xi);
             p.v[a] += n * (kick.impulse * inv_a);
             p.x[a] -= n * kick.drift.0;
             if !wall {
