@@ -97,7 +97,8 @@ fn along(
     (h, half): (f64, usize),
 ) -> Option<(f64, f64, f64)> {
     let (gamma, mass, kt, variance) = bath.memo.kick(k, half)?;
-    if !(gamma > 0.0) {
+    // no drag (or NaN): no pair part
+    if gamma.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
         return None;
     }
     match bath.wall_drag.get(k).filter(|d| !d.is_bulk()) {
