@@ -80,6 +80,7 @@ fn config(n: [usize; 3], colloid_and_lubrication: bool) -> SimulationConfig {
         seed: 1,
         skin: Some(0.25 * D),
         allow_unstable_dt: false,
+        inertia_scale: 1.0,
         events: None,
         brownian: Default::default(),
         wall_mobility: Default::default(),

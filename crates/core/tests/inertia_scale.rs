@@ -64,17 +64,31 @@ fn weight_is_unscaled_and_relaxation_time_scales() {
     let (_, m1) = settling(1.0, 1e-9);
     let (_, m100) = settling(100.0, 1e-9);
     assert!((m1 / (ps.mechanical.density * volume) - 1.0).abs() < 1e-12);
-    assert!((m100 / m1 / 100.0 - 1.0).abs() < 1e-12, "m {m1:e} → {m100:e}");
+    assert!(
+        (m100 / m1 / 100.0 - 1.0).abs() < 1e-12,
+        "m {m1:e} → {m100:e}"
+    );
     let (tau1, tau100) = (m1 / gamma, m100 / gamma);
     for s in [1.0, 100.0] {
         let (v, _) = settling(s, 20.0 * tau100);
-        assert!((v / v_t - 1.0).abs() < 1e-6, "S = {s}: v {v:e}, v_t {v_t:e}");
+        assert!(
+            (v / v_t - 1.0).abs() < 1e-6,
+            "S = {s}: v {v:e}, v_t {v_t:e}"
+        );
     }
     let (v1, _) = settling(1.0, tau1);
     let (v100, _) = settling(100.0, tau1);
     let (e1, e100) = (1.0 - (-1.0f64).exp(), 1.0 - (-0.01f64).exp());
-    assert!((v1 / v_t / e1 - 1.0).abs() < 1e-3, "S = 1 at τ: {}", v1 / v_t);
-    assert!((v100 / v_t / e100 - 1.0).abs() < 1e-3, "S = 100 at τ: {}", v100 / v_t);
+    assert!(
+        (v1 / v_t / e1 - 1.0).abs() < 1e-3,
+        "S = 1 at τ: {}",
+        v1 / v_t
+    );
+    assert!(
+        (v100 / v_t / e100 - 1.0).abs() < 1e-3,
+        "S = 100 at τ: {}",
+        v100 / v_t
+    );
 }
 
 /// The Rayleigh bound grows by exactly √S and the Hertz collision time by S^{2/5}
@@ -87,7 +101,12 @@ fn stable_step_grows_with_the_scale() {
     let r100 = hundred.suggest_timestep(0.01).unwrap();
     assert!((r100.rayleigh / r1.rayleigh / 10.0 - 1.0).abs() < 1e-12);
     assert!((r100.hertz_collision / r1.hertz_collision / 100f64.powf(0.4) - 1.0).abs() < 1e-12);
-    assert!(r100.stable > 6.0 * r1.stable, "{:e} vs {:e}", r100.stable, r1.stable);
+    assert!(
+        r100.stable > 6.0 * r1.stable,
+        "{:e} vs {:e}",
+        r100.stable,
+        r1.stable
+    );
 }
 
 /// A checkpoint restored under another scale takes that scale's masses (a clog filtered
@@ -110,7 +129,10 @@ fn restore_follows_the_configured_scale() {
     let i0 = sim.particles().inertia[0];
     assert_eq!(scaled.particles().inertia[0], 100.0 * i0);
     for bad in [0.5, f64::NAN, 1e7] {
-        let err = Simulation::new(config(bad)).err().expect("refused").to_string();
+        let err = Simulation::new(config(bad))
+            .err()
+            .expect("refused")
+            .to_string();
         assert!(err.contains("inertia_scale"), "{err}");
     }
 }
