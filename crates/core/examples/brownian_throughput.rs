@@ -4,11 +4,12 @@
 //! (particle kicks, the lubricated pairs' response, noise and drift) in alternating
 //! rounds; prints each round's time per step and the median ratio on/off. Also prints a
 //! hash of the state after the off rounds' first run (with `--hash`), to compare the
-//! deterministic trajectory between builds.
+//! deterministic trajectory between builds; `--dry` runs the bed without lubrication (the
+//! particles' kicks alone).
 //!
 //! ```text
 //! cargo run --release -p colloidem-core --example brownian_throughput -- \
-//!     [--cells 10] [--steps 200] [--rounds 5] [--threads 1] [--hash]
+//!     [--cells 10] [--steps 200] [--rounds 5] [--threads 1] [--hash] [--dry]
 //! ```
 
 use std::f64::consts::PI;
@@ -29,8 +30,9 @@ use colloidem_core::units::kelvin;
 
 const DIAMETER: f64 = 500e-9;
 
-/// The bed of `cells`³ FCC cells with Brownian motion `brownian`, steps of m/γ.
-fn bed(cells: usize, brownian: Brownian) -> Simulation {
+/// The bed of `cells`³ FCC cells with Brownian motion `brownian`, steps of m/γ, and
+/// implicit lubrication unless `dry`.
+fn bed(cells: usize, brownian: Brownian, dry: bool) -> Simulation {
     let a = 0.5 * DIAMETER;
     let species = Species::hard("p", DIAMETER, materials::get("aps").unwrap()).unwrap();
     let medium = WaterConfig::new(kelvin(20.0), 100.0);
@@ -48,7 +50,7 @@ fn bed(cells: usize, brownian: Brownian) -> Simulation {
             families: vec![Family::Vdw, Family::Edl],
             ..InteractionSpec::default()
         }),
-        lubrication: Some(LubricationSpec {
+        lubrication: (!dry).then_some(LubricationSpec {
             min_gap: 1e-9,
             range: None,
             explicit: false,
@@ -124,7 +126,8 @@ fn state_hash(sim: &Simulation) -> u64 {
 }
 
 fn main() {
-    let (mut cells, mut steps, mut rounds, mut threads, mut hash) = (10, 200, 5, 1, false);
+    let (mut cells, mut steps, mut rounds, mut threads) = (10, 200, 5, 1);
+    let (mut hash, mut dry) = (false, false);
     let mut args = std::env::args().skip(1);
     while let Some(k) = args.next() {
         let mut value = || args.next().and_then(|v| v.parse().ok()).expect("a number");
@@ -134,6 +137,7 @@ fn main() {
             "--rounds" => rounds = value(),
             "--threads" => threads = value(),
             "--hash" => hash = true,
+            "--dry" => dry = true,
             _ => panic!("unknown argument {k}"),
         }
     }
@@ -146,12 +150,12 @@ fn main() {
         println!("{n} particles, {threads} thread(s), {steps} steps a round");
         let mut ratios = Vec::new();
         for round in 0..rounds {
-            let mut off = bed(cells, Brownian::Off);
+            let mut off = bed(cells, Brownian::Off, dry);
             let t_off = time_steps(&mut off, steps);
             if hash && round == 0 {
                 println!("state hash (off) {:016x}", state_hash(&off));
             }
-            let mut on = bed(cells, Brownian::On);
+            let mut on = bed(cells, Brownian::On, dry);
             let t_on = time_steps(&mut on, steps);
             let us = |t: [f64; 5]| t.map(|x| format!("{:.0}", x * 1e6)).join("/");
             println!(
