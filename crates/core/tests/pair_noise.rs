@@ -134,10 +134,11 @@ fn mean_and_error(x: &[f64]) -> (f64, f64) {
 /// square of a window's gap change over 2D(h₀)(…) at its starting gap h₀; 2197 pairs, 20
 /// windows: 4.4e4 samples, standard error 0.7 % (asserted below 1.25 %, so 5 % is at
 /// least 4 of them); the gaps stay within 15–40 nm, small changes against themselves.
-/// Checked to fail without the pair noise (ratio 0.0004 at 100 m/γ, 0.11 at m/6γ) and
-/// with the unsplit damper variance (kT/m*)(1 − e^{−2x_c}) in both half kicks (at m/6γ
-/// 1.024 ± 0.007; at 100 m/γ the relative diffusion is so large that pairs collide at
-/// the second step and the run stops).
+/// Measured 1.014 ± 0.007 and 1.003 ± 0.007. Checked to fail without the pair noise
+/// (ratio 0.0004 at 100 m/γ, 0.114 at m/6γ) and with the unsplit damper variance
+/// (kT/m*)(1 − e^{−2x_c}) in both half kicks (1.085 ± 0.007 at m/6γ; at 100 m/γ the
+/// relative diffusion is so large that pairs collide at the second step and the run
+/// stops).
 #[test]
 fn relative_diffusivity_is_kt_over_the_pair_resistance() {
     for (dt_over_tau, window, windows, warm) in [(100.0, 1, 20, 2), (1.0 / 6.0, 200, 20, 60)] {
