@@ -21,7 +21,8 @@
 //!
 //! **Noise.** The kicks' noise (variance s_a + s_b of the relative normal velocity, each
 //! particle's (kT/m) c₁,₂ along n) is damped by e^{−x_c} in the sweep. The pair adds the
-//! impulses ±J n, J = m* σ ξ (ξ standard normal),
+//! impulses ±J n, J = m* σ ξ (ξ standard normal; the pairwise fluctuation–dissipation
+//! balance of dissipative particle dynamics, Español & Warren 1995),
 //!
 //! ```text
 //! σ² = (kT/m*) c₁,₂(X) − e^{−2x_c} (s_a + s_b)   (c₁ before the drift, c₂ after it),
@@ -41,7 +42,7 @@
 //! coordinate's diffusivity D = D_n n nᵀ + D_t (I − n nᵀ) varies with the separation r, and
 //! the kicks evaluated at the start of the step bias the density as near a wall
 //! (`crate::walls::mobility`, **Drift**) unless the centres are moved by the Itô drift
-//! ∇·D Δt weighted as there. With ∇·(f n nᵀ + g(I − n nᵀ)) = (f′ + 2(f − g)/r) n in 3D,
+//! ∇·D Δt of Ermak & McCammon (1978), weighted as there. With ∇·(f n nᵀ + g(I − n nᵀ)) = (f′ + 2(f − g)/r) n in 3D,
 //!
 //! ```text
 //! b = Δt [w(y_n) D_n′ + (2/r)(w(y_n) D_n − w(y_t) D_t)] n,   D_n′ = kT c/(h (ζ_γ + c)²),
