@@ -109,6 +109,23 @@ impl Pairs {
             .collect()
     }
 
+    /// m* u²/kT of each pair, u the relative velocity along the line of centres and m* =
+    /// m/2.
+    fn relative_energies(&self) -> Vec<f64> {
+        let p = self.sim.particles();
+        let domain = self.sim.config().domain;
+        let mut at = vec![(Vec3::zeros(), Vec3::zeros(), 0.0); p.len()];
+        for k in 0..p.len() {
+            at[p.id[k] as usize] = (p.x[k], p.v[k], p.mass[k]);
+        }
+        at.chunks(2)
+            .map(|c| {
+                let n = domain.minimum_image(c[1].0 - c[0].0).normalize();
+                0.5 * c[0].2 * (c[1].1 - c[0].1).dot(&n).powi(2) / self.kt
+            })
+            .collect()
+    }
+
     /// kT over the pair's resistance along the line of centres at gap `h`: the squeeze
     /// film 6πηR*²/h (R* = a/2, held below the minimum gap) in parallel with the two
     /// Stokes drags in series, γ/2.
@@ -128,13 +145,15 @@ fn mean_and_error(x: &[f64]) -> (f64, f64) {
 
 /// The relative diffusivity along the line of centres of lubricated 500 nm spheres at a
 /// gap of 25 nm (0.1 a; squeeze film 5 times the drags' γ/2) is kT/(γ/2 + 6πηR*²/h)
-/// within 5 %, at steps of 100 m/γ (X = 300: one-step windows, 0.9 nm rms) and of m/6γ
+/// within 5 %, and their relative normal velocity u has m* ⟨u²⟩ = kT at the end of the
+/// steps within 3 % (4.4e4 samples, independent at these windows: standard error 0.7 %,
+/// asserted below 0.75 %), at steps of 100 m/γ (X = 300: one-step windows, 0.9 nm rms) and of m/6γ
 /// (X = 0.5, the relative motion's relaxation time one step: windows of 200 steps, 0.5
 /// nm rms, against the Ornstein–Uhlenbeck 2D(t − τ(1 − e^{−t/τ}))). Each sample is the
 /// square of a window's gap change over 2D(h₀)(…) at its starting gap h₀; 2197 pairs, 20
 /// windows: 4.4e4 samples, standard error 0.7 % (asserted below 1.25 %, so 5 % is at
 /// least 4 of them); the gaps stay within 15–40 nm, small changes against themselves.
-/// Measured 1.014 ± 0.007 and 1.003 ± 0.007. Checked to fail without the pair noise
+/// Measured 1.014 ± 0.007 and 1.003 ± 0.007 (m* ⟨u²⟩/kT 1.003 ± 0.007 at both). Checked to fail without the pair noise
 /// (ratio 0.0004 at 100 m/γ, 0.114 at m/6γ) and with the unsplit damper variance
 /// (kT/m*)(1 − e^{−2x_c}) in both half kicks (1.085 ± 0.007 at m/6γ; at 100 m/γ the
 /// relative diffusion is so large that pairs collide at the second step and the run
@@ -150,15 +169,22 @@ fn relative_diffusivity_is_kt_over_the_pair_resistance() {
         let tau = 0.5 * pairs.tau * pairs.gamma / resistance;
         let shape = t - tau * (-(-t / tau).exp_m1());
         pairs.sim.step(warm).unwrap();
-        let mut samples = Vec::new();
+        let (mut samples, mut energies) = (Vec::new(), Vec::new());
         for _ in 0..windows {
             let before = pairs.gaps();
             pairs.sim.step(window).unwrap();
             for (h0, h1) in before.iter().zip(pairs.gaps()) {
                 samples.push((h1 - h0).powi(2) / (2.0 * pairs.relative_diffusivity(*h0) * shape));
             }
+            energies.extend(pairs.relative_energies());
         }
         let (ratio, err) = mean_and_error(&samples);
+        let (energy, e_err) = mean_and_error(&energies);
+        println!("dt = {dt_over_tau:.4} m/γ: m* u²/kT = {energy:.4} ± {e_err:.4}");
+        assert!(
+            e_err < 0.0075 && (energy - 1.0).abs() < 0.03,
+            "equipartition: {energy}"
+        );
         let gaps = pairs.gaps();
         let (lo, hi) = gaps
             .iter()
