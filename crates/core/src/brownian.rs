@@ -235,18 +235,18 @@ pub fn kick_normals(seed: u64, step: u64, id: u64, half: u64) -> [f64; 6] {
 
 /// (c₁, c₂) of the module docs at x = γh/m ≥ 0, without cancellation for small x.
 pub fn noise_split(x: f64) -> (f64, f64) {
-    split_from(x, -(-2.0 * x).exp_m1(), || x.tanh())
+    split_from(x, -(-2.0 * x).exp_m1(), || x.tanh() / x)
 }
 
-/// [`noise_split`] from a = 1 − e^{−2x} and tanh x (asked for only at x ≥ 1e-2).
+/// [`noise_split`] from a = 1 − e^{−2x} and tanh(x)/x (asked for only at x ≥ 1e-2).
 #[inline(always)]
-fn split_from(x: f64, a: f64, tanh: impl FnOnce() -> f64) -> (f64, f64) {
+fn split_from(x: f64, a: f64, tanh_over_x: impl FnOnce() -> f64) -> (f64, f64) {
     let b = if x < 1e-2 {
         // 1 − tanh(x)/x
         let x2 = x * x;
         x2 * (1.0 / 3.0 - x2 * (2.0 / 15.0 - x2 * (17.0 / 315.0)))
     } else {
-        1.0 - tanh() / x
+        1.0 - tanh_over_x()
     };
     (a - b, a + (1.0 - a) * b)
 }
@@ -259,9 +259,9 @@ fn split_from(x: f64, a: f64, tanh: impl FnOnce() -> f64) -> (f64, f64) {
 pub(crate) fn step_factors(x: f64) -> (f64, (f64, f64), f64) {
     let e = (-x).exp_m1();
     let a = -e * (2.0 + e);
-    let split = split_from(x, a, || a / (2.0 - a));
-    // e^{−2x} below ε/2 leaves a = 1: sinh 2x = ∞, w = 1
-    let weight = weight_from(2.0 * x, || a * (2.0 - a) / (2.0 * (1.0 - a)));
+    let split = split_from(x, a, || a / ((2.0 - a) * x));
+    // 2x/sinh 2x; e^{−2x} below ε/2 leaves a = 1: 0, w = 1
+    let weight = weight_from(2.0 * x, || 4.0 * x * (1.0 - a) / (a * (2.0 - a)));
     (-e / x, split, weight)
 }
 
@@ -272,12 +272,12 @@ pub(crate) fn step_factors(x: f64) -> (f64, (f64, f64), f64) {
 /// (round-off ~ 6e-16/y² relative, from the cancellation in 1 − y/sinh y).
 /// A negative or NaN y gives 0 (no drift).
 pub fn drift_weight(y: f64) -> f64 {
-    weight_from(y, || y.sinh())
+    weight_from(y, || y / y.sinh())
 }
 
-/// [`drift_weight`] from sinh y (asked for only at y ≥ 1e-2).
+/// [`drift_weight`] from y/sinh y (asked for only at y ≥ 1e-2).
 #[inline(always)]
-fn weight_from(y: f64, sinh: impl FnOnce() -> f64) -> f64 {
+fn weight_from(y: f64, y_over_sinh: impl FnOnce() -> f64) -> f64 {
     if y.is_nan() || y <= 0.0 {
         0.0
     } else if y < 1e-2 {
@@ -285,7 +285,7 @@ fn weight_from(y: f64, sinh: impl FnOnce() -> f64) -> f64 {
         y2 * (1.0 / 6.0 - y2 * (7.0 / 360.0 - y2 * (31.0 / 15120.0)))
     } else {
         // sinh overflows to ∞ beyond y ≈ 710, where y/sinh y is 0 to double precision
-        1.0 - y / sinh()
+        1.0 - y_over_sinh()
     }
 }
 

@@ -125,15 +125,13 @@ struct PairKick {
     drift: (f64, f64),
 }
 
-/// One pair: kT (0: no noise), drags along n γ_a, γ_b (∞ for a wall), the kicks' noise
-/// variance s_a + s_b along n, inverse masses 1/m_a, 1/m_b, damper c with its `hold` H =
-/// m*(1 − e^{−x_c}) and `drive` D = m* h g(x_c), the relative normal acceleration of the
-/// other forces, the gap (0: held at the minimum gap) and the separation r (∞ for a wall).
+/// One pair: kT (0: no noise), the kicks' noise variance s_a + s_b along n, damper c with
+/// its `hold` H = m*(1 − e^{−x_c}) and `drive` D = m* h g(x_c), the relative normal
+/// acceleration of the other forces, and (for the drift) the gap (0: held at the minimum
+/// gap) and the separation r (∞ for a wall).
 struct PairInputs {
     kt: f64,
-    gamma: (f64, f64),
     variance: f64,
-    inv_mass: (f64, f64),
     coefficient: f64,
     hold: f64,
     drive: f64,
@@ -142,70 +140,88 @@ struct PairInputs {
     separation: f64,
 }
 
-/// The factors of a pair's drags over the half step (bulk pairs of one kind share
-/// them), with the inputs (γ_a, γ_b, 1/m_a, 1/m_b, Δt) they came from.
+/// The factors of a pair's bodies over the half step (bulk pairs of one kind share them),
+/// with the inputs (γ_a, γ_b along n, 1/m_a, 1/m_b, Δt, radii a_a, a_b, η) they came from.
 #[derive(Clone, Copy, Debug)]
 struct DragFactors {
-    key: [f64; 5],
+    key: [f64; 8],
     /// ζ_γ, N s/m.
     zeta: f64,
+    /// 1/m* and m*.
+    inv_sum: f64,
+    m_eff: f64,
+    /// h and 1/h, s and 1/s.
+    h: f64,
+    inv_h: f64,
     /// φ(x_γ).
     phi: f64,
     /// w(y_t) D_t / kT = w(ζ_γ Δt/m*)/ζ_γ.
     tangential: f64,
+    /// The damper's 6πηR*² (N s) and its inverse.
+    strength: f64,
+    inv_strength: f64,
+    /// ζ_γ/γ_a and ζ_γ/γ_b (0 for a wall): the drift's shares.
+    shares: (f64, f64),
 }
 
 impl DragFactors {
     const NONE: Self = Self {
-        key: [f64::NAN; 5],
+        key: [f64::NAN; 8],
         zeta: 0.0,
+        inv_sum: 0.0,
+        m_eff: 0.0,
+        h: 0.0,
+        inv_h: 0.0,
         phi: 0.0,
         tangential: 0.0,
+        strength: 0.0,
+        inv_strength: 0.0,
+        shares: (0.0, 0.0),
     };
 
-    fn new(key: [f64; 5]) -> Self {
-        let [ga, gb, inv_a, inv_b, dt] = key;
-        let zeta = if gb.is_finite() {
-            ga * gb / (ga + gb)
-        } else {
-            ga
-        };
-        let x = zeta * 0.5 * dt * (inv_a + inv_b);
+    fn new(key: [f64; 8]) -> Self {
+        let [ga, gb, inv_a, inv_b, dt, ra, rb, viscosity] = key;
+        let wall = !gb.is_finite();
+        let zeta = if wall { ga } else { ga * gb / (ga + gb) };
+        let inv_sum = inv_a + inv_b;
+        let h = 0.5 * dt;
+        let x = zeta * h * inv_sum;
         let e = (-x).exp_m1();
+        let r_eff = if wall { ra } else { ra * rb / (ra + rb) };
+        let strength = 6.0 * std::f64::consts::PI * viscosity * r_eff * r_eff;
         Self {
             key,
             zeta,
+            inv_sum,
+            m_eff: 1.0 / inv_sum,
+            h,
+            inv_h: 1.0 / h,
             phi: -e / x,
             tangential: brownian::drift_weight(2.0 * x) / zeta,
+            strength,
+            inv_strength: 1.0 / strength,
+            shares: (zeta / ga, if wall { 0.0 } else { zeta / gb }),
         }
     }
 }
 
 impl PairInputs {
-    fn kick(
-        &self,
-        drag: &DragFactors,
-        bath: &PairBath<'_>,
-        (dt, half): (f64, usize),
-        xi: f64,
-    ) -> PairKick {
-        let (ga, gb) = self.gamma;
-        let inv_sum = self.inv_mass.0 + self.inv_mass.1;
-        let m_eff = 1.0 / inv_sum;
-        let (zeta, c, h) = (drag.zeta, self.coefficient, 0.5 * dt);
-        let big_x = (zeta + c) * h * inv_sum;
-        let (phi, split, wn) = brownian::step_factors(big_x);
+    fn kick(&self, drag: &DragFactors, half: usize, xi: f64) -> PairKick {
+        let (zeta, c, h, inv_sum) = (drag.zeta, self.coefficient, drag.h, drag.inv_sum);
+        let zn = zeta + c;
+        let (phi, split, wn) = brownian::step_factors(zn * h * inv_sum);
         // e^{−x_c} and g(x_c) of the damper's J = D a − H u (`LubricatedPair`)
-        let (decay, g) = (1.0 - self.hold * inv_sum, self.drive * inv_sum / h);
+        let (decay, g) = (1.0 - self.hold * inv_sum, self.drive * inv_sum * drag.inv_h);
         let response = phi - drag.phi * decay - g;
         let share = if half == 0 { split.0 } else { split.1 };
         let variance = (self.kt * share * inv_sum - decay * decay * self.variance).max(0.0);
-        let impulse = m_eff * (self.accel * h * response + variance.sqrt() * xi);
+        let impulse = drag.m_eff * (self.accel * h * response + variance.sqrt() * xi);
         let drift = if half == 0 && self.kt > 0.0 {
-            let zn = zeta + c;
-            let dn = self.kt / zn;
-            let slope = if self.gap > bath.min_gap {
-                dn * (c / self.gap) / zn
+            let inv_zn = 1.0 / zn;
+            let dn = self.kt * inv_zn;
+            // D_n′ = kT c/(h ζ_n²), c/h = c² /(6πηR*²)
+            let slope = if self.gap > 0.0 {
+                dn * c * c * drag.inv_strength * inv_zn
             } else {
                 0.0
             };
@@ -214,11 +230,8 @@ impl PairInputs {
             } else {
                 0.0
             };
-            let b = dt * (wn * slope + geometric);
-            (
-                b * zeta / ga,
-                if gb.is_finite() { b * zeta / gb } else { 0.0 },
-            )
+            let b = 2.0 * h * (wn * slope + geometric);
+            (b * drag.shares.0, b * drag.shares.1)
         } else {
             (0.0, 0.0)
         };
@@ -252,7 +265,7 @@ pub fn half_kick(
                 break;
             };
             let wall = lp.other == usize::MAX;
-            let (gb, sb, kt_b, key) = if wall {
+            let (gb, sb, kt_b, key_ids) = if wall {
                 walls += 1;
                 let key = (p.id[a], u64::MAX - (walls - 1));
                 (f64::INFINITY, 0.0, kt_a, key)
@@ -264,43 +277,46 @@ pub fn half_kick(
                 (gb, sb, kt_b, (i.min(j), i.max(j)))
             };
             let kt = if kt_a > 0.0 && kt_b > 0.0 { kt_a } else { 0.0 };
-            // the damper's gap from c = 6πηR*²/h (R* of the bodies' radii, as the damper's)
             let (ra, rb) = (p.radius[a], if wall { 0.0 } else { p.radius[lp.other] });
-            let r_eff = if wall { ra } else { ra * rb / (ra + rb) };
-            let strength = 6.0 * std::f64::consts::PI * bath.viscosity * r_eff * r_eff;
-            let gap = strength / lp.coefficient;
+            let inv_b = lp.partner_inv_mass;
+            let key = [ga, gb, inv_a, inv_b, dt, ra, rb, bath.viscosity];
+            if drag.key != key {
+                drag = DragFactors::new(key);
+            }
+            // the damper's gap from c = 6πηR*²/h (R* of the bodies' radii, as the damper's)
+            let (gap, separation) = if half == 0 && kt > 0.0 {
+                let gap = drag.strength / lp.coefficient;
+                // within round-off of the minimum gap: held
+                let gap = if gap <= bath.min_gap * (1.0 + 1e-9) {
+                    0.0
+                } else {
+                    gap
+                };
+                (gap, if wall { f64::INFINITY } else { ra + rb + gap })
+            } else {
+                (0.0, f64::INFINITY)
+            };
             let fb = if wall {
                 Vec3::zeros()
             } else {
-                p.f[lp.other] * lp.partner_inv_mass
+                p.f[lp.other] * inv_b
             };
             let inputs = PairInputs {
                 kt,
-                gamma: (ga, gb),
                 variance: sa + sb,
-                inv_mass: (inv_a, lp.partner_inv_mass),
                 coefficient: lp.coefficient,
                 hold: lp.hold,
                 drive: lp.drive,
                 accel: (p.f[a] * inv_a - fb).dot(&n),
-                // within round-off of the minimum gap: held
-                gap: if gap <= bath.min_gap * (1.0 + 1e-9) {
-                    0.0
-                } else {
-                    gap
-                },
-                separation: if wall { f64::INFINITY } else { ra + rb + gap },
+                gap,
+                separation,
             };
             let xi = if kt > 0.0 {
-                brownian::pair_normal(bath.seed, step, key, half as u64)
+                brownian::pair_normal(bath.seed, step, key_ids, half as u64)
             } else {
                 0.0
             };
-            let key = [ga, gb, inv_a, lp.partner_inv_mass, dt];
-            if drag.key != key {
-                drag = DragFactors::new(key);
-            }
-            let kick = inputs.kick(&drag, bath, (dt, half), xi);
+            let kick = inputs.kick(&drag, half, xi);
             p.v[a] += n * (kick.impulse * inv_a);
             p.x[a] -= n * kick.drift.0;
             if !wall {
