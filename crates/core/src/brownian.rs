@@ -29,13 +29,14 @@
 //!
 //! **Composition.** The Brownian path replaces each half kick of velocity Verlet by
 //! [`half_kick`] (exact drag, rotational drag, noise); the implicit lubrication sweep
-//! follows each as before, taking the kick's effective force (F − γv₀)φ; the noise is a
-//! velocity change the damper then acts on (pairwise random impulses matched to the
-//! dampers are a further part of issue 27). Near a wall the translational drag is the
-//! anisotropic tensor of [`crate::walls::mobility`] and the update runs along its
-//! principal axes, each with its own coefficient ([`half_kick`]); the kick before the
-//! drift also moves the centre by the near-wall drift w(y) ∇·D Δt that keeps the
-//! equilibrium density unbiased at any step ([`crate::walls::mobility`], **Drift**).
+//! follows each, taking the other forces F as the pairs' forces, and then each lubricated
+//! pair's response correction, noise and drift ([`crate::pair_noise`]); without noise
+//! (only a near-wall drag) the sweep takes the kick's effective force (F − γv₀)φ. Near a
+//! wall the translational drag is the anisotropic tensor of [`crate::walls::mobility`]
+//! and the update runs along its principal axes, each with its own coefficient
+//! ([`half_kick`]); the kick before the drift also moves the centre by the near-wall
+//! drift w(y) ∇·D Δt that keeps the equilibrium density unbiased at any step
+//! ([`crate::walls::mobility`], **Drift**).
 //! With Brownian motion on, the fluid leaves its linear drag and the rotational Stokes
 //! drag out of the forces and torques ([`crate::flow::CouplingView::exact_drag`]).
 //!
@@ -165,15 +166,50 @@ fn key(seed: u64, step: u64, id: u64, half: u64) -> u64 {
     mix(h ^ (half + 1).wrapping_mul(GOLDEN))
 }
 
+/// Separates the pair noise's stream (`crate::pair_noise`) from the particles'.
+const PAIR_STREAM: u64 = 0x5061_6972_4e6f_6973;
+
+/// The state of the normal of the lubricated pair (`lo`, `hi`) in half kick `half` of
+/// step `step`: `lo` < `hi` the two particle ids, or a particle id and u64::MAX − k for
+/// its k-th wall.
+#[inline(always)]
+fn pair_key(seed: u64, step: u64, (lo, hi): (u64, u64), half: u64) -> u64 {
+    let mut h = mix(seed ^ PAIR_STREAM);
+    h = mix(h ^ step.wrapping_mul(GOLDEN));
+    h = mix(h ^ lo);
+    h = mix(h ^ hi);
+    mix(h ^ (half + 1).wrapping_mul(GOLDEN))
+}
+
+/// The `k`-th SplitMix64 output of state `state` as a uniform on (−1, 1].
+#[inline(always)]
+fn symmetric(state: u64, k: u64) -> f64 {
+    let z = mix(state.wrapping_add(k.wrapping_mul(GOLDEN)));
+    ((z >> 11) + 1) as f64 * (2.0 / (1u64 << 53) as f64) - 1.0
+}
+
+/// The standard normal of the lubricated pair (`lo`, `hi`) ([`pair_key`]) in half kick
+/// `half` of step `step` under `seed`: the first of a pair by Marsaglia's polar method.
+#[inline(always)]
+pub fn pair_normal(seed: u64, step: u64, pair: (u64, u64), half: u64) -> f64 {
+    let state = pair_key(seed, step, pair, half);
+    let mut k = 0;
+    loop {
+        let (u, v) = (symmetric(state, k + 1), symmetric(state, k + 2));
+        k += 2;
+        let s = u * u + v * v;
+        if s < 1.0 && s > 0.0 {
+            return u * (-2.0 * s.ln() / s).sqrt();
+        }
+    }
+}
+
 /// Six standard normals from the SplitMix64 outputs of state `state`: three pairs by
 /// Marsaglia's polar method (pairs of uniforms on (−1, 1] until one falls inside the
 /// unit disc, on average 1.27 tries; no trigonometric function).
 #[inline(always)]
 pub fn normals(state: u64) -> [f64; 6] {
-    let symmetric = |k: u64| {
-        let z = mix(state.wrapping_add(k.wrapping_mul(GOLDEN)));
-        ((z >> 11) + 1) as f64 * (2.0 / (1u64 << 53) as f64) - 1.0
-    };
+    let symmetric = |k: u64| symmetric(state, k);
     let mut out = [0.0; 6];
     let mut k = 0;
     for p in 0..3 {
@@ -199,15 +235,34 @@ pub fn kick_normals(seed: u64, step: u64, id: u64, half: u64) -> [f64; 6] {
 
 /// (c₁, c₂) of the module docs at x = γh/m ≥ 0, without cancellation for small x.
 pub fn noise_split(x: f64) -> (f64, f64) {
-    let a = -(-2.0 * x).exp_m1(); // 1 − e^{−2x}
+    split_from(x, -(-2.0 * x).exp_m1(), || x.tanh() / x)
+}
+
+/// [`noise_split`] from a = 1 − e^{−2x} and tanh(x)/x (asked for only at x ≥ 1e-2).
+#[inline(always)]
+fn split_from(x: f64, a: f64, tanh_over_x: impl FnOnce() -> f64) -> (f64, f64) {
     let b = if x < 1e-2 {
         // 1 − tanh(x)/x
         let x2 = x * x;
         x2 * (1.0 / 3.0 - x2 * (2.0 / 15.0 - x2 * (17.0 / 315.0)))
     } else {
-        1.0 - x.tanh() / x
+        1.0 - tanh_over_x()
     };
     (a - b, a + (1.0 - a) * b)
+}
+
+/// φ(x) = (1 − e^{−x})/x, [`noise_split`] (c₁, c₂) and [`drift_weight`] w(2x) at x > 0,
+/// from one exponential: with e = e^{−x} − 1, 1 − e^{−2x} = −e(2 + e), tanh x = a/(2 − a)
+/// and sinh 2x = a(2 − a)/(2(1 − a)), a = 1 − e^{−2x} (the forms each of those functions
+/// evaluates, to a few ulp).
+#[inline(always)]
+pub(crate) fn step_factors(x: f64) -> (f64, (f64, f64), f64) {
+    let e = (-x).exp_m1();
+    let a = -e * (2.0 + e);
+    let split = split_from(x, a, || a / ((2.0 - a) * x));
+    // 2x/sinh 2x; e^{−2x} below ε/2 leaves a = 1: 0, w = 1
+    let weight = weight_from(2.0 * x, || 4.0 * x * (1.0 - a) / (a * (2.0 - a)));
+    (-e / x, split, weight)
 }
 
 /// The weight w(y) = 1 − y/sinh y of the near-wall drift ∇·D Δt along an axis with
@@ -217,6 +272,12 @@ pub fn noise_split(x: f64) -> (f64, f64) {
 /// (round-off ~ 6e-16/y² relative, from the cancellation in 1 − y/sinh y).
 /// A negative or NaN y gives 0 (no drift).
 pub fn drift_weight(y: f64) -> f64 {
+    weight_from(y, || y / y.sinh())
+}
+
+/// [`drift_weight`] from y/sinh y (asked for only at y ≥ 1e-2).
+#[inline(always)]
+fn weight_from(y: f64, y_over_sinh: impl FnOnce() -> f64) -> f64 {
     if y.is_nan() || y <= 0.0 {
         0.0
     } else if y < 1e-2 {
@@ -224,7 +285,7 @@ pub fn drift_weight(y: f64) -> f64 {
         y2 * (1.0 / 6.0 - y2 * (7.0 / 360.0 - y2 * (31.0 / 15120.0)))
     } else {
         // sinh overflows to ∞ beyond y ≈ 710, where y/sinh y is 0 to double precision
-        1.0 - y / y.sinh()
+        1.0 - y_over_sinh()
     }
 }
 
@@ -252,7 +313,7 @@ impl Factors {
     };
 
     /// φ(x) = (1 − e^{−x})/x (1 at x = 0) and the two noise amplitudes √(kT/m c₁,₂).
-    fn drag(gamma: f64, mass: f64, kt: f64, h: f64) -> (f64, [f64; 2]) {
+    pub(crate) fn drag(gamma: f64, mass: f64, kt: f64, h: f64) -> (f64, [f64; 2]) {
         if gamma > 0.0 {
             let x = gamma * h / mass;
             let (c1, c2) = noise_split(x);
@@ -286,6 +347,19 @@ impl Factors {
 pub struct Memo {
     dt: f64,
     entries: Vec<Factors>,
+}
+
+impl Memo {
+    /// Particle `k`'s drag γ, mass m, kT and translational noise variance (kT/m) c of half
+    /// kick `half` ([`noise_split`]; the bulk one, also for a particle near a wall) as of
+    /// its last [`half_kick`]; None before any.
+    #[inline(always)]
+    pub(crate) fn kick(&self, k: usize, half: usize) -> Option<(f64, f64, f64, f64)> {
+        let f = self.entries.get(k)?;
+        let [gamma, mass, _, _, kt] = f.key;
+        let s = f.sigma_v[half];
+        Some((gamma, mass, kt, s * s))
+    }
 }
 
 /// Particles per parallel task.
@@ -467,6 +541,28 @@ mod tests {
             let w = drift_weight(10f64.powf(-4.0 + 0.02 * k as f64));
             assert!(w > last && w < 1.0 || w == 1.0, "step {k}");
             last = w;
+        }
+    }
+
+    /// [`step_factors`] agrees with φ, [`noise_split`] and [`drift_weight`] evaluated
+    /// separately at x from 1e-8 to 400: within 1e-13 relative (a few ulp of each form),
+    /// w within that plus the closed form's round-off 4e-15/y² (y = 2x; the series below
+    /// y = 1e-2 are the same).
+    #[test]
+    fn step_factors_are_the_separate_ones() {
+        for x in [
+            1e-8, 1e-4, 4e-3, 6e-3, 9.9e-3, 1e-2, 0.1, 0.7, 3.0, 20.0, 60.0, 400.0,
+        ] {
+            let (phi, (c1, c2), w) = step_factors(x);
+            let (s1, s2) = noise_split(x);
+            let close = |a: f64, b: f64| (a - b).abs() <= 1e-13 * b.abs();
+            assert!(close(phi, -(-x).exp_m1() / x), "φ at x = {x}");
+            assert!(close(c1, s1) && close(c2, s2), "c at x = {x}: {c1} {s1}");
+            let (y, want) = (2.0 * x, drift_weight(2.0 * x));
+            assert!(
+                (w - want).abs() <= (1e-13 + 4e-15 / (y * y)) * want,
+                "w at x = {x}"
+            );
         }
     }
 
