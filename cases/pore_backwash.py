@@ -13,8 +13,12 @@ the backwash, a video of the backwash with particle–wall adhesion scaled by 0.
 ``velocity`` (m/s per step), ``efficiency``, ``attached_initial`` and ``attached_final``
 (a backwash that blows up is recorded as ``{"failed": diagnostic}``, the means are over
 the states that did not).
-``--quick``: a 60 µm pore, one clog state after 15 ms, the schedule compressed 20×, on the
-study's inputs (at the reduced modulus 3.6e6 Pa the xDLVO adhesion at D0 = 0.158 nm sinks
+The backwashes scale the particles' inertia by ``inertia_scale`` (100: their weight,
+drag, contacts and colloid forces unscaled, the step 6.4× longer; the relaxation time,
+0.1 ms, stays far below the schedule's 2 ms holds).
+``--quick``: a 60 µm pore, one clog state after 15 ms, the schedule compressed 20× (and
+so at the particles' own inertia, whose relaxation the 0.1 ms holds would not resolve), on
+the study's inputs (at the reduced modulus 3.6e6 Pa the xDLVO adhesion at D0 = 0.158 nm sinks
 particles to half their radius into one another and the run stops).
 """
 
@@ -48,10 +52,11 @@ PARAMETERS = {
     "salt_mM": Parameter(C["salt_mM"], "mM", doc="salt concentration"),
     "filtration_time": Parameter(C["duration"], "s", doc="filtration time to the last clog state"),
     "inertia_scale": Parameter(
-        C["backwash_inertia_scale"],
+        0.0,
         "1",
-        valid=(1.0, 1e4),
-        doc="backwash: the particles' inertia scaled by this (their weight is not)",
+        valid=(0.0, 1e4),
+        doc="backwash: the particles' inertia scaled by this, their weight not (0: the "
+        "size's own, 100 at full size, 1 at the quick size)",
     ),
     "follow_inlet": Parameter(
         C["backwash_follow_inlet"],
@@ -227,6 +232,9 @@ def summary_table(summary: dict[str, Any], parameters: dict[str, float]) -> str:
 
 def run(out: Path, quick: bool = False, **params: float) -> dict[str, Any]:
     p = {k: float(v.default) for k, v in PARAMETERS.items()} | params
+    if p["inertia_scale"] == 0.0:
+        # the quick schedule, 20× compressed, holds 0.1 ms: the scaled relaxation time
+        p["inertia_scale"] = 1.0 if quick else C["backwash_inertia_scale"]
     out.mkdir(parents=True, exist_ok=True)
     states = filtration(out, quick, p)
     result: dict[str, Any] = {"parameters": p, "quick": quick, "variants": {}}
