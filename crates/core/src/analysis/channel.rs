@@ -30,11 +30,12 @@ use std::f64::consts::PI;
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64;
 
-use super::sink::{BOLTZMANN, Sink, Walk, walk};
+use super::sink::{Sink, Walk, walk};
 use crate::Vec3;
 use crate::error::{Check, Error, Result};
 use crate::flow::Flow;
 use crate::particles::ParticleSet;
+use crate::units::thermal_energy;
 use crate::walls::mobility::WallMobility;
 
 /// Γ(4/3).
@@ -89,7 +90,7 @@ pub struct ChannelCount {
 impl ChannelDeposition {
     /// The particles' Stokes–Einstein diffusivity kT/(6πηa_p), m²/s.
     pub fn diffusivity(&self) -> f64 {
-        BOLTZMANN * self.temperature / (6.0 * PI * self.viscosity * self.particle_radius)
+        thermal_energy(self.temperature) / (6.0 * PI * self.viscosity * self.particle_radius)
     }
 
     /// The wall shear rate S = 6ū/H, 1/s.

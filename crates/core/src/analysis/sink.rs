@@ -24,10 +24,8 @@ use crate::brownian::{self, Mobility, Thermostat};
 use crate::colloid::{SurfaceForce, VanDerWaals};
 use crate::flow::{CouplingView, Flow, FluidCoupling};
 use crate::particles::ParticleSet;
+use crate::units::thermal_energy;
 use crate::walls::mobility::{MIN_GAP, WallDrag, WallMobility};
-
-/// Boltzmann's constant, J/K.
-pub(crate) const BOLTZMANN: f64 = 1.380_649e-23;
 
 /// β = −ζ(½)/√(2π) of the discrete-monitoring correction.
 pub const MONITORING_SHIFT: f64 = 0.582_597_157_939_010_7;
@@ -98,7 +96,7 @@ pub(crate) fn walk(
     mut reached: impl FnMut(u64, &Vec3),
 ) -> Fates {
     let ap = w.radius;
-    let kt = BOLTZMANN * w.temperature;
+    let kt = thermal_energy(w.temperature);
     let gamma = 6.0 * PI * w.viscosity * ap;
     let shift = MONITORING_SHIFT * (2.0 * kt / gamma * w.dt).sqrt();
     let law = w.wall_mobility;
